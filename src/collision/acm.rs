@@ -1,0 +1,158 @@
+//! The allowed-collision matrix: robot body pairs that need no checking.
+//!
+//! As MoveIt's setup assistant does, a pair is exempt when the bodies are adjacent (carried by the
+//! same joint frame, or by frames one joint apart), when they touch in every one of a large
+//! random sample of configurations (they are built into each other), or when they never come
+//! closer than a clearance in that sample. The clearance guards against pairs that collide only
+//! in a sliver of the joint space the sample missed.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::world::{touches, CollisionWorld, Query};
+
+/// How the matrix is sampled.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AcmOptions {
+    /// Random configurations to sample.
+    pub samples: usize,
+    /// A pair that never comes closer than this (metres) over the sample is exempt.
+    pub clearance: f64,
+    /// Seed of the sampler.
+    pub seed: u64,
+}
+
+impl Default for AcmOptions {
+    fn default() -> Self {
+        Self {
+            samples: 10_000,
+            clearance: 0.01,
+            seed: 7,
+        }
+    }
+}
+
+/// Why a robot pair is exempt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Reason {
+    Adjacent,
+    Always,
+    Never,
+}
+
+/// Exempt pairs among the world's bodies.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AllowedCollisions {
+    n: usize,
+    reason: Vec<Option<Reason>>,
+}
+
+impl AllowedCollisions {
+    /// Whether bodies `a` and `b` are exempt.
+    pub fn allowed(&self, a: usize, b: usize) -> bool {
+        a < self.n && b < self.n && self.reason[a * self.n + b].is_some()
+    }
+
+    /// Why a pair is exempt (`None`: it is checked).
+    pub fn reason(&self, a: usize, b: usize) -> Option<Reason> {
+        if a < self.n && b < self.n {
+            self.reason[a * self.n + b]
+        } else {
+            None
+        }
+    }
+
+    fn set(&mut self, a: usize, b: usize, r: Reason) {
+        self.reason[a * self.n + b] = Some(r);
+        self.reason[b * self.n + a] = Some(r);
+    }
+
+    /// Samples the matrix for the robot bodies of `world`.
+    pub fn compute(world: &CollisionWorld, opts: &AcmOptions) -> Self {
+        let n = world.bodies().len();
+        let mut acm = Self {
+            n,
+            reason: vec![None; n * n],
+        };
+        let robot: Vec<usize> = world.robot_bodies().collect();
+        let chain = &world.chain;
+        let parent_of = |j: Option<usize>| match j {
+            Some(0) | None => None,
+            Some(k) => Some(k - 1),
+        };
+        let mut candidates = Vec::new();
+        for (i, &a) in robot.iter().enumerate() {
+            for &b in &robot[i + 1..] {
+                let (ca, cb) = (world.carrier(a), world.carrier(b));
+                // links one joint apart are adjacent; the gripper is adjacent only to the links
+                // fixed to the flange it is mounted on
+                let links = world.is_link(a) && world.is_link(b);
+                let adjacent = ca == cb
+                    || (links && ca.is_some() && parent_of(ca) == cb)
+                    || (links && cb.is_some() && parent_of(cb) == ca);
+                if adjacent {
+                    acm.set(a, b, Reason::Adjacent);
+                } else {
+                    candidates.push((a, b));
+                }
+            }
+        }
+        if candidates.is_empty() || opts.samples == 0 {
+            return acm;
+        }
+        let elements = |body: usize, placed: &[(usize, parry3d::math::Pose, parry3d::shape::SharedShape)]| {
+            placed
+                .iter()
+                .filter(|(b, _, _)| *b == body)
+                .map(|(_, p, s)| (*p, s.clone()))
+                .collect::<Vec<_>>()
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+        let mut touching = vec![0usize; candidates.len()];
+        let mut near = vec![false; candidates.len()];
+        let mut q = vec![0.0; chain.dof()];
+        let jaw_range = world
+            .gripper
+            .as_ref()
+            .map(|g| (g.params.jaw_min, g.params.jaw_max))
+            .unwrap_or((0.0, 0.0));
+        for _ in 0..opts.samples {
+            for (v, j) in q.iter_mut().zip(&chain.joints) {
+                let (lo, hi) = if j.lower.is_finite() && j.upper.is_finite() {
+                    (j.lower, j.upper)
+                } else {
+                    (-std::f64::consts::PI, std::f64::consts::PI)
+                };
+                *v = if hi > lo { rng.random_range(lo..hi) } else { lo };
+            }
+            let jaw = if jaw_range.1 > jaw_range.0 {
+                rng.random_range(jaw_range.0..jaw_range.1)
+            } else {
+                jaw_range.0
+            };
+            let placed = world.placed_elements(&Query::robot(&q, jaw));
+            for (k, &(a, b)) in candidates.iter().enumerate() {
+                let (ea, eb) = (elements(a, &placed), elements(b, &placed));
+                let hit = ea
+                    .iter()
+                    .any(|(pa, sa)| eb.iter().any(|(pb, sb)| touches(pa, sa, pb, sb, 0.0)));
+                if hit {
+                    touching[k] += 1;
+                } else if !near[k] && opts.clearance > 0.0 {
+                    near[k] = ea.iter().any(|(pa, sa)| {
+                        eb.iter().any(|(pb, sb)| touches(pa, sa, pb, sb, opts.clearance))
+                    });
+                }
+            }
+        }
+        for (k, &(a, b)) in candidates.iter().enumerate() {
+            if touching[k] == opts.samples {
+                acm.set(a, b, Reason::Always);
+            } else if touching[k] == 0 && !near[k] {
+                acm.set(a, b, Reason::Never);
+            }
+        }
+        acm
+    }
+}

@@ -1,0 +1,551 @@
+//! The collision world: robot links, the gripper at a jaw width, the table, obstacles, the object
+//! at a pose and an object held in the gripper; one query answers "is this configuration free?".
+
+use nalgebra::Vector3;
+use parry3d::shape::SharedShape;
+
+use super::acm::{AcmOptions, AllowedCollisions};
+use super::shapes::{self, MeshMode, PlacedShape};
+use super::CollisionError;
+use crate::geometry::{Gripper, GripperPart};
+use crate::math::{to_parry, Iso};
+use crate::robot::{Chain, UrdfRobot};
+
+/// What a collision body is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BodyKind {
+    /// A chain link (index into `Chain::links`).
+    Link(usize),
+    Gripper(GripperPart),
+    Table,
+    /// An obstacle (index in the scene's obstacle list).
+    Obstacle(usize),
+    /// The object at its pose in the world.
+    Object,
+    /// The object held in the gripper.
+    HeldObject,
+}
+
+/// A named collision body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    pub name: String,
+    pub kind: BodyKind,
+}
+
+/// One primitive of a body.
+#[derive(Clone)]
+pub struct Element {
+    /// Index into `CollisionWorld::bodies`.
+    pub body: usize,
+    /// Transform from the body frame to the shape.
+    pub local: Iso,
+    pub shape: SharedShape,
+    /// Bounding sphere in the body frame (centre, radius), for the early out.
+    center: Vector3<f64>,
+    radius: f64,
+}
+
+impl Element {
+    fn new(body: usize, placed: PlacedShape, outer: Iso) -> Self {
+        let local = outer * placed.local;
+        let bs = placed.shape.compute_local_bounding_sphere();
+        let c = Vector3::new(bs.center.x as f64, bs.center.y as f64, bs.center.z as f64);
+        Self {
+            body,
+            center: (local * nalgebra::Point3::from(c)).coords,
+            local,
+            shape: placed.shape,
+            radius: bs.radius as f64,
+        }
+    }
+}
+
+/// A fixed part of the scene with its world box, for the early out.
+#[derive(Clone)]
+struct Fixed {
+    body: usize,
+    pose: Iso,
+    parry_pose: parry3d::math::Pose,
+    shape: SharedShape,
+    mins: Vector3<f64>,
+    maxs: Vector3<f64>,
+}
+
+impl Fixed {
+    fn new(body: usize, placed: PlacedShape, pose: Iso) -> Self {
+        let pose = pose * placed.local;
+        let pp = to_parry(&pose);
+        let aabb = placed.shape.compute_aabb(&pp);
+        let v = |p: parry3d::math::Vector| Vector3::new(p.x as f64, p.y as f64, p.z as f64);
+        Self {
+            body,
+            pose,
+            parry_pose: pp,
+            shape: placed.shape,
+            mins: v(aabb.mins),
+            maxs: v(aabb.maxs),
+        }
+    }
+
+    #[inline]
+    fn sphere_may_touch(&self, c: &Vector3<f64>, r: f64) -> bool {
+        let mut d2 = 0.0;
+        for i in 0..3 {
+            let e = (self.mins[i] - c[i]).max(0.0).max(c[i] - self.maxs[i]);
+            d2 += e * e;
+        }
+        d2 <= r * r
+    }
+}
+
+/// The table: a box whose top face is the plane z = 0.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Table {
+    /// Full size (x, y, thickness), metres.
+    pub size: [f64; 3],
+    /// Centre of the top face in the world (x, y).
+    pub center: [f64; 2],
+}
+
+impl Default for Table {
+    fn default() -> Self {
+        Self {
+            size: [1.6, 1.2, 0.05],
+            center: [0.0, 0.3],
+        }
+    }
+}
+
+/// A named obstacle at a fixed world pose.
+#[derive(Clone)]
+pub struct Obstacle {
+    pub name: String,
+    pub pose: Iso,
+    pub shape: PlacedShape,
+}
+
+/// A configuration to check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Query<'a> {
+    /// Joint values, chain order.
+    pub q: &'a [f64],
+    /// Jaw opening, metres.
+    pub jaw: f64,
+    /// Pose of the object on the table, if it is in the scene.
+    pub object: Option<Iso>,
+    /// Pose of the held object in the TCP frame, if the gripper holds it.
+    pub held: Option<Iso>,
+    /// Shapes closer than this (metres) count as touching; 0 for plain intersection.
+    pub margin: f64,
+}
+
+impl<'a> Query<'a> {
+    /// The robot alone at `q` with the jaw at `jaw`.
+    pub fn robot(q: &'a [f64], jaw: f64) -> Self {
+        Self {
+            q,
+            jaw,
+            object: None,
+            held: None,
+            margin: 0.0,
+        }
+    }
+}
+
+/// Two bodies in contact (indices into `CollisionWorld::bodies`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Hit {
+    pub a: usize,
+    pub b: usize,
+}
+
+/// Buffers reused between queries.
+#[derive(Default)]
+pub struct Scratch {
+    frames: Vec<Iso>,
+    links: Vec<Iso>,
+    poses: Vec<(parry3d::math::Pose, Vector3<f64>)>,
+}
+
+/// Robot, gripper and scene as parry3d shapes.
+pub struct CollisionWorld {
+    pub chain: Chain,
+    pub gripper: Option<Gripper>,
+    bodies: Vec<Body>,
+    /// Link and gripper primitives, gripper last.
+    moving: Vec<Element>,
+    /// Index of the first gripper element in `moving`.
+    first_gripper: usize,
+    fixed: Vec<Fixed>,
+    object: Option<Element>,
+    held: Option<Element>,
+    acm: AllowedCollisions,
+    /// Pairs of `moving` elements checked for self-collision.
+    self_pairs: Vec<(u16, u16)>,
+}
+
+impl CollisionWorld {
+    /// Builds the world. Links' URDF meshes become shapes by `mesh_mode`; `object` is the object's
+    /// shape in its own frame; the allowed-collision matrix is sampled by `acm`.
+    pub fn new(
+        robot: &UrdfRobot,
+        mesh_mode: MeshMode,
+        gripper: Option<Gripper>,
+        table: Option<&Table>,
+        obstacles: Vec<Obstacle>,
+        object: Option<PlacedShape>,
+        acm: &AcmOptions,
+    ) -> Result<Self, CollisionError> {
+        let chain = robot.chain.clone();
+        let mut bodies = Vec::new();
+        let mut moving = Vec::new();
+        for lc in &robot.collision {
+            let body = bodies.len();
+            bodies.push(Body {
+                name: chain.links[lc.link].name.clone(),
+                kind: BodyKind::Link(lc.link),
+            });
+            for (origin, spec) in &lc.elements {
+                let placed = shapes::from_spec(spec, mesh_mode).map_err(|e| {
+                    CollisionError::InLink {
+                        link: chain.links[lc.link].name.clone(),
+                        source: Box::new(e),
+                    }
+                })?;
+                moving.push(Element::new(body, placed, *origin));
+            }
+        }
+        let first_gripper = moving.len();
+        if let Some(g) = &gripper {
+            for part in GripperPart::ALL {
+                let body = bodies.len();
+                bodies.push(Body {
+                    name: part.name().into(),
+                    kind: BodyKind::Gripper(part),
+                });
+                let he = g.half_extents(part);
+                // jaw-dependent offsets are applied per query; the element holds the box only
+                moving.push(Element::new(
+                    body,
+                    shapes::cuboid([2.0 * he.x, 2.0 * he.y, 2.0 * he.z]),
+                    Iso::identity(),
+                ));
+            }
+        }
+        let mut fixed = Vec::new();
+        if let Some(t) = table {
+            let body = bodies.len();
+            bodies.push(Body {
+                name: "table".into(),
+                kind: BodyKind::Table,
+            });
+            let pose = Iso::translation(t.center[0], t.center[1], -t.size[2] / 2.0);
+            fixed.push(Fixed::new(body, shapes::cuboid(t.size), pose));
+        }
+        for (i, o) in obstacles.into_iter().enumerate() {
+            let body = bodies.len();
+            bodies.push(Body {
+                name: o.name,
+                kind: BodyKind::Obstacle(i),
+            });
+            fixed.push(Fixed::new(body, o.shape, o.pose));
+        }
+        let (object, held) = match object {
+            Some(placed) => {
+                let ob = bodies.len();
+                bodies.push(Body {
+                    name: "object".into(),
+                    kind: BodyKind::Object,
+                });
+                let hb = bodies.len();
+                bodies.push(Body {
+                    name: "held_object".into(),
+                    kind: BodyKind::HeldObject,
+                });
+                let shape = placed.shape.clone();
+                let local = placed.local;
+                (
+                    Some(Element::new(ob, placed, Iso::identity())),
+                    Some(Element::new(hb, PlacedShape { local, shape }, Iso::identity())),
+                )
+            }
+            None => (None, None),
+        };
+        let mut world = Self {
+            chain,
+            gripper,
+            bodies,
+            moving,
+            first_gripper,
+            fixed,
+            object,
+            held,
+            acm: AllowedCollisions::default(),
+            self_pairs: Vec::new(),
+        };
+        world.acm = AllowedCollisions::compute(&world, acm);
+        world.rebuild_pairs();
+        Ok(world)
+    }
+
+    fn rebuild_pairs(&mut self) {
+        self.self_pairs.clear();
+        for i in 0..self.moving.len() {
+            for j in i + 1..self.moving.len() {
+                let (a, b) = (self.moving[i].body, self.moving[j].body);
+                if a != b && !self.acm.allowed(a, b) {
+                    self.self_pairs.push((i as u16, j as u16));
+                }
+            }
+        }
+    }
+
+    /// All bodies, indexed by `Hit` and the allowed-collision matrix.
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+
+    /// The body's name.
+    pub fn body_name(&self, body: usize) -> &str {
+        &self.bodies[body].name
+    }
+
+    /// The allowed-collision matrix in use.
+    pub fn acm(&self) -> &AllowedCollisions {
+        &self.acm
+    }
+
+    /// Robot bodies (links with geometry, then the gripper parts): the ones the matrix covers.
+    pub fn robot_bodies(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.bodies.len()).filter(|&b| {
+            matches!(self.bodies[b].kind, BodyKind::Link(_) | BodyKind::Gripper(_))
+        })
+    }
+
+    /// Whether a body is a chain link.
+    pub fn is_link(&self, body: usize) -> bool {
+        matches!(self.bodies[body].kind, BodyKind::Link(_))
+    }
+
+    /// Which joint frame carries a robot body (`None`: the base).
+    pub(super) fn carrier(&self, body: usize) -> Option<usize> {
+        match self.bodies[body].kind {
+            BodyKind::Link(l) => self.chain.links[l].parent_joint,
+            _ => self.chain.dof().checked_sub(1),
+        }
+    }
+
+    /// Whether a pair of bodies is exempt from checking.
+    pub fn allowed(&self, a: usize, b: usize) -> bool {
+        let (ka, kb) = (self.bodies[a].kind, self.bodies[b].kind);
+        let robot = |k: BodyKind| matches!(k, BodyKind::Link(_) | BodyKind::Gripper(_));
+        let base_link = |k: BodyKind, b: usize| matches!(k, BodyKind::Link(_)) && self.carrier(b).is_none();
+        match (ka, kb) {
+            _ if a == b => true,
+            _ if robot(ka) && robot(kb) => self.acm.allowed(a, b),
+            // the base stands on the table
+            (BodyKind::Table, _) if robot(kb) => base_link(kb, b),
+            (_, BodyKind::Table) if robot(ka) => base_link(ka, a),
+            // the fingers touch what they hold
+            (BodyKind::HeldObject, BodyKind::Gripper(p))
+            | (BodyKind::Gripper(p), BodyKind::HeldObject) => p != GripperPart::Palm,
+            // one object is never both held and on the table
+            (BodyKind::Object, BodyKind::HeldObject) | (BodyKind::HeldObject, BodyKind::Object) => true,
+            // whatever involves the robot or the held object is checked; the fixed scene and the
+            // object resting in it may touch each other
+            _ => !(robot(ka) || robot(kb) || ka == BodyKind::HeldObject || kb == BodyKind::HeldObject),
+        }
+    }
+
+    /// World pose of every moving element (and its bounding-sphere centre) at a configuration.
+    fn place(&self, q: &[f64], jaw: f64, s: &mut Scratch) {
+        self.chain.link_poses_into(q, &mut s.frames, &mut s.links);
+        let flange = s.frames.last().copied().unwrap_or_else(Iso::identity) * self.chain.tip_offset;
+        s.poses.clear();
+        for (i, e) in self.moving.iter().enumerate() {
+            let body_pose = if i >= self.first_gripper {
+                let g = self.gripper.as_ref().expect("gripper elements imply a gripper");
+                let part = match self.bodies[e.body].kind {
+                    BodyKind::Gripper(p) => p,
+                    _ => unreachable!("elements after first_gripper are gripper parts"),
+                };
+                flange * g.mount * g.part_pose(part, jaw)
+            } else {
+                match self.bodies[e.body].kind {
+                    BodyKind::Link(l) => s.links[l],
+                    _ => unreachable!("elements before first_gripper are links"),
+                }
+            };
+            let pose = body_pose * e.local;
+            let c = body_pose * nalgebra::Point3::from(e.center);
+            s.poses.push((to_parry(&pose), c.coords));
+        }
+    }
+
+    /// TCP pose at `q` (the flange when there is no gripper).
+    pub fn tcp_pose(&self, q: &[f64]) -> Iso {
+        let flange = self.chain.tip_pose(q);
+        match &self.gripper {
+            Some(g) => flange * g.tcp_in_flange(),
+            None => flange,
+        }
+    }
+
+    /// Is the configuration free of collision? Returns the first pair found in contact, checking
+    /// the gripper against the scene first, then the links, the held object, and self-collision.
+    pub fn check(&self, query: &Query) -> Option<Hit> {
+        let mut s = Scratch::default();
+        self.check_with(query, &mut s)
+    }
+
+    /// As [`CollisionWorld::check`], reusing buffers.
+    pub fn check_with(&self, query: &Query, s: &mut Scratch) -> Option<Hit> {
+        self.place(query.q, query.jaw, s);
+        let m = query.margin;
+        let object = match (&self.object, query.object) {
+            (Some(e), Some(p)) => Some((e, p)),
+            _ => None,
+        };
+        let held = match (&self.held, query.held) {
+            (Some(e), Some(h)) => Some((e, self.tcp_pose(query.q) * h)),
+            _ => None,
+        };
+        // gripper first: it is the part most likely to touch the scene
+        let order = (self.first_gripper..self.moving.len()).chain(0..self.first_gripper);
+        for i in order {
+            let e = &self.moving[i];
+            let (pose, c) = &s.poses[i];
+            for f in &self.fixed {
+                if !self.allowed(e.body, f.body)
+                    && f.sphere_may_touch(c, e.radius + m)
+                    && touches(pose, &e.shape, &f.parry_pose, &f.shape, m)
+                {
+                    return Some(Hit { a: e.body, b: f.body });
+                }
+            }
+            if let Some((o, op)) = &object
+                && let Some(hit) = self.element_vs(e, pose, c, o, op, m)
+            {
+                return Some(hit);
+            }
+            if let Some((h, hp)) = &held
+                && !self.allowed(e.body, h.body)
+                && let Some(hit) = self.element_vs(e, pose, c, h, hp, m)
+            {
+                return Some(hit);
+            }
+        }
+        if let Some((h, hp)) = &held {
+            let hpp = to_parry(&(hp * h.local));
+            let hc = hp * nalgebra::Point3::from(h.center);
+            for f in &self.fixed {
+                if f.sphere_may_touch(&hc.coords, h.radius + m) && touches(&hpp, &h.shape, &f.parry_pose, &f.shape, m) {
+                    return Some(Hit { a: h.body, b: f.body });
+                }
+            }
+        }
+        for &(i, j) in &self.self_pairs {
+            let (i, j) = (i as usize, j as usize);
+            let (ea, eb) = (&self.moving[i], &self.moving[j]);
+            let (pa, ca) = &s.poses[i];
+            let (pb, cb) = &s.poses[j];
+            let r = ea.radius + eb.radius + m;
+            if (ca - cb).norm_squared() <= r * r && touches(pa, &ea.shape, pb, &eb.shape, m) {
+                return Some(Hit { a: ea.body, b: eb.body });
+            }
+        }
+        None
+    }
+
+    /// The gripper alone, with its TCP at `tcp` (world frame), against the scene and the object:
+    /// the cheap screen before any IK.
+    pub fn check_gripper_at(&self, tcp: &Iso, jaw: f64, object: Option<&Iso>, margin: f64) -> Option<Hit> {
+        let g = self.gripper.as_ref()?;
+        let frame = tcp * nalgebra::Translation3::new(0.0, 0.0, -g.params.tcp_offset);
+        for e in &self.moving[self.first_gripper..] {
+            let BodyKind::Gripper(part) = self.bodies[e.body].kind else {
+                continue;
+            };
+            let body_pose = frame * g.part_pose(part, jaw);
+            let pose = to_parry(&(body_pose * e.local));
+            let c = (body_pose * nalgebra::Point3::from(e.center)).coords;
+            for f in &self.fixed {
+                if f.sphere_may_touch(&c, e.radius + margin)
+                    && touches(&pose, &e.shape, &f.parry_pose, &f.shape, margin)
+                {
+                    return Some(Hit { a: e.body, b: f.body });
+                }
+            }
+            if let (Some(o), Some(op)) = (&self.object, object)
+                && let Some(hit) = self.element_vs(e, &pose, &c, o, op, margin)
+            {
+                return Some(hit);
+            }
+        }
+        None
+    }
+
+    /// A moving element against the object element at world pose `body_pose`.
+    fn element_vs(
+        &self,
+        e: &Element,
+        pose: &parry3d::math::Pose,
+        c: &Vector3<f64>,
+        o: &Element,
+        body_pose: &Iso,
+        m: f64,
+    ) -> Option<Hit> {
+        let oc = body_pose * nalgebra::Point3::from(o.center);
+        let r = e.radius + o.radius + m;
+        if (c - oc.coords).norm_squared() > r * r {
+            return None;
+        }
+        let op = to_parry(&(body_pose * o.local));
+        touches(pose, &e.shape, &op, &o.shape, m).then_some(Hit { a: e.body, b: o.body })
+    }
+
+    /// Every element's world pose for a query, with no early outs: what a brute-force check or a
+    /// renderer needs. Each entry: (body, pose, shape).
+    pub fn placed_elements(&self, query: &Query) -> Vec<(usize, parry3d::math::Pose, SharedShape)> {
+        let mut s = Scratch::default();
+        self.place(query.q, query.jaw, &mut s);
+        let mut out: Vec<_> = self
+            .moving
+            .iter()
+            .zip(&s.poses)
+            .map(|(e, (p, _))| (e.body, *p, e.shape.clone()))
+            .collect();
+        out.extend(self.fixed.iter().map(|f| (f.body, to_parry(&f.pose), f.shape.clone())));
+        if let (Some(o), Some(p)) = (&self.object, query.object) {
+            out.push((o.body, to_parry(&(p * o.local)), o.shape.clone()));
+        }
+        if let (Some(h), Some(hp)) = (&self.held, query.held) {
+            let p = self.tcp_pose(query.q) * hp * h.local;
+            out.push((h.body, to_parry(&p), h.shape.clone()));
+        }
+        out
+    }
+}
+
+/// Whether two shapes touch: overlap when `margin` is 0, closer than `margin` otherwise. A pair
+/// parry cannot test counts as touching, which errs on the safe side.
+#[inline]
+pub(super) fn touches(
+    p1: &parry3d::math::Pose,
+    s1: &SharedShape,
+    p2: &parry3d::math::Pose,
+    s2: &SharedShape,
+    margin: f64,
+) -> bool {
+    if margin > 0.0 {
+        parry3d::query::distance(p1, &*s1.0, p2, &*s2.0)
+            .map(|d| (d.distance as f64) < margin)
+            .unwrap_or(true)
+    } else {
+        parry3d::query::intersection_test(p1, &*s1.0, p2, &*s2.0)
+            .map(|r| r.intersecting)
+            .unwrap_or(true)
+    }
+}

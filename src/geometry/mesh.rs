@@ -1,0 +1,238 @@
+//! Triangle meshes read from STL (binary or ASCII) and OBJ files, checked before use.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Point3;
+
+/// A triangle mesh in metres.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TriMesh {
+    pub vertices: Vec<Point3<f64>>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// Why a mesh file was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a valid {format} mesh: {message}")]
+    Format {
+        path: PathBuf,
+        format: &'static str,
+        message: String,
+    },
+    #[error("{path}: unsupported mesh format '{ext}' (supported: stl, obj)")]
+    Unsupported { path: PathBuf, ext: String },
+    #[error("{path}: vertex {index} is not finite")]
+    NonFinite { path: PathBuf, index: usize },
+    #[error("{path}: the mesh has no triangles")]
+    Empty { path: PathBuf },
+    #[error("{path}: triangle {index} refers to vertex {vertex}, but there are {count}")]
+    BadIndex {
+        path: PathBuf,
+        index: usize,
+        vertex: u32,
+        count: usize,
+    },
+}
+
+impl TriMesh {
+    /// Reads an STL or OBJ file (chosen by extension), multiplying coordinates by `scale`.
+    pub fn load(path: &Path, scale: [f64; 3]) -> Result<Self, MeshError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .unwrap_or_default();
+        let bytes = std::fs::read(path).map_err(|source| MeshError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut mesh = match ext.as_str() {
+            "stl" => read_stl(&bytes, path)?,
+            "obj" => read_obj(&bytes, path)?,
+            _ => {
+                return Err(MeshError::Unsupported {
+                    path: path.to_path_buf(),
+                    ext,
+                });
+            }
+        };
+        for v in &mut mesh.vertices {
+            v.x *= scale[0];
+            v.y *= scale[1];
+            v.z *= scale[2];
+        }
+        mesh.validate(path)?;
+        Ok(mesh)
+    }
+
+    /// Refuses non-finite vertices, out-of-range indices and empty meshes.
+    pub fn validate(&self, path: &Path) -> Result<(), MeshError> {
+        if let Some(index) = self
+            .vertices
+            .iter()
+            .position(|v| !v.coords.iter().all(|c| c.is_finite()))
+        {
+            return Err(MeshError::NonFinite {
+                path: path.to_path_buf(),
+                index,
+            });
+        }
+        if self.triangles.is_empty() {
+            return Err(MeshError::Empty {
+                path: path.to_path_buf(),
+            });
+        }
+        for (index, t) in self.triangles.iter().enumerate() {
+            if let Some(&vertex) = t.iter().find(|&&v| v as usize >= self.vertices.len()) {
+                return Err(MeshError::BadIndex {
+                    path: path.to_path_buf(),
+                    index,
+                    vertex,
+                    count: self.vertices.len(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Vertices as parry's `f32` points.
+    pub fn parry_vertices(&self) -> Vec<parry3d::math::Vector> {
+        self.vertices
+            .iter()
+            .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+            .collect()
+    }
+}
+
+fn read_stl(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
+    let err = |message: String| MeshError::Format {
+        path: path.to_path_buf(),
+        format: "STL",
+        message,
+    };
+    // A binary STL's size is fixed by its triangle count; checking it first keeps a truncated or
+    // garbage file from reaching the reader with an absurd count.
+    let binary_ok = bytes.len() >= 84 && {
+        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+        bytes.len() as u64 == 84 + 50 * n
+    };
+    let ascii = bytes.trim_ascii_start().starts_with(b"solid");
+    if !binary_ok && !ascii {
+        return Err(err(if bytes.len() >= 84 {
+            let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+            format!(
+                "binary header promises {n} triangles ({} bytes) but the file has {} bytes",
+                84 + 50 * n,
+                bytes.len()
+            )
+        } else {
+            format!("{} bytes is too short for an STL file", bytes.len())
+        }));
+    }
+    let mut cursor = std::io::Cursor::new(bytes);
+    let m = stl_io::read_stl(&mut cursor).map_err(|e| err(e.to_string()))?;
+    Ok(TriMesh {
+        vertices: m
+            .vertices
+            .iter()
+            .map(|v| Point3::new(v.0[0] as f64, v.0[1] as f64, v.0[2] as f64))
+            .collect(),
+        triangles: m
+            .faces
+            .iter()
+            .map(|f| f.vertices.map(|i| i as u32))
+            .collect(),
+    })
+}
+
+fn read_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
+    let opts = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ..Default::default()
+    };
+    let mut reader = std::io::BufReader::new(bytes);
+    // materials are irrelevant to collision; a missing .mtl must not fail the load
+    let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| Ok(Default::default())).map_err(
+        |e| MeshError::Format {
+            path: path.to_path_buf(),
+            format: "OBJ",
+            message: e.to_string(),
+        },
+    )?;
+    let mut mesh = TriMesh::default();
+    for m in models {
+        let base = mesh.vertices.len() as u32;
+        mesh.vertices.extend(
+            m.mesh
+                .positions
+                .chunks_exact(3)
+                .map(|p| Point3::new(p[0] as f64, p[1] as f64, p[2] as f64)),
+        );
+        mesh.triangles.extend(
+            m.mesh
+                .indices
+                .chunks_exact(3)
+                .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
+        );
+    }
+    Ok(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmp(name: &str, bytes: &[u8]) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("sg-mesh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p
+    }
+
+    const ASCII: &str = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+
+    #[test]
+    fn reads_ascii_stl_and_scales() {
+        let m = TriMesh::load(&tmp("a.stl", ASCII.as_bytes()), [0.001; 3]).unwrap();
+        assert_eq!(m.triangles.len(), 1);
+        assert!(m.vertices.iter().any(|v| (v.x - 0.001).abs() < 1e-12));
+    }
+
+    #[test]
+    fn truncated_binary_stl_is_an_error() {
+        let mut b = vec![0u8; 80];
+        b.extend_from_slice(&1000u32.to_le_bytes());
+        b.extend_from_slice(&[0u8; 120]);
+        let e = TriMesh::load(&tmp("t.stl", &b), [1.0; 3]).unwrap_err().to_string();
+        assert!(e.contains("t.stl") && e.contains("1000"), "{e}");
+    }
+
+    #[test]
+    fn garbage_is_an_error_not_a_panic() {
+        assert!(TriMesh::load(&tmp("g.stl", b"hello"), [1.0; 3]).is_err());
+        assert!(TriMesh::load(&tmp("g.obj", b"f 1 2 3\nv x y z\n"), [1.0; 3]).is_err());
+        assert!(TriMesh::load(&tmp("g.dae", b"<x/>"), [1.0; 3]).is_err());
+    }
+
+    #[test]
+    fn reads_obj() {
+        let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
+        let m = TriMesh::load(&tmp("a.obj", obj.as_bytes()), [1.0; 3]).unwrap();
+        assert_eq!((m.vertices.len(), m.triangles.len()), (4, 4));
+    }
+
+    #[test]
+    fn non_finite_vertex_is_an_error() {
+        let obj = "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n";
+        let r = TriMesh::load(&tmp("n.obj", obj.as_bytes()), [1.0; 3]);
+        assert!(r.is_err());
+    }
+}

@@ -1,0 +1,21 @@
+//! sharedgrasp: which grasps of an object work at both its start and goal pose, and the
+//! pick-and-place motion that uses one.
+//!
+//! Layout: pure logic lives in `robot` (URDF, FK, IK), `geometry` (meshes, gripper),
+//! `collision` (parry3d scene queries) and `scenario` (RON run files); the ECS systems that move
+//! component data through that logic live in the top-level `systems/` folder.
+
+pub mod collision;
+pub mod geometry;
+pub mod math;
+pub mod robot;
+pub mod scenario;
+#[path = "../systems/mod.rs"]
+pub mod systems;
+
+pub use nalgebra;
+pub use parry3d;
+pub mod components;
+pub mod resources;
+pub mod output;
+pub mod run;

@@ -1,0 +1,269 @@
+//! The `sharedgrasp` command line. It alone decides exit codes: 0 on success, 2 for bad input
+//! (a file that cannot be read or parsed, a malformed input line), with one line on stderr.
+
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use sharedgrasp::collision::Query;
+use sharedgrasp::math::{iso_from_array, iso_to_array};
+use sharedgrasp::robot::{ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, UrdfRobot};
+use sharedgrasp::scenario::LoadedScenario;
+
+#[derive(Parser)]
+#[command(name = "sharedgrasp", version, about = "Shared grasps and pick-and-place planning")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args)]
+struct RobotArgs {
+    /// URDF file of the arm.
+    #[arg(long)]
+    robot: PathBuf,
+    /// ROS package folder for package:// mesh names, as NAME=DIR (repeatable).
+    #[arg(long = "package", value_parser = PackageMap::parse_entry)]
+    packages: Vec<(String, PathBuf)>,
+    /// Base link of the chain (default: the root).
+    #[arg(long)]
+    base: Option<String>,
+    /// Tip link of the chain (default: the last link of the longest chain).
+    #[arg(long)]
+    tip: Option<String>,
+}
+
+impl RobotArgs {
+    fn load(&self) -> Result<UrdfRobot> {
+        let spec = ChainSpec {
+            base: self.base.clone(),
+            tip: self.tip.clone(),
+        };
+        Ok(UrdfRobot::from_file(&self.robot, &package_map(&self.packages), &spec)?)
+    }
+}
+
+fn package_map(entries: &[(String, PathBuf)]) -> PackageMap {
+    let mut m = PackageMap::default();
+    for (k, v) in entries {
+        m.insert(k.clone(), v.clone());
+    }
+    m
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario file and report.
+    Run {
+        scenario: PathBuf,
+        /// Folder for result files (report.json).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+        #[arg(long = "package", value_parser = PackageMap::parse_entry)]
+        packages: Vec<(String, PathBuf)>,
+    },
+    /// Forward kinematics: JSON lines of joint values on stdin, tip poses out.
+    Fk {
+        #[command(flatten)]
+        robot: RobotArgs,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse kinematics: JSON lines of tip poses [x, y, z, qx, qy, qz, qw] on stdin.
+    Ik {
+        #[command(flatten)]
+        robot: RobotArgs,
+        #[arg(long, default_value = "auto")]
+        solver: IkKind,
+        /// Configuration the solutions are sorted against, comma-separated.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        seed_config: Option<Vec<f64>>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Collision check: JSON lines of joint configurations on stdin (or {"q": [..], "jaw": w}).
+    CheckCollision {
+        #[arg(long)]
+        scenario: PathBuf,
+        #[arg(long)]
+        json: bool,
+        #[arg(long = "package", value_parser = PackageMap::parse_entry)]
+        packages: Vec<(String, PathBuf)>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let mut msg = e.to_string();
+            for cause in e.chain().skip(1) {
+                msg += &format!(": {cause}");
+            }
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn set_threads(threads: Option<usize>) -> Result<()> {
+    if let Some(n) = threads {
+        if n == 0 {
+            bail!("--threads must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("cannot start the thread pool")?;
+    }
+    Ok(())
+}
+
+/// Calls `f` on every non-empty stdin line (1-based line number), writing what it returns.
+fn each_line(mut f: impl FnMut(usize, &str) -> Result<String>) -> Result<()> {
+    let stdin = std::io::stdin();
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for (i, line) in stdin.lock().lines().enumerate() {
+        let line = line.context("cannot read stdin")?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let s = f(i + 1, &line).with_context(|| format!("<stdin>:{}", i + 1))?;
+        writeln!(out, "{s}")?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+fn parse_numbers(line: &str) -> Result<Vec<f64>> {
+    let v: Vec<f64> = serde_json::from_str(line).context("expected a JSON array of numbers")?;
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        bail!("value {i} is not finite");
+    }
+    Ok(v)
+}
+
+fn fmt_numbers(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:.9}")).collect::<Vec<_>>().join(" ")
+}
+
+fn dispatch(cmd: Command) -> Result<()> {
+    match cmd {
+        Command::Run {
+            scenario,
+            out,
+            threads,
+            json,
+            packages,
+        } => {
+            set_threads(threads)?;
+            let loaded = LoadedScenario::load(&scenario)?;
+            let report = sharedgrasp::run::run(&loaded, &package_map(&packages))?;
+            let text = serde_json::to_string_pretty(&report)?;
+            if let Some(dir) = out {
+                let p = dir.join("report.json");
+                sharedgrasp::output::write_atomic(&p, text.as_bytes())
+                    .with_context(|| format!("cannot write {}", p.display()))?;
+            }
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+            } else {
+                print!("{}", report.text());
+            }
+            Ok(())
+        }
+        Command::Fk { robot, json } => {
+            let r = robot.load()?;
+            each_line(|_, line| {
+                let q = parse_numbers(line)?;
+                r.chain.check_config(&q)?;
+                let pose = iso_to_array(&r.chain.tip_pose(&q));
+                Ok(if json {
+                    serde_json::json!({ "pose": pose }).to_string()
+                } else {
+                    fmt_numbers(&pose)
+                })
+            })
+        }
+        Command::Ik {
+            robot,
+            solver,
+            seed_config,
+            json,
+        } => {
+            let r = robot.load()?;
+            let s = IkSolver::new(&r.chain, solver, NumericOptions::default())
+                .with_context(|| format!("{}", robot.robot.display()))?;
+            let seed = match seed_config {
+                Some(q) => {
+                    r.chain.check_config(&q).context("--seed-config")?;
+                    q
+                }
+                None => vec![0.0; r.chain.dof()],
+            };
+            each_line(|_, line| {
+                let p = iso_from_array(&parse_numbers(line)?)?;
+                let sols = s.solve(&r.chain, &p, &seed);
+                Ok(if json {
+                    serde_json::json!({ "solutions": sols }).to_string()
+                } else if sols.is_empty() {
+                    "unreachable".into()
+                } else {
+                    sols.iter().map(|q| fmt_numbers(q)).collect::<Vec<_>>().join("\n")
+                })
+            })
+        }
+        Command::CheckCollision {
+            scenario,
+            json,
+            packages,
+        } => {
+            let loaded = LoadedScenario::load(&scenario)?;
+            let robot = loaded.robot(&package_map(&packages))?;
+            let gripper = loaded.gripper()?;
+            let default_jaw = gripper.params.jaw_max;
+            let world = loaded.collision_world(&robot, Some(gripper))?;
+            let margin = loaded.scenario.collision.margin;
+            each_line(|_, line| {
+                #[derive(serde::Deserialize)]
+                #[serde(deny_unknown_fields)]
+                struct Input {
+                    q: Vec<f64>,
+                    jaw: Option<f64>,
+                }
+                let (q, jaw) = if line.trim_start().starts_with('{') {
+                    let i: Input = serde_json::from_str(line).context("expected {\"q\": [..], \"jaw\": w}")?;
+                    (i.q, i.jaw.unwrap_or(default_jaw))
+                } else {
+                    (parse_numbers(line)?, default_jaw)
+                };
+                robot.chain.check_config(&q)?;
+                if !jaw.is_finite() {
+                    bail!("jaw is not finite");
+                }
+                let hit = world.check(&Query {
+                    margin,
+                    ..Query::robot(&q, jaw)
+                });
+                let pair = hit.map(|h| [world.body_name(h.a), world.body_name(h.b)]);
+                Ok(if json {
+                    serde_json::json!({ "free": hit.is_none(), "pair": pair }).to_string()
+                } else {
+                    match pair {
+                        None => "free".into(),
+                        Some([a, b]) => format!("collision {a} {b}"),
+                    }
+                })
+            })
+        }
+    }
+}

@@ -1,0 +1,78 @@
+//! Errors of robot description loading and kinematics.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while reading a robot description or solving its kinematics.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a valid URDF: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("{path}: joint '{joint}' names {role} link '{link}', which the file does not define")]
+    MissingLink {
+        path: PathBuf,
+        joint: String,
+        role: &'static str,
+        link: String,
+    },
+    #[error("{path}: link '{link}' is the child of two joints ('{first}' and '{second}')")]
+    TwoParents {
+        path: PathBuf,
+        link: String,
+        first: String,
+        second: String,
+    },
+    #[error("{path}: the links form {count} separate trees (roots: {roots}); a robot needs one")]
+    ManyRoots {
+        path: PathBuf,
+        count: usize,
+        roots: String,
+    },
+    #[error("{path}: the joints form a cycle, so no link is the root")]
+    Cycle { path: PathBuf },
+    #[error("{path}: no link named '{link}' (given as the chain's {role})")]
+    UnknownLink {
+        path: PathBuf,
+        link: String,
+        role: &'static str,
+    },
+    #[error("{path}: link '{tip}' does not descend from '{base}', so there is no chain between them")]
+    NoChain {
+        path: PathBuf,
+        base: String,
+        tip: String,
+    },
+    #[error("{path}: joint '{joint}' is of type {kind}, which a serial chain cannot use")]
+    UnsupportedJoint {
+        path: PathBuf,
+        joint: String,
+        kind: String,
+    },
+    #[error("{path}: joint '{joint}': {message}")]
+    BadJoint {
+        path: PathBuf,
+        joint: String,
+        message: String,
+    },
+    #[error("{path}: link '{link}': {message}")]
+    BadGeometry {
+        path: PathBuf,
+        link: String,
+        message: String,
+    },
+    #[error("{path}: link '{link}': mesh '{filename}' names package '{package}', which is not in the package map (give --package {package}=DIR)")]
+    UnknownPackage {
+        path: PathBuf,
+        link: String,
+        filename: String,
+        package: String,
+    },
+    #[error("configuration has {got} values, the chain has {expected} joints")]
+    WrongDof { expected: usize, got: usize },
+    #[error("configuration value {index} is not finite")]
+    NonFinite { index: usize },
+}

@@ -1,0 +1,424 @@
+//! Closed-form IK for UR-family arms: six revolute joints, axis 1 perpendicular to and meeting
+//! axis 2, axes 2-4 parallel, axis 5 perpendicular to 4 and 6 (the UR3/5/10, Nova2, ...).
+//!
+//! The chain's joint axes at zero configuration are turned into Denavit-Hartenberg parameters
+//! with the pattern alpha = [+90, 0, 0, +90, -90, 0] degrees, choosing frame directions so that any
+//! URDF whose geometry has this shape fits, whatever its joint zeros and axis signs. The closed form
+//! then gives up to 8 solutions (shoulder, wrist and elbow branches). Files that round angles
+//! (Dobot writes 1.5708 for pi/2) leave the ideal and real geometry a few micro-radians apart;
+//! then each closed-form solution is polished by Newton steps on the real chain.
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+
+use super::numeric::{dls_step, pose_residual, tip_with_frames};
+use super::Solutions;
+use crate::math::Iso;
+use crate::robot::{Chain, JointKind};
+
+/// Angle tolerance (radians) for "parallel" and "perpendicular".
+const ANGLE_TOL: f64 = 1e-4;
+/// Distance tolerance (metres) for "the axes meet".
+const DIST_TOL: f64 = 1e-4;
+
+/// Why a chain is not UR-family.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum UrMismatch {
+    #[error("the chain has {0} movable joints, not 6")]
+    Dof(usize),
+    #[error("joint {0} is not revolute")]
+    NotRevolute(usize),
+    #[error("axes {0} and {1} are not perpendicular")]
+    NotPerpendicular(usize, usize),
+    #[error("axes {0} and {1} are not parallel")]
+    NotParallel(usize, usize),
+    #[error("axes {0} and {1} do not meet (offset {2:.4} m)")]
+    Offset(usize, usize, f64),
+    #[error("axes {0} and {1} coincide, so the arm has no elbow")]
+    NoElbow(usize, usize),
+    #[error("the closed form disagrees with the chain by {0:.3e} m")]
+    Disagrees(f64),
+}
+
+/// DH parameters of a UR-family chain, derived from its URDF geometry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrGeometry {
+    /// DH frame 0 in the chain's base frame.
+    base: Iso,
+    /// Tip link in DH frame 6.
+    tool: Iso,
+    d1: f64,
+    a2: f64,
+    a3: f64,
+    d4: f64,
+    d5: f64,
+    d6: f64,
+    /// theta_i = sign_i * q_i + offset_i.
+    sign: [f64; 6],
+    offset: [f64; 6],
+    /// The ideal geometry differs from the chain by round-off: polish every solution.
+    polish: bool,
+}
+
+const ALPHA: [f64; 6] = [FRAC_PI_2, 0.0, 0.0, FRAC_PI_2, -FRAC_PI_2, 0.0];
+
+/// Rz(theta) Tz(d) Tx(a) Rx(alpha).
+#[inline]
+fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Iso {
+    let (s, c) = theta.sin_cos();
+    Iso::from_parts(
+        Translation3::new(a * c, a * s, d),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta)
+            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), alpha),
+    )
+}
+
+/// Closest points of lines `a + t u` and `b + s v` (unit directions, not parallel): (t, s).
+fn closest(a: &Vector3<f64>, u: &Vector3<f64>, b: &Vector3<f64>, v: &Vector3<f64>) -> (f64, f64) {
+    let w = a - b;
+    let (k, d, e) = (u.dot(v), u.dot(&w), v.dot(&w));
+    let den = 1.0 - k * k;
+    ((k * e - d) / den, (e - k * d) / den)
+}
+
+/// Signed angle from `a` to `b` about `axis`.
+fn angle_about(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
+    a.cross(b).dot(axis).atan2(a.dot(b))
+}
+
+/// A DH frame under construction: origin and axes in the chain's base frame.
+#[derive(Clone, Copy)]
+struct Frame {
+    o: Vector3<f64>,
+    x: Vector3<f64>,
+    z: Vector3<f64>,
+}
+
+impl Frame {
+    fn iso(&self) -> Iso {
+        let y = self.z.cross(&self.x);
+        Iso::from_parts(
+            self.o.into(),
+            crate::math::rotation_from_columns(&self.x, &y, &self.z),
+        )
+    }
+}
+
+impl UrGeometry {
+    /// Derives the DH parameters from the chain, or says why the chain is not UR-family.
+    pub fn from_chain(chain: &Chain) -> Result<Self, UrMismatch> {
+        if chain.dof() != 6 {
+            return Err(UrMismatch::Dof(chain.dof()));
+        }
+        if let Some(i) = chain.joints.iter().position(|j| j.kind == JointKind::Prismatic) {
+            return Err(UrMismatch::NotRevolute(i + 1));
+        }
+        let mut frames = [Iso::identity(); 6];
+        chain.joint_frames_into(&[0.0; 6], &mut frames);
+        let o: Vec<Vector3<f64>> = frames.iter().map(|f| f.translation.vector).collect();
+        let w: Vec<Vector3<f64>> = frames
+            .iter()
+            .zip(&chain.joints)
+            .map(|(f, j)| f.rotation * j.axis.into_inner())
+            .collect();
+        let tip0 = chain.tip_pose(&[0.0; 6]);
+
+        let perpendicular = |i: usize, j: usize| {
+            if w[i].dot(&w[j]).abs() > ANGLE_TOL {
+                Err(UrMismatch::NotPerpendicular(i + 1, j + 1))
+            } else {
+                Ok(())
+            }
+        };
+        let parallel = |i: usize, j: usize| {
+            if w[i].cross(&w[j]).norm() > ANGLE_TOL {
+                Err(UrMismatch::NotParallel(i + 1, j + 1))
+            } else {
+                Ok(())
+            }
+        };
+        perpendicular(0, 1)?;
+        parallel(1, 2)?;
+        parallel(2, 3)?;
+        perpendicular(3, 4)?;
+        perpendicular(4, 5)?;
+
+        let mut sign = [1.0; 6];
+        let mut offset = [0.0; 6];
+        // frame 0 on axis 1, level with the base origin
+        let z0 = w[0];
+        let o0 = o[0] - o[0].dot(&z0) * z0;
+        // frame 1: common normal of axes 1 and 2, alpha +90
+        let x1 = z0.cross(&w[1]).normalize();
+        let (t, s) = closest(&o0, &z0, &o[1], &w[1]);
+        let foot0 = o0 + t * z0;
+        let f1 = Frame {
+            o: o[1] + s * w[1],
+            x: x1,
+            z: w[1],
+        };
+        let a1 = (f1.o - foot0).dot(&x1);
+        if a1.abs() > DIST_TOL {
+            return Err(UrMismatch::Offset(1, 2, a1));
+        }
+        let d1 = t;
+        let f0 = Frame { o: o0, x: x1, z: z0 };
+        // frames 2 and 3: parallel axes, common normals through the previous origin (d = 0)
+        let mut prev = f1;
+        let mut a = [0.0; 2];
+        for (k, axis) in [2usize, 3].into_iter().enumerate() {
+            let sgn = w[axis].dot(&prev.z).signum();
+            sign[axis] = sgn;
+            let z = w[axis] * sgn;
+            let foot = o[axis] + (prev.o - o[axis]).dot(&z) * z;
+            let n = foot - prev.o;
+            let len = n.norm();
+            if len < DIST_TOL {
+                return Err(UrMismatch::NoElbow(axis, axis + 1));
+            }
+            let x = n / len;
+            offset[axis - 1] = angle_about(&prev.x, &x, &prev.z);
+            a[k] = len;
+            prev = Frame { o: foot, x, z };
+        }
+        let f3 = prev;
+        // frame 4: axes 4 and 5 meet, alpha +90
+        let x4 = f3.z.cross(&w[4]).normalize();
+        let (t4, s4) = closest(&f3.o, &f3.z, &o[4], &w[4]);
+        let f4 = Frame {
+            o: o[4] + s4 * w[4],
+            x: x4,
+            z: w[4],
+        };
+        let a4 = (f4.o - (f3.o + t4 * f3.z)).dot(&x4);
+        if a4.abs() > DIST_TOL {
+            return Err(UrMismatch::Offset(4, 5, a4));
+        }
+        offset[3] = angle_about(&f3.x, &x4, &f3.z);
+        // frame 5: axes 5 and 6 meet, alpha -90
+        let x5 = -f4.z.cross(&w[5]).normalize();
+        let (t5, s5) = closest(&f4.o, &f4.z, &o[5], &w[5]);
+        let f5 = Frame {
+            o: o[5] + s5 * w[5],
+            x: x5,
+            z: w[5],
+        };
+        let a5 = (f5.o - (f4.o + t5 * f4.z)).dot(&x5);
+        if a5.abs() > DIST_TOL {
+            return Err(UrMismatch::Offset(5, 6, a5));
+        }
+        offset[4] = angle_about(&f4.x, &x5, &f4.z);
+        // frame 6: on axis 6 level with the tip origin
+        let d6 = (tip0.translation.vector - f5.o).dot(&f5.z);
+        let f6 = Frame {
+            o: f5.o + d6 * f5.z,
+            x: x5,
+            z: f5.z,
+        };
+        let mut g = UrGeometry {
+            base: f0.iso(),
+            tool: f6.iso().inverse() * tip0,
+            d1,
+            a2: a[0],
+            a3: a[1],
+            d4: t4,
+            d5: t5,
+            d6,
+            sign,
+            offset,
+            polish: false,
+        };
+        // how far the ideal model is from the chain, over a fixed spread of configurations
+        let mut worst: f64 = 0.0;
+        for k in 0..16 {
+            let q: Vec<f64> = (0..6)
+                .map(|i| ((k * 7 + i * 3) % 11) as f64 * 0.5 - 2.5)
+                .collect();
+            let (dp, dr) = crate::math::pose_error(&g.fk(&q), &chain.tip_pose(&q));
+            worst = worst.max(dp + 0.1 * dr);
+        }
+        if worst > 1e-3 {
+            return Err(UrMismatch::Disagrees(worst));
+        }
+        g.polish = worst > 1e-11;
+        Ok(g)
+    }
+
+    /// Tip pose of the ideal DH model at joint values `q`.
+    pub fn fk(&self, q: &[f64]) -> Iso {
+        let th: Vec<f64> = (0..6).map(|i| self.sign[i] * q[i] + self.offset[i]).collect();
+        let d = [self.d1, 0.0, 0.0, self.d4, self.d5, self.d6];
+        let a = [0.0, self.a2, self.a3, 0.0, 0.0, 0.0];
+        let mut t = self.base;
+        for i in 0..6 {
+            t *= dh(th[i], d[i], a[i], ALPHA[i]);
+        }
+        t * self.tool
+    }
+
+    /// Whether solutions get a Newton polish on the real chain.
+    pub fn polishes(&self) -> bool {
+        self.polish
+    }
+
+    /// DH lengths (d1, a2, a3, d4, d5, d6), metres.
+    pub fn lengths(&self) -> [f64; 6] {
+        [self.d1, self.a2, self.a3, self.d4, self.d5, self.d6]
+    }
+
+    pub(super) fn solve_into(&self, chain: &Chain, target: &Iso, seed: &[f64], out: &mut Solutions) {
+        let t06 = self.base.inverse() * target * self.tool.inverse();
+        let p6 = t06.translation.vector;
+        let z6 = t06.rotation * Vector3::z();
+        let p5 = p6 - self.d6 * z6;
+        let r = p5.x.hypot(p5.y);
+        // Near the singular surfaces the ideal model may say "just out of reach" where the real
+        // chain still reaches. With a polish to follow, such near misses become a pair of branches
+        // straddling the singularity, and the polish on the real chain decides.
+        let slack = if self.polish { 1e-3 } else { 1e-9 };
+        if r < 1e-12 {
+            return;
+        }
+        let Some(asn) = inverse_near(self.d4 / r, slack, f64::asin) else {
+            return;
+        };
+        let phi = p5.y.atan2(p5.x);
+        let seed_theta6 = self.sign[5] * seed[5] + self.offset[5];
+        let rot_inv = t06.rotation.inverse();
+        let mut q = [0.0; 6];
+        let mut scratch = Polish::default();
+        for th1 in [phi + asn, phi + PI - asn] {
+            let (s1, c1) = th1.sin_cos();
+            let z1 = Vector3::new(s1, -c1, 0.0);
+            let Some(acos5) = inverse_near(z6.dot(&z1), slack, f64::acos) else {
+                continue;
+            };
+            let u = rot_inv * z1;
+            let a1_inv = dh(th1, self.d1, 0.0, FRAC_PI_2).inverse();
+            for th5 in [acos5, -acos5] {
+                let s5 = th5.sin();
+                let th6 = if s5.abs() < 1e-9 {
+                    seed_theta6
+                } else {
+                    (-u.y / s5).atan2(u.x / s5)
+                };
+                let t14 = a1_inv
+                    * t06
+                    * dh(th6, self.d6, 0.0, 0.0).inverse()
+                    * dh(th5, self.d5, 0.0, -FRAC_PI_2).inverse();
+                let p = t14.translation.vector;
+                let (px, py) = (p.x, p.y);
+                let c3 = (px * px + py * py - self.a2 * self.a2 - self.a3 * self.a3)
+                    / (2.0 * self.a2 * self.a3);
+                let Some(acos3) = inverse_near(c3, slack, f64::acos) else {
+                    continue;
+                };
+                let rx = t14.rotation * Vector3::x();
+                let th234 = rx.y.atan2(rx.x);
+                for th3 in [acos3, -acos3] {
+                    let (s3, c3) = th3.sin_cos();
+                    let th2 = py.atan2(px) - (self.a3 * s3).atan2(self.a2 + self.a3 * c3);
+                    let th4 = th234 - th2 - th3;
+                    let theta = [th1, th2, th3, th4, th5, th6];
+                    for i in 0..6 {
+                        q[i] = self.sign[i] * (theta[i] - self.offset[i]);
+                    }
+                    if !wrap_into_limits(chain, &mut q, seed) {
+                        continue;
+                    }
+                    if self.polish && !scratch.run(chain, target, &mut q) {
+                        continue;
+                    }
+                    out.push_unique(&q, 1e-9);
+                }
+            }
+        }
+    }
+}
+
+/// `f(c)` for `f` = asin or acos. Past the end of the range by up to `slack`, the boundary angle
+/// moved inwards by as much as the overshoot suggests, so that the two branches built from it
+/// straddle the singularity and the polish can settle each.
+fn inverse_near(c: f64, slack: f64, f: fn(f64) -> f64) -> Option<f64> {
+    if c.abs() <= 1.0 {
+        return Some(f(c));
+    }
+    if c.abs() > 1.0 + slack {
+        return None;
+    }
+    let edge = f(c.signum());
+    let eps = (2.0 * (c.abs() - 1.0)).sqrt();
+    let inward = if f(c.signum() * (1.0 - 1e-9)) > edge { eps } else { -eps };
+    Some(edge + inward)
+}
+
+/// Moves each joint value by whole turns into its limits, nearest to the seed; false when a
+/// value fits no turn.
+fn wrap_into_limits(chain: &Chain, q: &mut [f64], seed: &[f64]) -> bool {
+    for ((j, v), &s) in chain.joints.iter().zip(q.iter_mut()).zip(seed) {
+        let want = ((s - *v) / TAU).round();
+        let k = if j.kind == JointKind::Continuous {
+            want
+        } else {
+            let kmin = ((j.lower - 1e-9 - *v) / TAU).ceil();
+            let kmax = ((j.upper + 1e-9 - *v) / TAU).floor();
+            if kmin > kmax {
+                return false;
+            }
+            want.clamp(kmin, kmax)
+        };
+        *v += k * TAU;
+    }
+    true
+}
+
+/// Newton polish of a closed-form solution on the real chain.
+struct Polish {
+    frames: [Iso; 6],
+    cols: Vec<nalgebra::Vector6<f64>>,
+    dq: [f64; 6],
+    lm: super::numeric::Scratch,
+}
+
+impl Default for Polish {
+    fn default() -> Self {
+        Self {
+            frames: [Iso::identity(); 6],
+            cols: Vec::with_capacity(6),
+            dq: [0.0; 6],
+            lm: Default::default(),
+        }
+    }
+}
+
+impl Polish {
+    /// Newton steps from a closed-form guess; near a singularity, where Newton stalls, damped
+    /// least squares takes over. True when `q` then reaches `target` to 1e-9 inside the limits.
+    fn run(&mut self, chain: &Chain, target: &Iso, q: &mut [f64; 6]) -> bool {
+        const TOL: f64 = 1e-9;
+        let ok = |e: &nalgebra::Vector6<f64>| {
+            e.fixed_rows::<3>(0).norm() < TOL && e.fixed_rows::<3>(3).norm() < TOL
+        };
+        for _ in 0..3 {
+            let tip = tip_with_frames(chain, q, &mut self.frames);
+            let e = pose_residual(&tip, target);
+            if ok(&e) {
+                return chain.within_limits(q);
+            }
+            if !dls_step(chain, &self.frames, &tip, &e, 1e-12, &mut self.cols, &mut self.dq) {
+                break;
+            }
+            for (v, d) in q.iter_mut().zip(self.dq) {
+                *v += d;
+            }
+        }
+        let opts = super::NumericOptions {
+            position_tolerance: TOL,
+            orientation_tolerance: TOL,
+            max_iterations: 50,
+            ..Default::default()
+        };
+        super::numeric::descend(chain, target, q, &opts, &mut self.lm) && chain.within_limits(q)
+    }
+}

@@ -1,0 +1,213 @@
+//! Damped least squares (Levenberg-Marquardt) IK with random restarts, for any serial chain.
+
+use nalgebra::{Matrix6, Vector6};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::Solutions;
+use crate::math::Iso;
+use crate::robot::{Chain, JointKind};
+
+/// Settings of the numeric solver.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NumericOptions {
+    /// Position tolerance, metres.
+    pub position_tolerance: f64,
+    /// Orientation tolerance, radians.
+    pub orientation_tolerance: f64,
+    /// Iterations per attempt.
+    pub max_iterations: usize,
+    /// Random restarts after the attempt from the seed.
+    pub restarts: usize,
+    /// Stop after this many distinct solutions.
+    pub max_solutions: usize,
+    /// Seed of the restart sampler; mixed with the target so each pose has its own stream.
+    pub seed: u64,
+}
+
+impl Default for NumericOptions {
+    fn default() -> Self {
+        Self {
+            position_tolerance: 1e-5,
+            orientation_tolerance: 1e-4,
+            max_iterations: 60,
+            restarts: 40,
+            max_solutions: 1,
+            seed: 0,
+        }
+    }
+}
+
+/// The 6-vector from the current tip pose to `target`: position difference, then the rotation
+/// vector of `R_target * R_current^T`, both in the base frame.
+#[inline]
+pub(super) fn pose_residual(tip: &Iso, target: &Iso) -> Vector6<f64> {
+    let dp = target.translation.vector - tip.translation.vector;
+    let dr = (target.rotation * tip.rotation.inverse()).scaled_axis();
+    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+}
+
+/// One damped least-squares step `dq = J^T (J J^T + lambda I)^-1 e`, written into `dq`.
+/// Returns false when the damped system is singular.
+#[inline]
+pub(super) fn dls_step(
+    chain: &Chain,
+    frames: &[Iso],
+    tip: &Iso,
+    e: &Vector6<f64>,
+    lambda: f64,
+    cols: &mut Vec<Vector6<f64>>,
+    dq: &mut [f64],
+) -> bool {
+    cols.clear();
+    chain.jacobian_from_frames(frames, tip, |_, l, a| {
+        cols.push(Vector6::new(l.x, l.y, l.z, a.x, a.y, a.z))
+    });
+    let mut jjt = Matrix6::from_diagonal_element(lambda);
+    for c in cols.iter() {
+        jjt += c * c.transpose();
+    }
+    let Some(ch) = jjt.cholesky() else {
+        return false;
+    };
+    let y = ch.solve(e);
+    for (d, c) in dq.iter_mut().zip(cols.iter()) {
+        *d = c.dot(&y);
+    }
+    true
+}
+
+/// Tip pose at `q`, with the joint frames written into `frames`.
+#[inline]
+pub(super) fn tip_with_frames(chain: &Chain, q: &[f64], frames: &mut [Iso]) -> Iso {
+    chain.joint_frames_into(q, frames);
+    frames.last().copied().unwrap_or_else(Iso::identity) * chain.tip_offset
+}
+
+#[inline]
+fn converged(e: &Vector6<f64>, pos_tol: f64, rot_tol: f64) -> bool {
+    e.fixed_rows::<3>(0).norm() <= pos_tol && e.fixed_rows::<3>(3).norm() <= rot_tol
+}
+
+fn clamp_to_limits(chain: &Chain, q: &mut [f64]) {
+    for (j, v) in chain.joints.iter().zip(q.iter_mut()) {
+        *v = v.clamp(j.lower, j.upper);
+    }
+}
+
+/// Levenberg-Marquardt from `q` (modified in place). Returns whether it met the tolerances.
+pub(super) fn descend(
+    chain: &Chain,
+    target: &Iso,
+    q: &mut [f64],
+    opts: &NumericOptions,
+    scratch: &mut Scratch,
+) -> bool {
+    let n = chain.dof();
+    scratch.resize(n);
+    let Scratch {
+        frames,
+        cols,
+        dq,
+        trial,
+    } = scratch;
+    let mut tip = tip_with_frames(chain, q, frames);
+    let mut e = pose_residual(&tip, target);
+    let mut err = e.norm_squared();
+    let mut lambda = 1e-3;
+    // keep iterating below the tolerance for a few digits more, then stop
+    let (pt, rt) = (opts.position_tolerance * 1e-3, opts.orientation_tolerance * 1e-3);
+    for _ in 0..opts.max_iterations {
+        if converged(&e, pt, rt) {
+            break;
+        }
+        if !dls_step(chain, frames, &tip, &e, lambda, cols, dq) {
+            lambda *= 10.0;
+            continue;
+        }
+        for ((t, &v), &d) in trial.iter_mut().zip(q.iter()).zip(dq.iter()) {
+            *t = v + d;
+        }
+        clamp_to_limits(chain, trial);
+        let t_tip = chain.tip_pose(trial);
+        let t_e = pose_residual(&t_tip, target);
+        let t_err = t_e.norm_squared();
+        if t_err < err {
+            q.copy_from_slice(trial);
+            tip = tip_with_frames(chain, q, frames);
+            e = t_e;
+            err = t_err;
+            lambda = (lambda * 0.3).max(1e-12);
+        } else {
+            lambda *= 4.0;
+            if lambda > 1e6 {
+                break;
+            }
+        }
+    }
+    converged(&e, opts.position_tolerance, opts.orientation_tolerance)
+}
+
+/// Buffers reused between iterations.
+#[derive(Debug, Default)]
+pub(super) struct Scratch {
+    frames: Vec<Iso>,
+    cols: Vec<Vector6<f64>>,
+    dq: Vec<f64>,
+    trial: Vec<f64>,
+}
+
+impl Scratch {
+    fn resize(&mut self, n: usize) {
+        self.frames.resize(n, Iso::identity());
+        self.dq.resize(n, 0.0);
+        self.trial.resize(n, 0.0);
+    }
+}
+
+/// A per-target seed, so a pose gets the same restarts whichever thread solves it.
+fn target_seed(target: &Iso, seed: u64) -> u64 {
+    let mut h = seed ^ 0x9e37_79b9_7f4a_7c15;
+    for v in crate::math::iso_to_array(target) {
+        h = (h ^ v.to_bits()).wrapping_mul(0x100_0000_01b3);
+    }
+    h
+}
+
+fn random_config(chain: &Chain, rng: &mut ChaCha8Rng, q: &mut [f64]) {
+    for (j, v) in chain.joints.iter().zip(q.iter_mut()) {
+        let (lo, hi) = match j.kind {
+            JointKind::Continuous => (-std::f64::consts::PI, std::f64::consts::PI),
+            _ => (j.lower, j.upper),
+        };
+        *v = if hi > lo { rng.random_range(lo..hi) } else { lo };
+    }
+}
+
+pub(super) fn solve_into(
+    chain: &Chain,
+    target: &Iso,
+    seed: &[f64],
+    opts: &NumericOptions,
+    out: &mut Solutions,
+) {
+    let n = chain.dof();
+    let mut scratch = Scratch::default();
+    let mut q = seed.to_vec();
+    clamp_to_limits(chain, &mut q);
+    let mut rng: Option<ChaCha8Rng> = None;
+    for attempt in 0..=opts.restarts {
+        if attempt > 0 {
+            let r = rng.get_or_insert_with(|| ChaCha8Rng::seed_from_u64(target_seed(target, opts.seed)));
+            random_config(chain, r, &mut q);
+        }
+        if descend(chain, target, &mut q, opts, &mut scratch) && chain.within_limits(&q) {
+            out.push_unique(&q, 1e-4);
+            if out.len() >= opts.max_solutions.max(1) {
+                return;
+            }
+        }
+    }
+    debug_assert!(out.len() <= opts.max_solutions.max(1) || n == 0);
+}

@@ -1,0 +1,13 @@
+//! Robot descriptions: URDF loading, the kinematic chain, FK, the Jacobian and IK.
+
+mod chain;
+mod errors;
+pub mod ik;
+mod packages;
+mod urdf;
+
+pub use chain::{Chain, ChainLink, Joint, JointKind};
+pub use errors::RobotError;
+pub use ik::{IkKind, IkSolver, NumericOptions, Solutions};
+pub use packages::PackageMap;
+pub use urdf::{ChainSpec, GeometrySpec, LinkCollision, UrdfRobot};

@@ -1,0 +1,406 @@
+//! Scenario files (RON): what a run loads and does. Paths inside resolve relative to the file.
+//!
+//! Every struct refuses unknown fields, so a typo is an error that names the field, the file, the
+//! line and the column, rather than a setting silently ignored.
+
+use std::path::{Path, PathBuf};
+
+use crate::collision::{
+    AcmOptions, CollisionError, CollisionWorld, MeshMode, Obstacle, ObstacleShape, Table,
+};
+use crate::geometry::{Gripper, GripperParams, GripperPreset};
+use crate::math::{iso_from_xyz_rpy, Iso};
+use crate::robot::{
+    ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, RobotError, UrdfRobot,
+};
+
+/// A whole run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub robot: RobotSpec,
+    #[serde(default)]
+    pub gripper: GripperSpec,
+    #[serde(default)]
+    pub scene: SceneSpec,
+    #[serde(default)]
+    pub collision: CollisionSpec,
+    /// TCP poses to reach (world frame), for runs that solve IK at given targets.
+    #[serde(default)]
+    pub targets: Vec<TargetSpec>,
+    /// Master seed; each random stage derives its own from it.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// The arm.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// URDF file, relative to the scenario.
+    pub urdf: PathBuf,
+    /// ROS packages for `package://` mesh names, folders relative to the scenario.
+    #[serde(default)]
+    pub packages: PackageMap,
+    #[serde(default)]
+    pub base: Option<String>,
+    #[serde(default)]
+    pub tip: Option<String>,
+    #[serde(default)]
+    pub ik: IkKind,
+    #[serde(default)]
+    pub numeric: NumericOptions,
+    /// The configuration IK solutions are sorted against (and numeric IK starts from).
+    #[serde(default)]
+    pub seed_config: Option<Vec<f64>>,
+    /// How URDF collision meshes become shapes.
+    #[serde(default)]
+    pub mesh_mode: MeshMode,
+}
+
+/// The gripper: a preset, or explicit parameters, and its mount on the flange.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripperSpec {
+    #[serde(default)]
+    pub preset: Option<GripperPreset>,
+    /// Overrides the preset when given.
+    #[serde(default)]
+    pub params: Option<GripperParams>,
+    /// Gripper frame in the flange frame.
+    #[serde(default)]
+    pub mount: PoseSpec,
+}
+
+impl Default for GripperSpec {
+    fn default() -> Self {
+        Self {
+            preset: Some(GripperPreset::Wrs),
+            params: None,
+            mount: PoseSpec::default(),
+        }
+    }
+}
+
+/// A pose as URDF writes one: translation (metres) and fixed-axis roll, pitch, yaw (radians).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    #[serde(default)]
+    pub xyz: [f64; 3],
+    #[serde(default)]
+    pub rpy: [f64; 3],
+}
+
+impl PoseSpec {
+    pub fn iso(&self) -> Iso {
+        iso_from_xyz_rpy(self.xyz, self.rpy)
+    }
+
+    fn finite(&self) -> bool {
+        self.xyz.iter().chain(&self.rpy).all(|v| v.is_finite())
+    }
+}
+
+/// Table and obstacles.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    #[serde(default = "default_table")]
+    pub table: Option<Table>,
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+fn default_table() -> Option<Table> {
+    Some(Table::default())
+}
+
+impl Default for SceneSpec {
+    fn default() -> Self {
+        Self {
+            table: default_table(),
+            obstacles: Vec::new(),
+        }
+    }
+}
+
+/// One fixed obstacle.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    pub name: String,
+    pub shape: ObstacleShape,
+    #[serde(default)]
+    pub pose: PoseSpec,
+}
+
+/// Collision settings.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CollisionSpec {
+    /// Safety margin, metres: closer than this counts as a collision.
+    #[serde(default)]
+    pub margin: f64,
+    #[serde(default)]
+    pub acm: AcmOptions,
+}
+
+/// A TCP target (world frame) and the jaw opening to check it with.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    #[serde(default)]
+    pub name: Option<String>,
+    pub pose: PoseSpec,
+    /// Jaw opening, metres; default: fully open.
+    #[serde(default)]
+    pub jaw: Option<f64>,
+}
+
+/// Why a scenario could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}:{line}:{col}: {message}")]
+    Syntax {
+        path: PathBuf,
+        line: usize,
+        col: usize,
+        message: String,
+    },
+    #[error("{path}: {field}: {message}")]
+    Invalid {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    #[error("{path}: {source}")]
+    Collision {
+        path: PathBuf,
+        source: CollisionError,
+    },
+}
+
+/// A scenario and the file it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedScenario {
+    pub scenario: Scenario,
+    pub path: PathBuf,
+}
+
+impl LoadedScenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses scenario text; `path` names it in errors and anchors relative paths.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        // implicit Some: optional fields are written as plain values
+        let scenario: Scenario = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+            .from_str(text)
+            .map_err(|e| ScenarioError::Syntax {
+                path: path.to_path_buf(),
+                line: e.span.start.line,
+                col: e.span.start.col,
+                message: e.code.to_string(),
+            })?;
+        let loaded = Self {
+            scenario,
+            path: path.to_path_buf(),
+        };
+        loaded.validate()?;
+        Ok(loaded)
+    }
+
+    fn invalid(&self, field: &str, message: impl Into<String>) -> ScenarioError {
+        ScenarioError::Invalid {
+            path: self.path.clone(),
+            field: field.to_string(),
+            message: message.into(),
+        }
+    }
+
+    fn validate(&self) -> Result<(), ScenarioError> {
+        let s = &self.scenario;
+        if !s.gripper.mount.finite() {
+            return Err(self.invalid("gripper.mount", "not finite"));
+        }
+        if s.gripper.preset.is_none() && s.gripper.params.is_none() {
+            return Err(self.invalid("gripper", "give a preset (wrs, robotiq2f85) or params"));
+        }
+        let m = s.collision.margin;
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(self.invalid("collision.margin", format!("must be >= 0, got {m}")));
+        }
+        if let Some(t) = &s.scene.table
+            && !(t.size.iter().all(|v| v.is_finite() && *v > 0.0) && t.center.iter().all(|v| v.is_finite()))
+        {
+            return Err(self.invalid("scene.table", "sizes must be positive and finite"));
+        }
+        for (i, o) in s.scene.obstacles.iter().enumerate() {
+            if !o.pose.finite() {
+                return Err(self.invalid(&format!("scene.obstacles[{i}].pose"), "not finite"));
+            }
+        }
+        for (i, t) in s.targets.iter().enumerate() {
+            if !t.pose.finite() || t.jaw.is_some_and(|w| !w.is_finite()) {
+                return Err(self.invalid(&format!("targets[{i}]"), "not finite"));
+            }
+        }
+        if let Some(q) = &s.robot.seed_config
+            && q.iter().any(|v| !v.is_finite())
+        {
+            return Err(self.invalid("robot.seed_config", "not finite"));
+        }
+        Ok(())
+    }
+
+    /// The folder relative paths are taken from.
+    pub fn dir(&self) -> &Path {
+        self.path.parent().unwrap_or(Path::new("."))
+    }
+
+    /// Resolves a path written in the scenario.
+    pub fn resolve(&self, p: &Path) -> PathBuf {
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.dir().join(p)
+        }
+    }
+
+    /// Loads the robot, with extra packages (from the command line) overriding the scenario's.
+    pub fn robot(&self, extra: &PackageMap) -> Result<UrdfRobot, ScenarioError> {
+        let r = &self.scenario.robot;
+        let mut packages = PackageMap::default();
+        for (k, v) in &r.packages.0 {
+            packages.insert(k.clone(), self.resolve(v));
+        }
+        for (k, v) in &extra.0 {
+            packages.insert(k.clone(), v.clone());
+        }
+        let spec = ChainSpec {
+            base: r.base.clone(),
+            tip: r.tip.clone(),
+        };
+        Ok(UrdfRobot::from_file(&self.resolve(&r.urdf), &packages, &spec)?)
+    }
+
+    /// The mounted gripper.
+    pub fn gripper(&self) -> Result<Gripper, ScenarioError> {
+        let g = &self.scenario.gripper;
+        let params = match (&g.params, g.preset) {
+            (Some(p), _) => p.clone(),
+            (None, Some(p)) => p.params(),
+            (None, None) => return Err(self.invalid("gripper", "give a preset or params")),
+        };
+        Gripper::new(params, g.mount.iso()).map_err(|e| self.invalid("gripper", e.to_string()))
+    }
+
+    /// The IK solver for the robot's chain.
+    pub fn ik_solver(&self, robot: &UrdfRobot) -> Result<IkSolver, ScenarioError> {
+        let r = &self.scenario.robot;
+        let mut numeric = r.numeric.clone();
+        numeric.seed ^= self.scenario.seed;
+        IkSolver::new(&robot.chain, r.ik, numeric).map_err(|e| self.invalid("robot.ik", e.to_string()))
+    }
+
+    /// The seed configuration, checked against the chain.
+    pub fn seed_config(&self, robot: &UrdfRobot) -> Result<Vec<f64>, ScenarioError> {
+        let dof = robot.chain.dof();
+        match &self.scenario.robot.seed_config {
+            Some(q) if q.len() != dof => Err(self.invalid(
+                "robot.seed_config",
+                format!("has {} values, the chain has {dof} joints", q.len()),
+            )),
+            Some(q) => Ok(q.clone()),
+            None => Ok(robot
+                .chain
+                .joints
+                .iter()
+                .map(|j| 0.0f64.clamp(j.lower, j.upper))
+                .collect()),
+        }
+    }
+
+    /// The collision world: robot, gripper, table and obstacles (no object yet).
+    pub fn collision_world(
+        &self,
+        robot: &UrdfRobot,
+        gripper: Option<Gripper>,
+    ) -> Result<CollisionWorld, ScenarioError> {
+        let s = &self.scenario;
+        let wrap = |source| ScenarioError::Collision {
+            path: self.path.clone(),
+            source,
+        };
+        let mut obstacles = Vec::new();
+        for o in &s.scene.obstacles {
+            obstacles.push(Obstacle {
+                name: o.name.clone(),
+                pose: o.pose.iso(),
+                shape: o.shape.build(self.dir()).map_err(wrap)?,
+            });
+        }
+        CollisionWorld::new(
+            robot,
+            s.robot.mesh_mode,
+            gripper,
+            s.scene.table.as_ref(),
+            obstacles,
+            None,
+            &s.collision.acm,
+        )
+        .map_err(wrap)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"(robot: (urdf: "arm.urdf"))"#;
+
+    #[test]
+    fn minimal_scenario_takes_defaults() {
+        let s = LoadedScenario::parse(MINIMAL, Path::new("/x/s.ron")).unwrap();
+        assert_eq!(s.resolve(&s.scenario.robot.urdf), PathBuf::from("/x/arm.urdf"));
+        assert!(s.scenario.scene.table.is_some());
+        assert_eq!(s.scenario.gripper.preset, Some(GripperPreset::Wrs));
+    }
+
+    #[test]
+    fn unknown_field_names_line_and_field() {
+        let text = "(\n  robot: (urdf: \"a.urdf\", colour: 3),\n)";
+        let e = LoadedScenario::parse(text, Path::new("s.ron")).unwrap_err().to_string();
+        assert!(e.starts_with("s.ron:2:"), "{e}");
+        assert!(e.contains("colour"), "{e}");
+    }
+
+    #[test]
+    fn bad_enum_lists_allowed_values() {
+        let text = r#"(robot: (urdf: "a.urdf", ik: Magic))"#;
+        let e = LoadedScenario::parse(text, Path::new("s.ron")).unwrap_err().to_string();
+        assert!(e.contains("analytic") && e.contains("numeric"), "{e}");
+    }
+
+    #[test]
+    fn negative_margin_is_refused() {
+        let text = r#"(robot: (urdf: "a.urdf"), collision: (margin: -1.0))"#;
+        let e = LoadedScenario::parse(text, Path::new("s.ron")).unwrap_err().to_string();
+        assert!(e.contains("collision.margin"), "{e}");
+    }
+}

@@ -1,0 +1,33 @@
+//! IK for every query whose gripper screen passed.
+
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+use crate::components::{Feasibility, IkSolutions, WorldGrasp};
+use crate::resources::{Kinematics, Scene};
+
+/// Solves IK for the flange pose that puts the TCP at each pending `WorldGrasp`.
+pub fn solve_ik(
+    kin: Res<Kinematics>,
+    scene: Res<Scene>,
+    mut q: Query<(&WorldGrasp, &Feasibility, &mut IkSolutions)>,
+) {
+    let chain = &scene.world.chain;
+    let tcp_in_flange = scene
+        .world
+        .gripper
+        .as_ref()
+        .map(|g| g.tcp_in_flange())
+        .unwrap_or_else(crate::math::Iso::identity);
+    let flange_from_tcp = tcp_in_flange.inverse();
+    let mut work: Vec<_> = q
+        .iter_mut()
+        .filter(|(_, f, _)| matches!(f, Feasibility::Pending))
+        .map(|(g, _, s)| (g, s))
+        .collect();
+    work.par_iter_mut().for_each(|(g, sols)| {
+        let flange = g.tcp * flange_from_tcp;
+        kin.solver
+            .solve_into(chain, &flange, &kin.seed_config, &mut sols.0);
+    });
+}

@@ -1,0 +1,42 @@
+//! The ECS systems: a thin layer that moves component data through the pure logic in `src/`.
+//!
+//! Stages run in the order of [`Stage`]. Each system gathers the entities it works on and runs
+//! them in parallel with rayon; every entity's result depends on its own data alone, so the output
+//! is the same for any thread count.
+
+pub mod collision;
+pub mod ik;
+
+use bevy_ecs::schedule::{IntoScheduleConfigs, Schedule, SystemSet};
+use bevy_ecs::world::World;
+
+use crate::resources::{Kinematics, Scene};
+
+/// The stages of a feasibility query, in order.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// The gripper alone at the target, against table, obstacles and object.
+    Screen,
+    /// IK for every target that passed the screen.
+    Ik,
+    /// Robot collision for each IK solution, nearest to the seed first.
+    Collision,
+}
+
+/// Adds our stages and systems to a host's schedule.
+pub fn add_systems(schedule: &mut Schedule) {
+    schedule.configure_sets((Stage::Screen, Stage::Ik, Stage::Collision).chain());
+    schedule.add_systems((
+        collision::screen_gripper.in_set(Stage::Screen),
+        ik::solve_ik.in_set(Stage::Ik),
+        collision::check_robot.in_set(Stage::Collision),
+    ));
+}
+
+/// Inserts our resources into a host's world and our systems into its schedule: all an embedding
+/// program needs before it spawns `WorldGrasp` entities and runs the schedule.
+pub fn install(world: &mut World, schedule: &mut Schedule, kinematics: Kinematics, scene: Scene) {
+    world.insert_resource(kinematics);
+    world.insert_resource(scene);
+    add_systems(schedule);
+}

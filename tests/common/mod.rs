@@ -1,0 +1,56 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sharedgrasp::robot::{Chain, ChainSpec, PackageMap, UrdfRobot};
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn nova2() -> UrdfRobot {
+    UrdfRobot::from_file(
+        &repo().join("assets/robots/nova2/nova2.urdf"),
+        &PackageMap::default(),
+        &ChainSpec::default(),
+    )
+    .expect("our Nova2 URDF loads")
+}
+
+/// `../shared`, when the checks against it are asked for (SHAREDGRASP_SHARED=1 or a path).
+pub fn shared() -> Option<PathBuf> {
+    let v = std::env::var("SHAREDGRASP_SHARED").ok()?;
+    let p = if v == "1" { repo().join("../shared") } else { PathBuf::from(v) };
+    assert!(p.is_dir(), "SHAREDGRASP_SHARED points at {}, which is not a folder", p.display());
+    Some(p)
+}
+
+pub fn official_nova2(shared: &Path) -> UrdfRobot {
+    let mut packages = PackageMap::default();
+    packages.insert("dobot_rviz", shared.join("assets/nova2_official/dobot_rviz"));
+    UrdfRobot::from_file(
+        &shared.join("assets/nova2_official/dobot_rviz/urdf/nova2_robot.urdf"),
+        &packages,
+        &ChainSpec::default(),
+    )
+    .expect("the official Nova2 URDF loads")
+}
+
+/// A uniformly random configuration inside the joint limits.
+pub fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    chain
+        .joints
+        .iter()
+        .map(|j| {
+            let (lo, hi) = if j.lower.is_finite() { (j.lower, j.upper) } else { (-3.14, 3.14) };
+            rng.random_range(lo..hi)
+        })
+        .collect()
+}
+
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}

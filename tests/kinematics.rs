@@ -1,0 +1,205 @@
+//! FK and IK of our Nova2: closed form against numeric, FK(IK(p)) = p, limits.
+
+mod common;
+
+use common::{nova2, random_q, rng};
+use sharedgrasp::math::pose_error;
+use sharedgrasp::robot::{IkKind, IkSolver, NumericOptions};
+
+#[test]
+fn nova2_is_detected_as_ur_family() {
+    let r = nova2();
+    let s = IkSolver::new(&r.chain, IkKind::Auto, NumericOptions::default()).unwrap();
+    assert_eq!(s.name(), "analytic");
+    let IkSolver::Analytic(g) = &s else { unreachable!() };
+    let l = g.lengths();
+    // d1, a2, a3, d4, d5, d6 of the published table (signs depend on the frame choice)
+    let want = [0.2234, 0.280, 0.22501, 0.1175, 0.120, 0.088004];
+    for (a, b) in l.iter().zip(want) {
+        assert!((a.abs() - b).abs() < 1e-4, "lengths {l:?}");
+    }
+}
+
+#[test]
+fn fk_of_ik_is_the_target_for_every_solution() {
+    let r = nova2();
+    let chain = &r.chain;
+    let s = IkSolver::new(chain, IkKind::Analytic, NumericOptions::default()).unwrap();
+    let mut rng = rng(1);
+    let mut total = 0;
+    let mut found_original = 0;
+    for _ in 0..10_000 {
+        let q = random_q(chain, &mut rng);
+        let p = chain.tip_pose(&q);
+        let seed = random_q(chain, &mut rng);
+        let sols = s.solve(chain, &p, &seed);
+        assert!(!sols.is_empty(), "a reachable pose has a solution: q = {q:?}");
+        assert!(sols.len() <= 8);
+        let mut prev = -1.0;
+        for sol in &sols {
+            assert!(chain.within_limits(sol), "{sol:?} outside the limits");
+            let (dp, dr) = pose_error(&chain.tip_pose(sol), &p);
+            assert!(dp < 1e-9 && dr < 1e-9, "FK(IK(p)) off by {dp:e} m, {dr:e} rad");
+            let d: f64 = sol.iter().zip(&seed).map(|(a, b)| (a - b).powi(2)).sum();
+            assert!(d >= prev, "solutions sorted by distance to the seed");
+            prev = d;
+        }
+        total += sols.len();
+        // the configuration that made the pose is among the solutions, up to whole turns
+        if sols.iter().any(|sol| {
+            sol.iter().zip(&q).all(|(a, b)| {
+                let d = (a - b).rem_euclid(std::f64::consts::TAU);
+                d < 1e-6 || d > std::f64::consts::TAU - 1e-6
+            })
+        }) {
+            found_original += 1;
+        }
+    }
+    assert!(total > 10_000 * 4, "about 8 solutions a pose, got {total}");
+    assert!(found_original >= 9_990, "the generating configuration is found: {found_original}");
+}
+
+#[test]
+fn numeric_agrees_with_closed_form() {
+    let r = nova2();
+    let chain = &r.chain;
+    let analytic = IkSolver::new(chain, IkKind::Analytic, NumericOptions::default()).unwrap();
+    let numeric = IkSolver::new(chain, IkKind::Numeric, NumericOptions::default()).unwrap();
+    let mut rng = rng(2);
+    let mut solved = 0;
+    let mut singular = 0;
+    let n = 2_000;
+    for _ in 0..n {
+        let q = random_q(chain, &mut rng);
+        let p = chain.tip_pose(&q);
+        let seed = random_q(chain, &mut rng);
+        let num = numeric.solve(chain, &p, &seed);
+        let ana = analytic.solve(chain, &p, &seed);
+        if let Some(qn) = num.first() {
+            solved += 1;
+            let (dp, dr) = pose_error(&chain.tip_pose(qn), &p);
+            assert!(dp <= 1e-5 && dr <= 1e-4, "numeric tolerance: {dp:e} m {dr:e} rad");
+            assert!(chain.within_limits(qn));
+            // the numeric answer is one of the closed-form branches (up to whole turns; near a
+            // singularity a pose within the numeric tolerance can sit a few mrad from the branch)
+            let matches = ana.iter().any(|qa| {
+                qa.iter().zip(qn).all(|(a, b)| {
+                    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+                    d < 1e-2 || d > std::f64::consts::TAU - 1e-2
+                })
+            });
+            if !matches {
+                // Then the numeric answer must be a near-singular pose the numeric tolerance
+                // accepts but that has no exact solution on its branch.
+                let sv = chain.jacobian(qn).svd(false, false).singular_values;
+                assert!(
+                    sv.min() < 0.02,
+                    "numeric {qn:?} is not among the closed-form solutions {ana:?}"
+                );
+                singular += 1;
+            }
+        }
+    }
+    assert!(solved as f64 >= 0.999 * n as f64, "numeric solved {solved}/{n}");
+    assert!(singular * 100 < n, "{singular} near-singular mismatches");
+}
+
+#[test]
+fn unreachable_pose_has_no_solution() {
+    let r = nova2();
+    let s = IkSolver::new(&r.chain, IkKind::Auto, NumericOptions::default()).unwrap();
+    let far = sharedgrasp::math::iso_from_xyz_rpy([2.0, 0.0, 0.5], [0.0; 3]);
+    assert!(s.solve(&r.chain, &far, &[0.0; 6]).is_empty());
+    let n = IkSolver::new(&r.chain, IkKind::Numeric, NumericOptions::default()).unwrap();
+    assert!(n.solve(&r.chain, &far, &[0.0; 6]).is_empty());
+}
+
+#[test]
+fn jacobian_matches_finite_differences_on_nova2() {
+    let r = nova2();
+    let chain = &r.chain;
+    let mut rng = rng(3);
+    for _ in 0..50 {
+        let q = random_q(chain, &mut rng);
+        let j = chain.jacobian(&q);
+        let p0 = chain.tip_pose(&q);
+        for i in 0..6 {
+            let mut qp = q.clone();
+            qp[i] += 1e-7;
+            let p1 = chain.tip_pose(&qp);
+            let lin = (p1.translation.vector - p0.translation.vector) / 1e-7;
+            let ang = (p1.rotation * p0.rotation.inverse()).scaled_axis() / 1e-7;
+            assert!((j.fixed_view::<3, 1>(0, i) - lin).norm() < 1e-5);
+            assert!((j.fixed_view::<3, 1>(3, i) - ang).norm() < 1e-5);
+        }
+    }
+}
+
+/// A UR5 written in the ROS-Industrial style (shoulder offsets along y, axes about y), with exact
+/// right angles: the closed form needs no polish there.
+const UR5: &str = r#"<robot name="ur5">
+  <link name="base_link"/><link name="shoulder_link"/><link name="upper_arm_link"/>
+  <link name="forearm_link"/><link name="wrist_1_link"/><link name="wrist_2_link"/>
+  <link name="wrist_3_link"/><link name="tool0"/>
+  <joint name="shoulder_pan_joint" type="revolute"><parent link="base_link"/><child link="shoulder_link"/>
+    <origin xyz="0 0 0.089159" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="150" velocity="3.15"/></joint>
+  <joint name="shoulder_lift_joint" type="revolute"><parent link="shoulder_link"/><child link="upper_arm_link"/>
+    <origin xyz="0 0.13585 0" rpy="0 1.5707963267948966 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="150" velocity="3.15"/></joint>
+  <joint name="elbow_joint" type="revolute"><parent link="upper_arm_link"/><child link="forearm_link"/>
+    <origin xyz="0 -0.1197 0.425" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-3.141592653589793" upper="3.141592653589793" effort="150" velocity="3.15"/></joint>
+  <joint name="wrist_1_joint" type="revolute"><parent link="forearm_link"/><child link="wrist_1_link"/>
+    <origin xyz="0 0 0.39225" rpy="0 1.5707963267948966 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
+  <joint name="wrist_2_joint" type="revolute"><parent link="wrist_1_link"/><child link="wrist_2_link"/>
+    <origin xyz="0 0.093 0" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
+  <joint name="wrist_3_joint" type="revolute"><parent link="wrist_2_link"/><child link="wrist_3_link"/>
+    <origin xyz="0 0 0.09465" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
+  <joint name="ee_fixed_joint" type="fixed"><parent link="wrist_3_link"/><child link="tool0"/>
+    <origin xyz="0 0.0823 0" rpy="0 0 1.5707963267948966"/></joint>
+</robot>"#;
+
+#[test]
+fn ur5_in_ros_industrial_style_is_solved_in_closed_form() {
+    use sharedgrasp::robot::{ChainSpec, PackageMap, UrdfRobot};
+    let r = UrdfRobot::from_str(
+        UR5,
+        std::path::Path::new("ur5.urdf"),
+        &PackageMap::default(),
+        &ChainSpec::default(),
+    )
+    .unwrap();
+    assert_eq!(r.chain.tip_link, "tool0");
+    let s = IkSolver::new(&r.chain, IkKind::Auto, NumericOptions::default()).unwrap();
+    let IkSolver::Analytic(g) = &s else {
+        panic!("UR5 not detected as UR-family")
+    };
+    assert!(!g.polishes(), "exact right angles need no polish");
+    let mut rng = rng(4);
+    let mut count = 0;
+    for _ in 0..2_000 {
+        let q = random_q(&r.chain, &mut rng);
+        let p = r.chain.tip_pose(&q);
+        let sols = s.solve(&r.chain, &p, &q);
+        assert!(!sols.is_empty());
+        // nearest to the generating configuration comes first, and is it
+        let d: f64 = sols[0].iter().zip(&q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(d < 1e-6, "first solution {:?} vs {q:?}", sols[0]);
+        for sol in &sols {
+            let (dp, dr) = pose_error(&r.chain.tip_pose(sol), &p);
+            assert!(dp < 1e-9 && dr < 1e-9);
+        }
+        count += sols.len();
+    }
+    assert!(count > 2_000 * 6, "{count}");
+}
+
+#[test]
+fn analytic_on_a_non_ur_chain_is_an_error() {
+    use sharedgrasp::robot::{ChainSpec, PackageMap, UrdfRobot};
+    // drop the last joint: five joints
+    let five = UR5.replace(r#"type="revolute"><parent link="wrist_2_link"/>"#, r#"type="fixed"><parent link="wrist_2_link"/>"#);
+    let r = UrdfRobot::from_str(&five, std::path::Path::new("x.urdf"), &PackageMap::default(), &ChainSpec::default()).unwrap();
+    assert_eq!(r.chain.dof(), 5);
+    assert!(IkSolver::new(&r.chain, IkKind::Analytic, NumericOptions::default()).is_err());
+    let auto = IkSolver::new(&r.chain, IkKind::Auto, NumericOptions::default()).unwrap();
+    assert_eq!(auto.name(), "numeric");
+}
