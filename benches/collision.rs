@@ -1,1 +1,128 @@
-fn main() {}
+//! Collision checks in the quickstart scene: our Nova2 with the WRS gripper, the table and a post.
+//!
+//! Run: `cargo bench --bench collision`. Prints (once, outside the timed loops) how many random
+//! configurations the rejection sampling needed and what share of the mixed set collides.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sharedgrasp::collision::{CollisionWorld, Query, Scratch};
+use sharedgrasp::math::Iso;
+use sharedgrasp::robot::{Chain, PackageMap};
+use sharedgrasp::scenario::LoadedScenario;
+
+/// Configurations per bench; the timed loops cycle through them.
+const N: usize = 1024;
+/// Jaw opening for every query, metres.
+const JAW: f64 = 0.06;
+
+fn world() -> CollisionWorld {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/quickstart.ron");
+    let s = LoadedScenario::load(&path).expect("the quickstart scenario loads");
+    let robot = s.robot(&PackageMap::default()).expect("its robot loads");
+    let gripper = s.gripper().expect("its gripper builds");
+    s.collision_world(&robot, Some(gripper))
+        .expect("its collision world builds")
+}
+
+/// A uniformly random configuration inside the joint limits (continuous joints: one turn).
+fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    chain
+        .joints
+        .iter()
+        .map(|j| {
+            let (lo, hi) = if j.lower.is_finite() && j.upper.is_finite() {
+                (j.lower, j.upper)
+            } else {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            };
+            rng.random_range(lo..hi)
+        })
+        .collect()
+}
+
+/// `N` collision-free configurations, by rejection.
+fn free_configs(world: &CollisionWorld) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut out = Vec::with_capacity(N);
+    let mut tried = 0usize;
+    while out.len() < N {
+        assert!(tried < 1_000 * N, "too few free configurations");
+        tried += 1;
+        let q = random_q(&world.chain, &mut rng);
+        if world.check(&Query::robot(&q, JAW)).is_none() {
+            out.push(q);
+        }
+    }
+    eprintln!(
+        "collision: {N} free configurations from {tried} random ones ({:.1} % free)",
+        100.0 * N as f64 / tried as f64
+    );
+    out
+}
+
+fn bench_collision(c: &mut Criterion) {
+    let world = world();
+    let free = free_configs(&world);
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mixed: Vec<Vec<f64>> = (0..N).map(|_| random_q(&world.chain, &mut rng)).collect();
+    let colliding = mixed
+        .iter()
+        .filter(|q| world.check(&Query::robot(q, JAW)).is_some())
+        .count();
+    let tcps: Vec<Iso> = free.iter().map(|q| world.tcp_pose(q)).collect();
+    let screened = tcps
+        .iter()
+        .filter(|t| world.check_gripper_at(t, JAW, None, 0.0).is_some())
+        .count();
+    eprintln!(
+        "collision: mixed set {colliding}/{N} colliding; gripper screen hits {screened}/{N} TCP \
+         poses of the free set"
+    );
+
+    let mut g = c.benchmark_group("collision");
+    let mut scratch = Scratch::default();
+    g.bench_function("check_free", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let q = &free[i % N];
+            i += 1;
+            black_box(world.check_with(&Query::robot(black_box(q), JAW), &mut scratch))
+        })
+    });
+    g.bench_function("check_mixed", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let q = &mixed[i % N];
+            i += 1;
+            black_box(world.check_with(&Query::robot(black_box(q), JAW), &mut scratch))
+        })
+    });
+    g.bench_function("gripper_screen", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let t = &tcps[i % N];
+            i += 1;
+            black_box(world.check_gripper_at(black_box(t), JAW, None, 0.0))
+        })
+    });
+    g.finish();
+}
+
+/// Short runs: 1 s warm-up, 3 s measurement per bench.
+fn config() -> Criterion {
+    Criterion::default()
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3))
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = bench_collision
+}
+criterion_main!(benches);

@@ -1,1 +1,241 @@
-fn main() {}
+//! FK, Jacobian and IK of our Nova2 (and of a UR5 with exact right angles, for the polish cost).
+//!
+//! Run: `cargo bench --bench kinematics`. Besides criterion's timings, this prints (once, outside
+//! the timed loops) the numeric solver's success rate and mean time over 10,000 reachable poses.
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sharedgrasp::math::{Iso, pose_error};
+use sharedgrasp::robot::{
+    Chain, ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, Solutions, UrdfRobot,
+};
+
+/// Configurations and targets per bench; the timed loops cycle through them.
+const N: usize = 1024;
+/// Poses for the numeric success-rate report.
+const N_RATE: usize = 10_000;
+/// The fixed home configuration used as the IK seed.
+const HOME: [f64; 6] = [0.0, 0.4684, -1.3719, 0.0, 1.7695, 0.0];
+
+/// A UR5 written in the ROS-Industrial style, with exact right angles (copied from
+/// `tests/kinematics.rs`): the closed form needs no polish there.
+const UR5: &str = r#"<robot name="ur5">
+  <link name="base_link"/><link name="shoulder_link"/><link name="upper_arm_link"/>
+  <link name="forearm_link"/><link name="wrist_1_link"/><link name="wrist_2_link"/>
+  <link name="wrist_3_link"/><link name="tool0"/>
+  <joint name="shoulder_pan_joint" type="revolute"><parent link="base_link"/><child link="shoulder_link"/>
+    <origin xyz="0 0 0.089159" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="150" velocity="3.15"/></joint>
+  <joint name="shoulder_lift_joint" type="revolute"><parent link="shoulder_link"/><child link="upper_arm_link"/>
+    <origin xyz="0 0.13585 0" rpy="0 1.5707963267948966 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="150" velocity="3.15"/></joint>
+  <joint name="elbow_joint" type="revolute"><parent link="upper_arm_link"/><child link="forearm_link"/>
+    <origin xyz="0 -0.1197 0.425" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-3.141592653589793" upper="3.141592653589793" effort="150" velocity="3.15"/></joint>
+  <joint name="wrist_1_joint" type="revolute"><parent link="forearm_link"/><child link="wrist_1_link"/>
+    <origin xyz="0 0 0.39225" rpy="0 1.5707963267948966 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
+  <joint name="wrist_2_joint" type="revolute"><parent link="wrist_1_link"/><child link="wrist_2_link"/>
+    <origin xyz="0 0.093 0" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
+  <joint name="wrist_3_joint" type="revolute"><parent link="wrist_2_link"/><child link="wrist_3_link"/>
+    <origin xyz="0 0 0.09465" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
+  <joint name="ee_fixed_joint" type="fixed"><parent link="wrist_3_link"/><child link="tool0"/>
+    <origin xyz="0 0.0823 0" rpy="0 0 1.5707963267948966"/></joint>
+</robot>"#;
+
+fn nova2() -> Chain {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/robots/nova2/nova2.urdf");
+    UrdfRobot::from_file(&path, &PackageMap::default(), &ChainSpec::default())
+        .expect("our Nova2 URDF loads")
+        .chain
+}
+
+fn ur5() -> Chain {
+    UrdfRobot::from_str(
+        UR5,
+        Path::new("ur5.urdf"),
+        &PackageMap::default(),
+        &ChainSpec::default(),
+    )
+    .expect("the UR5 URDF loads")
+    .chain
+}
+
+/// A uniformly random configuration inside the joint limits (continuous joints: one turn).
+fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    chain
+        .joints
+        .iter()
+        .map(|j| {
+            let (lo, hi) = if j.lower.is_finite() && j.upper.is_finite() {
+                (j.lower, j.upper)
+            } else {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            };
+            rng.random_range(lo..hi)
+        })
+        .collect()
+}
+
+fn random_configs(chain: &Chain, n: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n).map(|_| random_q(chain, &mut rng)).collect()
+}
+
+/// Reachable targets: the tip poses of random in-limit configurations.
+fn reachable_targets(chain: &Chain, n: usize, seed: u64) -> Vec<Iso> {
+    random_configs(chain, n, seed)
+        .iter()
+        .map(|q| chain.tip_pose(q))
+        .collect()
+}
+
+/// Short runs: 1 s warm-up, 3 s measurement per bench.
+fn config() -> Criterion {
+    Criterion::default()
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3))
+}
+
+fn bench_fk(c: &mut Criterion) {
+    let chain = nova2();
+    let qs = random_configs(&chain, N, 1);
+    let mut g = c.benchmark_group("fk");
+    g.bench_function("tip_pose", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let q = &qs[i % N];
+            i += 1;
+            black_box(chain.tip_pose(black_box(q)))
+        })
+    });
+    let mut frames = Vec::new();
+    let mut out = Vec::new();
+    g.bench_function("all_links", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let q = &qs[i % N];
+            i += 1;
+            chain.link_poses_into(black_box(q), &mut frames, &mut out);
+            black_box(&out);
+        })
+    });
+    g.finish();
+}
+
+fn bench_jacobian(c: &mut Criterion) {
+    let chain = nova2();
+    let qs = random_configs(&chain, N, 2);
+    c.bench_function("jacobian", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let q = &qs[i % N];
+            i += 1;
+            black_box(chain.jacobian(black_box(q)))
+        })
+    });
+}
+
+/// Mean number of solutions per target, for the record.
+fn mean_solutions(chain: &Chain, solver: &IkSolver, targets: &[Iso]) -> f64 {
+    let mut sols = Solutions::new(chain.dof());
+    let mut total = 0;
+    for t in targets {
+        solver.solve_into(chain, t, &HOME, &mut sols);
+        total += sols.len();
+    }
+    total as f64 / targets.len() as f64
+}
+
+/// Success rate and mean wall time of the numeric solver over `N_RATE` reachable poses.
+fn numeric_report(chain: &Chain, solver: &IkSolver) {
+    let targets = reachable_targets(chain, N_RATE, 7);
+    let opts = NumericOptions::default();
+    let mut sols = Solutions::new(chain.dof());
+    let mut ok = 0usize;
+    let mut elapsed = Duration::ZERO;
+    for t in &targets {
+        let start = Instant::now();
+        solver.solve_into(chain, t, &HOME, &mut sols);
+        elapsed += start.elapsed();
+        if let Some(q) = sols.iter().next() {
+            let (dp, dr) = pose_error(&chain.tip_pose(q), t);
+            if dp <= opts.position_tolerance
+                && dr <= opts.orientation_tolerance
+                && chain.within_limits(q)
+            {
+                ok += 1;
+            }
+        }
+    }
+    eprintln!(
+        "ik/numeric: success {ok}/{N_RATE} = {:.2} %, mean {:.2} us per pose (seed = home, \
+         default options, {N_RATE} random reachable Nova2 poses)",
+        100.0 * ok as f64 / N_RATE as f64,
+        elapsed.as_secs_f64() * 1e6 / N_RATE as f64,
+    );
+}
+
+fn bench_ik(c: &mut Criterion) {
+    let nova = nova2();
+    let targets = reachable_targets(&nova, N, 3);
+    let analytic = IkSolver::new(&nova, IkKind::Analytic, NumericOptions::default())
+        .expect("Nova2 is UR-family");
+    let numeric = IkSolver::new(&nova, IkKind::Numeric, NumericOptions::default())
+        .expect("numeric IK builds for any chain");
+    let ur = ur5();
+    let ur_targets = reachable_targets(&ur, N, 4);
+    let ur_analytic = IkSolver::new(&ur, IkKind::Analytic, NumericOptions::default())
+        .expect("the UR5 is UR-family");
+
+    if let (IkSolver::Analytic(a), IkSolver::Analytic(b)) = (&analytic, &ur_analytic) {
+        eprintln!(
+            "ik/analytic: Nova2 polishes: {}, {:.2} solutions per pose; UR5 polishes: {}, {:.2} \
+             solutions per pose",
+            a.polishes(),
+            mean_solutions(&nova, &analytic, &targets),
+            b.polishes(),
+            mean_solutions(&ur, &ur_analytic, &ur_targets),
+        );
+    }
+    numeric_report(&nova, &numeric);
+
+    let mut g = c.benchmark_group("ik");
+    let mut sols = Solutions::new(6);
+    g.bench_function("analytic_all_solutions", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let t = &targets[i % N];
+            i += 1;
+            analytic.solve_into(&nova, black_box(t), &HOME, &mut sols);
+            black_box(sols.len())
+        })
+    });
+    g.bench_function("analytic_all_solutions_ur5_exact", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let t = &ur_targets[i % N];
+            i += 1;
+            ur_analytic.solve_into(&ur, black_box(t), &HOME, &mut sols);
+            black_box(sols.len())
+        })
+    });
+    g.bench_function("numeric", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let t = &targets[i % N];
+            i += 1;
+            numeric.solve_into(&nova, black_box(t), &HOME, &mut sols);
+            black_box(sols.len())
+        })
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = bench_fk, bench_jacobian, bench_ik
+}
+criterion_main!(benches);

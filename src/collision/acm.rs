@@ -21,6 +21,9 @@ pub struct AcmOptions {
     pub clearance: f64,
     /// Seed of the sampler.
     pub seed: u64,
+    /// Keep the result in the user's cache folder, keyed by the geometry and these options, so the
+    /// sampling runs once per robot set-up rather than once per process.
+    pub cache: bool,
 }
 
 impl Default for AcmOptions {
@@ -29,6 +32,7 @@ impl Default for AcmOptions {
             samples: 10_000,
             clearance: 0.01,
             seed: 7,
+            cache: true,
         }
     }
 }
@@ -68,8 +72,54 @@ impl AllowedCollisions {
         self.reason[b * self.n + a] = Some(r);
     }
 
-    /// Samples the matrix for the robot bodies of `world`.
+    /// The matrix for the robot bodies of `world`: from the cache when an earlier run sampled the
+    /// same geometry with the same options, sampled (and cached) otherwise.
     pub fn compute(world: &CollisionWorld, opts: &AcmOptions) -> Self {
+        let file = opts
+            .cache
+            .then(|| cache_dir().map(|d| d.join(format!("acm-{:016x}.ron", cache_key(world, opts)))))
+            .flatten();
+        if let Some(acm) = file.as_deref().and_then(|f| Self::read_cache(f, world)) {
+            return acm;
+        }
+        let acm = Self::sample(world, opts);
+        if let Some(f) = file {
+            // a cache that cannot be written costs only time on the next run
+            let _ = acm.write_cache(&f, world);
+        }
+        acm
+    }
+
+    fn read_cache(path: &std::path::Path, world: &CollisionWorld) -> Option<Self> {
+        let text = std::fs::read_to_string(path).ok()?;
+        let entries: Vec<(String, String, Reason)> = ron::from_str(&text).ok()?;
+        let n = world.bodies().len();
+        let index = |name: &str| world.bodies().iter().position(|b| b.name == name);
+        let mut acm = Self {
+            n,
+            reason: vec![None; n * n],
+        };
+        for (a, b, r) in entries {
+            acm.set(index(&a)?, index(&b)?, r);
+        }
+        Some(acm)
+    }
+
+    fn write_cache(&self, path: &std::path::Path, world: &CollisionWorld) -> std::io::Result<()> {
+        let mut entries = Vec::new();
+        for a in 0..self.n {
+            for b in a + 1..self.n {
+                if let Some(r) = self.reason(a, b) {
+                    entries.push((world.body_name(a).to_string(), world.body_name(b).to_string(), r));
+                }
+            }
+        }
+        let text = ron::to_string(&entries).map_err(std::io::Error::other)?;
+        crate::output::write_atomic(path, text.as_bytes())
+    }
+
+    /// Samples the matrix, bypassing the cache.
+    pub fn sample(world: &CollisionWorld, opts: &AcmOptions) -> Self {
         let n = world.bodies().len();
         let mut acm = Self {
             n,
@@ -155,4 +205,25 @@ impl AllowedCollisions {
         }
         acm
     }
+}
+
+/// `SHAREDGRASP_CACHE`, else `$XDG_CACHE_HOME/sharedgrasp`, else `~/.cache/sharedgrasp`.
+fn cache_dir() -> Option<std::path::PathBuf> {
+    let env = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(std::path::PathBuf::from);
+    env("SHAREDGRASP_CACHE")
+        .or_else(|| env("XDG_CACHE_HOME").map(|d| d.join("sharedgrasp")))
+        .or_else(|| env("HOME").map(|d| d.join(".cache/sharedgrasp")))
+}
+
+/// A hash of everything the matrix depends on: the chain, the gripper, every robot shape (through
+/// its local box and mass properties, which change with any dimension) and the options.
+fn cache_key(world: &CollisionWorld, opts: &AcmOptions) -> u64 {
+    let mut text = format!("v1 {:?} {:?} {:?}", world.chain, world.gripper, (opts.samples, opts.clearance, opts.seed));
+    for (body, local, shape) in world.robot_shapes() {
+        let aabb = shape.compute_local_aabb();
+        let mp = shape.mass_properties(1.0);
+        text += &format!("|{} {local:?} {aabb:?} {mp:?}", world.body_name(body));
+    }
+    // FNV-1a: stable across Rust versions, unlike std's hasher
+    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
 }

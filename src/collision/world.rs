@@ -324,6 +324,11 @@ impl CollisionWorld {
         })
     }
 
+    /// The robot's primitives: (body, transform in the body frame, shape).
+    pub fn robot_shapes(&self) -> impl Iterator<Item = (usize, &Iso, &SharedShape)> {
+        self.moving.iter().map(|e| (e.body, &e.local, &e.shape))
+    }
+
     /// Whether a body is a chain link.
     pub fn is_link(&self, body: usize) -> bool {
         matches!(self.bodies[body].kind, BodyKind::Link(_))
