@@ -37,7 +37,10 @@ pub enum Feasibility {
     /// No IK solution inside the joint limits.
     Unreachable,
     /// Every IK solution collides; the pair is the first solution's first contact.
-    InCollision { solutions: usize, pair: (String, String) },
+    InCollision {
+        solutions: usize,
+        pair: (String, String),
+    },
     /// A collision-free solution exists; `RobotState` holds it.
     Feasible { solutions: usize, index: usize },
 }

@@ -16,6 +16,6 @@ pub mod systems;
 pub use nalgebra;
 pub use parry3d;
 pub mod components;
-pub mod resources;
 pub mod output;
+pub mod resources;
 pub mod run;

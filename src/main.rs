@@ -13,7 +13,11 @@ use sharedgrasp::robot::{ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap
 use sharedgrasp::scenario::LoadedScenario;
 
 #[derive(Parser)]
-#[command(name = "sharedgrasp", version, about = "Shared grasps and pick-and-place planning")]
+#[command(
+    name = "sharedgrasp",
+    version,
+    about = "Shared grasps and pick-and-place planning"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -41,7 +45,11 @@ impl RobotArgs {
             base: self.base.clone(),
             tip: self.tip.clone(),
         };
-        Ok(UrdfRobot::from_file(&self.robot, &package_map(&self.packages), &spec)?)
+        Ok(UrdfRobot::from_file(
+            &self.robot,
+            &package_map(&self.packages),
+            &spec,
+        )?)
     }
 }
 
@@ -153,7 +161,10 @@ fn parse_numbers(line: &str) -> Result<Vec<f64>> {
 }
 
 fn fmt_numbers(v: &[f64]) -> String {
-    v.iter().map(|x| format!("{x:.9}")).collect::<Vec<_>>().join(" ")
+    v.iter()
+        .map(|x| format!("{x:.9}"))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn dispatch(cmd: Command) -> Result<()> {
@@ -218,7 +229,10 @@ fn dispatch(cmd: Command) -> Result<()> {
                 } else if sols.is_empty() {
                     "unreachable".into()
                 } else {
-                    sols.iter().map(|q| fmt_numbers(q)).collect::<Vec<_>>().join("\n")
+                    sols.iter()
+                        .map(|q| fmt_numbers(q))
+                        .collect::<Vec<_>>()
+                        .join("\n")
                 })
             })
         }
@@ -233,6 +247,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             let default_jaw = gripper.params.jaw_max;
             let world = loaded.collision_world(&robot, Some(gripper))?;
             let margin = loaded.scenario.collision.margin;
+            let object = loaded.object_pose();
             each_line(|_, line| {
                 #[derive(serde::Deserialize)]
                 #[serde(deny_unknown_fields)]
@@ -241,7 +256,8 @@ fn dispatch(cmd: Command) -> Result<()> {
                     jaw: Option<f64>,
                 }
                 let (q, jaw) = if line.trim_start().starts_with('{') {
-                    let i: Input = serde_json::from_str(line).context("expected {\"q\": [..], \"jaw\": w}")?;
+                    let i: Input =
+                        serde_json::from_str(line).context("expected {\"q\": [..], \"jaw\": w}")?;
                     (i.q, i.jaw.unwrap_or(default_jaw))
                 } else {
                     (parse_numbers(line)?, default_jaw)
@@ -252,6 +268,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                 }
                 let hit = world.check(&Query {
                     margin,
+                    object,
                     ..Query::robot(&q, jaw)
                 });
                 let pair = hit.map(|h| [world.body_name(h.a), world.body_name(h.b)]);

@@ -88,7 +88,7 @@ pub fn run(loaded: &LoadedScenario, packages: &PackageMap) -> Result<RunReport, 
                     tcp: t.pose.iso(),
                     jaw: gripper.clamp_jaw(t.jaw.unwrap_or(gripper.params.jaw_max)),
                 },
-                ObjectAt(None),
+                ObjectAt(loaded.object_pose()),
                 IkSolutions::default(),
                 RobotState::default(),
                 Feasibility::Pending,
@@ -112,7 +112,9 @@ pub fn run(loaded: &LoadedScenario, packages: &PackageMap) -> Result<RunReport, 
                 Feasibility::Feasible { .. } => ("feasible", Some(state.q.clone()), None),
                 Feasibility::Unreachable => ("unreachable", None, None),
                 Feasibility::InCollision { pair, .. } => ("in_collision", None, Some(pair.clone())),
-                Feasibility::GripperBlocked { pair } => ("gripper_blocked", None, Some(pair.clone())),
+                Feasibility::GripperBlocked { pair } => {
+                    ("gripper_blocked", None, Some(pair.clone()))
+                }
                 Feasibility::Pending => ("pending", None, None),
             };
             TargetReport {
@@ -163,7 +165,11 @@ impl RunReport {
             }
             s += "\n";
         }
-        let ok = self.targets.iter().filter(|t| t.status == "feasible").count();
+        let ok = self
+            .targets
+            .iter()
+            .filter(|t| t.status == "feasible")
+            .count();
         s += &format!(
             "{ok}/{} targets feasible; set-up {:.1} ms, queries {:.2} ms\n",
             self.targets.len(),

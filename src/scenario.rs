@@ -9,7 +9,7 @@ use crate::collision::{
     AcmOptions, CollisionError, CollisionWorld, MeshMode, Obstacle, ObstacleShape, Table,
 };
 use crate::geometry::{Gripper, GripperParams, GripperPreset};
-use crate::math::{iso_from_xyz_rpy, Iso};
+use crate::math::{Iso, iso_from_xyz_rpy};
 use crate::robot::{
     ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, RobotError, UrdfRobot,
 };
@@ -25,6 +25,9 @@ pub struct Scenario {
     pub scene: SceneSpec,
     #[serde(default)]
     pub collision: CollisionSpec,
+    /// The object to grasp, when the scenario has one.
+    #[serde(default)]
+    pub object: Option<ObjectSpec>,
     /// TCP poses to reach (world frame), for runs that solve IK at given targets.
     #[serde(default)]
     pub targets: Vec<TargetSpec>,
@@ -133,6 +136,27 @@ pub struct ObstacleSpec {
     pub shape: ObstacleShape,
     #[serde(default)]
     pub pose: PoseSpec,
+}
+
+/// The object: a mesh file in its own frame, and where it stands for runs that place it once.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// STL or OBJ file, relative to the scenario.
+    pub mesh: PathBuf,
+    /// Factor from file units to metres.
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Collision shape: the convex hull by default.
+    #[serde(default)]
+    pub mesh_mode: MeshMode,
+    /// Object pose in the world (for `check-collision` and `run` targets).
+    #[serde(default)]
+    pub pose: Option<PoseSpec>,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// Collision settings.
@@ -246,7 +270,8 @@ impl LoadedScenario {
             return Err(self.invalid("collision.margin", format!("must be >= 0, got {m}")));
         }
         if let Some(t) = &s.scene.table
-            && !(t.size.iter().all(|v| v.is_finite() && *v > 0.0) && t.center.iter().all(|v| v.is_finite()))
+            && !(t.size.iter().all(|v| v.is_finite() && *v > 0.0)
+                && t.center.iter().all(|v| v.is_finite()))
         {
             return Err(self.invalid("scene.table", "sizes must be positive and finite"));
         }
@@ -258,6 +283,16 @@ impl LoadedScenario {
         for (i, t) in s.targets.iter().enumerate() {
             if !t.pose.finite() || t.jaw.is_some_and(|w| !w.is_finite()) {
                 return Err(self.invalid(&format!("targets[{i}]"), "not finite"));
+            }
+        }
+        if let Some(o) = &s.object {
+            if !(o.scale.is_finite() && o.scale > 0.0) {
+                return Err(
+                    self.invalid("object.scale", format!("must be positive, got {}", o.scale))
+                );
+            }
+            if o.pose.is_some_and(|p| !p.finite()) {
+                return Err(self.invalid("object.pose", "not finite"));
             }
         }
         if let Some(q) = &s.robot.seed_config
@@ -296,7 +331,11 @@ impl LoadedScenario {
             base: r.base.clone(),
             tip: r.tip.clone(),
         };
-        Ok(UrdfRobot::from_file(&self.resolve(&r.urdf), &packages, &spec)?)
+        Ok(UrdfRobot::from_file(
+            &self.resolve(&r.urdf),
+            &packages,
+            &spec,
+        )?)
     }
 
     /// The mounted gripper.
@@ -315,7 +354,8 @@ impl LoadedScenario {
         let r = &self.scenario.robot;
         let mut numeric = r.numeric.clone();
         numeric.seed ^= self.scenario.seed;
-        IkSolver::new(&robot.chain, r.ik, numeric).map_err(|e| self.invalid("robot.ik", e.to_string()))
+        IkSolver::new(&robot.chain, r.ik, numeric)
+            .map_err(|e| self.invalid("robot.ik", e.to_string()))
     }
 
     /// The seed configuration, checked against the chain.
@@ -336,7 +376,29 @@ impl LoadedScenario {
         }
     }
 
-    /// The collision world: robot, gripper, table and obstacles (no object yet).
+    /// The object's collision shape in its own frame, if the scenario has an object.
+    pub fn object_shape(&self) -> Result<Option<crate::collision::PlacedShape>, ScenarioError> {
+        let Some(o) = &self.scenario.object else {
+            return Ok(None);
+        };
+        crate::collision::shapes::mesh_shape(&self.resolve(&o.mesh), [o.scale; 3], o.mesh_mode)
+            .map(Some)
+            .map_err(|source| ScenarioError::Collision {
+                path: self.path.clone(),
+                source,
+            })
+    }
+
+    /// The object's pose in the world, when the scenario fixes one.
+    pub fn object_pose(&self) -> Option<Iso> {
+        self.scenario
+            .object
+            .as_ref()
+            .and_then(|o| o.pose)
+            .map(|p| p.iso())
+    }
+
+    /// The collision world: robot, gripper, table, obstacles and the object's shape.
     pub fn collision_world(
         &self,
         robot: &UrdfRobot,
@@ -361,7 +423,7 @@ impl LoadedScenario {
             gripper,
             s.scene.table.as_ref(),
             obstacles,
-            None,
+            self.object_shape()?,
             &s.collision.acm,
         )
         .map_err(wrap)
@@ -377,7 +439,10 @@ mod tests {
     #[test]
     fn minimal_scenario_takes_defaults() {
         let s = LoadedScenario::parse(MINIMAL, Path::new("/x/s.ron")).unwrap();
-        assert_eq!(s.resolve(&s.scenario.robot.urdf), PathBuf::from("/x/arm.urdf"));
+        assert_eq!(
+            s.resolve(&s.scenario.robot.urdf),
+            PathBuf::from("/x/arm.urdf")
+        );
         assert!(s.scenario.scene.table.is_some());
         assert_eq!(s.scenario.gripper.preset, Some(GripperPreset::Wrs));
     }
@@ -385,7 +450,9 @@ mod tests {
     #[test]
     fn unknown_field_names_line_and_field() {
         let text = "(\n  robot: (urdf: \"a.urdf\", colour: 3),\n)";
-        let e = LoadedScenario::parse(text, Path::new("s.ron")).unwrap_err().to_string();
+        let e = LoadedScenario::parse(text, Path::new("s.ron"))
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("s.ron:2:"), "{e}");
         assert!(e.contains("colour"), "{e}");
     }
@@ -393,14 +460,18 @@ mod tests {
     #[test]
     fn bad_enum_lists_allowed_values() {
         let text = r#"(robot: (urdf: "a.urdf", ik: Magic))"#;
-        let e = LoadedScenario::parse(text, Path::new("s.ron")).unwrap_err().to_string();
+        let e = LoadedScenario::parse(text, Path::new("s.ron"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("analytic") && e.contains("numeric"), "{e}");
     }
 
     #[test]
     fn negative_margin_is_refused() {
         let text = r#"(robot: (urdf: "a.urdf"), collision: (margin: -1.0))"#;
-        let e = LoadedScenario::parse(text, Path::new("s.ron")).unwrap_err().to_string();
+        let e = LoadedScenario::parse(text, Path::new("s.ron"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("collision.margin"), "{e}");
     }
 }

@@ -25,9 +25,10 @@ pub fn screen_gripper(
         .collect();
     work.par_iter_mut().for_each(|(g, obj, f)| {
         let object = obj.and_then(|o| o.0);
-        if let Some(hit) = scene
-            .world
-            .check_gripper_at(&g.tcp, g.jaw, object.as_ref(), scene.margin)
+        if let Some(hit) =
+            scene
+                .world
+                .check_gripper_at(&g.tcp, g.jaw, object.as_ref(), scene.margin)
         {
             **f = Feasibility::GripperBlocked {
                 pair: names(&scene, hit),
@@ -83,7 +84,10 @@ pub fn check_robot(
             }
             **f = Feasibility::InCollision {
                 solutions: sols.0.len(),
-                pair: names(&scene, first_hit.expect("at least one solution was checked")),
+                pair: names(
+                    &scene,
+                    first_hit.expect("at least one solution was checked"),
+                ),
             };
         });
 }

@@ -5,10 +5,11 @@ mod common;
 use common::{nova2, random_q, repo, rng};
 use rand::Rng;
 use sharedgrasp::collision::{
-    shapes, AcmOptions, AllowedCollisions, CollisionWorld, MeshMode, Obstacle, ObstacleShape, Query, Table,
+    AcmOptions, AllowedCollisions, CollisionWorld, MeshMode, Obstacle, ObstacleShape, Query, Table,
+    shapes,
 };
 use sharedgrasp::geometry::{Gripper, GripperPreset};
-use sharedgrasp::math::{iso_from_xyz_rpy, Iso};
+use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
 
 fn world_with_object() -> CollisionWorld {
     let robot = nova2();
@@ -17,12 +18,21 @@ fn world_with_object() -> CollisionWorld {
         Obstacle {
             name: "post".into(),
             pose: iso_from_xyz_rpy([-0.35, 0.45, 0.2], [0.0; 3]),
-            shape: ObstacleShape::Cylinder { radius: 0.04, length: 0.4 }.build(&repo()).unwrap(),
+            shape: ObstacleShape::Cylinder {
+                radius: 0.04,
+                length: 0.4,
+            }
+            .build(&repo())
+            .unwrap(),
         },
         Obstacle {
             name: "shelf".into(),
             pose: iso_from_xyz_rpy([0.3, 0.35, 0.45], [0.0, 0.0, 0.3]),
-            shape: ObstacleShape::Box { size: [0.3, 0.2, 0.02] }.build(&repo()).unwrap(),
+            shape: ObstacleShape::Box {
+                size: [0.3, 0.2, 0.02],
+            }
+            .build(&repo())
+            .unwrap(),
         },
     ];
     // a bottle-sized cylinder standing on its base, frame at the bottom centre
@@ -70,7 +80,9 @@ fn parry3d_distance(
     pb: &sharedgrasp::parry3d::math::Pose,
     sb: &sharedgrasp::parry3d::shape::SharedShape,
 ) -> f64 {
-    sharedgrasp::parry3d::query::distance(pa, &*sa.0, pb, &*sb.0).unwrap().distance as f64
+    sharedgrasp::parry3d::query::distance(pa, &*sa.0, pb, &*sb.0)
+        .unwrap()
+        .distance as f64
 }
 
 #[test]
@@ -82,7 +94,11 @@ fn query_agrees_with_brute_force() {
         let q = random_q(&world.chain, &mut rng);
         let object = (k % 2 == 0).then(|| {
             iso_from_xyz_rpy(
-                [rng.random_range(-0.45..0.45), rng.random_range(0.1..0.6), 0.0],
+                [
+                    rng.random_range(-0.45..0.45),
+                    rng.random_range(0.1..0.6),
+                    0.0,
+                ],
                 [0.0, 0.0, rng.random_range(0.0..6.28)],
             )
         });
@@ -100,7 +116,10 @@ fn query_agrees_with_brute_force() {
         let slow = brute_force(&world, &query);
         match fast {
             None => {
-                assert!(slow.is_empty(), "query says free, brute force finds {slow:?} at {q:?}");
+                assert!(
+                    slow.is_empty(),
+                    "query says free, brute force finds {slow:?} at {q:?}"
+                );
                 free += 1;
             }
             Some(h) => {
@@ -127,8 +146,18 @@ fn gripper_screen_agrees_with_the_full_check_on_the_gripper() {
         .collect();
     for _ in 0..2_000 {
         let q = random_q(&world.chain, &mut rng);
-        let object = iso_from_xyz_rpy([rng.random_range(-0.45..0.45), rng.random_range(0.1..0.6), 0.0], [0.0; 3]);
-        let query = Query { object: Some(object), ..Query::robot(&q, 0.05) };
+        let object = iso_from_xyz_rpy(
+            [
+                rng.random_range(-0.45..0.45),
+                rng.random_range(0.1..0.6),
+                0.0,
+            ],
+            [0.0; 3],
+        );
+        let query = Query {
+            object: Some(object),
+            ..Query::robot(&q, 0.05)
+        };
         let screen = world.check_gripper_at(&world.tcp_pose(&q), 0.05, Some(&object), 0.0);
         // brute force restricted to gripper parts against the scene and the object
         let slow: Vec<_> = brute_force(&world, &query)
@@ -143,7 +172,11 @@ fn gripper_screen_agrees_with_the_full_check_on_the_gripper() {
                 }
             })
             .collect();
-        assert_eq!(screen.is_none(), slow.is_empty(), "screen {screen:?} vs {slow:?}");
+        assert_eq!(
+            screen.is_none(),
+            slow.is_empty(),
+            "screen {screen:?} vs {slow:?}"
+        );
     }
 }
 
@@ -152,11 +185,22 @@ fn acm_exempts_adjacent_links_and_checks_the_rest() {
     let world = world_with_object();
     let idx = |n: &str| world.bodies().iter().position(|b| b.name == n).unwrap();
     use sharedgrasp::collision::acm::Reason;
-    assert_eq!(world.acm().reason(idx("Link1"), idx("Link2")), Some(Reason::Adjacent));
-    assert_eq!(world.acm().reason(idx("Link6"), idx("gripper_palm")), Some(Reason::Adjacent));
+    assert_eq!(
+        world.acm().reason(idx("Link1"), idx("Link2")),
+        Some(Reason::Adjacent)
+    );
+    assert_eq!(
+        world.acm().reason(idx("Link6"), idx("gripper_palm")),
+        Some(Reason::Adjacent)
+    );
     // the gripper can swing into the upper arm and the base
     assert_eq!(world.acm().reason(idx("Link2"), idx("gripper_palm")), None);
-    assert_eq!(world.acm().reason(idx("base_link"), idx("gripper_finger_left")), None);
+    assert_eq!(
+        world
+            .acm()
+            .reason(idx("base_link"), idx("gripper_finger_left")),
+        None
+    );
     // the base stands on the table; nothing else may touch it
     assert!(world.allowed(idx("base_link"), idx("table")));
     assert!(!world.allowed(idx("Link3"), idx("table")));
@@ -172,7 +216,10 @@ fn acm_is_deterministic_and_the_cache_returns_what_sampling_gives() {
     // way that matters; both paths give identical matrices anyway.
     unsafe { std::env::set_var("SHAREDGRASP_CACHE", &dir) };
     let first = AllowedCollisions::compute(&a, &AcmOptions::default());
-    assert!(std::fs::read_dir(&dir).unwrap().count() == 1, "the matrix was cached");
+    assert!(
+        std::fs::read_dir(&dir).unwrap().count() == 1,
+        "the matrix was cached"
+    );
     let second = AllowedCollisions::compute(&a, &AcmOptions::default());
     assert_eq!(first, fresh);
     assert_eq!(second, fresh);

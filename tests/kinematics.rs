@@ -11,7 +11,9 @@ fn nova2_is_detected_as_ur_family() {
     let r = nova2();
     let s = IkSolver::new(&r.chain, IkKind::Auto, NumericOptions::default()).unwrap();
     assert_eq!(s.name(), "analytic");
-    let IkSolver::Analytic(g) = &s else { unreachable!() };
+    let IkSolver::Analytic(g) = &s else {
+        unreachable!()
+    };
     let l = g.lengths();
     // d1, a2, a3, d4, d5, d6 of the published table (signs depend on the frame choice)
     let want = [0.2234, 0.280, 0.22501, 0.1175, 0.120, 0.088004];
@@ -33,13 +35,19 @@ fn fk_of_ik_is_the_target_for_every_solution() {
         let p = chain.tip_pose(&q);
         let seed = random_q(chain, &mut rng);
         let sols = s.solve(chain, &p, &seed);
-        assert!(!sols.is_empty(), "a reachable pose has a solution: q = {q:?}");
+        assert!(
+            !sols.is_empty(),
+            "a reachable pose has a solution: q = {q:?}"
+        );
         assert!(sols.len() <= 8);
         let mut prev = -1.0;
         for sol in &sols {
             assert!(chain.within_limits(sol), "{sol:?} outside the limits");
             let (dp, dr) = pose_error(&chain.tip_pose(sol), &p);
-            assert!(dp < 1e-9 && dr < 1e-9, "FK(IK(p)) off by {dp:e} m, {dr:e} rad");
+            assert!(
+                dp < 1e-9 && dr < 1e-9,
+                "FK(IK(p)) off by {dp:e} m, {dr:e} rad"
+            );
             let d: f64 = sol.iter().zip(&seed).map(|(a, b)| (a - b).powi(2)).sum();
             assert!(d >= prev, "solutions sorted by distance to the seed");
             prev = d;
@@ -56,7 +64,10 @@ fn fk_of_ik_is_the_target_for_every_solution() {
         }
     }
     assert!(total > 10_000 * 4, "about 8 solutions a pose, got {total}");
-    assert!(found_original >= 9_990, "the generating configuration is found: {found_original}");
+    assert!(
+        found_original >= 9_990,
+        "the generating configuration is found: {found_original}"
+    );
 }
 
 #[test]
@@ -78,7 +89,10 @@ fn numeric_agrees_with_closed_form() {
         if let Some(qn) = num.first() {
             solved += 1;
             let (dp, dr) = pose_error(&chain.tip_pose(qn), &p);
-            assert!(dp <= 1e-5 && dr <= 1e-4, "numeric tolerance: {dp:e} m {dr:e} rad");
+            assert!(
+                dp <= 1e-5 && dr <= 1e-4,
+                "numeric tolerance: {dp:e} m {dr:e} rad"
+            );
             assert!(chain.within_limits(qn));
             // the numeric answer is one of the closed-form branches (up to whole turns; near a
             // singularity a pose within the numeric tolerance can sit a few mrad from the branch)
@@ -100,7 +114,10 @@ fn numeric_agrees_with_closed_form() {
             }
         }
     }
-    assert!(solved as f64 >= 0.999 * n as f64, "numeric solved {solved}/{n}");
+    assert!(
+        solved as f64 >= 0.999 * n as f64,
+        "numeric solved {solved}/{n}"
+    );
     assert!(singular * 100 < n, "{singular} near-singular mismatches");
 }
 
@@ -181,7 +198,11 @@ fn ur5_in_ros_industrial_style_is_solved_in_closed_form() {
         let sols = s.solve(&r.chain, &p, &q);
         assert!(!sols.is_empty());
         // nearest to the generating configuration comes first, and is it
-        let d: f64 = sols[0].iter().zip(&q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let d: f64 = sols[0]
+            .iter()
+            .zip(&q)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(d < 1e-6, "first solution {:?} vs {q:?}", sols[0]);
         for sol in &sols {
             let (dp, dr) = pose_error(&r.chain.tip_pose(sol), &p);
@@ -196,8 +217,17 @@ fn ur5_in_ros_industrial_style_is_solved_in_closed_form() {
 fn analytic_on_a_non_ur_chain_is_an_error() {
     use sharedgrasp::robot::{ChainSpec, PackageMap, UrdfRobot};
     // drop the last joint: five joints
-    let five = UR5.replace(r#"type="revolute"><parent link="wrist_2_link"/>"#, r#"type="fixed"><parent link="wrist_2_link"/>"#);
-    let r = UrdfRobot::from_str(&five, std::path::Path::new("x.urdf"), &PackageMap::default(), &ChainSpec::default()).unwrap();
+    let five = UR5.replace(
+        r#"type="revolute"><parent link="wrist_2_link"/>"#,
+        r#"type="fixed"><parent link="wrist_2_link"/>"#,
+    );
+    let r = UrdfRobot::from_str(
+        &five,
+        std::path::Path::new("x.urdf"),
+        &PackageMap::default(),
+        &ChainSpec::default(),
+    )
+    .unwrap();
     assert_eq!(r.chain.dof(), 5);
     assert!(IkSolver::new(&r.chain, IkKind::Analytic, NumericOptions::default()).is_err());
     let auto = IkSolver::new(&r.chain, IkKind::Auto, NumericOptions::default()).unwrap();

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{nova2, official_nova2, random_q, rng};
-use sharedgrasp::collision::{shapes, MeshMode};
+use sharedgrasp::collision::{MeshMode, shapes};
 use sharedgrasp::geometry::TriMesh;
 use sharedgrasp::math::{pose_error, to_parry};
 use sharedgrasp::parry3d::query::PointQuery;
@@ -41,7 +41,10 @@ fn our_fk_equals_the_official_fk() {
     for _ in 0..1_000 {
         let q = random_q(&ours.chain, &mut rng);
         let (dp, dr) = pose_error(&ours.chain.tip_pose(&q), &official.chain.tip_pose(&q));
-        assert!(dp < 1e-9 && dr < 1e-9, "tip differs by {dp:e} m {dr:e} rad at {q:?}");
+        assert!(
+            dp < 1e-9 && dr < 1e-9,
+            "tip differs by {dp:e} m {dr:e} rad at {q:?}"
+        );
         // every link, not only the tip
         let (a, b) = (ours.chain.link_poses(&q), official.chain.link_poses(&q));
         for (i, l) in ours.chain.links.iter().enumerate() {
@@ -51,7 +54,12 @@ fn our_fk_equals_the_official_fk() {
         }
     }
     for (a, b) in ours.chain.joints.iter().zip(&official.chain.joints) {
-        assert_eq!((a.lower, a.upper), (b.lower, b.upper), "limits of {}", a.name);
+        assert_eq!(
+            (a.lower, a.upper),
+            (b.lower, b.upper),
+            "limits of {}",
+            a.name
+        );
     }
 }
 
@@ -84,7 +92,8 @@ fn our_primitives_enclose_the_official_meshes() {
             let mesh = TriMesh::load(path, *scale).unwrap();
             for v in &mesh.vertices {
                 let v = origin * v;
-                let pt = sharedgrasp::parry3d::math::Vector::new(v.x as f32, v.y as f32, v.z as f32);
+                let pt =
+                    sharedgrasp::parry3d::math::Vector::new(v.x as f32, v.y as f32, v.z as f32);
                 let d = prims
                     .iter()
                     .map(|(pose, s)| s.distance_to_point(pose, pt, true) as f64)
@@ -92,8 +101,15 @@ fn our_primitives_enclose_the_official_meshes() {
                 worst = worst.max(d);
             }
         }
-        report.push(format!("{name}: worst vertex {:.1} mm outside", worst * 1e3));
-        assert!(worst <= 0.005, "{name}: an official vertex lies {:.1} mm outside our shapes", worst * 1e3);
+        report.push(format!(
+            "{name}: worst vertex {:.1} mm outside",
+            worst * 1e3
+        ));
+        assert!(
+            worst <= 0.005,
+            "{name}: an official vertex lies {:.1} mm outside our shapes",
+            worst * 1e3
+        );
     }
     eprintln!("{}", report.join("\n"));
 }

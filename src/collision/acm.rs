@@ -9,7 +9,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::world::{touches, CollisionWorld, Query};
+use super::world::{CollisionWorld, Query, touches};
 
 /// How the matrix is sampled.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -77,7 +77,9 @@ impl AllowedCollisions {
     pub fn compute(world: &CollisionWorld, opts: &AcmOptions) -> Self {
         let file = opts
             .cache
-            .then(|| cache_dir().map(|d| d.join(format!("acm-{:016x}.ron", cache_key(world, opts)))))
+            .then(|| {
+                cache_dir().map(|d| d.join(format!("acm-{:016x}.ron", cache_key(world, opts))))
+            })
             .flatten();
         if let Some(acm) = file.as_deref().and_then(|f| Self::read_cache(f, world)) {
             return acm;
@@ -110,7 +112,11 @@ impl AllowedCollisions {
         for a in 0..self.n {
             for b in a + 1..self.n {
                 if let Some(r) = self.reason(a, b) {
-                    entries.push((world.body_name(a).to_string(), world.body_name(b).to_string(), r));
+                    entries.push((
+                        world.body_name(a).to_string(),
+                        world.body_name(b).to_string(),
+                        r,
+                    ));
                 }
             }
         }
@@ -151,13 +157,14 @@ impl AllowedCollisions {
         if candidates.is_empty() || opts.samples == 0 {
             return acm;
         }
-        let elements = |body: usize, placed: &[(usize, parry3d::math::Pose, parry3d::shape::SharedShape)]| {
-            placed
-                .iter()
-                .filter(|(b, _, _)| *b == body)
-                .map(|(_, p, s)| (*p, s.clone()))
-                .collect::<Vec<_>>()
-        };
+        let elements =
+            |body: usize, placed: &[(usize, parry3d::math::Pose, parry3d::shape::SharedShape)]| {
+                placed
+                    .iter()
+                    .filter(|(b, _, _)| *b == body)
+                    .map(|(_, p, s)| (*p, s.clone()))
+                    .collect::<Vec<_>>()
+            };
         let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
         let mut touching = vec![0usize; candidates.len()];
         let mut near = vec![false; candidates.len()];
@@ -174,7 +181,11 @@ impl AllowedCollisions {
                 } else {
                     (-std::f64::consts::PI, std::f64::consts::PI)
                 };
-                *v = if hi > lo { rng.random_range(lo..hi) } else { lo };
+                *v = if hi > lo {
+                    rng.random_range(lo..hi)
+                } else {
+                    lo
+                };
             }
             let jaw = if jaw_range.1 > jaw_range.0 {
                 rng.random_range(jaw_range.0..jaw_range.1)
@@ -191,7 +202,8 @@ impl AllowedCollisions {
                     touching[k] += 1;
                 } else if !near[k] && opts.clearance > 0.0 {
                     near[k] = ea.iter().any(|(pa, sa)| {
-                        eb.iter().any(|(pb, sb)| touches(pa, sa, pb, sb, opts.clearance))
+                        eb.iter()
+                            .any(|(pb, sb)| touches(pa, sa, pb, sb, opts.clearance))
                     });
                 }
             }
@@ -209,7 +221,11 @@ impl AllowedCollisions {
 
 /// `SHAREDGRASP_CACHE`, else `$XDG_CACHE_HOME/sharedgrasp`, else `~/.cache/sharedgrasp`.
 fn cache_dir() -> Option<std::path::PathBuf> {
-    let env = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(std::path::PathBuf::from);
+    let env = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(std::path::PathBuf::from)
+    };
     env("SHAREDGRASP_CACHE")
         .or_else(|| env("XDG_CACHE_HOME").map(|d| d.join("sharedgrasp")))
         .or_else(|| env("HOME").map(|d| d.join(".cache/sharedgrasp")))
@@ -218,12 +234,19 @@ fn cache_dir() -> Option<std::path::PathBuf> {
 /// A hash of everything the matrix depends on: the chain, the gripper, every robot shape (through
 /// its local box and mass properties, which change with any dimension) and the options.
 fn cache_key(world: &CollisionWorld, opts: &AcmOptions) -> u64 {
-    let mut text = format!("v1 {:?} {:?} {:?}", world.chain, world.gripper, (opts.samples, opts.clearance, opts.seed));
+    let mut text = format!(
+        "v1 {:?} {:?} {:?}",
+        world.chain,
+        world.gripper,
+        (opts.samples, opts.clearance, opts.seed)
+    );
     for (body, local, shape) in world.robot_shapes() {
         let aabb = shape.compute_local_aabb();
         let mp = shape.mass_properties(1.0);
         text += &format!("|{} {local:?} {aabb:?} {mp:?}", world.body_name(body));
     }
     // FNV-1a: stable across Rust versions, unlike std's hasher
-    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
+    })
 }

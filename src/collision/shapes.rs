@@ -57,21 +57,29 @@ pub fn cuboid(size: [f64; 3]) -> PlacedShape {
 }
 
 /// A mesh file as a collision shape.
-pub fn mesh_shape(path: &Path, scale: [f64; 3], mode: MeshMode) -> Result<PlacedShape, CollisionError> {
+pub fn mesh_shape(
+    path: &Path,
+    scale: [f64; 3],
+    mode: MeshMode,
+) -> Result<PlacedShape, CollisionError> {
     let mesh = TriMesh::load(path, scale)?;
     mesh_to_shape(&mesh, path, mode)
 }
 
 /// A loaded mesh as a collision shape.
-pub fn mesh_to_shape(mesh: &TriMesh, path: &Path, mode: MeshMode) -> Result<PlacedShape, CollisionError> {
+pub fn mesh_to_shape(
+    mesh: &TriMesh,
+    path: &Path,
+    mode: MeshMode,
+) -> Result<PlacedShape, CollisionError> {
     let vertices = mesh.parry_vertices();
     let shape = match mode {
-        MeshMode::ConvexHull => SharedShape::convex_hull(&vertices).ok_or_else(|| {
-            CollisionError::Degenerate {
+        MeshMode::ConvexHull => {
+            SharedShape::convex_hull(&vertices).ok_or_else(|| CollisionError::Degenerate {
                 path: path.to_path_buf(),
                 what: "its convex hull is flat or empty".into(),
-            }
-        })?,
+            })?
+        }
         MeshMode::Exact => SharedShape::trimesh(vertices, mesh.triangles.clone()).map_err(|e| {
             CollisionError::Degenerate {
                 path: path.to_path_buf(),
@@ -106,9 +114,16 @@ pub fn from_spec(spec: &GeometrySpec, mode: MeshMode) -> Result<PlacedShape, Col
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum ObstacleShape {
-    Box { size: [f64; 3] },
-    Cylinder { radius: f64, length: f64 },
-    Sphere { radius: f64 },
+    Box {
+        size: [f64; 3],
+    },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
     Mesh {
         path: PathBuf,
         #[serde(default = "unit_scale")]
@@ -129,7 +144,9 @@ impl ObstacleShape {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(CollisionError::BadObstacle(format!("{what} must be positive, got {v}")))
+                Err(CollisionError::BadObstacle(format!(
+                    "{what} must be positive, got {v}"
+                )))
             }
         };
         Ok(match self {

@@ -4,11 +4,11 @@
 use nalgebra::Vector3;
 use parry3d::shape::SharedShape;
 
+use super::CollisionError;
 use super::acm::{AcmOptions, AllowedCollisions};
 use super::shapes::{self, MeshMode, PlacedShape};
-use super::CollisionError;
 use crate::geometry::{Gripper, GripperPart};
-use crate::math::{to_parry, Iso};
+use crate::math::{Iso, to_parry};
 use crate::robot::{Chain, UrdfRobot};
 
 /// What a collision body is.
@@ -208,12 +208,11 @@ impl CollisionWorld {
                 kind: BodyKind::Link(lc.link),
             });
             for (origin, spec) in &lc.elements {
-                let placed = shapes::from_spec(spec, mesh_mode).map_err(|e| {
-                    CollisionError::InLink {
+                let placed =
+                    shapes::from_spec(spec, mesh_mode).map_err(|e| CollisionError::InLink {
                         link: chain.links[lc.link].name.clone(),
                         source: Box::new(e),
-                    }
-                })?;
+                    })?;
                 moving.push(Element::new(body, placed, *origin));
             }
         }
@@ -268,7 +267,11 @@ impl CollisionWorld {
                 let local = placed.local;
                 (
                     Some(Element::new(ob, placed, Iso::identity())),
-                    Some(Element::new(hb, PlacedShape { local, shape }, Iso::identity())),
+                    Some(Element::new(
+                        hb,
+                        PlacedShape { local, shape },
+                        Iso::identity(),
+                    )),
                 )
             }
             None => (None, None),
@@ -320,7 +323,10 @@ impl CollisionWorld {
     /// Robot bodies (links with geometry, then the gripper parts): the ones the matrix covers.
     pub fn robot_bodies(&self) -> impl Iterator<Item = usize> + '_ {
         (0..self.bodies.len()).filter(|&b| {
-            matches!(self.bodies[b].kind, BodyKind::Link(_) | BodyKind::Gripper(_))
+            matches!(
+                self.bodies[b].kind,
+                BodyKind::Link(_) | BodyKind::Gripper(_)
+            )
         })
     }
 
@@ -346,7 +352,8 @@ impl CollisionWorld {
     pub fn allowed(&self, a: usize, b: usize) -> bool {
         let (ka, kb) = (self.bodies[a].kind, self.bodies[b].kind);
         let robot = |k: BodyKind| matches!(k, BodyKind::Link(_) | BodyKind::Gripper(_));
-        let base_link = |k: BodyKind, b: usize| matches!(k, BodyKind::Link(_)) && self.carrier(b).is_none();
+        let base_link =
+            |k: BodyKind, b: usize| matches!(k, BodyKind::Link(_)) && self.carrier(b).is_none();
         match (ka, kb) {
             _ if a == b => true,
             _ if robot(ka) && robot(kb) => self.acm.allowed(a, b),
@@ -357,10 +364,17 @@ impl CollisionWorld {
             (BodyKind::HeldObject, BodyKind::Gripper(p))
             | (BodyKind::Gripper(p), BodyKind::HeldObject) => p != GripperPart::Palm,
             // one object is never both held and on the table
-            (BodyKind::Object, BodyKind::HeldObject) | (BodyKind::HeldObject, BodyKind::Object) => true,
+            (BodyKind::Object, BodyKind::HeldObject) | (BodyKind::HeldObject, BodyKind::Object) => {
+                true
+            }
             // whatever involves the robot or the held object is checked; the fixed scene and the
             // object resting in it may touch each other
-            _ => !(robot(ka) || robot(kb) || ka == BodyKind::HeldObject || kb == BodyKind::HeldObject),
+            _ => {
+                !(robot(ka)
+                    || robot(kb)
+                    || ka == BodyKind::HeldObject
+                    || kb == BodyKind::HeldObject)
+            }
         }
     }
 
@@ -371,7 +385,10 @@ impl CollisionWorld {
         s.poses.clear();
         for (i, e) in self.moving.iter().enumerate() {
             let body_pose = if i >= self.first_gripper {
-                let g = self.gripper.as_ref().expect("gripper elements imply a gripper");
+                let g = self
+                    .gripper
+                    .as_ref()
+                    .expect("gripper elements imply a gripper");
                 let part = match self.bodies[e.body].kind {
                     BodyKind::Gripper(p) => p,
                     _ => unreachable!("elements after first_gripper are gripper parts"),
@@ -427,7 +444,10 @@ impl CollisionWorld {
                     && f.sphere_may_touch(c, e.radius + m)
                     && touches(pose, &e.shape, &f.parry_pose, &f.shape, m)
                 {
-                    return Some(Hit { a: e.body, b: f.body });
+                    return Some(Hit {
+                        a: e.body,
+                        b: f.body,
+                    });
                 }
             }
             if let Some((o, op)) = &object
@@ -446,8 +466,13 @@ impl CollisionWorld {
             let hpp = to_parry(&(hp * h.local));
             let hc = hp * nalgebra::Point3::from(h.center);
             for f in &self.fixed {
-                if f.sphere_may_touch(&hc.coords, h.radius + m) && touches(&hpp, &h.shape, &f.parry_pose, &f.shape, m) {
-                    return Some(Hit { a: h.body, b: f.body });
+                if f.sphere_may_touch(&hc.coords, h.radius + m)
+                    && touches(&hpp, &h.shape, &f.parry_pose, &f.shape, m)
+                {
+                    return Some(Hit {
+                        a: h.body,
+                        b: f.body,
+                    });
                 }
             }
         }
@@ -458,7 +483,10 @@ impl CollisionWorld {
             let (pb, cb) = &s.poses[j];
             let r = ea.radius + eb.radius + m;
             if (ca - cb).norm_squared() <= r * r && touches(pa, &ea.shape, pb, &eb.shape, m) {
-                return Some(Hit { a: ea.body, b: eb.body });
+                return Some(Hit {
+                    a: ea.body,
+                    b: eb.body,
+                });
             }
         }
         None
@@ -466,7 +494,13 @@ impl CollisionWorld {
 
     /// The gripper alone, with its TCP at `tcp` (world frame), against the scene and the object:
     /// the cheap screen before any IK.
-    pub fn check_gripper_at(&self, tcp: &Iso, jaw: f64, object: Option<&Iso>, margin: f64) -> Option<Hit> {
+    pub fn check_gripper_at(
+        &self,
+        tcp: &Iso,
+        jaw: f64,
+        object: Option<&Iso>,
+        margin: f64,
+    ) -> Option<Hit> {
         let g = self.gripper.as_ref()?;
         let frame = tcp * nalgebra::Translation3::new(0.0, 0.0, -g.params.tcp_offset);
         for e in &self.moving[self.first_gripper..] {
@@ -480,7 +514,10 @@ impl CollisionWorld {
                 if f.sphere_may_touch(&c, e.radius + margin)
                     && touches(&pose, &e.shape, &f.parry_pose, &f.shape, margin)
                 {
-                    return Some(Hit { a: e.body, b: f.body });
+                    return Some(Hit {
+                        a: e.body,
+                        b: f.body,
+                    });
                 }
             }
             if let (Some(o), Some(op)) = (&self.object, object)
@@ -508,7 +545,10 @@ impl CollisionWorld {
             return None;
         }
         let op = to_parry(&(body_pose * o.local));
-        touches(pose, &e.shape, &op, &o.shape, m).then_some(Hit { a: e.body, b: o.body })
+        touches(pose, &e.shape, &op, &o.shape, m).then_some(Hit {
+            a: e.body,
+            b: o.body,
+        })
     }
 
     /// Every element's world pose for a query, with no early outs: what a brute-force check or a
@@ -522,7 +562,11 @@ impl CollisionWorld {
             .zip(&s.poses)
             .map(|(e, (p, _))| (e.body, *p, e.shape.clone()))
             .collect();
-        out.extend(self.fixed.iter().map(|f| (f.body, to_parry(&f.pose), f.shape.clone())));
+        out.extend(
+            self.fixed
+                .iter()
+                .map(|f| (f.body, to_parry(&f.pose), f.shape.clone())),
+        );
         if let (Some(o), Some(p)) = (&self.object, query.object) {
             out.push((o.body, to_parry(&(p * o.local)), o.shape.clone()));
         }

@@ -117,8 +117,17 @@ impl Gripper {
     pub fn new(params: GripperParams, mount: Iso) -> Result<Self, GripperError> {
         let p = &params;
         let all = [
-            p.jaw_min, p.jaw_max, p.tcp_offset, p.palm[0], p.palm[1], p.palm[2], p.finger[0],
-            p.finger[1], p.finger[2], p.finger_tip, p.padding,
+            p.jaw_min,
+            p.jaw_max,
+            p.tcp_offset,
+            p.palm[0],
+            p.palm[1],
+            p.palm[2],
+            p.finger[0],
+            p.finger[1],
+            p.finger[2],
+            p.finger_tip,
+            p.padding,
         ];
         if !all.iter().all(|v| v.is_finite()) {
             return Err(GripperError::Invalid("a dimension is not finite".into()));
@@ -150,11 +159,13 @@ impl Gripper {
         let p = &self.params;
         match part {
             GripperPart::Palm => Vector3::from(p.palm) / 2.0,
-            _ => Vector3::new(
-                p.finger[0] + 2.0 * p.padding,
-                p.finger[1] + p.padding,
-                p.finger[2] + 2.0 * p.padding,
-            ) / 2.0,
+            _ => {
+                Vector3::new(
+                    p.finger[0] + 2.0 * p.padding,
+                    p.finger[1] + p.padding,
+                    p.finger[2] + 2.0 * p.padding,
+                ) / 2.0
+            }
         }
     }
 

@@ -52,13 +52,23 @@ impl TriMesh {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut mesh = match ext.as_str() {
-            "stl" => read_stl(&bytes, path)?,
-            "obj" => read_obj(&bytes, path)?,
+        Self::from_bytes(&bytes, &ext, path, scale)
+    }
+
+    /// Parses file contents of format `ext` ("stl" or "obj"); `path` names the source in errors.
+    pub fn from_bytes(
+        bytes: &[u8],
+        ext: &str,
+        path: &Path,
+        scale: [f64; 3],
+    ) -> Result<Self, MeshError> {
+        let mut mesh = match ext {
+            "stl" => read_stl(bytes, path)?,
+            "obj" => read_obj(bytes, path)?,
             _ => {
                 return Err(MeshError::Unsupported {
                     path: path.to_path_buf(),
-                    ext,
+                    ext: ext.to_string(),
                 });
             }
         };
@@ -159,13 +169,14 @@ fn read_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
     };
     let mut reader = std::io::BufReader::new(bytes);
     // materials are irrelevant to collision; a missing .mtl must not fail the load
-    let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| Ok(Default::default())).map_err(
-        |e| MeshError::Format {
-            path: path.to_path_buf(),
-            format: "OBJ",
-            message: e.to_string(),
-        },
-    )?;
+    let (models, _) =
+        tobj::load_obj_buf(&mut reader, &opts, |_| Ok(Default::default())).map_err(|e| {
+            MeshError::Format {
+                path: path.to_path_buf(),
+                format: "OBJ",
+                message: e.to_string(),
+            }
+        })?;
     let mut mesh = TriMesh::default();
     for m in models {
         let base = mesh.vertices.len() as u32;
@@ -211,7 +222,9 @@ mod tests {
         let mut b = vec![0u8; 80];
         b.extend_from_slice(&1000u32.to_le_bytes());
         b.extend_from_slice(&[0u8; 120]);
-        let e = TriMesh::load(&tmp("t.stl", &b), [1.0; 3]).unwrap_err().to_string();
+        let e = TriMesh::load(&tmp("t.stl", &b), [1.0; 3])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("t.stl") && e.contains("1000"), "{e}");
     }
 

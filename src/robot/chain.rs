@@ -39,7 +39,10 @@ impl Joint {
     #[inline]
     pub fn motion(&self, q: f64) -> Iso {
         match self.kind {
-            JointKind::Prismatic => Iso::from_parts((self.axis.into_inner() * q).into(), UnitQuaternion::identity()),
+            JointKind::Prismatic => Iso::from_parts(
+                (self.axis.into_inner() * q).into(),
+                UnitQuaternion::identity(),
+            ),
             _ => Iso::from_parts(
                 nalgebra::Translation3::identity(),
                 UnitQuaternion::from_axis_angle(&self.axis, q),

@@ -40,7 +40,9 @@ pub enum RobotError {
         link: String,
         role: &'static str,
     },
-    #[error("{path}: link '{tip}' does not descend from '{base}', so there is no chain between them")]
+    #[error(
+        "{path}: link '{tip}' does not descend from '{base}', so there is no chain between them"
+    )]
     NoChain {
         path: PathBuf,
         base: String,
@@ -64,7 +66,9 @@ pub enum RobotError {
         link: String,
         message: String,
     },
-    #[error("{path}: link '{link}': mesh '{filename}' names package '{package}', which is not in the package map (give --package {package}=DIR)")]
+    #[error(
+        "{path}: link '{link}': mesh '{filename}' names package '{package}', which is not in the package map (give --package {package}=DIR)"
+    )]
     UnknownPackage {
         path: PathBuf,
         link: String,

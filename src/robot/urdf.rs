@@ -5,23 +5,36 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Unit, Vector3};
 
+use super::RobotError;
 use super::chain::{Chain, ChainLink, Joint, JointKind};
 use super::packages::{PackageMap, ResolveError};
-use super::RobotError;
-use crate::math::{iso_from_xyz_rpy, Iso};
+use crate::math::{Iso, iso_from_xyz_rpy};
 
 /// One collision element of a link, in the link frame.
 #[derive(Debug, Clone, PartialEq)]
 pub enum GeometrySpec {
     /// Full side lengths (metres).
-    Box { size: [f64; 3] },
+    Box {
+        size: [f64; 3],
+    },
     /// Along the element's z axis.
-    Cylinder { radius: f64, length: f64 },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
     /// Along z; `length` is the straight part, as in URDF.
-    Capsule { radius: f64, length: f64 },
-    Sphere { radius: f64 },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
     /// A mesh file, already resolved to a path, with its per-axis scale.
-    Mesh { path: PathBuf, scale: [f64; 3] },
+    Mesh {
+        path: PathBuf,
+        scale: [f64; 3],
+    },
 }
 
 /// The collision elements of one chain link.
@@ -98,6 +111,20 @@ fn build(
     // parent joint of each link
     let mut parent: Vec<Option<usize>> = vec![None; robot.links.len()];
     for (ji, j) in robot.joints.iter().enumerate() {
+        if !j
+            .origin
+            .xyz
+            .0
+            .iter()
+            .chain(&j.origin.rpy.0)
+            .all(|v| v.is_finite())
+        {
+            return Err(RobotError::BadJoint {
+                path: p(),
+                joint: j.name.clone(),
+                message: "origin has a non-finite number".into(),
+            });
+        }
         for (role, name) in [("parent", &j.parent.link), ("child", &j.child.link)] {
             if !link_of.contains_key(name.as_str()) {
                 return Err(RobotError::MissingLink {
@@ -120,7 +147,9 @@ fn build(
         parent[c] = Some(ji);
     }
     let parent_link = |l: usize| parent[l].map(|j| link_of[robot.joints[j].parent.link.as_str()]);
-    let roots: Vec<usize> = (0..robot.links.len()).filter(|&l| parent[l].is_none()).collect();
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&l| parent[l].is_none())
+        .collect();
     if roots.is_empty() {
         return Err(RobotError::Cycle { path: p() });
     }
@@ -256,7 +285,11 @@ fn build(
             axis: Unit::new_normalize(axis),
             lower,
             upper,
-            velocity: if j.limit.velocity.is_finite() { j.limit.velocity } else { 0.0 },
+            velocity: if j.limit.velocity.is_finite() {
+                j.limit.velocity
+            } else {
+                0.0
+            },
         });
         pending = Iso::identity();
         carrier.insert(child, (Some(joints.len() - 1), Iso::identity()));
@@ -290,9 +323,25 @@ fn build(
     let urdf_dir = path.parent().unwrap_or(Path::new("."));
     let mut collision = Vec::new();
     for (l, link) in robot.links.iter().enumerate() {
-        let Some(&ci) = index_of_urdf.get(&l) else { continue };
+        let Some(&ci) = index_of_urdf.get(&l) else {
+            continue;
+        };
         let mut elements = Vec::new();
         for c in &link.collision {
+            if !c
+                .origin
+                .xyz
+                .0
+                .iter()
+                .chain(&c.origin.rpy.0)
+                .all(|v| v.is_finite())
+            {
+                return Err(RobotError::BadGeometry {
+                    path: path.to_path_buf(),
+                    link: link.name.clone(),
+                    message: "collision origin has a non-finite number".into(),
+                });
+            }
             elements.push((
                 xyz_rpy(&c.origin),
                 geometry(&c.geometry, &link.name, path, urdf_dir, packages)?,
@@ -407,7 +456,12 @@ mod tests {
     </robot>"#;
 
     fn load(text: &str) -> Result<UrdfRobot, RobotError> {
-        UrdfRobot::from_str(text, Path::new("t.urdf"), &PackageMap::default(), &ChainSpec::default())
+        UrdfRobot::from_str(
+            text,
+            Path::new("t.urdf"),
+            &PackageMap::default(),
+            &ChainSpec::default(),
+        )
     }
 
     #[test]
@@ -430,7 +484,10 @@ mod tests {
 
     #[test]
     fn malformed_xml_is_an_error() {
-        assert!(matches!(load("<robot name='x'><link"), Err(RobotError::Parse { .. })));
+        assert!(matches!(
+            load("<robot name='x'><link"),
+            Err(RobotError::Parse { .. })
+        ));
         assert!(load("").is_err());
     }
 

@@ -23,14 +23,25 @@ pub fn nova2() -> UrdfRobot {
 /// `../shared`, when the checks against it are asked for (SHAREDGRASP_SHARED=1 or a path).
 pub fn shared() -> Option<PathBuf> {
     let v = std::env::var("SHAREDGRASP_SHARED").ok()?;
-    let p = if v == "1" { repo().join("../shared") } else { PathBuf::from(v) };
-    assert!(p.is_dir(), "SHAREDGRASP_SHARED points at {}, which is not a folder", p.display());
+    let p = if v == "1" {
+        repo().join("../shared")
+    } else {
+        PathBuf::from(v)
+    };
+    assert!(
+        p.is_dir(),
+        "SHAREDGRASP_SHARED points at {}, which is not a folder",
+        p.display()
+    );
     Some(p)
 }
 
 pub fn official_nova2(shared: &Path) -> UrdfRobot {
     let mut packages = PackageMap::default();
-    packages.insert("dobot_rviz", shared.join("assets/nova2_official/dobot_rviz"));
+    packages.insert(
+        "dobot_rviz",
+        shared.join("assets/nova2_official/dobot_rviz"),
+    );
     UrdfRobot::from_file(
         &shared.join("assets/nova2_official/dobot_rviz/urdf/nova2_robot.urdf"),
         &packages,
@@ -45,7 +56,11 @@ pub fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
         .joints
         .iter()
         .map(|j| {
-            let (lo, hi) = if j.lower.is_finite() { (j.lower, j.upper) } else { (-3.14, 3.14) };
+            let (lo, hi) = if j.lower.is_finite() {
+                (j.lower, j.upper)
+            } else {
+                (-3.14, 3.14)
+            };
             rng.random_range(lo..hi)
         })
         .collect()

@@ -12,8 +12,8 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
-use super::numeric::{dls_step, pose_residual, tip_with_frames};
 use super::Solutions;
+use super::numeric::{dls_step, pose_residual, tip_with_frames};
 use crate::math::Iso;
 use crate::robot::{Chain, JointKind};
 
@@ -111,7 +111,11 @@ impl UrGeometry {
         if chain.dof() != 6 {
             return Err(UrMismatch::Dof(chain.dof()));
         }
-        if let Some(i) = chain.joints.iter().position(|j| j.kind == JointKind::Prismatic) {
+        if let Some(i) = chain
+            .joints
+            .iter()
+            .position(|j| j.kind == JointKind::Prismatic)
+        {
             return Err(UrMismatch::NotRevolute(i + 1));
         }
         let mut frames = [Iso::identity(); 6];
@@ -163,7 +167,11 @@ impl UrGeometry {
             return Err(UrMismatch::Offset(1, 2, a1));
         }
         let d1 = t;
-        let f0 = Frame { o: o0, x: x1, z: z0 };
+        let f0 = Frame {
+            o: o0,
+            x: x1,
+            z: z0,
+        };
         // frames 2 and 3: parallel axes, common normals through the previous origin (d = 0)
         let mut prev = f1;
         let mut a = [0.0; 2];
@@ -247,7 +255,9 @@ impl UrGeometry {
 
     /// Tip pose of the ideal DH model at joint values `q`.
     pub fn fk(&self, q: &[f64]) -> Iso {
-        let th: Vec<f64> = (0..6).map(|i| self.sign[i] * q[i] + self.offset[i]).collect();
+        let th: Vec<f64> = (0..6)
+            .map(|i| self.sign[i] * q[i] + self.offset[i])
+            .collect();
         let d = [self.d1, 0.0, 0.0, self.d4, self.d5, self.d6];
         let a = [0.0, self.a2, self.a3, 0.0, 0.0, 0.0];
         let mut t = self.base;
@@ -267,7 +277,13 @@ impl UrGeometry {
         [self.d1, self.a2, self.a3, self.d4, self.d5, self.d6]
     }
 
-    pub(super) fn solve_into(&self, chain: &Chain, target: &Iso, seed: &[f64], out: &mut Solutions) {
+    pub(super) fn solve_into(
+        &self,
+        chain: &Chain,
+        target: &Iso,
+        seed: &[f64],
+        out: &mut Solutions,
+    ) {
         let t06 = self.base.inverse() * target * self.tool.inverse();
         let p6 = t06.translation.vector;
         let z6 = t06.rotation * Vector3::z();
@@ -349,7 +365,11 @@ fn inverse_near(c: f64, slack: f64, f: fn(f64) -> f64) -> Option<f64> {
     }
     let edge = f(c.signum());
     let eps = (2.0 * (c.abs() - 1.0)).sqrt();
-    let inward = if f(c.signum() * (1.0 - 1e-9)) > edge { eps } else { -eps };
+    let inward = if f(c.signum() * (1.0 - 1e-9)) > edge {
+        eps
+    } else {
+        -eps
+    };
     Some(edge + inward)
 }
 
@@ -406,7 +426,15 @@ impl Polish {
             if ok(&e) {
                 return chain.within_limits(q);
             }
-            if !dls_step(chain, &self.frames, &tip, &e, 1e-12, &mut self.cols, &mut self.dq) {
+            if !dls_step(
+                chain,
+                &self.frames,
+                &tip,
+                &e,
+                1e-12,
+                &mut self.cols,
+                &mut self.dq,
+            ) {
                 break;
             }
             for (v, d) in q.iter_mut().zip(self.dq) {

@@ -32,7 +32,9 @@ impl std::str::FromStr for IkKind {
             "analytic" => Ok(Self::Analytic),
             "numeric" => Ok(Self::Numeric),
             "auto" => Ok(Self::Auto),
-            _ => Err(format!("unknown IK solver '{s}' (allowed: analytic, numeric, auto)")),
+            _ => Err(format!(
+                "unknown IK solver '{s}' (allowed: analytic, numeric, auto)"
+            )),
         }
     }
 }
@@ -148,7 +150,11 @@ impl Solutions {
         }
         let dist = |s: &[f64]| -> f64 { s.iter().zip(seed).map(|(a, b)| (a - b) * (a - b)).sum() };
         let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| dist(self.get(a)).total_cmp(&dist(self.get(b))).then(a.cmp(&b)));
+        order.sort_by(|&a, &b| {
+            dist(self.get(a))
+                .total_cmp(&dist(self.get(b)))
+                .then(a.cmp(&b))
+        });
         let mut sorted = Vec::with_capacity(self.data.len());
         for i in order {
             sorted.extend_from_slice(self.get(i));

@@ -117,7 +117,10 @@ pub(super) fn descend(
     let mut err = e.norm_squared();
     let mut lambda = 1e-3;
     // keep iterating below the tolerance for a few digits more, then stop
-    let (pt, rt) = (opts.position_tolerance * 1e-3, opts.orientation_tolerance * 1e-3);
+    let (pt, rt) = (
+        opts.position_tolerance * 1e-3,
+        opts.orientation_tolerance * 1e-3,
+    );
     for _ in 0..opts.max_iterations {
         if converged(&e, pt, rt) {
             break;
@@ -181,7 +184,11 @@ fn random_config(chain: &Chain, rng: &mut ChaCha8Rng, q: &mut [f64]) {
             JointKind::Continuous => (-std::f64::consts::PI, std::f64::consts::PI),
             _ => (j.lower, j.upper),
         };
-        *v = if hi > lo { rng.random_range(lo..hi) } else { lo };
+        *v = if hi > lo {
+            rng.random_range(lo..hi)
+        } else {
+            lo
+        };
     }
 }
 
@@ -199,7 +206,8 @@ pub(super) fn solve_into(
     let mut rng: Option<ChaCha8Rng> = None;
     for attempt in 0..=opts.restarts {
         if attempt > 0 {
-            let r = rng.get_or_insert_with(|| ChaCha8Rng::seed_from_u64(target_seed(target, opts.seed)));
+            let r = rng
+                .get_or_insert_with(|| ChaCha8Rng::seed_from_u64(target_seed(target, opts.seed)));
             random_config(chain, r, &mut q);
         }
         if descend(chain, target, &mut q, opts, &mut scratch) && chain.within_limits(&q) {

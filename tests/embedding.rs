@@ -1,0 +1,153 @@
+//! A host program embeds our systems in its own World and Schedule, next to a system of its own,
+//! and gets the same answers as a direct, ECS-free computation.
+
+mod common;
+
+use bevy_ecs::prelude::*;
+use sharedgrasp::collision::{Query as Check, Scratch};
+use sharedgrasp::components::{Feasibility, IkSolutions, ObjectAt, RobotState, WorldGrasp};
+use sharedgrasp::math::iso_from_xyz_rpy;
+use sharedgrasp::resources::{Kinematics, Scene};
+use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::systems::{Stage, install};
+
+/// The host's own state: how far its conveyor has moved.
+#[derive(Resource, Default)]
+struct Conveyor {
+    ticks: u32,
+}
+
+/// The host's own system: slides every target 2 cm along x each tick and asks again.
+fn move_targets(mut conveyor: ResMut<Conveyor>, mut q: Query<(&mut WorldGrasp, &mut Feasibility)>) {
+    conveyor.ticks += 1;
+    for (mut g, mut f) in &mut q {
+        g.tcp.translation.vector.x += 0.02;
+        *f = Feasibility::Pending;
+    }
+}
+
+fn load() -> (LoadedScenario, Kinematics, Scene) {
+    let loaded = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
+    let robot = loaded.robot(&Default::default()).unwrap();
+    let gripper = loaded.gripper().unwrap();
+    let kin = Kinematics {
+        solver: loaded.ik_solver(&robot).unwrap(),
+        seed_config: loaded.seed_config(&robot).unwrap(),
+    };
+    let world = loaded.collision_world(&robot, Some(gripper)).unwrap();
+    (loaded, kin, Scene { world, margin: 0.0 })
+}
+
+/// The same question answered without the ECS.
+fn direct(kin: &Kinematics, scene: &Scene, g: &WorldGrasp) -> (bool, Vec<f64>) {
+    if scene
+        .world
+        .check_gripper_at(&g.tcp, g.jaw, None, 0.0)
+        .is_some()
+    {
+        return (false, vec![]);
+    }
+    let flange = g.tcp
+        * scene
+            .world
+            .gripper
+            .as_ref()
+            .unwrap()
+            .tcp_in_flange()
+            .inverse();
+    let sols = kin
+        .solver
+        .solve(&scene.world.chain, &flange, &kin.seed_config);
+    let mut s = Scratch::default();
+    for q in sols {
+        if scene
+            .world
+            .check_with(&Check::robot(&q, g.jaw), &mut s)
+            .is_none()
+        {
+            return (true, q);
+        }
+    }
+    (false, vec![])
+}
+
+#[test]
+fn host_world_with_its_own_system_gets_standalone_answers() {
+    let (_, kin, scene) = load();
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    world.insert_resource(Conveyor::default());
+    install(&mut world, &mut schedule, kin, scene);
+    schedule.add_systems(move_targets.before(Stage::Screen));
+
+    let starts: Vec<_> = (0..12)
+        .map(|i| {
+            let x = -0.4 + 0.05 * i as f64;
+            WorldGrasp {
+                tcp: iso_from_xyz_rpy(
+                    [x, 0.3 + 0.02 * i as f64, 0.1],
+                    [std::f64::consts::PI, 0.0, 0.3 * i as f64],
+                ),
+                jaw: 0.05,
+            }
+        })
+        .collect();
+    let entities: Vec<Entity> = starts
+        .iter()
+        .map(|g| {
+            world
+                .spawn((
+                    g.clone(),
+                    ObjectAt(None),
+                    IkSolutions::default(),
+                    RobotState::default(),
+                    Feasibility::Pending,
+                ))
+                .id()
+        })
+        .collect();
+    for _ in 0..5 {
+        schedule.run(&mut world);
+    }
+    assert_eq!(world.resource::<Conveyor>().ticks, 5);
+
+    let (_, kin, scene) = load();
+    let mut feasible = 0;
+    for (e, start) in entities.iter().zip(&starts) {
+        let g = world.get::<WorldGrasp>(*e).unwrap();
+        assert!((g.tcp.translation.vector.x - start.tcp.translation.vector.x - 0.10).abs() < 1e-12);
+        let (ok, q) = direct(&kin, &scene, g);
+        let f = world.get::<Feasibility>(*e).unwrap();
+        assert_eq!(
+            f.is_feasible(),
+            ok,
+            "verdict for {:?}: {f:?}",
+            g.tcp.translation
+        );
+        if ok {
+            feasible += 1;
+            assert_eq!(world.get::<RobotState>(*e).unwrap().q, q);
+        }
+    }
+    assert!(
+        feasible >= 4,
+        "the test exercises feasible targets ({feasible})"
+    );
+}
+
+#[test]
+fn one_thread_and_two_threads_agree() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let (loaded, _, _) = load();
+            sharedgrasp::run::run(&loaded, &Default::default())
+                .unwrap()
+                .targets
+        })
+    };
+    assert_eq!(run(1), run(2));
+}

@@ -1,0 +1,116 @@
+//! Damaged input files give errors, never panics: truncations, byte flips and bad numbers in URDF,
+//! scenario and mesh files.
+
+mod common;
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use sharedgrasp::geometry::TriMesh;
+use sharedgrasp::robot::{ChainSpec, PackageMap, UrdfRobot};
+use sharedgrasp::scenario::LoadedScenario;
+
+fn nova2_text() -> String {
+    std::fs::read_to_string(common::repo().join("assets/robots/nova2/nova2.urdf")).unwrap()
+}
+
+fn quickstart_text() -> String {
+    std::fs::read_to_string(common::repo().join("scenarios/quickstart.ron")).unwrap()
+}
+
+/// A small binary STL: a tetrahedron.
+fn tetra_stl() -> Vec<u8> {
+    let v = [
+        [0.0f32, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+    let faces = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&(faces.len() as u32).to_le_bytes());
+    for f in faces {
+        b.extend_from_slice(&[0u8; 12]);
+        for i in f {
+            for c in v[i] {
+                b.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        b.extend_from_slice(&[0u8; 2]);
+    }
+    b
+}
+
+fn urdf(text: &str) -> Result<UrdfRobot, sharedgrasp::robot::RobotError> {
+    UrdfRobot::from_str(
+        text,
+        Path::new("mut.urdf"),
+        &PackageMap::default(),
+        &ChainSpec::default(),
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn truncated_urdf_is_an_error_or_a_valid_robot(cut in 0usize..6000) {
+        let t = nova2_text();
+        let cut = cut.min(t.len());
+        let _ = urdf(&t[..cut]);
+    }
+
+    #[test]
+    fn urdf_with_a_replaced_number_never_panics(k in 0usize..200, bad in prop::sample::select(vec!["nan", "inf", "-inf", "1e400", "x", "", "0 0", "--1"])) {
+        let t = nova2_text();
+        // replace the k-th quoted value
+        let mut out = String::new();
+        let mut n = 0;
+        let mut rest = t.as_str();
+        while let Some(i) = rest.find("=\"") {
+            let (head, tail) = rest.split_at(i + 2);
+            out += head;
+            let j = tail.find('"').unwrap();
+            if n == k { out += bad } else { out += &tail[..j] }
+            rest = &tail[j..];
+            n += 1;
+        }
+        out += rest;
+        if let Ok(r) = urdf(&out) {
+            // a robot that loads has finite kinematics
+            let p = r.chain.tip_pose(&vec![0.1; r.chain.dof()]);
+            prop_assert!(p.translation.vector.iter().all(|v| v.is_finite()));
+        }
+    }
+
+    #[test]
+    fn damaged_scenario_is_an_error_or_valid(cut in 0usize..3000, flip in 0usize..3000, byte in any::<u8>()) {
+        let mut t = quickstart_text().into_bytes();
+        if flip < t.len() { t[flip] = byte; }
+        let cut = cut.min(t.len());
+        let text = String::from_utf8_lossy(&t[..cut]).to_string();
+        let _ = LoadedScenario::parse(&text, Path::new("mut.ron"));
+    }
+
+    #[test]
+    fn damaged_stl_is_an_error_or_valid(cut in 0usize..300, flip in 0usize..300, byte in any::<u8>()) {
+        let mut b = tetra_stl();
+        if flip < b.len() { b[flip] = byte; }
+        let cut = cut.min(b.len());
+        if let Ok(m) = TriMesh::from_bytes(&b[..cut], "stl", Path::new("mut.stl"), [1.0; 3]) {
+            prop_assert!(m.vertices.iter().all(|v| v.coords.iter().all(|c| c.is_finite())));
+        }
+    }
+
+    #[test]
+    fn garbage_obj_is_an_error_or_valid(text in "[vf0-9 .\\-\\n/#a-z]{0,200}") {
+        let _ = TriMesh::from_bytes(text.as_bytes(), "obj", Path::new("mut.obj"), [1.0; 3]);
+    }
+}
+
+#[test]
+fn nan_in_a_joint_origin_is_refused_with_the_joint_name() {
+    let t = nova2_text().replace(r#"xyz="-0.28 0 0""#, r#"xyz="nan 0 0""#);
+    let e = urdf(&t).unwrap_err().to_string();
+    assert!(e.contains("joint3") && e.contains("non-finite"), "{e}");
+}
