@@ -11,6 +11,38 @@ pub struct TriMesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
+/// What [`TriMesh::inspect`] found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct MeshReport {
+    /// Triangles of (near) zero area or with a repeated vertex.
+    pub degenerate: usize,
+    /// Triangles that repeat another's three vertices.
+    pub duplicate: usize,
+    /// Edges used by one triangle only (holes).
+    pub boundary_edges: usize,
+    /// Edges used by more than two triangles, or twice in one direction.
+    pub non_manifold_edges: usize,
+    /// Closed and consistently oriented.
+    pub watertight: bool,
+}
+
+impl MeshReport {
+    /// One line for a warning, or `None` when the mesh is clean.
+    pub fn warning(&self) -> Option<String> {
+        if self.watertight && self.degenerate == 0 && self.duplicate == 0 {
+            return None;
+        }
+        Some(format!(
+            "{} degenerate and {} duplicate triangles, {} open and {} non-manifold edges{}",
+            self.degenerate,
+            self.duplicate,
+            self.boundary_edges,
+            self.non_manifold_edges,
+            if self.watertight { "" } else { ": not watertight" }
+        ))
+    }
+}
+
 /// Why a mesh file was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
@@ -72,6 +104,7 @@ impl TriMesh {
                 });
             }
         };
+        mesh.weld();
         for v in &mut mesh.vertices {
             v.x *= scale[0];
             v.y *= scale[1];
@@ -109,6 +142,71 @@ impl TriMesh {
             }
         }
         Ok(())
+    }
+
+    /// Merges vertices at bit-identical positions (OBJ files split them by normal or texture
+    /// coordinate), so that shared edges are seen as shared.
+    pub fn weld(&mut self) {
+        let n = self.vertices.len();
+        // a mesh with indices past the end is left as it is, for `validate` to report
+        if self.triangles.iter().any(|t| t.iter().any(|&i| i as usize >= n)) {
+            return;
+        }
+        let mut index = std::collections::HashMap::new();
+        let mut vertices = Vec::new();
+        let remap: Vec<u32> = self
+            .vertices
+            .iter()
+            .map(|v| {
+                let key = [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+                *index.entry(key).or_insert_with(|| {
+                    vertices.push(*v);
+                    (vertices.len() - 1) as u32
+                })
+            })
+            .collect();
+        for t in &mut self.triangles {
+            for i in t.iter_mut() {
+                *i = remap[*i as usize];
+            }
+        }
+        self.vertices = vertices;
+    }
+
+    /// Counts of what makes a mesh unfit for mass properties or physics.
+    pub fn inspect(&self) -> MeshReport {
+        use std::collections::HashMap;
+        let mut r = MeshReport::default();
+        let mut faces = std::collections::HashSet::new();
+        // directed edge -> count; a closed, consistently oriented mesh has each directed edge once
+        // and its reverse once
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.vertices[i as usize]);
+            if (b - a).cross(&(c - a)).norm() <= 1e-14 || t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                r.degenerate += 1;
+                continue;
+            }
+            let mut key = *t;
+            key.sort_unstable();
+            if !faces.insert(key) {
+                r.duplicate += 1;
+                continue;
+            }
+            for (u, v) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                *edges.entry((u, v)).or_default() += 1;
+            }
+        }
+        for (&(u, v), &n) in &edges {
+            let back = edges.get(&(v, u)).copied().unwrap_or(0);
+            if n > 1 || back > 1 {
+                r.non_manifold_edges += 1;
+            } else if back == 0 {
+                r.boundary_edges += 1;
+            }
+        }
+        r.watertight = r.boundary_edges == 0 && r.non_manifold_edges == 0 && !edges.is_empty();
+        r
     }
 
     /// Vertices as parry's `f32` points.

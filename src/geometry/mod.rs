@@ -1,7 +1,9 @@
 //! Geometry: meshes and the gripper model.
 
 pub mod gripper;
+pub mod mass;
 pub mod mesh;
 
 pub use gripper::{Gripper, GripperError, GripperParams, GripperPart, GripperPreset};
-pub use mesh::{MeshError, TriMesh};
+pub use mass::MassProperties;
+pub use mesh::{MeshError, MeshReport, TriMesh};
