@@ -113,9 +113,14 @@ fn main() -> ExitCode {
     match dispatch(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            // Library errors print their own source; a context layer (such as `<stdin>:LINE`)
+            // does not. Append each cause only when the message does not already say it.
             let mut msg = e.to_string();
             for cause in e.chain().skip(1) {
-                msg += &format!(": {cause}");
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg += &format!(": {c}");
+                }
             }
             eprintln!("error: {msg}");
             ExitCode::from(2)

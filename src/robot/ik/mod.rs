@@ -42,7 +42,7 @@ impl std::str::FromStr for IkKind {
 /// A solver bound to one chain's geometry.
 #[derive(Debug, Clone)]
 pub enum IkSolver {
-    Analytic(UrGeometry),
+    Analytic(Box<UrGeometry>),
     Numeric(NumericOptions),
 }
 
@@ -59,10 +59,10 @@ impl IkSolver {
         match kind {
             IkKind::Numeric => Ok(Self::Numeric(numeric)),
             IkKind::Analytic => UrGeometry::from_chain(chain)
-                .map(Self::Analytic)
+                .map(|g| Self::Analytic(Box::new(g)))
                 .map_err(IkError::NotUrFamily),
             IkKind::Auto => Ok(UrGeometry::from_chain(chain)
-                .map(Self::Analytic)
+                .map(|g| Self::Analytic(Box::new(g)))
                 .unwrap_or(Self::Numeric(numeric))),
         }
     }
