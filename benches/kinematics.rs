@@ -154,11 +154,11 @@ fn numeric_report(chain: &Chain, solver: &IkSolver) {
     let opts = NumericOptions::default();
     let mut sols = Solutions::new(chain.dof());
     let mut ok = 0usize;
-    let mut elapsed = Duration::ZERO;
+    let mut times = Vec::with_capacity(N_RATE);
     for t in &targets {
         let start = Instant::now();
         solver.solve_into(chain, t, &HOME, &mut sols);
-        elapsed += start.elapsed();
+        times.push(start.elapsed());
         if let Some(q) = sols.iter().next() {
             let (dp, dr) = pose_error(&chain.tip_pose(q), t);
             if dp <= opts.position_tolerance
@@ -169,11 +169,17 @@ fn numeric_report(chain: &Chain, solver: &IkSolver) {
             }
         }
     }
+    let mean = times.iter().sum::<Duration>().as_secs_f64() / N_RATE as f64;
+    times.sort_unstable();
+    let us = |d: Duration| d.as_secs_f64() * 1e6;
     eprintln!(
-        "ik/numeric: success {ok}/{N_RATE} = {:.2} %, mean {:.2} us per pose (seed = home, \
-         default options, {N_RATE} random reachable Nova2 poses)",
+        "ik/numeric: success {ok}/{N_RATE} = {:.2} %, mean {:.2} us, median {:.2} us, p99 {:.2} us, \
+         max {:.2} us per pose (seed = home, default options, {N_RATE} random reachable Nova2 poses)",
         100.0 * ok as f64 / N_RATE as f64,
-        elapsed.as_secs_f64() * 1e6 / N_RATE as f64,
+        mean * 1e6,
+        us(times[N_RATE / 2]),
+        us(times[N_RATE * 99 / 100]),
+        us(times[N_RATE - 1]),
     );
 }
 

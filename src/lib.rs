@@ -8,6 +8,7 @@
 pub mod collision;
 pub mod geometry;
 pub mod math;
+pub mod physics;
 pub mod robot;
 pub mod scenario;
 #[path = "../systems/mod.rs"]
@@ -19,3 +20,4 @@ pub mod components;
 pub mod output;
 pub mod resources;
 pub mod run;
+pub mod grasps;

@@ -209,6 +209,29 @@ impl TriMesh {
         r
     }
 
+    /// Wavefront OBJ text: each line of `header` as a `#` comment, then `v x y z` per vertex and
+    /// `f a b c` per triangle (1-based). Coordinates are written as the shortest decimal that
+    /// parses back to the same `f64`.
+    ///
+    /// Our reader ([`TriMesh::from_bytes`], through tobj) keeps coordinates as `f32` and numbers
+    /// vertices in the order the faces first use them, so a mesh comes back identical only when its
+    /// coordinates are `f32` values and its vertices are in first-use order (the procedural meshes
+    /// are made so); otherwise it comes back renumbered and within `f32` rounding.
+    pub fn to_obj(&self, header: &str) -> String {
+        use std::fmt::Write;
+        let mut s = String::with_capacity(64 * self.vertices.len() + 24 * self.triangles.len());
+        for line in header.lines() {
+            let _ = writeln!(s, "#{}{line}", if line.is_empty() { "" } else { " " });
+        }
+        for v in &self.vertices {
+            let _ = writeln!(s, "v {} {} {}", v.x, v.y, v.z);
+        }
+        for t in &self.triangles {
+            let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+        }
+        s
+    }
+
     /// Vertices as parry's `f32` points.
     pub fn parry_vertices(&self) -> Vec<parry3d::math::Vector> {
         self.vertices
@@ -338,6 +361,51 @@ mod tests {
         let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
         let m = TriMesh::load(&tmp("a.obj", obj.as_bytes()), [1.0; 3]).unwrap();
         assert_eq!((m.vertices.len(), m.triangles.len()), (4, 4));
+    }
+
+    #[test]
+    fn obj_text_round_trips_through_our_reader() {
+        // f32 coordinates (what the reader keeps), vertices in first-use order
+        let c = |x: f32| x as f64;
+        let m = TriMesh {
+            vertices: vec![
+                Point3::new(c(0.1), c(-0.0375), c(0.0)),
+                Point3::new(c(1.0 / 3.0), c(1e-7), c(-0.0)),
+                Point3::new(c(-0.2), c(0.3), c(123.456)),
+                Point3::new(c(0.05), c(0.05), c(-7.25e-3)),
+            ],
+            triangles: vec![[0, 1, 2], [0, 3, 1], [1, 3, 2], [0, 2, 3]],
+        };
+        let obj = m.to_obj("line one\n\nline three");
+        assert!(obj.starts_with("# line one\n#\n# line three\nv "), "{obj}");
+        assert!(obj.ends_with("f 1 3 4\n"), "{obj}");
+        let back =
+            TriMesh::from_bytes(obj.as_bytes(), "obj", Path::new("rt.obj"), [1.0; 3]).unwrap();
+        assert_eq!(back.triangles, m.triangles);
+        assert_eq!(back.vertices.len(), m.vertices.len());
+        for (a, b) in back.vertices.iter().zip(&m.vertices) {
+            assert!((a - b).norm() <= 1e-12, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn obj_text_keeps_full_f64_precision() {
+        let v = [1.0 / 3.0, -std::f64::consts::PI * 1e-3, 1e-300, 0.1 + 0.2];
+        let m = TriMesh {
+            vertices: vec![Point3::new(v[0], v[1], v[2]), Point3::new(v[3], 0.0, 1.0)],
+            triangles: vec![],
+        };
+        let parsed: Vec<f64> = m
+            .to_obj("")
+            .lines()
+            .filter_map(|l| l.strip_prefix("v "))
+            .flat_map(|l| {
+                l.split(' ')
+                    .map(|x| x.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        assert_eq!(parsed, vec![v[0], v[1], v[2], v[3], 0.0, 1.0]);
     }
 
     #[test]

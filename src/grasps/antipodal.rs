@@ -1,0 +1,436 @@
+//! Antipodal grasp sampling, as the paper's authors (after Wan et al.) sample: area-uniform surface
+//! points, a ray from each point into the object to the opposite surface, contact pairs whose
+//! normals lie inside the friction cone of the contact axis and whose width fits the gripper, then
+//! the gripper swept about the contact axis, keeping the poses where it does not touch the object.
+
+use nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
+use parry3d::query::Ray;
+use parry3d::shape::{SharedShape, TriMeshFlags};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::{Grasp, GraspSet};
+use crate::geometry::{Gripper, GripperPart, TriMesh};
+use crate::math::{rotation_from_columns, to_parry, Iso};
+
+/// The friction cone: a coefficient, or the half-angle itself.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum ConeSpec {
+    /// Coulomb friction coefficient mu; the half-angle is atan(mu).
+    Friction(f64),
+    /// Half-angle in degrees.
+    HalfAngleDeg(f64),
+}
+
+impl ConeSpec {
+    pub fn half_angle(self) -> f64 {
+        match self {
+            Self::Friction(mu) => mu.atan(),
+            Self::HalfAngleDeg(d) => d.to_radians(),
+        }
+    }
+}
+
+/// Settings of the sampler.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AntipodalOptions {
+    /// Surface points to sample (the authors used up to 260).
+    pub surface_samples: usize,
+    /// No two surface points closer than this (metres).
+    pub min_spacing: f64,
+    /// The friction cone both contact normals must lie in (the authors: normals at least 160
+    /// degrees apart, i.e. a 20 degree cone).
+    pub cone: ConeSpec,
+    /// Jaw width = contact distance + this margin (metres; the paper's files: 2 mm).
+    pub width_margin: f64,
+    /// Sweep step about the contact axis (degrees; the authors: 60).
+    pub rotation_step_deg: f64,
+    /// Grasps closer than this in position (metres) and `dedup_angle_deg` in rotation merge.
+    pub dedup_distance: f64,
+    pub dedup_angle_deg: f64,
+    /// Exact size of the set: the most spread-out subset of this many (farthest-point order), with
+    /// the surface sampling made denser until enough candidates exist. `None`: keep them all.
+    pub count: Option<usize>,
+    pub seed: u64,
+}
+
+impl Default for AntipodalOptions {
+    fn default() -> Self {
+        Self {
+            surface_samples: 260,
+            min_spacing: 0.004,
+            cone: ConeSpec::HalfAngleDeg(20.0),
+            width_margin: 0.002,
+            rotation_step_deg: 60.0,
+            dedup_distance: 0.002,
+            dedup_angle_deg: 5.0,
+            count: None,
+            seed: 0,
+        }
+    }
+}
+
+/// What the sampler did.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct AntipodalStats {
+    pub surface_points: usize,
+    pub antipodal_pairs: usize,
+    pub poses_tried: usize,
+    pub in_collision: usize,
+    pub merged: usize,
+    pub kept: usize,
+}
+
+/// Why sampling failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SampleError {
+    #[error("the mesh cannot be used for ray casting: {0}")]
+    Mesh(String),
+    #[error("only {found} candidates exist even at the densest sampling, {wanted} were asked for")]
+    TooFew { found: usize, wanted: usize },
+    #[error("bad sampler settings: {0}")]
+    Options(String),
+}
+
+/// A contact pair: position and outward normal at both contacts.
+#[derive(Debug, Clone, Copy)]
+struct Pair {
+    p: Point3<f64>,
+    q: Point3<f64>,
+}
+
+struct Surface {
+    shape: SharedShape,
+    normals: Vec<Vector3<f64>>,
+    cumulative: Vec<f64>,
+    mesh: TriMesh,
+}
+
+impl Surface {
+    fn new(mesh: &TriMesh) -> Result<Self, SampleError> {
+        let shape = SharedShape::trimesh_with_flags(mesh.parry_vertices(), mesh.triangles.clone(), TriMeshFlags::ORIENTED)
+            .map_err(|e| SampleError::Mesh(format!("{e:?}")))?;
+        let mut normals = Vec::with_capacity(mesh.triangles.len());
+        let mut cumulative = Vec::with_capacity(mesh.triangles.len());
+        let mut total = 0.0;
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
+            let n = (b - a).cross(&(c - a));
+            total += n.norm() / 2.0;
+            cumulative.push(total);
+            normals.push(n.try_normalize(1e-300).unwrap_or_else(Vector3::z));
+        }
+        Ok(Self {
+            shape,
+            normals,
+            cumulative,
+            mesh: mesh.clone(),
+        })
+    }
+
+    /// An area-uniform random point and its triangle.
+    fn sample(&self, rng: &mut ChaCha8Rng) -> (Point3<f64>, usize) {
+        let total = *self.cumulative.last().expect("non-empty mesh");
+        let r = rng.random_range(0.0..total);
+        let i = self.cumulative.partition_point(|&c| c <= r).min(self.cumulative.len() - 1);
+        let [a, b, c] = self.mesh.triangles[i].map(|k| self.mesh.vertices[k as usize]);
+        let (u, v): (f64, f64) = (rng.random(), rng.random());
+        let su = u.sqrt();
+        let p = a.coords * (1.0 - su) + b.coords * (su * (1.0 - v)) + c.coords * (su * v);
+        (Point3::from(p), i)
+    }
+
+    /// Casts from `p` (on triangle `tri`) into the object; the opposite contact, when the pair is
+    /// antipodal within `cos_cone`.
+    fn opposite(&self, p: &Point3<f64>, tri: usize, cos_cone: f64, max_width: f64) -> Option<Pair> {
+        let n = self.normals[tri];
+        let start = p - n * 1e-6;
+        let ray = Ray::new(
+            parry3d::math::Vector::new(start.x as f32, start.y as f32, start.z as f32),
+            parry3d::math::Vector::new(-n.x as f32, -n.y as f32, -n.z as f32),
+        );
+        let hit = self
+            .shape
+            .cast_ray_and_get_normal(&parry3d::math::Pose::IDENTITY, &ray, (max_width + 0.01) as f32, false)?;
+        let t = hit.time_of_impact as f64;
+        if t < 1e-5 {
+            return None;
+        }
+        let q = start - n * t;
+        // parry names the triangle in `subshape` (the feature is its front or back face)
+        let nq = self.normals.get(hit.subshape as usize).copied()?;
+        // the axis runs from p to q, along -n; q's outward normal must point along it
+        let axis = -n;
+        (nq.dot(&axis) >= cos_cone).then_some(Pair { p: *p, q })
+    }
+}
+
+/// The TCP pose for a contact pair, swept by `angle` about the contact axis.
+fn grasp_pose(pair: &Pair, angle: f64) -> Iso {
+    let y = (pair.q - pair.p).normalize();
+    // a fixed perpendicular, from the world axis least aligned with y
+    let e = [Vector3::x(), Vector3::y(), Vector3::z()]
+        .into_iter()
+        .min_by(|a, b| a.dot(&y).abs().total_cmp(&b.dot(&y).abs()))
+        .expect("three axes");
+    let z0 = y.cross(&e).normalize();
+    let z = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(y), angle) * z0;
+    let x = y.cross(&z);
+    let c = Point3::from((pair.p.coords + pair.q.coords) / 2.0);
+    Iso::from_parts(c.coords.into(), rotation_from_columns(&x, &y, &z))
+}
+
+/// Whether the gripper at `tcp` (object frame), open to `width`, touches the object.
+fn gripper_hits(surface: &Surface, gripper: &Gripper, tcp: &Iso, width: f64) -> bool {
+    let frame = tcp * nalgebra::Translation3::new(0.0, 0.0, -gripper.params.tcp_offset);
+    GripperPart::ALL.iter().any(|&part| {
+        let pose = frame * gripper.part_pose(part, width);
+        let he = gripper.half_extents(part);
+        let cuboid = parry3d::shape::Cuboid::new(parry3d::math::Vector::new(he.x as f32, he.y as f32, he.z as f32));
+        let pp = to_parry(&pose);
+        // the surface test misses a box wholly inside, so the centre is tested too
+        let crossing = parry3d::query::intersection_test(&pp, &cuboid, &parry3d::math::Pose::IDENTITY, &*surface.shape.0)
+            .map(|r| r.intersecting)
+            .unwrap_or(true);
+        crossing || surface.shape.contains_point(&parry3d::math::Pose::IDENTITY, pp.translation)
+    })
+}
+
+/// Rotation distance between two grasps, counting a half turn about the approach axis (the
+/// fingers swapped) as the same grasp.
+fn grasp_angle(a: &Iso, b: &Iso) -> f64 {
+    let flip = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI);
+    a.rotation.angle_to(&b.rotation).min(a.rotation.angle_to(&(b.rotation * flip)))
+}
+
+/// Samples grasp candidates on `mesh` (object frame, metres) for `gripper`.
+pub fn sample(mesh: &TriMesh, gripper: &Gripper, opts: &AntipodalOptions) -> Result<(GraspSet, AntipodalStats), SampleError> {
+    if !(opts.rotation_step_deg > 0.0 && opts.rotation_step_deg <= 360.0) {
+        return Err(SampleError::Options(format!("rotation_step_deg {} must be in (0, 360]", opts.rotation_step_deg)));
+    }
+    if opts.surface_samples == 0 {
+        return Err(SampleError::Options("surface_samples must be positive".into()));
+    }
+    let surface = Surface::new(mesh)?;
+    let mut samples = opts.surface_samples;
+    loop {
+        let (set, stats) = sample_once(&surface, gripper, opts, samples);
+        match opts.count {
+            None => return Ok((set, stats)),
+            Some(n) if set.len() >= n => return Ok((farthest_subset(set, n), AntipodalStats { kept: n, ..stats })),
+            Some(n) if samples >= 64 * opts.surface_samples => {
+                return Err(SampleError::TooFew { found: set.len(), wanted: n });
+            }
+            Some(_) => samples *= 2,
+        }
+    }
+}
+
+fn sample_once(surface: &Surface, gripper: &Gripper, opts: &AntipodalOptions, samples: usize) -> (GraspSet, AntipodalStats) {
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    // area-uniform points thinned to the minimum spacing, in sampling order
+    let cell = opts.min_spacing.max(1e-6);
+    let mut grid: std::collections::HashMap<[i64; 3], Vec<Point3<f64>>> = Default::default();
+    let key = |p: &Point3<f64>| [(p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64];
+    let mut points = Vec::new();
+    for _ in 0..samples * 20 {
+        if points.len() >= samples {
+            break;
+        }
+        let (p, tri) = surface.sample(&mut rng);
+        let k = key(&p);
+        let near = (-1..=1).any(|dx| {
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dz| {
+                    grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz])
+                        .is_some_and(|v| v.iter().any(|o| (o - p).norm() < opts.min_spacing))
+                })
+            })
+        });
+        if !near {
+            grid.entry(k).or_default().push(p);
+            // the sweep's starting phase is drawn per point, so the stream does not depend on
+            // which pairs survive
+            points.push((p, tri, rng.random_range(0.0..opts.rotation_step_deg.to_radians())));
+        }
+    }
+    let cos_cone = opts.cone.half_angle().cos();
+    let (jmin, jmax) = (gripper.params.jaw_min, gripper.params.jaw_max);
+    let steps = (360.0 / opts.rotation_step_deg).floor().max(1.0) as usize;
+    let per_point: Vec<(bool, Vec<(Grasp, bool)>)> = points
+        .par_iter()
+        .map(|&(p, tri, phase)| {
+            let Some(pair) = surface.opposite(&p, tri, cos_cone, jmax) else {
+                return (false, Vec::new());
+            };
+            let width = (pair.q - pair.p).norm() + opts.width_margin;
+            if width < jmin || width > jmax {
+                return (false, Vec::new());
+            }
+            let tried = (0..steps)
+                .map(|k| {
+                    let pose = grasp_pose(&pair, phase + k as f64 * opts.rotation_step_deg.to_radians());
+                    let hit = gripper_hits(surface, gripper, &pose, width);
+                    (Grasp { pose, width }, hit)
+                })
+                .collect();
+            (true, tried)
+        })
+        .collect();
+    let mut stats = AntipodalStats {
+        surface_points: points.len(),
+        ..Default::default()
+    };
+    let mut set = GraspSet::default();
+    let max_angle = opts.dedup_angle_deg.to_radians();
+    for (antipodal, tried) in per_point {
+        stats.antipodal_pairs += antipodal as usize;
+        for (g, hit) in tried {
+            stats.poses_tried += 1;
+            if hit {
+                stats.in_collision += 1;
+                continue;
+            }
+            let dup = set.grasps.iter().any(|k| {
+                (k.pose.translation.vector - g.pose.translation.vector).norm() < opts.dedup_distance
+                    && grasp_angle(&k.pose, &g.pose) < max_angle
+            });
+            if dup {
+                stats.merged += 1;
+            } else {
+                set.grasps.push(g);
+            }
+        }
+    }
+    stats.kept = set.len();
+    (set, stats)
+}
+
+/// The `n` most spread-out grasps, in farthest-point order from the first: distance is position
+/// (metres) plus 0.05 m per radian of rotation.
+fn farthest_subset(set: GraspSet, n: usize) -> GraspSet {
+    let g = &set.grasps;
+    if n >= g.len() {
+        return set;
+    }
+    let d = |a: &Grasp, b: &Grasp| {
+        (a.pose.translation.vector - b.pose.translation.vector).norm() + 0.05 * grasp_angle(&a.pose, &b.pose)
+    };
+    let mut chosen = vec![0usize];
+    let mut best: Vec<f64> = g.iter().map(|x| d(x, &g[0])).collect();
+    while chosen.len() < n {
+        let (i, _) = best
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(&a.0)))
+            .expect("non-empty");
+        chosen.push(i);
+        for (k, x) in g.iter().enumerate() {
+            best[k] = best[k].min(d(x, &g[i]));
+        }
+    }
+    chosen.sort_unstable();
+    GraspSet {
+        grasps: chosen.into_iter().map(|i| g[i].clone()).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::GripperPreset;
+
+    /// A closed cylinder standing on z = 0 (radius r, height h, n sides).
+    fn cylinder(r: f64, h: f64, n: usize) -> TriMesh {
+        let mut v = vec![Point3::new(0.0, 0.0, 0.0), Point3::new(0.0, 0.0, h)];
+        for i in 0..n {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            v.push(Point3::new(r * a.cos(), r * a.sin(), 0.0));
+            v.push(Point3::new(r * a.cos(), r * a.sin(), h));
+        }
+        let mut t = Vec::new();
+        for i in 0..n {
+            let (b0, t0) = (2 + 2 * i as u32, 3 + 2 * i as u32);
+            let (b1, t1) = (2 + 2 * ((i + 1) % n) as u32, 3 + 2 * ((i + 1) % n) as u32);
+            t.extend([[0, b1, b0], [1, t0, t1], [b0, b1, t1], [b0, t1, t0]]);
+        }
+        TriMesh { vertices: v, triangles: t }
+    }
+
+    fn wrs() -> Gripper {
+        Gripper::new(GripperPreset::Wrs.params(), Iso::identity()).unwrap()
+    }
+
+    #[test]
+    fn cylinder_grasps_are_antipodal_on_the_surface_and_free() {
+        let mesh = cylinder(0.0375, 0.168, 48);
+        let opts = AntipodalOptions::default();
+        let (set, stats) = sample(&mesh, &wrs(), &opts).unwrap();
+        assert!(set.len() > 30, "{stats:?}");
+        let surface = Surface::new(&mesh).unwrap();
+        let cos = opts.cone.half_angle().cos();
+        for g in &set.grasps {
+            let y = g.pose.rotation * Vector3::y();
+            let half = (g.width - opts.width_margin) / 2.0;
+            for (sign, c) in [(-1.0, g.pose.translation.vector - y * half), (1.0, g.pose.translation.vector + y * half)] {
+                let pt = parry3d::math::Vector::new(c.x as f32, c.y as f32, c.z as f32);
+                let d = surface.shape.distance_to_point(&parry3d::math::Pose::IDENTITY, pt, false) as f64;
+                assert!(d < 1e-3, "contact {d} m off the surface");
+                // cast from 2 cm outside, along the jaw axis, onto the contact
+                let from = c + y * (sign * 0.02);
+                let dir = -y * sign;
+                let ray = Ray::new(
+                    parry3d::math::Vector::new(from.x as f32, from.y as f32, from.z as f32),
+                    parry3d::math::Vector::new(dir.x as f32, dir.y as f32, dir.z as f32),
+                );
+                let hit = surface
+                    .shape
+                    .cast_ray_and_get_normal(&parry3d::math::Pose::IDENTITY, &ray, 0.03, false)
+                    .expect("the jaw axis meets the surface");
+                assert!((hit.time_of_impact as f64 - 0.02).abs() < 1e-3);
+                let n = surface.normals[hit.subshape as usize];
+                assert!(n.dot(&(y * sign)) >= cos - 1e-6, "normal outside the cone");
+            }
+            assert!(!gripper_hits(&surface, &wrs(), &g.pose, g.width));
+            assert!(g.width <= 0.104);
+        }
+    }
+
+    #[test]
+    fn same_seed_same_set_at_any_thread_count() {
+        let mesh = cylinder(0.03, 0.12, 32);
+        let opts = AntipodalOptions { seed: 5, ..Default::default() };
+        let run = |t| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap()
+                .install(|| sample(&mesh, &wrs(), &opts).unwrap().0)
+        };
+        let (a, b) = (run(1), run(2));
+        assert_eq!(a.hash(), b.hash());
+        let other = sample(&mesh, &wrs(), &AntipodalOptions { seed: 6, ..opts.clone() }).unwrap().0;
+        assert_ne!(a.hash(), other.hash());
+    }
+
+    #[test]
+    fn count_gives_exactly_that_many() {
+        let mesh = cylinder(0.0375, 0.168, 48);
+        for n in [57, 109] {
+            let opts = AntipodalOptions { count: Some(n), ..Default::default() };
+            assert_eq!(sample(&mesh, &wrs(), &opts).unwrap().0.len(), n);
+        }
+    }
+
+    #[test]
+    fn too_wide_objects_have_no_grasps() {
+        // 0.2 m across and 0.2 m tall: no contact pair fits the 0.104 m jaw
+        let mesh = cylinder(0.1, 0.2, 32);
+        let (set, stats) = sample(&mesh, &wrs(), &AntipodalOptions::default()).unwrap();
+        assert!(set.is_empty() && stats.poses_tried == 0, "{stats:?}");
+        let opts = AntipodalOptions { count: Some(10), ..Default::default() };
+        assert!(matches!(sample(&mesh, &wrs(), &opts), Err(SampleError::TooFew { .. })));
+    }
+}

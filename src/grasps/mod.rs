@@ -1,0 +1,81 @@
+//! Grasp candidates G0: gripper TCP poses in the object frame with a jaw width, their files, and
+//! the antipodal sampler that makes them.
+
+pub mod antipodal;
+mod files;
+
+pub use antipodal::{AntipodalOptions, ConeSpec};
+pub use files::GraspFileError;
+
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+
+use crate::math::Iso;
+
+/// One candidate: the TCP frame in the object frame (z the approach direction, y the jaw axis)
+/// and the jaw opening in metres (contact distance plus a margin).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grasp {
+    pub pose: Iso,
+    pub width: f64,
+}
+
+/// An ordered candidate set; a grasp's id is its index.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GraspSet {
+    pub grasps: Vec<Grasp>,
+}
+
+impl GraspSet {
+    pub fn len(&self) -> usize {
+        self.grasps.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.grasps.is_empty()
+    }
+
+    /// A content hash that survives a round trip through either file format: FNV-1a over every
+    /// number rounded to 1e-9 (positions in metres, rotation entries, widths), in order.
+    pub fn hash(&self) -> u64 {
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        let mut eat = |v: f64| {
+            // -0.0 and 0.0, and values that round to zero, hash alike
+            let r = (v * 1e9).round() as i64;
+            for b in r.to_le_bytes() {
+                h = (h ^ b as u64).wrapping_mul(0x100_0000_01b3);
+            }
+        };
+        for g in &self.grasps {
+            let t = g.pose.translation.vector;
+            eat(g.width);
+            t.iter().for_each(|&v| eat(v));
+            let r = g.pose.rotation.to_rotation_matrix();
+            r.matrix().transpose().iter().for_each(|&v| eat(v));
+        }
+        h
+    }
+
+    /// The hash as the 16 hex digits files and model metadata carry.
+    pub fn hash_hex(&self) -> String {
+        format!("{:016x}", self.hash())
+    }
+}
+
+/// A rotation from a row-major 3x3 matrix, orthonormalised (files carry ~16 digits, and some
+/// writers fewer). `None` when the matrix is far from a rotation.
+pub fn rotation_from_rows(r: &[f64; 9]) -> Option<UnitQuaternion<f64>> {
+    let m = Matrix3::from_row_slice(r);
+    if !m.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let err = (m.transpose() * m - Matrix3::identity()).norm();
+    if err > 1e-3 || m.determinant() < 0.0 {
+        return None;
+    }
+    Some(UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_eps(
+        &m,
+        1e-12,
+        100,
+        Rotation3::identity(),
+    )))
+}

@@ -1,0 +1,462 @@
+//! Physics check of predicted placements: drop the object a few millimetres onto a table in
+//! rapier3d and see whether it comes to rest the way [`stable_placements`] said it would.
+//!
+//! Each drop is its own single-threaded rapier world (rapier's `parallel` feature is off), so a
+//! drop is deterministic and [`check_placements`] can run drops in parallel with rayon without
+//! changing any result.
+//!
+//! [`stable_placements`]: crate::geometry::placement::stable_placements
+
+use nalgebra::{Isometry3, Vector3};
+use rapier3d::prelude::{
+    ColliderBuilder, MassProperties as RapierMass, PhysicsWorld, RigidBodyBuilder, SharedShape,
+};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::placement::Placement;
+use crate::geometry::{MassProperties, TriMesh};
+use crate::math::{Iso, to_parry};
+
+/// Simulation rate (Hz).
+pub const RATE: f64 = 240.0;
+/// A body is at rest once its speeds stay below these for [`REST_TIME`]: linear (m/s)...
+const REST_LINEAR: f64 = 2e-3;
+/// ... and angular (rad/s).
+const REST_ANGULAR: f64 = 2e-2;
+/// Seconds the speeds must stay below the thresholds.
+const REST_TIME: f64 = 0.2;
+
+/// The object's collision shape in the simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColliderKind {
+    /// The convex hull of the mesh (what the quasi-static placement model assumes).
+    #[default]
+    Hull,
+    /// Parry's VHACD convex decomposition (rapier's `ColliderBuilder::convex_decomposition`):
+    /// closer to a concave object, much slower to build.
+    Decomposition,
+}
+
+/// Options of [`drop_test`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DropOptions {
+    /// Coulomb friction coefficient of the object and of the table (default 0.5).
+    pub friction: f64,
+    /// How far above its placement pose the object starts, metres (default 0.003).
+    pub drop_height: f64,
+    /// Largest tilt from the predicted orientation that still counts as the same placement,
+    /// degrees (default 2).
+    pub tolerance_deg: f64,
+    /// Simulated seconds before giving up on the object coming to rest (default 2).
+    pub max_time: f64,
+    /// Collision shape of the object (default the convex hull).
+    pub collider: ColliderKind,
+}
+
+impl Default for DropOptions {
+    fn default() -> Self {
+        Self {
+            friction: 0.5,
+            drop_height: 0.003,
+            tolerance_deg: 2.0,
+            max_time: 2.0,
+            collider: ColliderKind::Hull,
+        }
+    }
+}
+
+/// What one drop did.
+#[derive(Debug, Clone, Serialize)]
+pub struct DropResult {
+    /// Where the object came to rest (or was when the time ran out).
+    pub final_pose: Iso,
+    /// Angle between the world-up vector seen from the object at the end and in the predicted
+    /// pose, degrees (yaw about the vertical does not count).
+    pub tilt_deg: f64,
+    /// It came to rest within `max_time`.
+    pub settled: bool,
+    /// Settled within `tolerance_deg` of the predicted orientation.
+    pub ok: bool,
+    /// Why not, when not ok.
+    pub reason: Option<String>,
+}
+
+/// Drops `mesh` (with mass properties `mass`, mesh frame) from `drop_height` above
+/// `placement_pose` onto a table whose top is `z = 0`, and simulates at 240 Hz until it rests
+/// (linear speed below 2 mm/s and angular speed below 0.02 rad/s for 0.2 s) or `max_time` passes.
+/// The body's mass, centre of mass and inertia are set from `mass`, not recomputed from the
+/// collider. Ok when it settled with its up vector within `tolerance_deg` of the predicted one.
+pub fn drop_test(
+    mesh: &TriMesh,
+    mass: &MassProperties,
+    placement_pose: &Iso,
+    opts: &DropOptions,
+) -> DropResult {
+    match collider_shape(mesh, opts.collider) {
+        Some(shape) => simulate(&shape, mesh, mass, placement_pose, opts),
+        None => failed(placement_pose, "no collision shape: the mesh is degenerate"),
+    }
+}
+
+/// [`drop_test`] for each placement's pose, in parallel (each drop is independent, so the results
+/// do not depend on the thread count). The collision shape is built once.
+pub fn check_placements(
+    mesh: &TriMesh,
+    mass: &MassProperties,
+    placements: &[Placement],
+    opts: &DropOptions,
+) -> Vec<DropResult> {
+    let Some(shape) = collider_shape(mesh, opts.collider) else {
+        return placements
+            .iter()
+            .map(|p| failed(&p.pose, "no collision shape: the mesh is degenerate"))
+            .collect();
+    };
+    placements
+        .par_iter()
+        .map(|p| simulate(&shape, mesh, mass, &p.pose, opts))
+        .collect()
+}
+
+fn failed(pose: &Iso, why: &str) -> DropResult {
+    DropResult {
+        final_pose: *pose,
+        tilt_deg: f64::NAN,
+        settled: false,
+        ok: false,
+        reason: Some(why.to_string()),
+    }
+}
+
+fn collider_shape(mesh: &TriMesh, kind: ColliderKind) -> Option<SharedShape> {
+    let v = mesh.parry_vertices();
+    match kind {
+        ColliderKind::Hull => SharedShape::convex_hull(&v),
+        ColliderKind::Decomposition => {
+            if mesh.triangles.is_empty() {
+                return None;
+            }
+            Some(SharedShape::convex_decomposition(&v, &mesh.triangles))
+        }
+    }
+}
+
+/// Axis-aligned bounds of the mesh's vertices after `pose`.
+fn bounds(mesh: &TriMesh, pose: &Iso) -> (Vector3<f64>, Vector3<f64>) {
+    mesh.vertices.iter().fold(
+        (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+        |(lo, hi), v| {
+            let p = (pose * v).coords;
+            (lo.inf(&p), hi.sup(&p))
+        },
+    )
+}
+
+fn simulate(
+    shape: &SharedShape,
+    mesh: &TriMesh,
+    mass: &MassProperties,
+    placement_pose: &Iso,
+    opts: &DropOptions,
+) -> DropResult {
+    if !(mass.mass.is_finite() && mass.mass > 0.0) {
+        return failed(placement_pose, "the object has no mass");
+    }
+    let (lo, hi) = bounds(mesh, placement_pose);
+    let size = (hi - lo).norm();
+    if !size.is_finite() {
+        return failed(placement_pose, "the mesh has no vertices");
+    }
+
+    let mut world = PhysicsWorld::new();
+    world.gravity = rapier3d::math::Vector::new(0.0, 0.0, -9.81);
+    let ip = &mut world.integration_parameters;
+    ip.dt = (1.0 / RATE) as f32;
+    // rapier's tolerances (slop, prediction distance) are tuned for metre-sized bodies: scale
+    // them to the object
+    ip.length_unit = size.clamp(0.02, 1.0) as f32;
+    if let Ok(x) = std::env::var("SG_KNOBS") {
+        let k: Vec<f32> = x.split(',').map(|v| v.parse().unwrap()).collect();
+        if k[0] > 0.0 { ip.length_unit = k[0]; }
+        ip.contact_clustering = k[1] > 0.0;
+        ip.contact_recycling = k[2] > 0.0;
+        ip.num_solver_iterations = k[3] as usize;
+        if k[4] > 0.0 { ip.friction_model = rapier3d::dynamics::FrictionModel::Coulomb; }
+        if k[5] > 0.0 { ip.dt = 1.0 / k[5]; }
+        ip.warmstart_coefficient = k[6];
+    }
+    let mut damp = 0.0f32;
+    if let Ok(x) = std::env::var("SG_KNOBS") {
+        let k: Vec<f32> = x.split(',').map(|v| v.parse().unwrap()).collect();
+        damp = k[7];
+    }
+
+    // the table: a slab whose top is z = 0, wide enough for any topple
+    let centre = 0.5 * (lo + hi);
+    let half = (10.0 * size).max(1.0);
+    let thick = size.max(0.1);
+    world.insert(
+        RigidBodyBuilder::fixed(),
+        ColliderBuilder::cuboid(half as f32, half as f32, thick as f32)
+            .translation(rapier3d::math::Vector::new(
+                centre.x as f32,
+                centre.y as f32,
+                -thick as f32,
+            ))
+            .friction(opts.friction as f32),
+    );
+
+    let mut start = *placement_pose;
+    start.translation.vector.z += opts.drop_height;
+    let c = mass.com.cast::<f32>();
+    let inertia: [f32; 9] = std::array::from_fn(|i| mass.inertia.as_slice()[i] as f32);
+    let mprops = RapierMass::with_inertia_matrix(
+        rapier3d::math::Vector::new(c.x, c.y, c.z),
+        mass.mass as f32,
+        rapier3d::math::Matrix::from_cols_array(&inertia),
+    );
+    let (body, _) = world.insert(
+        RigidBodyBuilder::dynamic()
+            .pose(to_parry(&start))
+            .can_sleep(false)
+            .angular_damping(damp),
+        ColliderBuilder::new(shape.clone())
+            .friction(opts.friction as f32)
+            .restitution(0.0)
+            .mass_properties(mprops),
+    );
+
+    let steps = (opts.max_time * RATE).ceil().max(0.0) as usize;
+    let need = (REST_TIME * RATE).ceil() as usize;
+    let mut calm = 0;
+    let mut settled = false;
+    let mut diverged = false;
+    for _i in 0..steps {
+        world.step();
+        let b = &world.bodies[body];
+        let (v, w) = (b.linvel().length() as f64, b.angvel().length() as f64);
+        if std::env::var("SG_DEBUG").is_ok() && _i % 12 == 0 {
+            eprintln!("{_i} v {v:.5} w {w:.5} {:?} {:?}", b.linvel(), b.angvel());
+        }
+        if !world.quarantine().is_empty() || !(v.is_finite() && w.is_finite()) {
+            diverged = true;
+            break;
+        }
+        if v < REST_LINEAR && w < REST_ANGULAR {
+            calm += 1;
+            if calm >= need {
+                settled = true;
+                break;
+            }
+        } else {
+            calm = 0;
+        }
+    }
+
+    let final_pose: Isometry3<f32> = (*world.bodies[body].position()).into();
+    let final_pose: Iso = final_pose.cast::<f64>();
+    let up_final = final_pose.rotation.inverse() * Vector3::z();
+    let up_pred = placement_pose.rotation.inverse() * Vector3::z();
+    let tilt_deg = up_final.angle(&up_pred).to_degrees();
+    let ok = settled && tilt_deg <= opts.tolerance_deg;
+    let reason = if diverged {
+        Some("the simulation diverged".to_string())
+    } else if !settled {
+        Some(format!(
+            "did not settle within {:.1} s (tilt {tilt_deg:.1} deg)",
+            opts.max_time
+        ))
+    } else if !ok {
+        Some(format!("toppled: {tilt_deg:.1} deg"))
+    } else {
+        None
+    };
+    DropResult {
+        final_pose,
+        tilt_deg,
+        settled,
+        ok,
+        reason,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::placement::tests::{bottle, cuboid};
+    use crate::geometry::placement::{PlacementOptions, stable_placements};
+    use nalgebra::{Translation3, UnitQuaternion};
+
+    fn placements(m: &TriMesh) -> (MassProperties, Vec<Placement>) {
+        let mass = MassProperties::of(m, 500.0).unwrap();
+        let ps = stable_placements(m, &mass.com, &PlacementOptions::default());
+        (mass, ps)
+    }
+
+    #[test]
+    fn cube_placements_all_pass() {
+        let m = cuboid(0.05, 0.05, 0.05);
+        let (mass, ps) = placements(&m);
+        assert_eq!(ps.len(), 6);
+        let t = std::time::Instant::now();
+        let rs = check_placements(&m, &mass, &ps, &DropOptions::default());
+        eprintln!("6 cube drops: {:?}", t.elapsed());
+        for r in &rs {
+            assert!(r.ok, "{r:?}");
+            assert!(r.settled && r.reason.is_none() && r.tilt_deg < 0.5, "{r:?}");
+            // it lands where it was put, give or take the contact's softness
+            let c = r.final_pose * nalgebra::Point3::from(mass.com);
+            assert!(c.coords.xy().norm() < 1e-3, "{r:?}");
+        }
+        // one at a time gives the same, to the bit
+        for (p, r) in ps.iter().zip(&rs) {
+            let single = drop_test(&m, &mass, &p.pose, &DropOptions::default());
+            assert_eq!(single.final_pose, r.final_pose);
+            assert_eq!(single.tilt_deg.to_bits(), r.tilt_deg.to_bits());
+        }
+    }
+
+    #[test]
+    fn box_placements_all_pass() {
+        let m = cuboid(0.04, 0.08, 0.12);
+        let (mass, ps) = placements(&m);
+        assert_eq!(ps.len(), 6);
+        for r in check_placements(&m, &mass, &ps, &DropOptions::default()) {
+            assert!(r.ok, "{r:?}");
+        }
+    }
+
+    #[test]
+    fn tilted_onto_an_edge_topples() {
+        let m = cuboid(0.05, 0.05, 0.05);
+        let (mass, ps) = placements(&m);
+        // rest the cube on one bottom edge, 30 degrees up from its face: not a resting pose
+        let p = &ps[0];
+        let tilt = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 30f64.to_radians());
+        let mut pose = Iso::from_parts(Translation3::identity(), tilt * p.pose.rotation);
+        let lowest = m
+            .vertices
+            .iter()
+            .map(|v| (pose * v).z)
+            .fold(f64::INFINITY, f64::min);
+        pose.translation.vector.z -= lowest;
+        let r = drop_test(&m, &mass, &pose, &DropOptions::default());
+        assert!(!r.ok, "{r:?}");
+        assert!(r.settled, "{r:?}");
+        // it falls back onto its face (30 degrees) or over onto the next one (60)
+        assert!(r.tilt_deg > 25.0, "{r:?}");
+        let why = r.reason.unwrap();
+        assert!(why.starts_with("toppled: "), "{why}");
+    }
+
+    #[test]
+    fn thin_box_standing_on_end() {
+        // 0.02 x 0.02 x 0.3 standing on its end: quasi-statically stable with a margin of only
+        // 0.01 / 0.15 = 0.067. The drop is straight down onto a flat face, so nothing tips it and
+        // the drop test passes: it checks dynamics near the predicted pose, not robustness to
+        // disturbances, which is what `min_margin` is for.
+        let m = cuboid(0.02, 0.02, 0.3);
+        let (mass, ps) = placements(&m);
+        let end = ps.iter().find(|p| p.normal.z.abs() > 0.999).unwrap();
+        // (the COM comes from f32 vertices, hence the tolerance)
+        assert!((end.margin - 0.01 / 0.15).abs() < 1e-6);
+        let r = drop_test(&m, &mass, &end.pose, &DropOptions::default());
+        assert!(r.ok, "{r:?}");
+        // tipped 3 degrees (beyond its 3.8 degree margin? no: atan(0.067) = 3.8 deg, so 3 degrees
+        // is inside it and 6 degrees is beyond) it rights itself or falls
+        let tip = |deg: f64| {
+            let q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), deg.to_radians());
+            let mut pose = Iso::from_parts(Translation3::identity(), q * end.pose.rotation);
+            let lowest = m
+                .vertices
+                .iter()
+                .map(|v| (pose * v).z)
+                .fold(f64::INFINITY, f64::min);
+            pose.translation.vector.z -= lowest;
+            drop_test(&m, &mass, &pose, &DropOptions::default())
+        };
+        let inside = tip(3.0);
+        assert!(inside.ok, "{inside:?}");
+        let beyond = tip(6.0);
+        assert!(!beyond.ok && beyond.tilt_deg > 45.0, "{beyond:?}");
+    }
+
+    #[test]
+    fn wrong_placement_pose_is_caught_and_options_parse() {
+        let o: DropOptions =
+            serde_json::from_str("{\"friction\": 0.8, \"collider\": \"decomposition\"}").unwrap();
+        assert_eq!(o.collider, ColliderKind::Decomposition);
+        assert_eq!(o.drop_height, 0.003);
+        assert!(serde_json::from_str::<DropOptions>("{\"frcition\": 0.8}").is_err());
+        // a huge drop with too little time: not settled
+        let m = cuboid(0.05, 0.05, 0.05);
+        let (mass, ps) = placements(&m);
+        let opts = DropOptions {
+            drop_height: 1.0,
+            max_time: 0.2,
+            ..Default::default()
+        };
+        let r = drop_test(&m, &mass, &ps[0].pose, &opts);
+        assert!(!r.settled && !r.ok);
+        assert!(
+            r.reason.as_deref().unwrap().starts_with("did not settle within 0.2 s"),
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn debug_bottle_base() {
+        let m = bottle(96);
+        let (mass, ps) = placements(&m);
+        let r = drop_test(&m, &mass, &ps[0].pose, &DropOptions::default());
+        eprintln!("{r:?}");
+    }
+
+    #[test]
+    fn decomposition_collider_works() {
+        let m = cuboid(0.04, 0.08, 0.12);
+        let (mass, ps) = placements(&m);
+        let opts = DropOptions {
+            collider: ColliderKind::Decomposition,
+            ..Default::default()
+        };
+        for r in check_placements(&m, &mass, &ps, &opts) {
+            assert!(r.ok, "{r:?}");
+        }
+    }
+
+    /// Times `stable_placements` and `check_placements` on a ~5,000-triangle bottle
+    /// (`cargo test --release --lib physics::tests::timing -- --nocapture`).
+    #[test]
+    fn timing_on_a_5000_triangle_bottle() {
+        let m = bottle(96);
+        assert!(m.inspect().watertight);
+        let mass = MassProperties::of(&m, 500.0).unwrap();
+        assert!(!mass.from_hull);
+        let t = std::time::Instant::now();
+        let ps = stable_placements(&m, &mass.com, &PlacementOptions::default());
+        let t_place = t.elapsed();
+        let t = std::time::Instant::now();
+        let rs = check_placements(&m, &mass, &ps, &DropOptions::default());
+        let t_check = t.elapsed();
+        let passed = rs.iter().filter(|r| r.ok).count();
+        eprintln!(
+            "bottle: {} triangles, {} placements: stable_placements {:?}, check_placements {:?} \
+             ({} threads), {passed} passed",
+            m.triangles.len(),
+            ps.len(),
+            t_place,
+            t_check,
+            rayon::current_num_threads()
+        );
+        for (p, r) in ps.iter().zip(&rs).take(3) {
+            eprintln!("  p = {:.4}, margin {:.3}: {r:?}", p.probability, p.margin);
+        }
+        assert_eq!(rs.len(), ps.len());
+        // the base and the sides rest as predicted
+        assert!(rs[0].ok && ps.iter().zip(&rs).all(|(p, r)| r.ok || p.margin < 0.1));
+    }
+}
