@@ -22,28 +22,6 @@ const N_RATE: usize = 10_000;
 /// The fixed home configuration used as the IK seed.
 const HOME: [f64; 6] = [0.0, 0.4684, -1.3719, 0.0, 1.7695, 0.0];
 
-/// A UR5 written in the ROS-Industrial style, with exact right angles (copied from
-/// `tests/kinematics.rs`): the closed form needs no polish there.
-const UR5: &str = r#"<robot name="ur5">
-  <link name="base_link"/><link name="shoulder_link"/><link name="upper_arm_link"/>
-  <link name="forearm_link"/><link name="wrist_1_link"/><link name="wrist_2_link"/>
-  <link name="wrist_3_link"/><link name="tool0"/>
-  <joint name="shoulder_pan_joint" type="revolute"><parent link="base_link"/><child link="shoulder_link"/>
-    <origin xyz="0 0 0.089159" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="150" velocity="3.15"/></joint>
-  <joint name="shoulder_lift_joint" type="revolute"><parent link="shoulder_link"/><child link="upper_arm_link"/>
-    <origin xyz="0 0.13585 0" rpy="0 1.5707963267948966 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="150" velocity="3.15"/></joint>
-  <joint name="elbow_joint" type="revolute"><parent link="upper_arm_link"/><child link="forearm_link"/>
-    <origin xyz="0 -0.1197 0.425" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-3.141592653589793" upper="3.141592653589793" effort="150" velocity="3.15"/></joint>
-  <joint name="wrist_1_joint" type="revolute"><parent link="forearm_link"/><child link="wrist_1_link"/>
-    <origin xyz="0 0 0.39225" rpy="0 1.5707963267948966 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
-  <joint name="wrist_2_joint" type="revolute"><parent link="wrist_1_link"/><child link="wrist_2_link"/>
-    <origin xyz="0 0.093 0" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
-  <joint name="wrist_3_joint" type="revolute"><parent link="wrist_2_link"/><child link="wrist_3_link"/>
-    <origin xyz="0 0 0.09465" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
-  <joint name="ee_fixed_joint" type="fixed"><parent link="wrist_3_link"/><child link="tool0"/>
-    <origin xyz="0 0.0823 0" rpy="0 0 1.5707963267948966"/></joint>
-</robot>"#;
-
 fn nova2() -> Chain {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/robots/nova2/nova2.urdf");
     UrdfRobot::from_file(&path, &PackageMap::default(), &ChainSpec::default())
@@ -52,9 +30,8 @@ fn nova2() -> Chain {
 }
 
 fn ur5() -> Chain {
-    UrdfRobot::from_str(
-        UR5,
-        Path::new("ur5.urdf"),
+    UrdfRobot::from_file(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/robots/ur5/ur5.urdf"),
         &PackageMap::default(),
         &ChainSpec::default(),
     )

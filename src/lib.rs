@@ -17,7 +17,7 @@ pub mod systems;
 pub use nalgebra;
 pub use parry3d;
 pub mod components;
+pub mod grasps;
 pub mod output;
 pub mod resources;
 pub mod run;
-pub mod grasps;

@@ -152,33 +152,17 @@ fn jacobian_matches_finite_differences_on_nova2() {
     }
 }
 
-/// A UR5 written in the ROS-Industrial style (shoulder offsets along y, axes about y), with exact
-/// right angles: the closed form needs no polish there.
-const UR5: &str = r#"<robot name="ur5">
-  <link name="base_link"/><link name="shoulder_link"/><link name="upper_arm_link"/>
-  <link name="forearm_link"/><link name="wrist_1_link"/><link name="wrist_2_link"/>
-  <link name="wrist_3_link"/><link name="tool0"/>
-  <joint name="shoulder_pan_joint" type="revolute"><parent link="base_link"/><child link="shoulder_link"/>
-    <origin xyz="0 0 0.089159" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="150" velocity="3.15"/></joint>
-  <joint name="shoulder_lift_joint" type="revolute"><parent link="shoulder_link"/><child link="upper_arm_link"/>
-    <origin xyz="0 0.13585 0" rpy="0 1.5707963267948966 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="150" velocity="3.15"/></joint>
-  <joint name="elbow_joint" type="revolute"><parent link="upper_arm_link"/><child link="forearm_link"/>
-    <origin xyz="0 -0.1197 0.425" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-3.141592653589793" upper="3.141592653589793" effort="150" velocity="3.15"/></joint>
-  <joint name="wrist_1_joint" type="revolute"><parent link="forearm_link"/><child link="wrist_1_link"/>
-    <origin xyz="0 0 0.39225" rpy="0 1.5707963267948966 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
-  <joint name="wrist_2_joint" type="revolute"><parent link="wrist_1_link"/><child link="wrist_2_link"/>
-    <origin xyz="0 0.093 0" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
-  <joint name="wrist_3_joint" type="revolute"><parent link="wrist_2_link"/><child link="wrist_3_link"/>
-    <origin xyz="0 0 0.09465" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-6.283185307179586" upper="6.283185307179586" effort="28" velocity="3.2"/></joint>
-  <joint name="ee_fixed_joint" type="fixed"><parent link="wrist_3_link"/><child link="tool0"/>
-    <origin xyz="0 0.0823 0" rpy="0 0 1.5707963267948966"/></joint>
-</robot>"#;
+/// Our UR5 (`assets/robots/ur5/ur5.urdf`) is written in the ROS-Industrial style (shoulder offsets
+/// along y, axes about y), with exact right angles: the closed form needs no polish there.
+fn ur5_text() -> String {
+    std::fs::read_to_string(common::repo().join("assets/robots/ur5/ur5.urdf")).unwrap()
+}
 
 #[test]
 fn ur5_in_ros_industrial_style_is_solved_in_closed_form() {
     use sharedgrasp::robot::{ChainSpec, PackageMap, UrdfRobot};
     let r = UrdfRobot::from_str(
-        UR5,
+        &ur5_text(),
         std::path::Path::new("ur5.urdf"),
         &PackageMap::default(),
         &ChainSpec::default(),
@@ -217,7 +201,7 @@ fn ur5_in_ros_industrial_style_is_solved_in_closed_form() {
 fn analytic_on_a_non_ur_chain_is_an_error() {
     use sharedgrasp::robot::{ChainSpec, PackageMap, UrdfRobot};
     // drop the last joint: five joints
-    let five = UR5.replace(
+    let five = ur5_text().replace(
         r#"type="revolute"><parent link="wrist_2_link"/>"#,
         r#"type="fixed"><parent link="wrist_2_link"/>"#,
     );

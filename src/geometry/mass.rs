@@ -22,7 +22,9 @@ impl MassProperties {
     /// signed volume is not positive (inverted or open), is replaced by its convex hull.
     pub fn of(mesh: &TriMesh, density: f64) -> Option<Self> {
         let closed = mesh.inspect().watertight;
-        if closed && let Some(m) = from_parts(&mesh.parry_vertices(), &mesh.triangles, density, false) {
+        if closed
+            && let Some(m) = from_parts(&mesh.parry_vertices(), &mesh.triangles, density, false)
+        {
             return Some(m);
         }
         let (v, t) = parry3d::transformation::convex_hull(&mesh.parry_vertices());
@@ -76,10 +78,23 @@ mod tests {
             .map(|i| Point3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
             .collect();
         let t = vec![
-            [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-            [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6],
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7],
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5],
         ];
-        TriMesh { vertices: v, triangles: t }
+        TriMesh {
+            vertices: v,
+            triangles: t,
+        }
     }
 
     #[test]
@@ -88,7 +103,11 @@ mod tests {
         assert!((m.volume - 1.0).abs() < 1e-9);
         assert!((m.com - Vector3::new(0.5, 0.5, 0.5)).norm() < 1e-9);
         // a cube of mass M and side a: I = M a^2 / 6 about its centre
-        assert!((m.inertia[(0, 0)] - 1000.0 / 6.0).abs() < 1e-2, "{}", m.inertia);
+        assert!(
+            (m.inertia[(0, 0)] - 1000.0 / 6.0).abs() < 1e-2,
+            "{}",
+            m.inertia
+        );
         assert!(!m.from_hull);
     }
 

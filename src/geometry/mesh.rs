@@ -38,7 +38,11 @@ impl MeshReport {
             self.duplicate,
             self.boundary_edges,
             self.non_manifold_edges,
-            if self.watertight { "" } else { ": not watertight" }
+            if self.watertight {
+                ""
+            } else {
+                ": not watertight"
+            }
         ))
     }
 }
@@ -149,7 +153,11 @@ impl TriMesh {
     pub fn weld(&mut self) {
         let n = self.vertices.len();
         // a mesh with indices past the end is left as it is, for `validate` to report
-        if self.triangles.iter().any(|t| t.iter().any(|&i| i as usize >= n)) {
+        if self
+            .triangles
+            .iter()
+            .any(|t| t.iter().any(|&i| i as usize >= n))
+        {
             return;
         }
         let mut index = std::collections::HashMap::new();
@@ -183,7 +191,11 @@ impl TriMesh {
         let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
         for t in &self.triangles {
             let [a, b, c] = t.map(|i| self.vertices[i as usize]);
-            if (b - a).cross(&(c - a)).norm() <= 1e-14 || t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+            if (b - a).cross(&(c - a)).norm() <= 1e-14
+                || t[0] == t[1]
+                || t[1] == t[2]
+                || t[0] == t[2]
+            {
                 r.degenerate += 1;
                 continue;
             }

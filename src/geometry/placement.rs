@@ -146,11 +146,11 @@ pub fn stable_placements(
     }
 
     // stability and topple targets
-    let support: Vec<Support> = facets
+    let support: Vec<Support> = facets.iter().map(|f| Support::of(f, &hull, &com)).collect();
+    let height: Vec<f64> = facets
         .iter()
-        .map(|f| Support::of(f, &hull, &com))
+        .map(|f| f.offset - f.normal.dot(&com))
         .collect();
-    let height: Vec<f64> = facets.iter().map(|f| f.offset - f.normal.dot(&com)).collect();
     let next: Vec<Option<usize>> = support.iter().map(|s| s.topple_to).collect();
     let sink = resolve_sinks(&next, &height);
     let mut prob = vec![0.0; nf];
@@ -229,7 +229,10 @@ impl Hull {
             })
             .collect();
         let (lo, hi) = pts.iter().fold(
-            (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+            (
+                Vector3::repeat(f64::INFINITY),
+                Vector3::repeat(f64::NEG_INFINITY),
+            ),
             |(lo, hi), p| (lo.inf(p), hi.sup(p)),
         );
         let size = (hi - lo).norm();
@@ -283,9 +286,10 @@ impl Hull {
     /// True when `p` is inside every (non-degenerate) face plane, by more than rounding.
     fn contains_strictly(&self, p: &Vector3<f64>) -> bool {
         let eps = 1e-12 * self.size;
-        self.tris.iter().zip(&self.normals).all(|(t, n)| {
-            *n == Vector3::zeros() || n.dot(&(p - self.pts[t[0]])) < -eps
-        })
+        self.tris
+            .iter()
+            .zip(&self.normals)
+            .all(|(t, n)| *n == Vector3::zeros() || n.dot(&(p - self.pts[t[0]])) < -eps)
     }
 
     fn neighbours(&self, t: usize) -> impl Iterator<Item = usize> + '_ {
@@ -421,17 +425,10 @@ impl Hull {
                     for j in 0..3 {
                         let (u, v) = (tri[j], tri[(j + 1) % 3]);
                         let others = &self.edges[&(u.min(v), u.max(v))];
-                        let across = others
-                            .iter()
-                            .map(|&o| facet_of_tri[o])
-                            .find(|&f| f != me);
+                        let across = others.iter().map(|&o| facet_of_tri[o]).find(|&f| f != me);
                         let inner = others.len() > 1 && across.is_none();
                         if !inner {
-                            boundary.push(BoundaryEdge {
-                                a: u,
-                                b: v,
-                                across,
-                            });
+                            boundary.push(BoundaryEdge { a: u, b: v, across });
                         }
                     }
                 }
@@ -509,9 +506,7 @@ impl Support {
             let dist = (p - (a + t * d)).norm();
             let better = match nearest {
                 None => true,
-                Some((bd, bs, _)) => {
-                    dist < bd - len_tol || (dist <= bd + len_tol && s > bs)
-                }
+                Some((bd, bs, _)) => dist < bd - len_tol || (dist <= bd + len_tol && s > bs),
             };
             if better {
                 nearest = Some((dist, s, e.across));
@@ -724,7 +719,12 @@ pub(crate) mod tests {
         for s in 0..segments {
             triangles.push([0, ring(0, s + 1), ring(0, s)]);
             for k in 0..rings.len() - 1 {
-                let (a, b, c, d) = (ring(k, s), ring(k, s + 1), ring(k + 1, s), ring(k + 1, s + 1));
+                let (a, b, c, d) = (
+                    ring(k, s),
+                    ring(k, s + 1),
+                    ring(k + 1, s),
+                    ring(k + 1, s + 1),
+                );
                 triangles.push([a, b, d]);
                 triangles.push([a, d, c]);
             }
@@ -740,12 +740,7 @@ pub(crate) mod tests {
     /// A `sides`-gon prism along `x` (a cylinder lying on its side in the mesh frame).
     pub(crate) fn cylinder_x(radius: f64, length: f64, sides: usize) -> TriMesh {
         let mut m = revolve(
-            &[
-                (0.0, 0.0),
-                (radius, 0.0),
-                (radius, length),
-                (0.0, length),
-            ],
+            &[(0.0, 0.0), (radius, 0.0), (radius, length), (0.0, length)],
             sides,
         );
         // turn the z axis into x: (x, y, z) -> (z, x, y) keeps the orientation
@@ -784,7 +779,11 @@ pub(crate) mod tests {
         let ps = all(&m);
         assert_eq!(ps.len(), 6);
         for p in &ps {
-            assert!((p.probability - 1.0 / 6.0).abs() < 1e-6, "{}", p.probability);
+            assert!(
+                (p.probability - 1.0 / 6.0).abs() < 1e-6,
+                "{}",
+                p.probability
+            );
             assert!((p.margin - 1.0).abs() < 1e-9, "{}", p.margin);
             assert!((p.com_height - 0.5).abs() < 1e-12);
             assert_eq!(p.merged, 1);
@@ -834,7 +833,11 @@ pub(crate) mod tests {
             .sum();
         // each cap subtends 2 pi (1 - cos theta), tan theta = r / (h / 2) (slightly less for the 32-gon)
         let cap = 0.5 * (1.0 - 0.1 / (0.1f64.powi(2) + 0.04f64.powi(2)).sqrt());
-        assert!((caps[0].probability - cap).abs() < 0.003, "{} vs {cap}", caps[0].probability);
+        assert!(
+            (caps[0].probability - cap).abs() < 0.003,
+            "{} vs {cap}",
+            caps[0].probability
+        );
 
         let opts = PlacementOptions {
             merge_rolls: true,
@@ -845,7 +848,11 @@ pub(crate) mod tests {
         assert_eq!(merged[0].merged, 32);
         assert!((merged[0].probability - side_sum).abs() < 1e-12);
         assert!(merged[0].normal.x.abs() < 1e-9);
-        assert!(merged[1..].iter().all(|p| p.merged == 1 && p.normal.x.abs() > 0.999));
+        assert!(
+            merged[1..]
+                .iter()
+                .all(|p| p.merged == 1 && p.normal.x.abs() > 0.999)
+        );
         let sum: f64 = merged.iter().map(|p| p.probability).sum();
         assert!((sum - 1.0).abs() < 1e-9);
         check_poses(&m, &merged);

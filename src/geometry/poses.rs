@@ -38,7 +38,10 @@ impl Workspace {
     pub fn check(&self) -> Result<(), String> {
         for (name, r) in [("x", self.x), ("y", self.y), ("yaw", self.yaw)] {
             if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1]) {
-                return Err(format!("workspace.{name} [{}, {}] is not a finite, ordered range", r[0], r[1]));
+                return Err(format!(
+                    "workspace.{name} [{}, {}] is not a finite, ordered range",
+                    r[0], r[1]
+                ));
             }
         }
         if !(self.position_resolution >= 0.0 && self.yaw_resolution >= 0.0) {
@@ -48,7 +51,11 @@ impl Workspace {
     }
 
     fn snap(v: f64, step: f64, range: [f64; 2]) -> f64 {
-        let s = if step > 0.0 { (v / step).round() * step } else { v };
+        let s = if step > 0.0 {
+            (v / step).round() * step
+        } else {
+            v
+        };
         s.clamp(range[0], range[1])
     }
 }
@@ -85,7 +92,13 @@ impl TablePose {
 }
 
 /// Draws `count` poses over `placements` placements (at least one). Deterministic for `seed`.
-pub fn sample_poses(placements: usize, ws: &Workspace, count: usize, method: SampleMethod, seed: u64) -> Vec<TablePose> {
+pub fn sample_poses(
+    placements: usize,
+    ws: &Workspace,
+    count: usize,
+    method: SampleMethod,
+    seed: u64,
+) -> Vec<TablePose> {
     assert!(placements > 0, "at least one placement");
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let draw = |rng: &mut ChaCha8Rng, r: [f64; 2], u: Option<f64>| {
@@ -160,7 +173,11 @@ mod tests {
 
     #[test]
     fn latin_hypercube_fills_every_stratum_once() {
-        let ws = Workspace { position_resolution: 0.0, yaw_resolution: 0.0, ..Default::default() };
+        let ws = Workspace {
+            position_resolution: 0.0,
+            yaw_resolution: 0.0,
+            ..Default::default()
+        };
         let n = 200;
         let poses = sample_poses(3, &ws, n, SampleMethod::LatinHypercube, 9);
         let mut seen = vec![false; n];

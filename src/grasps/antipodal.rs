@@ -12,7 +12,7 @@ use rayon::prelude::*;
 
 use super::{Grasp, GraspSet};
 use crate::geometry::{Gripper, GripperPart, TriMesh};
-use crate::math::{rotation_from_columns, to_parry, Iso};
+use crate::math::{Iso, rotation_from_columns, to_parry};
 
 /// The friction cone: a coefficient, or the half-angle itself.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -110,8 +110,12 @@ struct Surface {
 
 impl Surface {
     fn new(mesh: &TriMesh) -> Result<Self, SampleError> {
-        let shape = SharedShape::trimesh_with_flags(mesh.parry_vertices(), mesh.triangles.clone(), TriMeshFlags::ORIENTED)
-            .map_err(|e| SampleError::Mesh(format!("{e:?}")))?;
+        let shape = SharedShape::trimesh_with_flags(
+            mesh.parry_vertices(),
+            mesh.triangles.clone(),
+            TriMeshFlags::ORIENTED,
+        )
+        .map_err(|e| SampleError::Mesh(format!("{e:?}")))?;
         let mut normals = Vec::with_capacity(mesh.triangles.len());
         let mut cumulative = Vec::with_capacity(mesh.triangles.len());
         let mut total = 0.0;
@@ -134,7 +138,10 @@ impl Surface {
     fn sample(&self, rng: &mut ChaCha8Rng) -> (Point3<f64>, usize) {
         let total = *self.cumulative.last().expect("non-empty mesh");
         let r = rng.random_range(0.0..total);
-        let i = self.cumulative.partition_point(|&c| c <= r).min(self.cumulative.len() - 1);
+        let i = self
+            .cumulative
+            .partition_point(|&c| c <= r)
+            .min(self.cumulative.len() - 1);
         let [a, b, c] = self.mesh.triangles[i].map(|k| self.mesh.vertices[k as usize]);
         let (u, v): (f64, f64) = (rng.random(), rng.random());
         let su = u.sqrt();
@@ -151,9 +158,12 @@ impl Surface {
             parry3d::math::Vector::new(start.x as f32, start.y as f32, start.z as f32),
             parry3d::math::Vector::new(-n.x as f32, -n.y as f32, -n.z as f32),
         );
-        let hit = self
-            .shape
-            .cast_ray_and_get_normal(&parry3d::math::Pose::IDENTITY, &ray, (max_width + 0.01) as f32, false)?;
+        let hit = self.shape.cast_ray_and_get_normal(
+            &parry3d::math::Pose::IDENTITY,
+            &ray,
+            (max_width + 0.01) as f32,
+            false,
+        )?;
         let t = hit.time_of_impact as f64;
         if t < 1e-5 {
             return None;
@@ -188,13 +198,25 @@ fn gripper_hits(surface: &Surface, gripper: &Gripper, tcp: &Iso, width: f64) -> 
     GripperPart::ALL.iter().any(|&part| {
         let pose = frame * gripper.part_pose(part, width);
         let he = gripper.half_extents(part);
-        let cuboid = parry3d::shape::Cuboid::new(parry3d::math::Vector::new(he.x as f32, he.y as f32, he.z as f32));
+        let cuboid = parry3d::shape::Cuboid::new(parry3d::math::Vector::new(
+            he.x as f32,
+            he.y as f32,
+            he.z as f32,
+        ));
         let pp = to_parry(&pose);
         // the surface test misses a box wholly inside, so the centre is tested too
-        let crossing = parry3d::query::intersection_test(&pp, &cuboid, &parry3d::math::Pose::IDENTITY, &*surface.shape.0)
-            .map(|r| r.intersecting)
-            .unwrap_or(true);
-        crossing || surface.shape.contains_point(&parry3d::math::Pose::IDENTITY, pp.translation)
+        let crossing = parry3d::query::intersection_test(
+            &pp,
+            &cuboid,
+            &parry3d::math::Pose::IDENTITY,
+            &*surface.shape.0,
+        )
+        .map(|r| r.intersecting)
+        .unwrap_or(true);
+        crossing
+            || surface
+                .shape
+                .contains_point(&parry3d::math::Pose::IDENTITY, pp.translation)
     })
 }
 
@@ -202,16 +224,27 @@ fn gripper_hits(surface: &Surface, gripper: &Gripper, tcp: &Iso, width: f64) -> 
 /// fingers swapped) as the same grasp.
 fn grasp_angle(a: &Iso, b: &Iso) -> f64 {
     let flip = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI);
-    a.rotation.angle_to(&b.rotation).min(a.rotation.angle_to(&(b.rotation * flip)))
+    a.rotation
+        .angle_to(&b.rotation)
+        .min(a.rotation.angle_to(&(b.rotation * flip)))
 }
 
 /// Samples grasp candidates on `mesh` (object frame, metres) for `gripper`.
-pub fn sample(mesh: &TriMesh, gripper: &Gripper, opts: &AntipodalOptions) -> Result<(GraspSet, AntipodalStats), SampleError> {
+pub fn sample(
+    mesh: &TriMesh,
+    gripper: &Gripper,
+    opts: &AntipodalOptions,
+) -> Result<(GraspSet, AntipodalStats), SampleError> {
     if !(opts.rotation_step_deg > 0.0 && opts.rotation_step_deg <= 360.0) {
-        return Err(SampleError::Options(format!("rotation_step_deg {} must be in (0, 360]", opts.rotation_step_deg)));
+        return Err(SampleError::Options(format!(
+            "rotation_step_deg {} must be in (0, 360]",
+            opts.rotation_step_deg
+        )));
     }
     if opts.surface_samples == 0 {
-        return Err(SampleError::Options("surface_samples must be positive".into()));
+        return Err(SampleError::Options(
+            "surface_samples must be positive".into(),
+        ));
     }
     let surface = Surface::new(mesh)?;
     let mut samples = opts.surface_samples;
@@ -219,21 +252,37 @@ pub fn sample(mesh: &TriMesh, gripper: &Gripper, opts: &AntipodalOptions) -> Res
         let (set, stats) = sample_once(&surface, gripper, opts, samples);
         match opts.count {
             None => return Ok((set, stats)),
-            Some(n) if set.len() >= n => return Ok((farthest_subset(set, n), AntipodalStats { kept: n, ..stats })),
+            Some(n) if set.len() >= n => {
+                return Ok((farthest_subset(set, n), AntipodalStats { kept: n, ..stats }));
+            }
             Some(n) if samples >= 64 * opts.surface_samples => {
-                return Err(SampleError::TooFew { found: set.len(), wanted: n });
+                return Err(SampleError::TooFew {
+                    found: set.len(),
+                    wanted: n,
+                });
             }
             Some(_) => samples *= 2,
         }
     }
 }
 
-fn sample_once(surface: &Surface, gripper: &Gripper, opts: &AntipodalOptions, samples: usize) -> (GraspSet, AntipodalStats) {
+fn sample_once(
+    surface: &Surface,
+    gripper: &Gripper,
+    opts: &AntipodalOptions,
+    samples: usize,
+) -> (GraspSet, AntipodalStats) {
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     // area-uniform points thinned to the minimum spacing, in sampling order
     let cell = opts.min_spacing.max(1e-6);
     let mut grid: std::collections::HashMap<[i64; 3], Vec<Point3<f64>>> = Default::default();
-    let key = |p: &Point3<f64>| [(p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64];
+    let key = |p: &Point3<f64>| {
+        [
+            (p.x / cell).floor() as i64,
+            (p.y / cell).floor() as i64,
+            (p.z / cell).floor() as i64,
+        ]
+    };
     let mut points = Vec::new();
     for _ in 0..samples * 20 {
         if points.len() >= samples {
@@ -253,7 +302,11 @@ fn sample_once(surface: &Surface, gripper: &Gripper, opts: &AntipodalOptions, sa
             grid.entry(k).or_default().push(p);
             // the sweep's starting phase is drawn per point, so the stream does not depend on
             // which pairs survive
-            points.push((p, tri, rng.random_range(0.0..opts.rotation_step_deg.to_radians())));
+            points.push((
+                p,
+                tri,
+                rng.random_range(0.0..opts.rotation_step_deg.to_radians()),
+            ));
         }
     }
     let cos_cone = opts.cone.half_angle().cos();
@@ -271,7 +324,10 @@ fn sample_once(surface: &Surface, gripper: &Gripper, opts: &AntipodalOptions, sa
             }
             let tried = (0..steps)
                 .map(|k| {
-                    let pose = grasp_pose(&pair, phase + k as f64 * opts.rotation_step_deg.to_radians());
+                    let pose = grasp_pose(
+                        &pair,
+                        phase + k as f64 * opts.rotation_step_deg.to_radians(),
+                    );
                     let hit = gripper_hits(surface, gripper, &pose, width);
                     (Grasp { pose, width }, hit)
                 })
@@ -316,7 +372,8 @@ fn farthest_subset(set: GraspSet, n: usize) -> GraspSet {
         return set;
     }
     let d = |a: &Grasp, b: &Grasp| {
-        (a.pose.translation.vector - b.pose.translation.vector).norm() + 0.05 * grasp_angle(&a.pose, &b.pose)
+        (a.pose.translation.vector - b.pose.translation.vector).norm()
+            + 0.05 * grasp_angle(&a.pose, &b.pose)
     };
     let mut chosen = vec![0usize];
     let mut best: Vec<f64> = g.iter().map(|x| d(x, &g[0])).collect();
@@ -356,7 +413,10 @@ mod tests {
             let (b1, t1) = (2 + 2 * ((i + 1) % n) as u32, 3 + 2 * ((i + 1) % n) as u32);
             t.extend([[0, b1, b0], [1, t0, t1], [b0, b1, t1], [b0, t1, t0]]);
         }
-        TriMesh { vertices: v, triangles: t }
+        TriMesh {
+            vertices: v,
+            triangles: t,
+        }
     }
 
     fn wrs() -> Gripper {
@@ -374,9 +434,15 @@ mod tests {
         for g in &set.grasps {
             let y = g.pose.rotation * Vector3::y();
             let half = (g.width - opts.width_margin) / 2.0;
-            for (sign, c) in [(-1.0, g.pose.translation.vector - y * half), (1.0, g.pose.translation.vector + y * half)] {
+            for (sign, c) in [
+                (-1.0, g.pose.translation.vector - y * half),
+                (1.0, g.pose.translation.vector + y * half),
+            ] {
                 let pt = parry3d::math::Vector::new(c.x as f32, c.y as f32, c.z as f32);
-                let d = surface.shape.distance_to_point(&parry3d::math::Pose::IDENTITY, pt, false) as f64;
+                let d = surface
+                    .shape
+                    .distance_to_point(&parry3d::math::Pose::IDENTITY, pt, false)
+                    as f64;
                 assert!(d < 1e-3, "contact {d} m off the surface");
                 // cast from 2 cm outside, along the jaw axis, onto the contact
                 let from = c + y * (sign * 0.02);
@@ -401,7 +467,10 @@ mod tests {
     #[test]
     fn same_seed_same_set_at_any_thread_count() {
         let mesh = cylinder(0.03, 0.12, 32);
-        let opts = AntipodalOptions { seed: 5, ..Default::default() };
+        let opts = AntipodalOptions {
+            seed: 5,
+            ..Default::default()
+        };
         let run = |t| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(t)
@@ -411,7 +480,16 @@ mod tests {
         };
         let (a, b) = (run(1), run(2));
         assert_eq!(a.hash(), b.hash());
-        let other = sample(&mesh, &wrs(), &AntipodalOptions { seed: 6, ..opts.clone() }).unwrap().0;
+        let other = sample(
+            &mesh,
+            &wrs(),
+            &AntipodalOptions {
+                seed: 6,
+                ..opts.clone()
+            },
+        )
+        .unwrap()
+        .0;
         assert_ne!(a.hash(), other.hash());
     }
 
@@ -419,7 +497,10 @@ mod tests {
     fn count_gives_exactly_that_many() {
         let mesh = cylinder(0.0375, 0.168, 48);
         for n in [57, 109] {
-            let opts = AntipodalOptions { count: Some(n), ..Default::default() };
+            let opts = AntipodalOptions {
+                count: Some(n),
+                ..Default::default()
+            };
             assert_eq!(sample(&mesh, &wrs(), &opts).unwrap().0.len(), n);
         }
     }
@@ -430,7 +511,13 @@ mod tests {
         let mesh = cylinder(0.1, 0.2, 32);
         let (set, stats) = sample(&mesh, &wrs(), &AntipodalOptions::default()).unwrap();
         assert!(set.is_empty() && stats.poses_tried == 0, "{stats:?}");
-        let opts = AntipodalOptions { count: Some(10), ..Default::default() };
-        assert!(matches!(sample(&mesh, &wrs(), &opts), Err(SampleError::TooFew { .. })));
+        let opts = AntipodalOptions {
+            count: Some(10),
+            ..Default::default()
+        };
+        assert!(matches!(
+            sample(&mesh, &wrs(), &opts),
+            Err(SampleError::TooFew { .. })
+        ));
     }
 }

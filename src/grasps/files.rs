@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{rotation_from_rows, Grasp, GraspSet};
+use super::{Grasp, GraspSet, rotation_from_rows};
 use crate::math::Iso;
 
 /// Why a grasp file was refused.
@@ -54,7 +54,15 @@ fn rows(pose: &Iso) -> [f64; 9] {
     let m = pose.rotation.to_rotation_matrix();
     let m = m.matrix();
     [
-        m[(0, 0)], m[(0, 1)], m[(0, 2)], m[(1, 0)], m[(1, 1)], m[(1, 2)], m[(2, 0)], m[(2, 1)], m[(2, 2)],
+        m[(0, 0)],
+        m[(0, 1)],
+        m[(0, 2)],
+        m[(1, 0)],
+        m[(1, 1)],
+        m[(1, 2)],
+        m[(2, 0)],
+        m[(2, 1)],
+        m[(2, 2)],
     ]
 }
 
@@ -115,7 +123,9 @@ impl GraspSet {
                 })
                 .collect(),
         };
-        let cfg = ron::ser::PrettyConfig::new().depth_limit(2).struct_names(true);
+        let cfg = ron::ser::PrettyConfig::new()
+            .depth_limit(2)
+            .struct_names(true);
         ron::ser::to_string_pretty(&file, cfg).expect("grasp files serialise")
     }
 
@@ -127,11 +137,13 @@ impl GraspSet {
         })?;
         let mut set = GraspSet::default();
         for (i, g) in file.grasps.iter().enumerate() {
-            set.grasps.push(grasp(g.p, &g.r, g.width).map_err(|message| GraspFileError::Bad {
-                path: path.to_path_buf(),
-                line: 0,
-                message: format!("grasp {i}: {message}"),
-            })?);
+            set.grasps.push(
+                grasp(g.p, &g.r, g.width).map_err(|message| GraspFileError::Bad {
+                    path: path.to_path_buf(),
+                    line: 0,
+                    message: format!("grasp {i}: {message}"),
+                })?,
+            );
         }
         if set.hash_hex() != file.hash {
             return Err(GraspFileError::Hash {
@@ -163,10 +175,28 @@ impl GraspSet {
             line,
             message,
         };
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty());
         let (_, header) = lines.next().ok_or_else(|| bad(1, "empty file".into()))?;
         let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-        let want = ["id", "jaw_width", "px", "py", "pz", "r00", "r01", "r02", "r10", "r11", "r12", "r20", "r21", "r22"];
+        let want = [
+            "id",
+            "jaw_width",
+            "px",
+            "py",
+            "pz",
+            "r00",
+            "r01",
+            "r02",
+            "r10",
+            "r11",
+            "r12",
+            "r20",
+            "r21",
+            "r22",
+        ];
         if cols != want {
             return Err(bad(1, format!("header must be {}", want.join(","))));
         }
@@ -182,10 +212,18 @@ impl GraspSet {
                 return Err(bad(n, format!("{} columns, expected 14", v.len())));
             }
             if v[0] != set.grasps.len() as f64 {
-                return Err(bad(n, format!("id {} out of sequence (expected {})", v[0], set.grasps.len())));
+                return Err(bad(
+                    n,
+                    format!(
+                        "id {} out of sequence (expected {})",
+                        v[0],
+                        set.grasps.len()
+                    ),
+                ));
             }
             let r: [f64; 9] = v[5..14].try_into().expect("nine entries");
-            set.grasps.push(grasp([v[2], v[3], v[4]], &r, v[1]).map_err(|m| bad(n, m))?);
+            set.grasps
+                .push(grasp([v[2], v[3], v[4]], &r, v[1]).map_err(|m| bad(n, m))?);
         }
         Ok(set)
     }
@@ -200,7 +238,10 @@ mod tests {
         GraspSet {
             grasps: (0..5)
                 .map(|i| Grasp {
-                    pose: iso_from_xyz_rpy([0.01 * i as f64, -0.02, 0.1], [0.3 * i as f64, 0.2, -1.0]),
+                    pose: iso_from_xyz_rpy(
+                        [0.01 * i as f64, -0.02, 0.1],
+                        [0.3 * i as f64, 0.2, -1.0],
+                    ),
                     width: 0.05 + 0.001 * i as f64,
                 })
                 .collect(),
@@ -224,14 +265,19 @@ mod tests {
     #[test]
     fn tampered_ron_fails_its_hash() {
         let text = sample().to_ron().replacen("width: 0.05", "width: 0.06", 1);
-        assert!(matches!(GraspSet::from_ron(&text, Path::new("g.ron")), Err(GraspFileError::Hash { .. })));
+        assert!(matches!(
+            GraspSet::from_ron(&text, Path::new("g.ron")),
+            Err(GraspFileError::Hash { .. })
+        ));
     }
 
     #[test]
     fn bad_csv_rows_name_the_line() {
         let mut t = sample().to_csv();
         t = t.replacen("\n2,", "\n2,x", 1);
-        let e = GraspSet::from_csv(&t, Path::new("g.csv")).unwrap_err().to_string();
+        let e = GraspSet::from_csv(&t, Path::new("g.csv"))
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("g.csv:4:"), "{e}");
         let not_rot = "id,jaw_width,px,py,pz,r00,r01,r02,r10,r11,r12,r20,r21,r22\n0,0.05,0,0,0,1,0,0,0,2,0,0,0,1\n";
         assert!(GraspSet::from_csv(not_rot, Path::new("g.csv")).is_err());

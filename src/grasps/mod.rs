@@ -72,10 +72,7 @@ pub fn rotation_from_rows(r: &[f64; 9]) -> Option<UnitQuaternion<f64>> {
     if err > 1e-3 || m.determinant() < 0.0 {
         return None;
     }
-    Some(UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_eps(
-        &m,
-        1e-12,
-        100,
-        Rotation3::identity(),
-    )))
+    Some(UnitQuaternion::from_rotation_matrix(
+        &Rotation3::from_matrix_eps(&m, 1e-12, 100, Rotation3::identity()),
+    ))
 }

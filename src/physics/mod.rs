@@ -147,7 +147,10 @@ fn collider_shape(mesh: &TriMesh, kind: ColliderKind) -> Option<SharedShape> {
 /// Axis-aligned bounds of the mesh's vertices after `pose`.
 fn bounds(mesh: &TriMesh, pose: &Iso) -> (Vector3<f64>, Vector3<f64>) {
     mesh.vertices.iter().fold(
-        (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
         |(lo, hi), v| {
             let p = (pose * v).coords;
             (lo.inf(&p), hi.sup(&p))
@@ -180,12 +183,18 @@ fn simulate(
     ip.length_unit = size.clamp(0.02, 1.0) as f32;
     if let Ok(x) = std::env::var("SG_KNOBS") {
         let k: Vec<f32> = x.split(',').map(|v| v.parse().unwrap()).collect();
-        if k[0] > 0.0 { ip.length_unit = k[0]; }
+        if k[0] > 0.0 {
+            ip.length_unit = k[0];
+        }
         ip.contact_clustering = k[1] > 0.0;
         ip.contact_recycling = k[2] > 0.0;
         ip.num_solver_iterations = k[3] as usize;
-        if k[4] > 0.0 { ip.friction_model = rapier3d::dynamics::FrictionModel::Coulomb; }
-        if k[5] > 0.0 { ip.dt = 1.0 / k[5]; }
+        if k[4] > 0.0 {
+            ip.friction_model = rapier3d::dynamics::FrictionModel::Coulomb;
+        }
+        if k[5] > 0.0 {
+            ip.dt = 1.0 / k[5];
+        }
         ip.warmstart_coefficient = k[6];
     }
     let mut damp = 0.0f32;
@@ -402,16 +411,43 @@ mod tests {
         let r = drop_test(&m, &mass, &ps[0].pose, &opts);
         assert!(!r.settled && !r.ok);
         assert!(
-            r.reason.as_deref().unwrap().starts_with("did not settle within 0.2 s"),
+            r.reason
+                .as_deref()
+                .unwrap()
+                .starts_with("did not settle within 0.2 s"),
             "{r:?}"
         );
     }
 
     #[test]
     fn debug_bottle_base() {
-        let m = bottle(96);
+        let which: usize = std::env::var("SG_MESH")
+            .map(|v| v.parse().unwrap())
+            .unwrap_or(0);
+        let m = if which == 0 {
+            bottle(96)
+        } else {
+            crate::geometry::placement::tests::revolve(
+                &[(0.0, 0.0), (0.035, 0.0), (0.035, 0.2), (0.0, 0.2)],
+                which,
+            )
+        };
         let (mass, ps) = placements(&m);
-        let r = drop_test(&m, &mass, &ps[0].pose, &DropOptions::default());
+        let p = ps.iter().find(|p| p.normal.z < -0.999).unwrap();
+        let sh = SharedShape::convex_hull(&m.parry_vertices()).unwrap();
+        let cp = sh.as_convex_polyhedron().unwrap();
+        let counts: Vec<u32> = cp
+            .faces()
+            .iter()
+            .map(|f| f.num_vertices_or_edges)
+            .filter(|&n| n > 4)
+            .collect();
+        eprintln!(
+            "hull: {} points, {} faces, big: {counts:?}",
+            cp.points().len(),
+            cp.faces().len()
+        );
+        let r = drop_test(&m, &mass, &p.pose, &DropOptions::default());
         eprintln!("{r:?}");
     }
 

@@ -59,7 +59,7 @@ pub fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
             let (lo, hi) = if j.lower.is_finite() {
                 (j.lower, j.upper)
             } else {
-                (-3.14, 3.14)
+                (-std::f64::consts::PI, std::f64::consts::PI)
             };
             rng.random_range(lo..hi)
         })

@@ -66,11 +66,19 @@ const ALPHA: [f64; 6] = [FRAC_PI_2, 0.0, 0.0, FRAC_PI_2, -FRAC_PI_2, 0.0];
 /// Rz(theta) Tz(d) Tx(a) Rx(alpha).
 #[inline]
 fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Iso {
-    let (s, c) = theta.sin_cos();
+    // one sine and cosine of the half angle serve both the rotation and the translation; the
+    // product Rz(theta) Rx(alpha) is written out
+    let (sz, cz) = (theta / 2.0).sin_cos();
+    let (sx, cx) = (alpha / 2.0).sin_cos();
+    let (c, s) = (cz * cz - sz * sz, 2.0 * sz * cz);
     Iso::from_parts(
         Translation3::new(a * c, a * s, d),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta)
-            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), alpha),
+        UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
+            cz * cx,
+            cz * sx,
+            sz * sx,
+            sz * cx,
+        )),
     )
 }
 
@@ -431,6 +439,7 @@ impl Polish {
                 &self.frames,
                 &tip,
                 &e,
+                1.0,
                 1e-12,
                 &mut self.cols,
                 &mut self.dq,

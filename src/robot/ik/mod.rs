@@ -144,21 +144,16 @@ impl Solutions {
     }
 
     fn sort_by_distance(&mut self, seed: &[f64]) {
-        let n = self.len();
-        if n < 2 {
-            return;
-        }
+        // insertion sort in place: a handful of solutions, and no allocation on the hot path
+        let dof = self.dof;
         let dist = |s: &[f64]| -> f64 { s.iter().zip(seed).map(|(a, b)| (a - b) * (a - b)).sum() };
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| {
-            dist(self.get(a))
-                .total_cmp(&dist(self.get(b)))
-                .then(a.cmp(&b))
-        });
-        let mut sorted = Vec::with_capacity(self.data.len());
-        for i in order {
-            sorted.extend_from_slice(self.get(i));
+        for i in 1..self.len() {
+            let mut j = i;
+            while j > 0 && dist(self.get(j)) < dist(self.get(j - 1)) {
+                let (head, tail) = self.data.split_at_mut(j * dof);
+                head[(j - 1) * dof..].swap_with_slice(&mut tail[..dof]);
+                j -= 1;
+            }
         }
-        self.data = sorted;
     }
 }

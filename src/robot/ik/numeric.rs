@@ -31,8 +31,8 @@ impl Default for NumericOptions {
         Self {
             position_tolerance: 1e-5,
             orientation_tolerance: 1e-4,
-            max_iterations: 60,
-            restarts: 40,
+            max_iterations: 80,
+            restarts: 60,
             max_solutions: 1,
             seed: 0,
         }
@@ -48,22 +48,33 @@ pub(super) fn pose_residual(tip: &Iso, target: &Iso) -> Vector6<f64> {
     Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
 }
 
-/// One damped least-squares step `dq = J^T (J J^T + lambda I)^-1 e`, written into `dq`.
-/// Returns false when the damped system is singular.
+/// One damped least-squares step `dq = J^T (J J^T + lambda I)^-1 e`, written into `dq`, with the
+/// rotation rows of `J` and `e` weighted by `w_rot` (metres per radian). Returns false when the
+/// damped system is singular.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn dls_step(
     chain: &Chain,
     frames: &[Iso],
     tip: &Iso,
     e: &Vector6<f64>,
+    w_rot: f64,
     lambda: f64,
     cols: &mut Vec<Vector6<f64>>,
     dq: &mut [f64],
 ) -> bool {
     cols.clear();
     chain.jacobian_from_frames(frames, tip, |_, l, a| {
-        cols.push(Vector6::new(l.x, l.y, l.z, a.x, a.y, a.z))
+        cols.push(Vector6::new(
+            l.x,
+            l.y,
+            l.z,
+            w_rot * a.x,
+            w_rot * a.y,
+            w_rot * a.z,
+        ))
     });
+    let e = &weighted(e, w_rot);
     let mut jjt = Matrix6::from_diagonal_element(lambda);
     for c in cols.iter() {
         jjt += c * c.transpose();
@@ -77,6 +88,15 @@ pub(super) fn dls_step(
     }
     true
 }
+
+#[inline]
+fn weighted(e: &Vector6<f64>, w_rot: f64) -> Vector6<f64> {
+    Vector6::new(e[0], e[1], e[2], w_rot * e[3], w_rot * e[4], w_rot * e[5])
+}
+
+/// How much a radian of orientation error counts against a metre of position error while the
+/// numeric solver descends: about the arm's wrist-to-tool length, so neither dominates.
+const ROTATION_WEIGHT: f64 = 0.3;
 
 /// Tip pose at `q`, with the joint frames written into `frames`.
 #[inline]
@@ -97,6 +117,10 @@ fn clamp_to_limits(chain: &Chain, q: &mut [f64]) {
 }
 
 /// Levenberg-Marquardt from `q` (modified in place). Returns whether it met the tolerances.
+///
+/// An attempt that stops improving (less than 10 % over 6 iterations while still above the
+/// tolerance) gives up early: a restart from elsewhere is cheaper than crawling out of a local
+/// minimum or a joint limit.
 pub(super) fn descend(
     chain: &Chain,
     target: &Iso,
@@ -108,24 +132,34 @@ pub(super) fn descend(
     scratch.resize(n);
     let Scratch {
         frames,
+        trial_frames,
         cols,
         dq,
         trial,
     } = scratch;
     let mut tip = tip_with_frames(chain, q, frames);
     let mut e = pose_residual(&tip, target);
-    let mut err = e.norm_squared();
-    let mut lambda = 1e-3;
+    let mut err = weighted(&e, ROTATION_WEIGHT).norm_squared();
+    let mut lambda = 1e-4;
     // keep iterating below the tolerance for a few digits more, then stop
     let (pt, rt) = (
         opts.position_tolerance * 1e-3,
         opts.orientation_tolerance * 1e-3,
     );
-    for _ in 0..opts.max_iterations {
+    let mut checkpoint = (0usize, err);
+    for it in 0..opts.max_iterations {
         if converged(&e, pt, rt) {
             break;
         }
-        if !dls_step(chain, frames, &tip, &e, lambda, cols, dq) {
+        if it >= checkpoint.0 + 6 {
+            if err > 0.81 * checkpoint.1
+                && !converged(&e, opts.position_tolerance, opts.orientation_tolerance)
+            {
+                break;
+            }
+            checkpoint = (it, err);
+        }
+        if !dls_step(chain, frames, &tip, &e, ROTATION_WEIGHT, lambda, cols, dq) {
             lambda *= 10.0;
             continue;
         }
@@ -133,17 +167,18 @@ pub(super) fn descend(
             *t = v + d;
         }
         clamp_to_limits(chain, trial);
-        let t_tip = chain.tip_pose(trial);
+        let t_tip = tip_with_frames(chain, trial, trial_frames);
         let t_e = pose_residual(&t_tip, target);
-        let t_err = t_e.norm_squared();
+        let t_err = weighted(&t_e, ROTATION_WEIGHT).norm_squared();
         if t_err < err {
             q.copy_from_slice(trial);
-            tip = tip_with_frames(chain, q, frames);
+            std::mem::swap(frames, trial_frames);
+            tip = t_tip;
             e = t_e;
             err = t_err;
-            lambda = (lambda * 0.3).max(1e-12);
+            lambda = (lambda * 0.2).max(1e-12);
         } else {
-            lambda *= 4.0;
+            lambda *= 8.0;
             if lambda > 1e6 {
                 break;
             }
@@ -156,6 +191,7 @@ pub(super) fn descend(
 #[derive(Debug, Default)]
 pub(super) struct Scratch {
     frames: Vec<Iso>,
+    trial_frames: Vec<Iso>,
     cols: Vec<Vector6<f64>>,
     dq: Vec<f64>,
     trial: Vec<f64>,
@@ -164,6 +200,7 @@ pub(super) struct Scratch {
 impl Scratch {
     fn resize(&mut self, n: usize) {
         self.frames.resize(n, Iso::identity());
+        self.trial_frames.resize(n, Iso::identity());
         self.dq.resize(n, 0.0);
         self.trial.resize(n, 0.0);
     }
