@@ -18,6 +18,7 @@ pub use nalgebra;
 pub use parry3d;
 pub mod components;
 pub mod grasps;
+pub mod objects;
 pub mod output;
 pub mod resources;
 pub mod run;

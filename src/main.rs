@@ -8,8 +8,11 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use sharedgrasp::collision::Query;
+use sharedgrasp::geometry::{Gripper, GripperPreset};
+use sharedgrasp::grasps::AntipodalOptions;
 use sharedgrasp::math::{iso_from_array, iso_to_array};
 use sharedgrasp::robot::{ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, UrdfRobot};
+use sharedgrasp::scenario::GraspSource;
 use sharedgrasp::scenario::LoadedScenario;
 
 #[derive(Parser)]
@@ -94,6 +97,42 @@ enum Command {
         /// Configuration the solutions are sorted against, comma-separated.
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         seed_config: Option<Vec<f64>>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Stable placements of a mesh on the table, each checked by a rapier drop.
+    Placements {
+        #[arg(long)]
+        mesh: PathBuf,
+        /// Factor from file units to metres.
+        #[arg(long, default_value_t = 1.0)]
+        scale: f64,
+        /// Take placement and physics settings from this scenario's `object`.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Antipodal grasp candidates on a mesh.
+    Grasps {
+        #[arg(long)]
+        mesh: PathBuf,
+        #[arg(long, default_value_t = 1.0)]
+        scale: f64,
+        /// Gripper preset (default: the scenario's, else wrs).
+        #[arg(long)]
+        gripper: Option<GripperPreset>,
+        /// Exact number of candidates.
+        #[arg(long)]
+        count: Option<usize>,
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Take sampler and gripper settings from this scenario.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Also write the set to this file (.ron or the paper's .csv).
+        #[arg(long)]
+        out: Option<PathBuf>,
         #[arg(long)]
         json: bool,
     },
@@ -240,6 +279,103 @@ fn dispatch(cmd: Command) -> Result<()> {
                         .join("\n")
                 })
             })
+        }
+        Command::Placements {
+            mesh,
+            scale,
+            scenario,
+            json,
+        } => {
+            let loaded = scenario.as_deref().map(LoadedScenario::load).transpose()?;
+            let spec = loaded.as_ref().and_then(|l| l.scenario.object.clone());
+            let (opts, drop, density) = match &spec {
+                Some(o) => (o.placements.clone(), o.physics.clone(), o.density),
+                None => Default::default(),
+            };
+            let density = if spec.is_some() { density } else { 1000.0 };
+            let object = sharedgrasp::objects::ObjectModel::load(&mesh, scale, None, density)?;
+            for w in object.warnings() {
+                eprintln!("warning: {w}");
+            }
+            let (_, report) = sharedgrasp::objects::placements(&object, &opts, &drop);
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+            } else {
+                println!("centre of mass {:?}", report.com);
+                for (i, p) in report.placements.iter().enumerate() {
+                    println!(
+                        "{i:>3}  p = {:.4}  margin {:.3}  physics {}  pose {}",
+                        p.probability,
+                        p.margin,
+                        if p.physics_ok {
+                            "ok"
+                        } else {
+                            p.reason.as_deref().unwrap_or("failed")
+                        },
+                        fmt_numbers(&p.pose)
+                    );
+                }
+            }
+            Ok(())
+        }
+        Command::Grasps {
+            mesh,
+            scale,
+            gripper,
+            count,
+            seed,
+            scenario,
+            out,
+            json,
+        } => {
+            let loaded = scenario.as_deref().map(LoadedScenario::load).transpose()?;
+            let mut opts = match loaded.as_ref().and_then(|l| l.scenario.grasps.clone()) {
+                Some(GraspSource::Sample(o)) => o,
+                _ => AntipodalOptions::default(),
+            };
+            if count.is_some() {
+                opts.count = count;
+            }
+            if let Some(k) = seed {
+                opts.seed = k;
+            }
+            let g = match (gripper, &loaded) {
+                (Some(p), _) => Gripper::new(p.params(), Default::default())?,
+                (None, Some(l)) => l.gripper()?,
+                (None, None) => Gripper::new(GripperPreset::Wrs.params(), Default::default())?,
+            };
+            let object = sharedgrasp::objects::ObjectModel::load(&mesh, scale, None, 1000.0)?;
+            for w in object.warnings() {
+                eprintln!("warning: {w}");
+            }
+            let (set, stats) = sharedgrasp::grasps::antipodal::sample(&object.mesh, &g, &opts)
+                .with_context(|| format!("{}", mesh.display()))?;
+            if let Some(p) = &out {
+                set.save(p)?;
+            }
+            if json {
+                let grasps: Vec<_> = set
+                    .grasps
+                    .iter()
+                    .map(|x| serde_json::json!({ "pose": iso_to_array(&x.pose), "width": x.width }))
+                    .collect();
+                println!(
+                    "{}",
+                    serde_json::json!({ "grasps": grasps, "hash": set.hash_hex(), "stats": stats })
+                );
+            } else {
+                println!(
+                    "{} grasps (hash {}) from {} surface points, {} antipodal pairs, {} poses tried, {} in collision, {} merged",
+                    set.len(),
+                    set.hash_hex(),
+                    stats.surface_points,
+                    stats.antipodal_pairs,
+                    stats.poses_tried,
+                    stats.in_collision,
+                    stats.merged
+                );
+            }
+            Ok(())
         }
         Command::CheckCollision {
             scenario,

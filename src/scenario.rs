@@ -28,6 +28,9 @@ pub struct Scenario {
     /// The object to grasp, when the scenario has one.
     #[serde(default)]
     pub object: Option<ObjectSpec>,
+    /// The grasp candidates G0.
+    #[serde(default)]
+    pub grasps: Option<GraspSource>,
     /// TCP poses to reach (world frame), for runs that solve IK at given targets.
     #[serde(default)]
     pub targets: Vec<TargetSpec>,
@@ -150,13 +153,38 @@ pub struct ObjectSpec {
     /// Collision shape: the convex hull by default.
     #[serde(default)]
     pub mesh_mode: MeshMode,
+    /// Moves the scaled mesh into the object frame.
+    #[serde(default)]
+    pub transform: Option<PoseSpec>,
+    /// Uniform density, kg/m^3 (mass properties; the centre of mass decides the placements).
+    #[serde(default = "water")]
+    pub density: f64,
     /// Object pose in the world (for `check-collision` and `run` targets).
     #[serde(default)]
     pub pose: Option<PoseSpec>,
+    /// How stable placements are found and filtered.
+    #[serde(default)]
+    pub placements: crate::geometry::placement::PlacementOptions,
+    /// The drop test each placement must pass (friction, tolerance, collider).
+    #[serde(default)]
+    pub physics: crate::physics::DropOptions,
 }
 
 fn one() -> f64 {
     1.0
+}
+
+fn water() -> f64 {
+    1000.0
+}
+
+/// Where the grasp candidates come from.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum GraspSource {
+    /// Antipodal sampling on the object's mesh.
+    Sample(crate::grasps::AntipodalOptions),
+    /// A grasp file (`.ron` or the paper's `.csv`), relative to the scenario.
+    File(PathBuf),
 }
 
 /// Collision settings.
@@ -291,8 +319,14 @@ impl LoadedScenario {
                     self.invalid("object.scale", format!("must be positive, got {}", o.scale))
                 );
             }
-            if o.pose.is_some_and(|p| !p.finite()) {
+            if o.pose.is_some_and(|p| !p.finite()) || o.transform.is_some_and(|p| !p.finite()) {
                 return Err(self.invalid("object.pose", "not finite"));
+            }
+            if !(o.density.is_finite() && o.density > 0.0) {
+                return Err(self.invalid(
+                    "object.density",
+                    format!("must be positive, got {}", o.density),
+                ));
             }
         }
         if let Some(q) = &s.robot.seed_config
@@ -378,15 +412,26 @@ impl LoadedScenario {
 
     /// The object's collision shape in its own frame, if the scenario has an object.
     pub fn object_shape(&self) -> Result<Option<crate::collision::PlacedShape>, ScenarioError> {
-        let Some(o) = &self.scenario.object else {
+        let (Some(o), Some(model)) = (&self.scenario.object, self.object_model()?) else {
             return Ok(None);
         };
-        crate::collision::shapes::mesh_shape(&self.resolve(&o.mesh), [o.scale; 3], o.mesh_mode)
+        crate::collision::shapes::mesh_to_shape(&model.mesh, &model.path, o.mesh_mode)
             .map(Some)
             .map_err(|source| ScenarioError::Collision {
                 path: self.path.clone(),
                 source,
             })
+    }
+
+    /// The object model (mesh in its frame, mass properties), if the scenario has an object.
+    pub fn object_model(&self) -> Result<Option<crate::objects::ObjectModel>, ScenarioError> {
+        let Some(o) = &self.scenario.object else {
+            return Ok(None);
+        };
+        let t = o.transform.map(|p| p.iso());
+        crate::objects::ObjectModel::load(&self.resolve(&o.mesh), o.scale, t.as_ref(), o.density)
+            .map(Some)
+            .map_err(|e| self.invalid("object", e.to_string()))
     }
 
     /// The object's pose in the world, when the scenario fixes one.

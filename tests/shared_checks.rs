@@ -132,3 +132,67 @@ fn official_chain_gets_the_closed_form_too() {
         }
     }
 }
+
+#[test]
+#[ignore = "reads ../shared"]
+fn paper_meshes_have_placements_that_pass_physics() {
+    use sharedgrasp::geometry::placement::PlacementOptions;
+    use sharedgrasp::objects::{ObjectModel, placements};
+    use sharedgrasp::physics::DropOptions;
+    let dir = shared_dir().join("assets/paper_objects");
+    for name in ["bottle.stl", "bunny.stl", "mug.stl", "power_drill.obj"] {
+        let object = ObjectModel::load(&dir.join(name), 1.0, None, 1000.0).unwrap();
+        let opts = PlacementOptions {
+            merge_rolls: true,
+            ..Default::default()
+        };
+        let (_, report) = placements(&object, &opts, &DropOptions::default());
+        let ok = report.placements.iter().filter(|p| p.physics_ok).count();
+        let total: f64 = report.placements.iter().map(|p| p.probability).sum();
+        eprintln!(
+            "{name}: {} placements, {ok} pass the drop, probability {total:.3}",
+            report.placements.len()
+        );
+        assert!(ok >= 1, "{name}: no placement passes physics");
+    }
+}
+
+#[test]
+#[ignore = "reads ../shared"]
+fn our_sampler_covers_the_papers_bottle_grasps() {
+    use sharedgrasp::geometry::{Gripper, GripperPreset, TriMesh};
+    use sharedgrasp::grasps::{AntipodalOptions, GraspSet, antipodal, coverage};
+    let shared = shared_dir();
+    let paper = GraspSet::load(&shared.join("assets/paper_grasps/bottle_grasp_352.csv")).unwrap();
+    assert_eq!(paper.len(), 352);
+    let mesh = TriMesh::load(&shared.join("assets/paper_objects/bottle.stl"), [1.0; 3]).unwrap();
+    let g = Gripper::new(GripperPreset::Wrs.params(), Default::default()).unwrap();
+    // The paper's points are random too: covering its grasps within 5 mm needs a denser pool than
+    // its own 260 points (about 12 mm apart on this bottle) and a finer sweep than 60 degrees.
+    let dense = AntipodalOptions {
+        surface_samples: 3000,
+        min_spacing: 0.002,
+        rotation_step_deg: 15.0,
+        ..Default::default()
+    };
+    let (pool, _) = antipodal::sample(&mesh, &g, &dense).unwrap();
+    let (ours, _) = antipodal::sample(
+        &mesh,
+        &g,
+        &AntipodalOptions {
+            count: Some(352),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let tol = (0.005, 15f64.to_radians());
+    let c_pool = coverage(&paper, &pool, tol.0, tol.1);
+    let c_352 = coverage(&paper, &ours, tol.0, tol.1);
+    eprintln!(
+        "paper bottle grasps covered within 5 mm / 15 deg: {:.1} % by our {} candidates, {:.1} % by our 352",
+        100.0 * c_pool,
+        pool.len(),
+        100.0 * c_352
+    );
+    assert!(c_pool >= 0.9, "coverage {c_pool}");
+}

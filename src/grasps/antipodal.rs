@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::{Grasp, GraspSet};
+use super::{Grasp, GraspSet, grasp_angle};
 use crate::geometry::{Gripper, GripperPart, TriMesh};
 use crate::math::{Iso, rotation_from_columns, to_parry};
 
@@ -218,15 +218,6 @@ fn gripper_hits(surface: &Surface, gripper: &Gripper, tcp: &Iso, width: f64) -> 
                 .shape
                 .contains_point(&parry3d::math::Pose::IDENTITY, pp.translation)
     })
-}
-
-/// Rotation distance between two grasps, counting a half turn about the approach axis (the
-/// fingers swapped) as the same grasp.
-fn grasp_angle(a: &Iso, b: &Iso) -> f64 {
-    let flip = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI);
-    a.rotation
-        .angle_to(&b.rotation)
-        .min(a.rotation.angle_to(&(b.rotation * flip)))
 }
 
 /// Samples grasp candidates on `mesh` (object frame, metres) for `gripper`.

@@ -61,6 +61,34 @@ impl GraspSet {
     }
 }
 
+/// Rotation distance between two grasp poses (radians), counting a half turn about the approach
+/// axis (the two fingers swapped) as the same grasp.
+pub fn grasp_angle(a: &Iso, b: &Iso) -> f64 {
+    let flip = UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), std::f64::consts::PI);
+    a.rotation
+        .angle_to(&b.rotation)
+        .min(a.rotation.angle_to(&(b.rotation * flip)))
+}
+
+/// The share of `reference`'s grasps that have one in `ours` within `distance` (metres, TCP
+/// position) and `angle` (radians, [`grasp_angle`]).
+pub fn coverage(reference: &GraspSet, ours: &GraspSet, distance: f64, angle: f64) -> f64 {
+    if reference.is_empty() {
+        return 1.0;
+    }
+    let covered = reference
+        .grasps
+        .iter()
+        .filter(|r| {
+            ours.grasps.iter().any(|o| {
+                (o.pose.translation.vector - r.pose.translation.vector).norm() <= distance
+                    && grasp_angle(&o.pose, &r.pose) <= angle
+            })
+        })
+        .count();
+    covered as f64 / reference.len() as f64
+}
+
 /// A rotation from a row-major 3x3 matrix, orthonormalised (files carry ~16 digits, and some
 /// writers fewer). `None` when the matrix is far from a rotation.
 pub fn rotation_from_rows(r: &[f64; 9]) -> Option<UnitQuaternion<f64>> {

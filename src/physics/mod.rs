@@ -8,6 +8,8 @@
 //! [`stable_placements`]: crate::geometry::placement::stable_placements
 
 use nalgebra::{Isometry3, Vector3};
+use rapier3d::math::Pose;
+use rapier3d::parry::shape::ConvexPolyhedron;
 use rapier3d::prelude::{
     ColliderBuilder, MassProperties as RapierMass, PhysicsWorld, RigidBodyBuilder, SharedShape,
 };
@@ -131,17 +133,106 @@ fn failed(pose: &Iso, why: &str) -> DropResult {
     }
 }
 
+/// The object's collision shape: the base shape plus "feet" (see [`feet`]).
 fn collider_shape(mesh: &TriMesh, kind: ColliderKind) -> Option<SharedShape> {
     let v = mesh.parry_vertices();
-    match kind {
-        ColliderKind::Hull => SharedShape::convex_hull(&v),
+    let hull = SharedShape::convex_hull(&v)?;
+    let mut feet = feet(hull.as_convex_polyhedron()?);
+    if std::env::var("SG_NOFEET").is_ok() {
+        feet.clear();
+    }
+    let mut parts: Vec<(Pose, SharedShape)> = match kind {
+        ColliderKind::Hull => {
+            if feet.is_empty() {
+                return Some(hull);
+            }
+            vec![(Pose::IDENTITY, hull)]
+        }
         ColliderKind::Decomposition => {
             if mesh.triangles.is_empty() {
                 return None;
             }
-            Some(SharedShape::convex_decomposition(&v, &mesh.triangles))
+            let d = SharedShape::convex_decomposition(&v, &mesh.triangles);
+            match d.as_compound() {
+                Some(c) => c.shapes().to_vec(),
+                None => vec![(Pose::IDENTITY, d)],
+            }
+        }
+    };
+    parts.extend(feet.into_iter().map(|f| (Pose::IDENTITY, f)));
+    Some(SharedShape::compound(parts))
+}
+
+/// Thin convex pieces just inside each hull face of more than four vertices, whose own faces have
+/// at most four, and whose top faces together hold every corner of the hull face.
+///
+/// Why: parry hands contact generation at most four vertices of a convex polyhedron's face (its
+/// `PolygonalFeature` holds four, and `ConvexPolyhedron::local_support_feature` takes the face's
+/// first four), so a body resting on a face with more corners, such as a faceted cylinder's cap, is
+/// supported on a sliver at one side of it and rocks without end. With the feet, the contact
+/// points span the whole face. They lie inside the hull, so the shape the table can touch is
+/// unchanged (the mass properties are set explicitly, so they do not count either).
+fn feet(hull: &ConvexPolyhedron) -> Vec<SharedShape> {
+    let pts = hull.points();
+    let interior = pts.iter().copied().sum::<rapier3d::math::Vector>() / pts.len() as f32;
+    let adj = hull.vertices_adj_to_face();
+    let mut out = Vec::new();
+    for face in hull.faces() {
+        let (first, n) = (
+            face.first_vertex_or_edge as usize,
+            face.num_vertices_or_edges as usize,
+        );
+        if n <= 4 {
+            continue;
+        }
+        // the face's corners, without vertices in the middle of a side
+        let ring: Vec<rapier3d::math::Vector> = adj[first..first + n]
+            .iter()
+            .map(|&i| pts[i as usize])
+            .collect();
+        let corners: Vec<rapier3d::math::Vector> = (0..n)
+            .filter(|&i| {
+                let (a, b, c) = (ring[(i + n - 1) % n], ring[i], ring[(i + 1) % n]);
+                let (u, w) = (b - a, c - b);
+                u.cross(w).length() > 1e-6 * u.length() * w.length()
+            })
+            .map(|i| ring[i])
+            .collect();
+        let m = corners.len();
+        if m < 3 {
+            continue;
+        }
+        // a fan of quads (and one triangle when m is odd) from the first corner
+        let mut pieces: Vec<Vec<rapier3d::math::Vector>> = Vec::new();
+        if m <= 4 {
+            pieces.push(corners.clone());
+        } else {
+            let mut i = 1;
+            while i + 1 < m {
+                let last = (i + 2).min(m - 1);
+                let mut q = vec![corners[0]];
+                q.extend_from_slice(&corners[i..=last]);
+                pieces.push(q);
+                i = last;
+            }
+        }
+        for top in pieces {
+            // the piece: the top polygon and a copy of it pulled 10% of the way to the interior
+            let mut p = top.clone();
+            let mode: f32 = std::env::var("SG_FOOT")
+                .map(|v| v.parse().unwrap())
+                .unwrap_or(0.1);
+            if mode > 0.0 {
+                p.extend(top.iter().map(|&v| v + mode * (interior - v)));
+            } else {
+                p.extend(top.iter().map(|&v| v + mode * face.normal));
+            }
+            if let Some(s) = SharedShape::convex_hull(&p) {
+                out.push(s);
+            }
         }
     }
+    out
 }
 
 /// Axis-aligned bounds of the mesh's vertices after `pose`.
@@ -181,27 +272,6 @@ fn simulate(
     // rapier's tolerances (slop, prediction distance) are tuned for metre-sized bodies: scale
     // them to the object
     ip.length_unit = size.clamp(0.02, 1.0) as f32;
-    if let Ok(x) = std::env::var("SG_KNOBS") {
-        let k: Vec<f32> = x.split(',').map(|v| v.parse().unwrap()).collect();
-        if k[0] > 0.0 {
-            ip.length_unit = k[0];
-        }
-        ip.contact_clustering = k[1] > 0.0;
-        ip.contact_recycling = k[2] > 0.0;
-        ip.num_solver_iterations = k[3] as usize;
-        if k[4] > 0.0 {
-            ip.friction_model = rapier3d::dynamics::FrictionModel::Coulomb;
-        }
-        if k[5] > 0.0 {
-            ip.dt = 1.0 / k[5];
-        }
-        ip.warmstart_coefficient = k[6];
-    }
-    let mut damp = 0.0f32;
-    if let Ok(x) = std::env::var("SG_KNOBS") {
-        let k: Vec<f32> = x.split(',').map(|v| v.parse().unwrap()).collect();
-        damp = k[7];
-    }
 
     // the table: a slab whose top is z = 0, wide enough for any topple
     let centre = 0.5 * (lo + hi);
@@ -230,8 +300,7 @@ fn simulate(
     let (body, _) = world.insert(
         RigidBodyBuilder::dynamic()
             .pose(to_parry(&start))
-            .can_sleep(false)
-            .angular_damping(damp),
+            .can_sleep(false),
         ColliderBuilder::new(shape.clone())
             .friction(opts.friction as f32)
             .restitution(0.0)
@@ -243,13 +312,10 @@ fn simulate(
     let mut calm = 0;
     let mut settled = false;
     let mut diverged = false;
-    for _i in 0..steps {
+    for _ in 0..steps {
         world.step();
         let b = &world.bodies[body];
         let (v, w) = (b.linvel().length() as f64, b.angvel().length() as f64);
-        if std::env::var("SG_DEBUG").is_ok() && _i % 12 == 0 {
-            eprintln!("{_i} v {v:.5} w {w:.5} {:?} {:?}", b.linvel(), b.angvel());
-        }
         if !world.quarantine().is_empty() || !(v.is_finite() && w.is_finite()) {
             diverged = true;
             break;
@@ -295,7 +361,7 @@ fn simulate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::placement::tests::{bottle, cuboid};
+    use crate::geometry::placement::tests::{bottle, cuboid, revolve};
     use crate::geometry::placement::{PlacementOptions, stable_placements};
     use nalgebra::{Translation3, UnitQuaternion};
 
@@ -420,35 +486,38 @@ mod tests {
     }
 
     #[test]
-    fn debug_bottle_base() {
-        let which: usize = std::env::var("SG_MESH")
-            .map(|v| v.parse().unwrap())
-            .unwrap_or(0);
-        let m = if which == 0 {
-            bottle(96)
-        } else {
-            crate::geometry::placement::tests::revolve(
-                &[(0.0, 0.0), (0.035, 0.0), (0.035, 0.2), (0.0, 0.2)],
-                which,
-            )
-        };
+    fn many_sided_caps_rest_flat() {
+        // regression: without the feet (see `feet`), a 96-sided cylinder standing on its cap is
+        // supported on four adjacent corners of the cap only, and rocks for ever
+        for sides in [6, 32, 96] {
+            let m = revolve(&[(0.0, 0.0), (0.035, 0.0), (0.035, 0.2), (0.0, 0.2)], sides);
+            let (mass, ps) = placements(&m);
+            let caps: Vec<Placement> = ps
+                .into_iter()
+                .filter(|p| p.normal.z.abs() > 0.999)
+                .collect();
+            assert_eq!(caps.len(), 2);
+            for r in check_placements(&m, &mass, &caps, &DropOptions::default()) {
+                assert!(r.ok && r.tilt_deg < 0.2, "{sides} sides: {r:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn debug_side() {
+        let m = bottle(96);
         let (mass, ps) = placements(&m);
-        let p = ps.iter().find(|p| p.normal.z < -0.999).unwrap();
-        let sh = SharedShape::convex_hull(&m.parry_vertices()).unwrap();
-        let cp = sh.as_convex_polyhedron().unwrap();
-        let counts: Vec<u32> = cp
-            .faces()
-            .iter()
-            .map(|f| f.num_vertices_or_edges)
-            .filter(|&n| n > 4)
-            .collect();
-        eprintln!(
-            "hull: {} points, {} faces, big: {counts:?}",
-            cp.points().len(),
-            cp.faces().len()
-        );
-        let r = drop_test(&m, &mass, &p.pose, &DropOptions::default());
-        eprintln!("{r:?}");
+        for p in ps.iter().filter(|p| p.normal.z.abs() < 0.1).take(6) {
+            let t = std::time::Instant::now();
+            let r = drop_test(&m, &mass, &p.pose, &DropOptions::default());
+            eprintln!(
+                "{:?} {:?} {:?} {:?}",
+                r.tilt_deg,
+                r.settled,
+                r.final_pose.translation.vector.as_slice(),
+                t.elapsed()
+            );
+        }
     }
 
     #[test]
