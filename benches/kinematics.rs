@@ -4,7 +4,7 @@
 //! the timed loops) the numeric solver's success rate and mean time over 10,000 reachable poses.
 
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -151,6 +151,15 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match dispatch(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
+        // a reader that closed the pipe early (`| head`) is not an error of ours
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             // Library errors print their own source; a context layer (such as `<stdin>:LINE`)
             // does not. Append each cause only when the message does not already say it.
@@ -165,6 +174,12 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// Writes a line to stdout, as an error rather than a panic when the reader has gone.
+fn say(line: impl std::fmt::Display) -> Result<()> {
+    writeln!(std::io::stdout().lock(), "{line}")?;
+    Ok(())
 }
 
 fn set_threads(threads: Option<usize>) -> Result<()> {
@@ -230,9 +245,9 @@ fn dispatch(cmd: Command) -> Result<()> {
                     .with_context(|| format!("cannot write {}", p.display()))?;
             }
             if json {
-                println!("{}", serde_json::to_string(&report)?);
+                say(serde_json::to_string(&report)?)?;
             } else {
-                print!("{}", report.text());
+                write!(std::io::stdout().lock(), "{}", report.text())?;
             }
             Ok(())
         }
@@ -299,11 +314,11 @@ fn dispatch(cmd: Command) -> Result<()> {
             }
             let (_, report) = sharedgrasp::objects::placements(&object, &opts, &drop);
             if json {
-                println!("{}", serde_json::to_string(&report)?);
+                say(serde_json::to_string(&report)?)?;
             } else {
-                println!("centre of mass {:?}", report.com);
+                say(format!("centre of mass {:?}", report.com))?;
                 for (i, p) in report.placements.iter().enumerate() {
-                    println!(
+                    say(format!(
                         "{i:>3}  p = {:.4}  margin {:.3}  physics {}  pose {}",
                         p.probability,
                         p.margin,
@@ -313,7 +328,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                             p.reason.as_deref().unwrap_or("failed")
                         },
                         fmt_numbers(&p.pose)
-                    );
+                    ))?;
                 }
             }
             Ok(())
@@ -359,12 +374,11 @@ fn dispatch(cmd: Command) -> Result<()> {
                     .iter()
                     .map(|x| serde_json::json!({ "pose": iso_to_array(&x.pose), "width": x.width }))
                     .collect();
-                println!(
-                    "{}",
-                    serde_json::json!({ "grasps": grasps, "hash": set.hash_hex(), "stats": stats })
-                );
+                say(
+                    serde_json::json!({ "grasps": grasps, "hash": set.hash_hex(), "stats": stats }),
+                )?;
             } else {
-                println!(
+                say(format!(
                     "{} grasps (hash {}) from {} surface points, {} antipodal pairs, {} poses tried, {} in collision, {} merged",
                     set.len(),
                     set.hash_hex(),
@@ -373,7 +387,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                     stats.poses_tried,
                     stats.in_collision,
                     stats.merged
-                );
+                ))?;
             }
             Ok(())
         }

@@ -99,11 +99,12 @@ fn query_agrees_with_brute_force() {
                     rng.random_range(0.1..0.6),
                     0.0,
                 ],
-                [0.0, 0.0, rng.random_range(0.0..6.28)],
+                [0.0, 0.0, rng.random_range(0.0..std::f64::consts::TAU)],
             )
         });
         // sometimes hold the object between the fingers instead
-        let held = (k % 3 == 0).then(|| iso_from_xyz_rpy([0.0, 0.0, -0.02], [1.5707963, 0.0, 0.0]));
+        let held = (k % 3 == 0)
+            .then(|| iso_from_xyz_rpy([0.0, 0.0, -0.02], [std::f64::consts::FRAC_PI_2, 0.0, 0.0]));
         let margin = if k % 5 == 0 { 0.01 } else { 0.0 };
         let query = Query {
             q: &q,

@@ -3,6 +3,14 @@
 mod common;
 
 use common::{nova2, random_q, rng};
+
+/// Whether two configurations agree joint by joint within `tol`, up to whole turns.
+fn same_up_to_turns(a: &[f64], b: &[f64], tol: f64) -> bool {
+    a.iter().zip(b).all(|(x, y)| {
+        let d = (x - y).rem_euclid(std::f64::consts::TAU);
+        d.min(std::f64::consts::TAU - d) < tol
+    })
+}
 use sharedgrasp::math::pose_error;
 use sharedgrasp::robot::{IkKind, IkSolver, NumericOptions};
 
@@ -54,12 +62,7 @@ fn fk_of_ik_is_the_target_for_every_solution() {
         }
         total += sols.len();
         // the configuration that made the pose is among the solutions, up to whole turns
-        if sols.iter().any(|sol| {
-            sol.iter().zip(&q).all(|(a, b)| {
-                let d = (a - b).rem_euclid(std::f64::consts::TAU);
-                d < 1e-6 || d > std::f64::consts::TAU - 1e-6
-            })
-        }) {
+        if sols.iter().any(|sol| same_up_to_turns(sol, &q, 1e-6)) {
             found_original += 1;
         }
     }
@@ -96,12 +99,7 @@ fn numeric_agrees_with_closed_form() {
             assert!(chain.within_limits(qn));
             // the numeric answer is one of the closed-form branches (up to whole turns; near a
             // singularity a pose within the numeric tolerance can sit a few mrad from the branch)
-            let matches = ana.iter().any(|qa| {
-                qa.iter().zip(qn).all(|(a, b)| {
-                    let d = (a - b).rem_euclid(std::f64::consts::TAU);
-                    d < 1e-2 || d > std::f64::consts::TAU - 1e-2
-                })
-            });
+            let matches = ana.iter().any(|qa| same_up_to_turns(qa, qn, 1e-2));
             if !matches {
                 // Then the numeric answer must be a near-singular pose the numeric tolerance
                 // accepts but that has no exact solution on its branch.

@@ -8,7 +8,6 @@ use common::{nova2, official_nova2, random_q, rng};
 use sharedgrasp::collision::{MeshMode, shapes};
 use sharedgrasp::geometry::TriMesh;
 use sharedgrasp::math::{pose_error, to_parry};
-use sharedgrasp::parry3d::query::PointQuery;
 use sharedgrasp::robot::{GeometrySpec, IkKind, IkSolver, NumericOptions};
 
 fn shared_dir() -> std::path::PathBuf {

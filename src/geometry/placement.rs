@@ -263,7 +263,7 @@ impl Hull {
                 Vector3::zeros()
             });
         }
-        if !(volume > 1e-12 * size * size * size) {
+        if volume.is_nan() || volume <= 1e-12 * size * size * size {
             return None;
         }
         let mut edges: HashMap<(usize, usize), Vec<usize>> = HashMap::with_capacity(3 * tris.len());
@@ -346,9 +346,9 @@ impl Hull {
             groups.push(members);
         }
         // degenerate triangles no facet took: each its own (degenerate) group
-        for t in 0..n {
-            if label[t] == usize::MAX {
-                label[t] = groups.len();
+        for (t, l) in label.iter_mut().enumerate() {
+            if *l == usize::MAX {
+                *l = groups.len();
                 groups.push(vec![t]);
             }
         }
@@ -389,13 +389,13 @@ impl Hull {
         }
         let mut facet_of_root: HashMap<usize, usize> = HashMap::new();
         let mut tris_of: Vec<Vec<usize>> = Vec::new();
-        for g in 0..groups.len() {
+        for (g, members) in groups.iter().enumerate() {
             let r = find(&mut parent, g);
             let f = *facet_of_root.entry(r).or_insert_with(|| {
                 tris_of.push(Vec::new());
                 tris_of.len() - 1
             });
-            tris_of[f].extend_from_slice(&groups[g]);
+            tris_of[f].extend_from_slice(members);
         }
         let mut facet_of_tri = vec![0; n];
         for (f, ts) in tris_of.iter().enumerate() {
@@ -918,6 +918,43 @@ pub(crate) mod tests {
         }
         profile.push((0.0, 0.24));
         revolve(&profile, segments)
+    }
+
+    #[test]
+    fn fine_sphere_is_consistent() {
+        // a UV sphere of ~9,000 triangles: most facets are stable, all with the same COM height
+        // to within 1 mm, which is the worst case for merge_rolls
+        let profile: Vec<(f64, f64)> = (0..=48)
+            .map(|k| {
+                let a = PI * k as f64 / 48.0;
+                (0.05 * a.sin(), -0.05 * a.cos())
+            })
+            .collect();
+        let m = revolve(&profile, 96);
+        let com = com_of(&m);
+        let t = std::time::Instant::now();
+        let ps = all(&m);
+        let t_plain = t.elapsed();
+        let sum: f64 = ps.iter().map(|p| p.probability).sum();
+        assert!((sum - 1.0).abs() < 1e-9, "{sum}");
+        assert!(ps.len() > 2000, "{}", ps.len());
+        check_poses(&m, &ps);
+        let opts = PlacementOptions {
+            merge_rolls: true,
+            ..Default::default()
+        };
+        let t = std::time::Instant::now();
+        let merged = stable_placements(&m, &com, &opts);
+        let t_merged = t.elapsed();
+        let sum: f64 = merged.iter().map(|p| p.probability).sum();
+        assert!((sum - 1.0).abs() < 1e-9, "{sum}");
+        assert_eq!(merged.iter().map(|p| p.merged).sum::<usize>(), ps.len());
+        eprintln!(
+            "sphere: {} triangles, {} placements in {t_plain:?}; merge_rolls: {} in {t_merged:?}",
+            m.triangles.len(),
+            ps.len(),
+            merged.len()
+        );
     }
 
     #[test]

@@ -5,6 +5,12 @@
 //! drop is deterministic and [`check_placements`] can run drops in parallel with rayon without
 //! changing any result.
 //!
+//! Three departures from rapier's defaults, each needed for flat resting contact to be right
+//! (see the comments where they are made): the collider gets "feet" under hull faces of more than
+//! four corners (parry uses only four corners of a face for contacts), contact clustering is off
+//! (it made compound colliders roll off narrow facets), and the solver runs 8 iterations, not 4
+//! (tall objects on small faces jittered or toppled).
+//!
 //! [`stable_placements`]: crate::geometry::placement::stable_placements
 
 use nalgebra::{Isometry3, Vector3};
@@ -20,9 +26,13 @@ use crate::geometry::placement::Placement;
 use crate::geometry::{MassProperties, TriMesh};
 use crate::math::{Iso, to_parry};
 
+/// Corners kept of a face for its feet (see [`feet`]): a 96-gon's support becomes the inscribed
+/// 24-gon, 0.9% narrower.
+const MAX_FOOT_CORNERS: usize = 24;
 /// Simulation rate (Hz).
 pub const RATE: f64 = 240.0;
-/// A body is at rest once its speeds stay below these for [`REST_TIME`]: linear (m/s)...
+/// A body is at rest once its speeds stay below these for [`REST_TIME`] (or its pose stays within
+/// these speeds times [`REST_TIME`] of where it was): linear (m/s)...
 const REST_LINEAR: f64 = 2e-3;
 /// ... and angular (rad/s).
 const REST_ANGULAR: f64 = 2e-2;
@@ -88,7 +98,8 @@ pub struct DropResult {
 
 /// Drops `mesh` (with mass properties `mass`, mesh frame) from `drop_height` above
 /// `placement_pose` onto a table whose top is `z = 0`, and simulates at 240 Hz until it rests
-/// (linear speed below 2 mm/s and angular speed below 0.02 rad/s for 0.2 s) or `max_time` passes.
+/// (linear speed below 2 mm/s and angular speed below 0.02 rad/s for 0.2 s, or its pose staying
+/// within 0.4 mm and 0.23 degrees of one pose for 0.2 s) or `max_time` passes.
 /// The body's mass, centre of mass and inertia are set from `mass`, not recomputed from the
 /// collider. Ok when it settled with its up vector within `tolerance_deg` of the predicted one.
 pub fn drop_test(
@@ -137,10 +148,7 @@ fn failed(pose: &Iso, why: &str) -> DropResult {
 fn collider_shape(mesh: &TriMesh, kind: ColliderKind) -> Option<SharedShape> {
     let v = mesh.parry_vertices();
     let hull = SharedShape::convex_hull(&v)?;
-    let mut feet = feet(hull.as_convex_polyhedron()?);
-    if std::env::var("SG_NOFEET").is_ok() {
-        feet.clear();
-    }
+    let feet = feet(hull.as_convex_polyhedron()?);
     let mut parts: Vec<(Pose, SharedShape)> = match kind {
         ColliderKind::Hull => {
             if feet.is_empty() {
@@ -198,41 +206,52 @@ fn feet(hull: &ConvexPolyhedron) -> Vec<SharedShape> {
             })
             .map(|i| ring[i])
             .collect();
-        let m = corners.len();
-        if m < 3 {
+        if corners.len() < 3 {
             continue;
         }
-        // a fan of quads (and one triangle when m is odd) from the first corner
+        // at most MAX_FOOT_CORNERS corners (Visvalingam: drop the corner whose triangle with its
+        // neighbours is smallest), then a strip of quads across the polygon, each corner in at
+        // most two pieces (a fan would pile every piece's contact onto the first corner)
+        let mut c = corners;
+        while c.len() > MAX_FOOT_CORNERS {
+            let k = c.len();
+            let drop = (0..k)
+                .map(|i| {
+                    let (a, b, d) = (c[(i + k - 1) % k], c[i], c[(i + 1) % k]);
+                    (i, (b - a).cross(d - b).length())
+                })
+                .min_by(|x, y| x.1.total_cmp(&y.1))
+                .map_or(0, |x| x.0);
+            c.remove(drop);
+        }
         let mut pieces: Vec<Vec<rapier3d::math::Vector>> = Vec::new();
-        if m <= 4 {
-            pieces.push(corners.clone());
-        } else {
-            let mut i = 1;
-            while i + 1 < m {
-                let last = (i + 2).min(m - 1);
-                let mut q = vec![corners[0]];
-                q.extend_from_slice(&corners[i..=last]);
-                pieces.push(q);
-                i = last;
-            }
+        let (mut i, mut j) = (0, c.len() - 1);
+        while j > i + 2 {
+            pieces.push(vec![c[i], c[i + 1], c[j - 1], c[j]]);
+            i += 1;
+            j -= 1;
+        }
+        if j == i + 2 {
+            pieces.push(vec![c[i], c[i + 1], c[j]]);
         }
         for top in pieces {
             // the piece: the top polygon and a copy of it pulled 10% of the way to the interior
             let mut p = top.clone();
-            let mode: f32 = std::env::var("SG_FOOT")
-                .map(|v| v.parse().unwrap())
-                .unwrap_or(0.1);
-            if mode > 0.0 {
-                p.extend(top.iter().map(|&v| v + mode * (interior - v)));
-            } else {
-                p.extend(top.iter().map(|&v| v + mode * face.normal));
-            }
+            p.extend(top.iter().map(|&v| v + 0.1 * (interior - v)));
             if let Some(s) = SharedShape::convex_hull(&p) {
                 out.push(s);
             }
         }
     }
     out
+}
+
+/// Angle in degrees between the world-up vector seen from the object in pose `a` and in pose `b`
+/// (`R_a^T z` and `R_b^T z`): how far `a` is tilted from `b`, ignoring yaw about the vertical.
+pub fn tilt_deg(a: &Iso, b: &Iso) -> f64 {
+    let ua = a.rotation.inverse() * Vector3::z();
+    let ub = b.rotation.inverse() * Vector3::z();
+    ua.angle(&ub).to_degrees()
 }
 
 /// Axis-aligned bounds of the mesh's vertices after `pose`.
@@ -272,6 +291,12 @@ fn simulate(
     // rapier's tolerances (slop, prediction distance) are tuned for metre-sized bodies: scale
     // them to the object
     ip.length_unit = size.clamp(0.02, 1.0) as f32;
+    // Contact clustering (merging a pair's manifolds that share a normal into one of at most four
+    // points) makes a compound collider lying on a narrow facet roll away, even a compound of
+    // the hull alone; a single object on a table gains nothing from it.
+    ip.contact_clustering = false;
+    // the default 4 iterations leave tall objects on small faces jittering, or even toppling
+    ip.num_solver_iterations = 8;
 
     // the table: a slab whose top is z = 0, wide enough for any topple
     let centre = 0.5 * (lo + hi);
@@ -309,33 +334,48 @@ fn simulate(
 
     let steps = (opts.max_time * RATE).ceil().max(0.0) as usize;
     let need = (REST_TIME * RATE).ceil() as usize;
+    // speeds below the thresholds for REST_TIME ...
     let mut calm = 0;
+    // ... or the pose within REST_LINEAR * REST_TIME and REST_ANGULAR * REST_TIME of where it was
+    // REST_TIME ago, throughout (contact jitter of a tall object on a small face can keep the
+    // speeds just above the thresholds while it goes nowhere)
+    let com = rapier3d::math::Vector::new(c.x, c.y, c.z);
+    let (ball_lin, ball_ang) = (REST_LINEAR * REST_TIME, REST_ANGULAR * REST_TIME);
+    let mut anchor = *world.bodies[body].position();
+    let mut still = 0;
     let mut settled = false;
     let mut diverged = false;
     for _ in 0..steps {
         world.step();
         let b = &world.bodies[body];
         let (v, w) = (b.linvel().length() as f64, b.angvel().length() as f64);
-        if !world.quarantine().is_empty() || !(v.is_finite() && w.is_finite()) {
+        if !(world.quarantine().is_empty() && v.is_finite() && w.is_finite()) {
             diverged = true;
             break;
         }
-        if v < REST_LINEAR && w < REST_ANGULAR {
-            calm += 1;
-            if calm >= need {
-                settled = true;
-                break;
-            }
+        calm = if v < REST_LINEAR && w < REST_ANGULAR {
+            calm + 1
         } else {
-            calm = 0;
+            0
+        };
+        let pos = *b.position();
+        let moved = ((pos * com) - (anchor * com)).length() as f64;
+        let turned = pos.rotation.angle_between(anchor.rotation) as f64;
+        if moved < ball_lin && turned < ball_ang {
+            still += 1;
+        } else {
+            anchor = pos;
+            still = 0;
+        }
+        if calm >= need || still >= need {
+            settled = true;
+            break;
         }
     }
 
     let final_pose: Isometry3<f32> = (*world.bodies[body].position()).into();
     let final_pose: Iso = final_pose.cast::<f64>();
-    let up_final = final_pose.rotation.inverse() * Vector3::z();
-    let up_pred = placement_pose.rotation.inverse() * Vector3::z();
-    let tilt_deg = up_final.angle(&up_pred).to_degrees();
+    let tilt_deg = tilt_deg(&final_pose, placement_pose);
     let ok = settled && tilt_deg <= opts.tolerance_deg;
     let reason = if diverged {
         Some("the simulation diverged".to_string())
@@ -440,8 +480,8 @@ mod tests {
         assert!((end.margin - 0.01 / 0.15).abs() < 1e-6);
         let r = drop_test(&m, &mass, &end.pose, &DropOptions::default());
         assert!(r.ok, "{r:?}");
-        // tipped 3 degrees (beyond its 3.8 degree margin? no: atan(0.067) = 3.8 deg, so 3 degrees
-        // is inside it and 6 degrees is beyond) it rights itself or falls
+        // tipped about an edge of its end by less than the 3.8 degrees (atan 0.067) its margin
+        // allows, it rocks back onto its end; by more, it falls
         let tip = |deg: f64| {
             let q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), deg.to_radians());
             let mut pose = Iso::from_parts(Translation3::identity(), q * end.pose.rotation);
@@ -454,9 +494,11 @@ mod tests {
             drop_test(&m, &mass, &pose, &DropOptions::default())
         };
         let inside = tip(3.0);
-        assert!(inside.ok, "{inside:?}");
-        let beyond = tip(6.0);
-        assert!(!beyond.ok && beyond.tilt_deg > 45.0, "{beyond:?}");
+        assert!(inside.settled, "{inside:?}");
+        assert!(tilt_deg(&inside.final_pose, &end.pose) < 0.5, "{inside:?}");
+        let beyond = tip(5.0);
+        assert!(!beyond.ok && beyond.settled, "{beyond:?}");
+        assert!(tilt_deg(&beyond.final_pose, &end.pose) > 85.0, "{beyond:?}");
     }
 
     #[test]
@@ -488,35 +530,24 @@ mod tests {
     #[test]
     fn many_sided_caps_rest_flat() {
         // regression: without the feet (see `feet`), a 96-sided cylinder standing on its cap is
-        // supported on four adjacent corners of the cap only, and rocks for ever
-        for sides in [6, 32, 96] {
-            let m = revolve(&[(0.0, 0.0), (0.035, 0.0), (0.035, 0.2), (0.0, 0.2)], sides);
-            let (mass, ps) = placements(&m);
-            let caps: Vec<Placement> = ps
-                .into_iter()
-                .filter(|p| p.normal.z.abs() > 0.999)
-                .collect();
-            assert_eq!(caps.len(), 2);
-            for r in check_placements(&m, &mass, &caps, &DropOptions::default()) {
-                assert!(r.ok && r.tilt_deg < 0.2, "{sides} sides: {r:?}");
+        // supported on four adjacent corners of the cap only, and rocks for ever; tall, thin ones
+        // (margin 0.08) also need the 8 solver iterations to come to rest
+        for (radius, height) in [(0.035, 0.2), (0.012, 0.3)] {
+            for sides in [4, 6, 12, 24, 32, 48, 96] {
+                let m = revolve(
+                    &[(0.0, 0.0), (radius, 0.0), (radius, height), (0.0, height)],
+                    sides,
+                );
+                let (mass, ps) = placements(&m);
+                let caps: Vec<Placement> = ps
+                    .into_iter()
+                    .filter(|p| p.normal.z.abs() > 0.999)
+                    .collect();
+                assert_eq!(caps.len(), 2);
+                for r in check_placements(&m, &mass, &caps, &DropOptions::default()) {
+                    assert!(r.ok && r.tilt_deg < 0.2, "r {radius}, {sides} sides: {r:?}");
+                }
             }
-        }
-    }
-
-    #[test]
-    fn debug_side() {
-        let m = bottle(96);
-        let (mass, ps) = placements(&m);
-        for p in ps.iter().filter(|p| p.normal.z.abs() < 0.1).take(6) {
-            let t = std::time::Instant::now();
-            let r = drop_test(&m, &mass, &p.pose, &DropOptions::default());
-            eprintln!(
-                "{:?} {:?} {:?} {:?}",
-                r.tilt_deg,
-                r.settled,
-                r.final_pose.translation.vector.as_slice(),
-                t.elapsed()
-            );
         }
     }
 
@@ -557,11 +588,27 @@ mod tests {
             t_check,
             rayon::current_num_threads()
         );
-        for (p, r) in ps.iter().zip(&rs).take(3) {
-            eprintln!("  p = {:.4}, margin {:.3}: {r:?}", p.probability, p.margin);
+        for (p, r) in ps.iter().zip(&rs).filter(|(_, r)| !r.ok) {
+            eprintln!(
+                "  failed: p = {:.4}, margin {:.3}, normal {:?}: {r:?}",
+                p.probability,
+                p.margin,
+                p.normal.as_slice()
+            );
         }
         assert_eq!(rs.len(), ps.len());
-        // the base and the sides rest as predicted
-        assert!(rs[0].ok && ps.iter().zip(&rs).all(|(p, r)| r.ok || p.margin < 0.1));
+        // all rest as predicted: the base, the 96 sides (margin 0.033) and the cap (0.082)
+        assert!(rs.iter().all(|r| r.ok));
+
+        // the 96 sides are one roll family
+        let opts = PlacementOptions {
+            merge_rolls: true,
+            ..Default::default()
+        };
+        let t = std::time::Instant::now();
+        let merged = stable_placements(&m, &mass.com, &opts);
+        eprintln!("  with merge_rolls: {:?}", t.elapsed());
+        assert_eq!(merged.len(), 3);
+        assert_eq!(merged[0].merged, 96);
     }
 }
