@@ -237,7 +237,7 @@ fn dispatch(cmd: Command) -> Result<()> {
         } => {
             set_threads(threads)?;
             let loaded = LoadedScenario::load(&scenario)?;
-            let report = sharedgrasp::run::run(&loaded, &package_map(&packages))?;
+            let report = sharedgrasp::run::run(&loaded, &package_map(&packages), out.as_deref())?;
             let text = serde_json::to_string_pretty(&report)?;
             if let Some(dir) = out {
                 let p = dir.join("report.json");

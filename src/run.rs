@@ -1,14 +1,22 @@
-//! `sharedgrasp run`: a scenario's targets through the ECS stages, as a report.
+//! `sharedgrasp run`: a scenario's stages (placements, grasps, poses, targets), as a report and
+//! result files.
 
+use std::collections::BTreeMap;
+use std::path::Path;
 use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 
 use crate::components::{Feasibility, IkSolutions, Label, ObjectAt, RobotState, WorldGrasp};
+use crate::geometry::placement::Placement;
+use crate::geometry::poses::{TablePose, sample_poses};
+use crate::grasps::GraspSet;
+use crate::grasps::antipodal::AntipodalStats;
 use crate::math::iso_to_array;
+use crate::objects::{ObjectModel, PlacementReport, kept_placements, placements};
 use crate::resources::{Kinematics, Scene};
 use crate::robot::PackageMap;
-use crate::scenario::{LoadedScenario, ScenarioError};
+use crate::scenario::{GraspSource, LoadedScenario, ScenarioError, StageName, stage_seed};
 
 /// One target's outcome.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -27,6 +35,33 @@ pub struct TargetReport {
     pub pair: Option<(String, String)>,
 }
 
+/// The grasp candidate set a run made or loaded.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct GraspSummary {
+    pub count: usize,
+    pub hash: String,
+    /// Sampler statistics, when the set was sampled.
+    pub stats: Option<AntipodalStats>,
+}
+
+/// The object poses a run drew.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PoseSummary {
+    pub drawn: usize,
+    pub kept: usize,
+    pub overlapping_obstacles: usize,
+    pub off_the_table: usize,
+}
+
+/// One object pose, as `poses.json` lists it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PoseEntry {
+    #[serde(flatten)]
+    pub table: TablePose,
+    /// The object's pose in the world, `[x, y, z, qx, qy, qz, qw]`.
+    pub pose: [f64; 7],
+}
+
 /// What a run reports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RunReport {
@@ -36,14 +71,53 @@ pub struct RunReport {
     pub ik_solver: &'static str,
     /// Robot body pairs the allowed-collision matrix leaves to check.
     pub checked_self_pairs: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub placements: Option<PlacementReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grasps: Option<GraspSummary>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poses: Option<PoseSummary>,
     pub targets: Vec<TargetReport>,
-    /// Set-up (loading, allowed-collision sampling) and query time, milliseconds.
-    pub setup_ms: f64,
-    pub query_ms: f64,
+    /// Milliseconds: `setup` (loading, allowed-collision matrix), then each stage run.
+    pub timings_ms: BTreeMap<String, f64>,
 }
 
-/// Loads the scenario's robot, gripper and scene, and runs every target through the stages.
-pub fn run(loaded: &LoadedScenario, packages: &PackageMap) -> Result<RunReport, ScenarioError> {
+/// What the stages hand on to each other.
+#[derive(Default)]
+struct Products {
+    object: Option<ObjectModel>,
+    placements: Option<Vec<Placement>>,
+}
+
+fn need_object<'a>(
+    loaded: &LoadedScenario,
+    p: &'a mut Products,
+    stage: &str,
+) -> Result<&'a ObjectModel, ScenarioError> {
+    if p.object.is_none() {
+        p.object = loaded.object_model()?;
+    }
+    p.object.as_ref().ok_or_else(|| ScenarioError::Invalid {
+        path: loaded.path.clone(),
+        field: "object".into(),
+        message: format!("the {stage} stage needs an object"),
+    })
+}
+
+fn write(dir: Option<&Path>, name: &str, text: &str) -> Result<(), ScenarioError> {
+    let Some(dir) = dir else { return Ok(()) };
+    let p = dir.join(name);
+    crate::output::write_atomic(&p, text.as_bytes())
+        .map_err(|source| ScenarioError::Io { path: p, source })?;
+    Ok(())
+}
+
+/// Runs the scenario's stages in order; result files go to `out` when given.
+pub fn run(
+    loaded: &LoadedScenario,
+    packages: &PackageMap,
+    out: Option<&Path>,
+) -> Result<RunReport, ScenarioError> {
     let t0 = Instant::now();
     let robot = loaded.robot(packages)?;
     let gripper = loaded.gripper()?;
@@ -57,9 +131,152 @@ pub fn run(loaded: &LoadedScenario, packages: &PackageMap) -> Result<RunReport, 
         .flat_map(|(i, &a)| bodies[i + 1..].iter().map(move |&b| (a, b)))
         .filter(|&(a, b)| !world.allowed(a, b))
         .count();
-    let ik_solver = solver.name();
-    let joints = robot.chain.joint_names();
+    let mut report = RunReport {
+        scenario: loaded.path.display().to_string(),
+        robot: robot.chain.name.clone(),
+        joints: robot.chain.joint_names(),
+        ik_solver: solver.name(),
+        checked_self_pairs,
+        placements: None,
+        grasps: None,
+        poses: None,
+        targets: Vec::new(),
+        timings_ms: BTreeMap::new(),
+    };
+    report
+        .timings_ms
+        .insert("setup".into(), t0.elapsed().as_secs_f64() * 1e3);
+    let s = &loaded.scenario;
+    let mut products = Products::default();
+    let mut world = Some(world);
+    let mut solver = Some(solver);
+    for &stage in &s.stages {
+        let t = Instant::now();
+        match stage {
+            StageName::Placements => {
+                let obj = need_object(loaded, &mut products, "placements")?;
+                let spec = s
+                    .object
+                    .as_ref()
+                    .expect("an object model implies an object spec");
+                let (list, rep) = placements(obj, &spec.placements, &spec.physics);
+                write(
+                    out,
+                    "placements.json",
+                    &serde_json::to_string_pretty(&rep).expect("serialises"),
+                )?;
+                products.placements = Some(kept_placements(list, &rep));
+                report.placements = Some(rep);
+            }
+            StageName::Grasps => {
+                let (set, stats) = match &s.grasps {
+                    Some(GraspSource::File(f)) => {
+                        let set = GraspSet::load(&loaded.resolve(f))
+                            .map_err(|e| loaded.invalid_field("grasps", e.to_string()))?;
+                        (set, None)
+                    }
+                    Some(GraspSource::Sample(opts)) => {
+                        let obj = need_object(loaded, &mut products, "grasps")?;
+                        let mut o = opts.clone();
+                        o.seed ^= stage_seed(s.seed, "grasps");
+                        let (set, stats) =
+                            crate::grasps::antipodal::sample(&obj.mesh, &gripper, &o)
+                                .map_err(|e| loaded.invalid_field("grasps", e.to_string()))?;
+                        (set, Some(stats))
+                    }
+                    None => {
+                        return Err(
+                            loaded.invalid_field("grasps", "the grasps stage needs a grasp source")
+                        );
+                    }
+                };
+                write(out, "grasps.ron", &set.to_ron())?;
+                write(out, "grasps.csv", &set.to_csv())?;
+                report.grasps = Some(GraspSummary {
+                    count: set.len(),
+                    hash: set.hash_hex(),
+                    stats,
+                });
+            }
+            StageName::Poses => {
+                if products.placements.is_none() {
+                    let obj = need_object(loaded, &mut products, "poses")?;
+                    let spec = s
+                        .object
+                        .as_ref()
+                        .expect("an object model implies an object spec");
+                    let (list, rep) = placements(obj, &spec.placements, &spec.physics);
+                    products.placements = Some(kept_placements(list, &rep));
+                }
+                let kept = products.placements.as_ref().expect("just computed");
+                if kept.is_empty() {
+                    return Err(loaded.invalid_field("object", "no placement passed the drop test"));
+                }
+                let sp = &s.sampling;
+                sp.workspace
+                    .check()
+                    .map_err(|m| loaded.invalid_field("sampling.workspace", m))?;
+                let drawn = sample_poses(
+                    kept.len(),
+                    &sp.workspace,
+                    sp.count,
+                    sp.method,
+                    stage_seed(s.seed, "poses"),
+                );
+                let w = world
+                    .as_ref()
+                    .expect("the world lives until the targets stage");
+                let mut summary = PoseSummary {
+                    drawn: drawn.len(),
+                    kept: 0,
+                    overlapping_obstacles: 0,
+                    off_the_table: 0,
+                };
+                let mut entries = Vec::new();
+                for tp in drawn {
+                    let pose = tp.iso(&kept[tp.placement].pose);
+                    if !w.on_table(tp.x, tp.y) {
+                        summary.off_the_table += 1;
+                    } else if w.object_blocked(&pose).is_some() {
+                        summary.overlapping_obstacles += 1;
+                    } else {
+                        entries.push(PoseEntry {
+                            table: tp,
+                            pose: iso_to_array(&pose),
+                        });
+                    }
+                }
+                summary.kept = entries.len();
+                write(
+                    out,
+                    "poses.json",
+                    &serde_json::to_string_pretty(&entries).expect("serialises"),
+                )?;
+                report.poses = Some(summary);
+            }
+            StageName::Targets => {
+                let (Some(w), Some(sv)) = (world.take(), solver.take()) else {
+                    return Err(loaded.invalid_field("stages", "targets may run once"));
+                };
+                report.targets = run_targets(loaded, &gripper, w, sv, seed_config.clone());
+            }
+        }
+        let name = format!("{stage:?}").to_lowercase();
+        report
+            .timings_ms
+            .insert(name, t.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok(report)
+}
 
+/// The scenario's TCP targets through the ECS stages.
+fn run_targets(
+    loaded: &LoadedScenario,
+    gripper: &crate::geometry::Gripper,
+    world: crate::collision::CollisionWorld,
+    solver: crate::robot::IkSolver,
+    seed_config: Vec<f64>,
+) -> Vec<TargetReport> {
     let mut ecs = World::new();
     let mut schedule = Schedule::default();
     crate::systems::install(
@@ -74,8 +291,6 @@ pub fn run(loaded: &LoadedScenario, packages: &PackageMap) -> Result<RunReport, 
             margin: loaded.scenario.collision.margin,
         },
     );
-    let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
-
     let entities: Vec<Entity> = loaded
         .scenario
         .targets
@@ -96,11 +311,8 @@ pub fn run(loaded: &LoadedScenario, packages: &PackageMap) -> Result<RunReport, 
             .id()
         })
         .collect();
-    let t1 = Instant::now();
     schedule.run(&mut ecs);
-    let query_ms = t1.elapsed().as_secs_f64() * 1e3;
-
-    let targets = entities
+    entities
         .iter()
         .map(|&e| {
             let label = ecs.get::<Label>(e).expect("spawned with a label");
@@ -127,17 +339,7 @@ pub fn run(loaded: &LoadedScenario, packages: &PackageMap) -> Result<RunReport, 
                 pair,
             }
         })
-        .collect();
-    Ok(RunReport {
-        scenario: loaded.path.display().to_string(),
-        robot: robot.chain.name.clone(),
-        joints,
-        ik_solver,
-        checked_self_pairs,
-        targets,
-        setup_ms,
-        query_ms,
-    })
+        .collect()
 }
 
 impl RunReport {
@@ -151,6 +353,22 @@ impl RunReport {
             self.ik_solver,
             self.checked_self_pairs
         );
+        if let Some(p) = &self.placements {
+            let ok = p.placements.iter().filter(|e| e.physics_ok).count();
+            s += &format!(
+                "placements: {} stable, {ok} pass the drop test\n",
+                p.placements.len()
+            );
+        }
+        if let Some(g) = &self.grasps {
+            s += &format!("grasps: {} candidates, hash {}\n", g.count, g.hash);
+        }
+        if let Some(p) = &self.poses {
+            s += &format!(
+                "poses: {} drawn, {} kept ({} overlap an obstacle, {} off the table)\n",
+                p.drawn, p.kept, p.overlapping_obstacles, p.off_the_table
+            );
+        }
         for t in &self.targets {
             s += &format!(
                 "  {:<12} tcp ({:+.3}, {:+.3}, {:+.3})  {:>2} IK solutions  {}",
@@ -165,17 +383,20 @@ impl RunReport {
             }
             s += "\n";
         }
-        let ok = self
-            .targets
+        if !self.targets.is_empty() {
+            let ok = self
+                .targets
+                .iter()
+                .filter(|t| t.status == "feasible")
+                .count();
+            s += &format!("{ok}/{} targets feasible\n", self.targets.len());
+        }
+        let times: Vec<String> = self
+            .timings_ms
             .iter()
-            .filter(|t| t.status == "feasible")
-            .count();
-        s += &format!(
-            "{ok}/{} targets feasible; set-up {:.1} ms, queries {:.2} ms\n",
-            self.targets.len(),
-            self.setup_ms,
-            self.query_ms
-        );
+            .map(|(k, v)| format!("{k} {v:.1} ms"))
+            .collect();
+        s += &format!("time: {}\n", times.join(", "));
         s
     }
 }

@@ -31,6 +31,12 @@ pub struct Scenario {
     /// The grasp candidates G0.
     #[serde(default)]
     pub grasps: Option<GraspSource>,
+    /// How object poses are drawn on the table.
+    #[serde(default)]
+    pub sampling: PoseSampling,
+    /// What `run` does, in order (default: `[targets]`).
+    #[serde(default = "default_stages")]
+    pub stages: Vec<StageName>,
     /// TCP poses to reach (world frame), for runs that solve IK at given targets.
     #[serde(default)]
     pub targets: Vec<TargetSpec>,
@@ -178,6 +184,43 @@ fn water() -> f64 {
     1000.0
 }
 
+/// Object poses: a stable placement moved in SE(2) over the workspace.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PoseSampling {
+    pub workspace: crate::geometry::poses::Workspace,
+    pub method: crate::geometry::poses::SampleMethod,
+    /// Poses the `poses` stage draws (before those that overlap an obstacle are dropped).
+    pub count: usize,
+}
+
+/// The stages a run can do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StageName {
+    /// Stable placements of the object, each dropped in rapier (`placements.json`).
+    Placements,
+    /// The grasp candidate set (`grasps.ron` and `grasps.csv`).
+    Grasps,
+    /// Object poses on the table (`poses.json`).
+    Poses,
+    /// IK and collision at the scenario's TCP targets.
+    Targets,
+}
+
+fn default_stages() -> Vec<StageName> {
+    vec![StageName::Targets]
+}
+
+/// A seed for one random stage, derived from the scenario's master seed and the stage's name, so
+/// that stages draw independent streams and a new stage never shifts another's.
+pub fn stage_seed(master: u64, stage: &str) -> u64 {
+    stage.bytes().fold(
+        0xcbf2_9ce4_8422_2325u64 ^ master.wrapping_mul(0x9e37_79b9_7f4a_7c15),
+        |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3),
+    )
+}
+
 /// Where the grasp candidates come from.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum GraspSource {
@@ -275,6 +318,11 @@ impl LoadedScenario {
         };
         loaded.validate()?;
         Ok(loaded)
+    }
+
+    /// An error about one field of this scenario.
+    pub fn invalid_field(&self, field: &str, message: impl Into<String>) -> ScenarioError {
+        self.invalid(field, message)
     }
 
     fn invalid(&self, field: &str, message: impl Into<String>) -> ScenarioError {

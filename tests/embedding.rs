@@ -144,7 +144,7 @@ fn one_thread_and_two_threads_agree() {
             .unwrap();
         pool.install(|| {
             let (loaded, _, _) = load();
-            sharedgrasp::run::run(&loaded, &Default::default())
+            sharedgrasp::run::run(&loaded, &Default::default(), None)
                 .unwrap()
                 .targets
         })

@@ -492,6 +492,30 @@ impl CollisionWorld {
         None
     }
 
+    /// The first obstacle the object overlaps at `pose` (world frame), if any. The table is not
+    /// counted: the object rests on it.
+    pub fn object_blocked(&self, pose: &Iso) -> Option<usize> {
+        let o = self.object.as_ref()?;
+        let op = to_parry(&(pose * o.local));
+        let c = (pose * nalgebra::Point3::from(o.center)).coords;
+        self.fixed
+            .iter()
+            .filter(|f| matches!(self.bodies[f.body].kind, BodyKind::Obstacle(_)))
+            .find(|f| {
+                f.sphere_may_touch(&c, o.radius)
+                    && touches(&op, &o.shape, &f.parry_pose, &f.shape, 0.0)
+            })
+            .map(|f| f.body)
+    }
+
+    /// Whether the table's top face lies under the point (x, y) (world frame); true without a table.
+    pub fn on_table(&self, x: f64, y: f64) -> bool {
+        self.fixed
+            .iter()
+            .find(|f| self.bodies[f.body].kind == BodyKind::Table)
+            .is_none_or(|t| x >= t.mins.x && x <= t.maxs.x && y >= t.mins.y && y <= t.maxs.y)
+    }
+
     /// The gripper alone, with its TCP at `tcp` (world frame), against the scene and the object:
     /// the cheap screen before any IK.
     pub fn check_gripper_at(
