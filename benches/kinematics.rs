@@ -183,6 +183,11 @@ fn bench_ik(c: &mut Criterion) {
         );
     }
     numeric_report(&nova, &numeric);
+    // the Nova2 with solutions accepted at the numeric solver's tolerance: no polish
+    let mut loose = analytic.clone();
+    if let IkSolver::Analytic(a) = &mut loose {
+        a.set_tolerance(1e-5, 1e-4);
+    }
 
     let mut g = c.benchmark_group("ik");
     let mut sols = Solutions::new(6);
@@ -192,6 +197,15 @@ fn bench_ik(c: &mut Criterion) {
             let t = &targets[i % N];
             i += 1;
             analytic.solve_into(&nova, black_box(t), &HOME, &mut sols);
+            black_box(sols.len())
+        })
+    });
+    g.bench_function("analytic_all_solutions_tolerance_1e-5", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let t = &targets[i % N];
+            i += 1;
+            loose.solve_into(&nova, black_box(t), &HOME, &mut sols);
             black_box(sols.len())
         })
     });

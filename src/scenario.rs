@@ -62,6 +62,10 @@ pub struct RobotSpec {
     pub ik: IkKind,
     #[serde(default)]
     pub numeric: NumericOptions,
+    /// Accuracy of closed-form solutions, (metres, radians): unpolished solutions are returned
+    /// when the URDF's rounding error is within it (default: polish to 1e-10).
+    #[serde(default)]
+    pub analytic_tolerance: Option<(f64, f64)>,
     /// The configuration IK solutions are sorted against (and numeric IK starts from).
     #[serde(default)]
     pub seed_config: Option<Vec<f64>>,

@@ -215,3 +215,32 @@ fn analytic_on_a_non_ur_chain_is_an_error() {
     let auto = IkSolver::new(&r.chain, IkKind::Auto, NumericOptions::default()).unwrap();
     assert_eq!(auto.name(), "numeric");
 }
+
+#[test]
+fn a_loose_tolerance_skips_the_polish_and_keeps_its_promise() {
+    let r = nova2();
+    let chain = &r.chain;
+    let mut s = IkSolver::new(chain, IkKind::Analytic, NumericOptions::default()).unwrap();
+    let IkSolver::Analytic(g) = &mut s else {
+        unreachable!()
+    };
+    let (mp, mr) = g.mismatch();
+    assert!(
+        mp > 0.0 && mp < 1e-5 && mr < 1e-4,
+        "Nova2 rounding error bound ({mp:e}, {mr:e})"
+    );
+    g.set_tolerance(1e-5, 1e-4);
+    assert!(!g.polishes());
+    let mut rng = rng(5);
+    for _ in 0..5_000 {
+        let q = random_q(chain, &mut rng);
+        let p = chain.tip_pose(&q);
+        let sols = s.solve(chain, &p, &q);
+        assert!(!sols.is_empty());
+        for sol in sols {
+            let (dp, dr) = pose_error(&chain.tip_pose(&sol), &p);
+            assert!(dp <= 1e-5 && dr <= 1e-4, "{dp:e} m {dr:e} rad");
+            assert!(chain.within_limits(&sol));
+        }
+    }
+}

@@ -21,6 +21,8 @@ use crate::robot::{Chain, JointKind};
 const ANGLE_TOL: f64 = 1e-4;
 /// Distance tolerance (metres) for "the axes meet".
 const DIST_TOL: f64 = 1e-4;
+/// The default accuracy of returned solutions (metres, radians).
+const EXACT: f64 = 1e-10;
 
 /// Why a chain is not UR-family.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -57,7 +59,10 @@ pub struct UrGeometry {
     /// theta_i = sign_i * q_i + offset_i.
     sign: [f64; 6],
     offset: [f64; 6],
-    /// The ideal geometry differs from the chain by round-off: polish every solution.
+    /// Largest position (m) and orientation (rad) difference between the ideal model and the
+    /// chain over a spread of configurations: the error of an unpolished solution.
+    mismatch: (f64, f64),
+    /// The mismatch exceeds the tolerance: polish every solution.
     polish: bool,
 }
 
@@ -243,21 +248,26 @@ impl UrGeometry {
             d6,
             sign,
             offset,
+            mismatch: (0.0, 0.0),
             polish: false,
         };
-        // how far the ideal model is from the chain, over a fixed spread of configurations
-        let mut worst: f64 = 0.0;
-        for k in 0..16 {
+        // how far the ideal model is from the chain, over a fixed spread of configurations; the
+        // difference is smooth in q (it comes from rounded angles), so twice the worst sample
+        // bounds it
+        let (mut wp, mut wr): (f64, f64) = (0.0, 0.0);
+        for k in 0..64 {
             let q: Vec<f64> = (0..6)
-                .map(|i| ((k * 7 + i * 3) % 11) as f64 * 0.5 - 2.5)
+                .map(|i| ((k * 7 + i * 13) % 23) as f64 * 0.27 - 3.0)
                 .collect();
             let (dp, dr) = crate::math::pose_error(&g.fk(&q), &chain.tip_pose(&q));
-            worst = worst.max(dp + 0.1 * dr);
+            wp = wp.max(dp);
+            wr = wr.max(dr);
         }
-        if worst > 1e-3 {
-            return Err(UrMismatch::Disagrees(worst));
+        if wp + 0.1 * wr > 1e-3 {
+            return Err(UrMismatch::Disagrees(wp + 0.1 * wr));
         }
-        g.polish = worst > 1e-11;
+        g.mismatch = (2.0 * wp, 2.0 * wr);
+        g.set_tolerance(EXACT, EXACT);
         Ok(g)
     }
 
@@ -273,6 +283,19 @@ impl UrGeometry {
             t *= dh(th[i], d[i], a[i], ALPHA[i]);
         }
         t * self.tool
+    }
+
+    /// Accept closed-form solutions whose pose error is within these (metres, radians) without a
+    /// polish. With the default (1e-10), every solution of a URDF with rounded angles is polished
+    /// to the real chain; a looser tolerance (say the numeric solver's 1e-5 m, 1e-4 rad, far below
+    /// any arm's repeatability) skips the polish when the rounding error is below it.
+    pub fn set_tolerance(&mut self, position: f64, orientation: f64) {
+        self.polish = self.mismatch.0 > position || self.mismatch.1 > orientation;
+    }
+
+    /// The bound on an unpolished solution's error: (metres, radians).
+    pub fn mismatch(&self) -> (f64, f64) {
+        self.mismatch
     }
 
     /// Whether solutions get a Newton polish on the real chain.
@@ -300,11 +323,15 @@ impl UrGeometry {
         // Near the singular surfaces the ideal model may say "just out of reach" where the real
         // chain still reaches. With a polish to follow, such near misses become a pair of branches
         // straddling the singularity, and the polish on the real chain decides.
-        let slack = if self.polish { 1e-3 } else { 1e-9 };
+        let slack = if self.mismatch.0 + self.mismatch.1 > 0.0 {
+            1e-3
+        } else {
+            1e-9
+        };
         if r < 1e-12 {
             return;
         }
-        let Some(asn) = inverse_near(self.d4 / r, slack, f64::asin) else {
+        let Some((asn, near1)) = inverse_near(self.d4 / r, slack, f64::asin) else {
             return;
         };
         let phi = p5.y.atan2(p5.x);
@@ -315,7 +342,7 @@ impl UrGeometry {
         for th1 in [phi + asn, phi + PI - asn] {
             let (s1, c1) = th1.sin_cos();
             let z1 = Vector3::new(s1, -c1, 0.0);
-            let Some(acos5) = inverse_near(z6.dot(&z1), slack, f64::acos) else {
+            let Some((acos5, near5)) = inverse_near(z6.dot(&z1), slack, f64::acos) else {
                 continue;
             };
             let u = rot_inv * z1;
@@ -335,7 +362,7 @@ impl UrGeometry {
                 let (px, py) = (p.x, p.y);
                 let c3 = (px * px + py * py - self.a2 * self.a2 - self.a3 * self.a3)
                     / (2.0 * self.a2 * self.a3);
-                let Some(acos3) = inverse_near(c3, slack, f64::acos) else {
+                let Some((acos3, near3)) = inverse_near(c3, slack, f64::acos) else {
                     continue;
                 };
                 let rx = t14.rotation * Vector3::x();
@@ -351,7 +378,9 @@ impl UrGeometry {
                     if !wrap_into_limits(chain, &mut q, seed) {
                         continue;
                     }
-                    if self.polish && !scratch.run(chain, target, &mut q) {
+                    // a guess from a clamped branch is only a guess: polish and verify it too
+                    let polish = self.polish || near1 || near5 || near3;
+                    if polish && !scratch.run(chain, target, &mut q) {
                         continue;
                     }
                     out.push_unique(&q, 1e-9);
@@ -364,9 +393,9 @@ impl UrGeometry {
 /// `f(c)` for `f` = asin or acos. Past the end of the range by up to `slack`, the boundary angle
 /// moved inwards by as much as the overshoot suggests, so that the two branches built from it
 /// straddle the singularity and the polish can settle each.
-fn inverse_near(c: f64, slack: f64, f: fn(f64) -> f64) -> Option<f64> {
+fn inverse_near(c: f64, slack: f64, f: fn(f64) -> f64) -> Option<(f64, bool)> {
     if c.abs() <= 1.0 {
-        return Some(f(c));
+        return Some((f(c), false));
     }
     if c.abs() > 1.0 + slack {
         return None;
@@ -378,7 +407,7 @@ fn inverse_near(c: f64, slack: f64, f: fn(f64) -> f64) -> Option<f64> {
     } else {
         -eps
     };
-    Some(edge + inward)
+    Some((edge + inward, true))
 }
 
 /// Moves each joint value by whole turns into its limits, nearest to the seed; false when a
