@@ -476,6 +476,21 @@ mod tests {
     }
 
     #[test]
+    fn continuous_joints_are_unlimited() {
+        let t = TWO_LINK.replace(
+            r#"name="j1" type="revolute""#,
+            r#"name="j1" type="continuous""#,
+        );
+        let r = load(&t).unwrap();
+        assert_eq!(r.chain.joints[0].kind, JointKind::Continuous);
+        assert!(r.chain.joints[0].within_limits(100.0));
+        let p = r
+            .chain
+            .tip_pose(&[std::f64::consts::TAU + std::f64::consts::FRAC_PI_2, 0.25]);
+        assert!((p.translation.vector - Vector3::new(0.0, 1.25, 1.0)).norm() < 1e-12);
+    }
+
+    #[test]
     fn missing_parent_names_the_joint() {
         let bad = TWO_LINK.replace(r#"<parent link="b"/>"#, r#"<parent link="nope"/>"#);
         let e = load(&bad).unwrap_err().to_string();
