@@ -54,3 +54,68 @@ impl Feasibility {
 /// A human-readable name for reports.
 #[derive(Component, Debug, Clone, PartialEq, Eq)]
 pub struct Label(pub String);
+
+/// A grasp candidate of G0: the TCP pose in the object frame and the jaw opening.
+#[derive(Component, Debug, Clone, PartialEq)]
+pub struct GraspCandidate {
+    pub id: u32,
+    pub pose: Iso,
+    pub jaw: f64,
+}
+
+/// An object pose in the world whose feasible grasps are wanted.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct ObjectPose(pub Iso);
+
+/// Marks an object pose whose queries are out.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct InFlight;
+
+/// One (pose, grasp) feasibility question: the pose entity and the grasp id.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QueryOf {
+    pub pose: Entity,
+    pub grasp: u32,
+}
+
+/// The answers for an object pose, indexed by grasp id: feasible or not, and the configuration
+/// that reaches the grasp without collision.
+#[derive(Component, Debug, Clone, Default, PartialEq)]
+pub struct Labels {
+    pub feasible: Vec<bool>,
+    pub q: Vec<Option<Vec<f64>>>,
+}
+
+/// How a task picks its grasp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Method {
+    /// The paper's A: a random grasp among those feasible at both poses.
+    A,
+    /// The paper's R: a uniformly random candidate, unchecked.
+    R,
+}
+
+/// A pick-and-place task between two object pose entities.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct PickPlaceTask {
+    pub init: Entity,
+    pub goal: Entity,
+    pub method: Method,
+    /// Seed of the task's random choice.
+    pub seed: u64,
+}
+
+/// Grasp ids feasible at both of the task's poses.
+#[derive(Component, Debug, Clone, Default, PartialEq)]
+pub struct SharedGrasps(pub Vec<u32>);
+
+/// The task's chosen grasp and its two configurations (when the grasp is truly shared).
+#[derive(Component, Debug, Clone, Default, PartialEq)]
+pub struct SelectedGrasp {
+    pub id: Option<u32>,
+    pub shared: bool,
+    pub init_q: Option<Vec<f64>>,
+    pub goal_q: Option<Vec<f64>>,
+}
+
+use bevy_ecs::entity::Entity;

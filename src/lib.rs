@@ -22,3 +22,4 @@ pub mod objects;
 pub mod output;
 pub mod resources;
 pub mod run;
+pub mod shared;

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use sharedgrasp::collision::Query;
+use sharedgrasp::components::Method;
 use sharedgrasp::geometry::{Gripper, GripperPreset};
 use sharedgrasp::grasps::AntipodalOptions;
 use sharedgrasp::math::{iso_from_array, iso_to_array};
@@ -135,6 +136,17 @@ enum Command {
         out: Option<PathBuf>,
         #[arg(long)]
         json: bool,
+    },
+    /// Shared grasps of object pose pairs: JSON lines {"init": pose, "goal": pose} on stdin.
+    Shared {
+        #[arg(long)]
+        scenario: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        json: bool,
+        #[arg(long = "package", value_parser = PackageMap::parse_entry)]
+        packages: Vec<(String, PathBuf)>,
     },
     /// Collision check: JSON lines of joint configurations on stdin (or {"q": [..], "jaw": w}).
     CheckCollision {
@@ -390,6 +402,54 @@ fn dispatch(cmd: Command) -> Result<()> {
                 ))?;
             }
             Ok(())
+        }
+        Command::Shared {
+            scenario,
+            threads,
+            json,
+            packages,
+        } => {
+            set_threads(threads)?;
+            let loaded = LoadedScenario::load(&scenario)?;
+            let mut search = loaded.shared_search(&package_map(&packages))?;
+            let seed = sharedgrasp::scenario::stage_seed(loaded.scenario.seed, "select");
+            each_line(|n, line| {
+                #[derive(serde::Deserialize)]
+                #[serde(deny_unknown_fields)]
+                struct Pair {
+                    init: Vec<f64>,
+                    goal: Vec<f64>,
+                }
+                let p: Pair = serde_json::from_str(line)
+                    .context("expected {\"init\": [7 numbers], \"goal\": [7 numbers]}")?;
+                let init = iso_from_array(&p.init).context("init")?;
+                let goal = iso_from_array(&p.goal).context("goal")?;
+                let a = search.query(&init, &goal, Method::A, seed ^ n as u64);
+                Ok(if json {
+                    let configs: serde_json::Map<String, serde_json::Value> = a
+                        .configs
+                        .iter()
+                        .map(|(g, (qi, qg))| {
+                            (g.to_string(), serde_json::json!({ "init": qi, "goal": qg }))
+                        })
+                        .collect();
+                    serde_json::json!({
+                        "feasible_init": a.feasible_init,
+                        "feasible_goal": a.feasible_goal,
+                        "shared": a.shared,
+                        "configs": configs,
+                    })
+                    .to_string()
+                } else {
+                    format!(
+                        "{} feasible at init, {} at goal, {} shared: {:?}",
+                        a.feasible_init.len(),
+                        a.feasible_goal.len(),
+                        a.shared.len(),
+                        a.shared
+                    )
+                })
+            })
         }
         Command::CheckCollision {
             scenario,

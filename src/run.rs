@@ -10,7 +10,6 @@ use bevy_ecs::prelude::*;
 use crate::components::{Feasibility, IkSolutions, Label, ObjectAt, RobotState, WorldGrasp};
 use crate::geometry::placement::Placement;
 use crate::geometry::poses::{TablePose, sample_poses};
-use crate::grasps::GraspSet;
 use crate::grasps::antipodal::AntipodalStats;
 use crate::math::iso_to_array;
 use crate::objects::{ObjectModel, PlacementReport, kept_placements, placements};
@@ -169,27 +168,10 @@ pub fn run(
                 report.placements = Some(rep);
             }
             StageName::Grasps => {
-                let (set, stats) = match &s.grasps {
-                    Some(GraspSource::File(f)) => {
-                        let set = GraspSet::load(&loaded.resolve(f))
-                            .map_err(|e| loaded.invalid_field("grasps", e.to_string()))?;
-                        (set, None)
-                    }
-                    Some(GraspSource::Sample(opts)) => {
-                        let obj = need_object(loaded, &mut products, "grasps")?;
-                        let mut o = opts.clone();
-                        o.seed ^= stage_seed(s.seed, "grasps");
-                        let (set, stats) =
-                            crate::grasps::antipodal::sample(&obj.mesh, &gripper, &o)
-                                .map_err(|e| loaded.invalid_field("grasps", e.to_string()))?;
-                        (set, Some(stats))
-                    }
-                    None => {
-                        return Err(
-                            loaded.invalid_field("grasps", "the grasps stage needs a grasp source")
-                        );
-                    }
-                };
+                if matches!(s.grasps, Some(GraspSource::Sample(_))) {
+                    need_object(loaded, &mut products, "grasps")?;
+                }
+                let (set, stats) = loaded.grasp_set(products.object.as_ref(), &gripper)?;
                 write(out, "grasps.ron", &set.to_ron())?;
                 write(out, "grasps.csv", &set.to_csv())?;
                 report.grasps = Some(GraspSummary {

@@ -486,6 +486,57 @@ impl LoadedScenario {
             .map_err(|e| self.invalid("object", e.to_string()))
     }
 
+    /// The grasp candidates: loaded from the scenario's file, or sampled on the object with the
+    /// stage seed derived from the master seed (and the sampler's own `seed`).
+    pub fn grasp_set(
+        &self,
+        object: Option<&crate::objects::ObjectModel>,
+        gripper: &Gripper,
+    ) -> Result<
+        (
+            crate::grasps::GraspSet,
+            Option<crate::grasps::antipodal::AntipodalStats>,
+        ),
+        ScenarioError,
+    > {
+        match &self.scenario.grasps {
+            Some(GraspSource::File(f)) => crate::grasps::GraspSet::load(&self.resolve(f))
+                .map(|s| (s, None))
+                .map_err(|e| self.invalid("grasps", e.to_string())),
+            Some(GraspSource::Sample(opts)) => {
+                let obj = object
+                    .ok_or_else(|| self.invalid("object", "sampling grasps needs an object"))?;
+                let mut o = opts.clone();
+                o.seed ^= stage_seed(self.scenario.seed, "grasps");
+                crate::grasps::antipodal::sample(&obj.mesh, gripper, &o)
+                    .map(|(s, st)| (s, Some(st)))
+                    .map_err(|e| self.invalid("grasps", e.to_string()))
+            }
+            None => Err(self.invalid("grasps", "the scenario names no grasp source")),
+        }
+    }
+
+    /// A shared-grasp search session for this scenario's robot, scene, object and grasps.
+    pub fn shared_search(
+        &self,
+        packages: &PackageMap,
+    ) -> Result<crate::shared::SharedSearch, ScenarioError> {
+        let robot = self.robot(packages)?;
+        let gripper = self.gripper()?;
+        let object = self.object_model()?;
+        let (grasps, _) = self.grasp_set(object.as_ref(), &gripper)?;
+        let kin = crate::resources::Kinematics {
+            solver: self.ik_solver(&robot)?,
+            seed_config: self.seed_config(&robot)?,
+        };
+        let world = self.collision_world(&robot, Some(gripper))?;
+        let scene = crate::resources::Scene {
+            world,
+            margin: self.scenario.collision.margin,
+        };
+        Ok(crate::shared::SharedSearch::new(kin, scene, &grasps))
+    }
+
     /// The object's pose in the world, when the scenario fixes one.
     pub fn object_pose(&self) -> Option<Iso> {
         self.scenario

@@ -6,6 +6,8 @@
 
 pub mod collision;
 pub mod ik;
+pub mod label;
+pub mod selection;
 
 use bevy_ecs::schedule::{IntoScheduleConfigs, Schedule, SystemSet};
 use bevy_ecs::world::World;
@@ -15,26 +17,46 @@ use crate::resources::{Kinematics, Scene};
 /// The stages of a feasibility query, in order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Stage {
+    /// A query entity for each (object pose, grasp) pair still to be answered.
+    Spawn,
     /// The gripper alone at the target, against table, obstacles and object.
     Screen,
     /// IK for every target that passed the screen.
     Ik,
     /// Robot collision for each IK solution, nearest to the seed first.
     Collision,
+    /// Verdicts gathered onto their object poses.
+    Label,
+    /// Shared grasps and the pick of each task.
+    Select,
 }
 
 /// Adds our stages and systems to a host's schedule.
 pub fn add_systems(schedule: &mut Schedule) {
-    schedule.configure_sets((Stage::Screen, Stage::Ik, Stage::Collision).chain());
+    schedule.configure_sets(
+        (
+            Stage::Spawn,
+            Stage::Screen,
+            Stage::Ik,
+            Stage::Collision,
+            Stage::Label,
+            Stage::Select,
+        )
+            .chain(),
+    );
     schedule.add_systems((
+        label::spawn_queries.in_set(Stage::Spawn),
         collision::screen_gripper.in_set(Stage::Screen),
         ik::solve_ik.in_set(Stage::Ik),
         collision::check_robot.in_set(Stage::Collision),
+        label::gather_labels.in_set(Stage::Label),
+        selection::select_grasps.in_set(Stage::Select),
     ));
 }
 
 /// Inserts our resources into a host's world and our systems into its schedule: all an embedding
-/// program needs before it spawns `WorldGrasp` entities and runs the schedule.
+/// program needs before it spawns `GraspCandidate`, `ObjectPose` and `PickPlaceTask` entities (or
+/// bare `WorldGrasp` queries) and runs the schedule.
 pub fn install(world: &mut World, schedule: &mut Schedule, kinematics: Kinematics, scene: Scene) {
     world.insert_resource(kinematics);
     world.insert_resource(scene);

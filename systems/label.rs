@@ -1,0 +1,76 @@
+//! Queries out and answers in: one query entity per (object pose, grasp), then the verdicts
+//! gathered onto the pose as its `Labels`.
+
+use bevy_ecs::prelude::*;
+
+use crate::components::{
+    Feasibility, GraspCandidate, IkSolutions, InFlight, Labels, ObjectAt, ObjectPose, QueryOf,
+    RobotState, WorldGrasp,
+};
+
+/// Spawns a query for every grasp at every object pose that has no labels yet (or whose pose
+/// moved since it was labelled).
+pub fn spawn_queries(
+    mut commands: Commands,
+    grasps: Query<&GraspCandidate>,
+    poses: Query<(Entity, &ObjectPose, Option<&Labels>, Ref<ObjectPose>), Without<InFlight>>,
+) {
+    for (e, pose, labels, changed) in &poses {
+        if labels.is_some() && !changed.is_changed() {
+            continue;
+        }
+        let batch: Vec<_> = grasps
+            .iter()
+            .map(|g| {
+                (
+                    QueryOf {
+                        pose: e,
+                        grasp: g.id,
+                    },
+                    WorldGrasp {
+                        tcp: pose.0 * g.pose,
+                        jaw: g.jaw,
+                    },
+                    ObjectAt(Some(pose.0)),
+                    IkSolutions::default(),
+                    RobotState::default(),
+                    Feasibility::Pending,
+                )
+            })
+            .collect();
+        commands.spawn_batch(batch);
+        commands.entity(e).insert(InFlight).remove::<Labels>();
+    }
+}
+
+/// Moves each answered query's verdict onto its pose's `Labels`, and despawns the query.
+pub fn gather_labels(
+    mut commands: Commands,
+    grasps: Query<&GraspCandidate>,
+    queries: Query<(Entity, &QueryOf, &Feasibility, &RobotState)>,
+    mut poses: Query<(Entity, &mut ObjectPose), With<InFlight>>,
+) {
+    let n = grasps.iter().map(|g| g.id as usize + 1).max().unwrap_or(0);
+    let mut labels: std::collections::HashMap<Entity, Labels> = Default::default();
+    for (qe, qo, f, state) in &queries {
+        if matches!(f, Feasibility::Pending) {
+            continue;
+        }
+        let l = labels.entry(qo.pose).or_insert_with(|| Labels {
+            feasible: vec![false; n],
+            q: vec![None; n],
+        });
+        if f.is_feasible() {
+            l.feasible[qo.grasp as usize] = true;
+            l.q[qo.grasp as usize] = Some(state.q.clone());
+        }
+        commands.entity(qe).despawn();
+    }
+    for (pe, mut pose) in &mut poses {
+        if let Some(l) = labels.remove(&pe) {
+            commands.entity(pe).insert(l).remove::<InFlight>();
+            // labelling is not a move: keep the pose from looking changed next tick
+            pose.bypass_change_detection();
+        }
+    }
+}
