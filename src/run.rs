@@ -76,6 +76,8 @@ pub struct RunReport {
     pub grasps: Option<GraspSummary>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub poses: Option<PoseSummary>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub pairs: Vec<PairReport>,
     pub targets: Vec<TargetReport>,
     /// Milliseconds: `setup` (loading, allowed-collision matrix), then each stage run.
     pub timings_ms: BTreeMap<String, f64>,
@@ -86,6 +88,23 @@ pub struct RunReport {
 struct Products {
     object: Option<ObjectModel>,
     placements: Option<Vec<Placement>>,
+    poses: Vec<crate::math::Iso>,
+    grasps: Option<crate::grasps::GraspSet>,
+}
+
+/// One answered pair in a report.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PairReport {
+    pub init: [f64; 7],
+    pub goal: [f64; 7],
+    pub feasible_init: usize,
+    pub feasible_goal: usize,
+    pub shared: Vec<u32>,
+    /// Method A's pick and its configurations at both poses.
+    pub selected: Option<u32>,
+    pub init_q: Option<Vec<f64>>,
+    pub goal_q: Option<Vec<f64>>,
+    pub time_ms: f64,
 }
 
 fn need_object<'a>(
@@ -139,6 +158,7 @@ pub fn run(
         placements: None,
         grasps: None,
         poses: None,
+        pairs: Vec::new(),
         targets: Vec::new(),
         timings_ms: BTreeMap::new(),
     };
@@ -179,6 +199,7 @@ pub fn run(
                     hash: set.hash_hex(),
                     stats,
                 });
+                products.grasps = Some(set);
             }
             StageName::Poses => {
                 if products.placements.is_none() {
@@ -222,6 +243,7 @@ pub fn run(
                     } else if w.object_blocked(&pose).is_some() {
                         summary.overlapping_obstacles += 1;
                     } else {
+                        products.poses.push(pose);
                         entries.push(PoseEntry {
                             table: tp,
                             pose: iso_to_array(&pose),
@@ -235,6 +257,45 @@ pub fn run(
                     &serde_json::to_string_pretty(&entries).expect("serialises"),
                 )?;
                 report.poses = Some(summary);
+            }
+            StageName::Shared => {
+                let n = s.sampling.pairs;
+                if products.poses.len() < 2 * n {
+                    return Err(loaded.invalid_field(
+                        "sampling.pairs",
+                        format!(
+                            "{n} pairs need {} kept poses from the poses stage, there are {}",
+                            2 * n,
+                            products.poses.len()
+                        ),
+                    ));
+                }
+                let mut search = match &products.grasps {
+                    Some(g) => loaded.shared_search_with(packages, g)?,
+                    None => loaded.shared_search(packages)?,
+                };
+                let seed = stage_seed(s.seed, "select");
+                for k in 0..n {
+                    let (a, b) = (products.poses[2 * k], products.poses[2 * k + 1]);
+                    let ans = search.query(&a, &b, crate::components::Method::A, seed ^ k as u64);
+                    let cfg = ans.selected.and_then(|g| ans.configs.get(&g).cloned());
+                    report.pairs.push(PairReport {
+                        init: iso_to_array(&a),
+                        goal: iso_to_array(&b),
+                        feasible_init: ans.feasible_init.len(),
+                        feasible_goal: ans.feasible_goal.len(),
+                        shared: ans.shared,
+                        selected: ans.selected,
+                        init_q: cfg.as_ref().map(|c| c.0.clone()),
+                        goal_q: cfg.map(|c| c.1),
+                        time_ms: ans.time_ms,
+                    });
+                }
+                write(
+                    out,
+                    "shared.json",
+                    &serde_json::to_string_pretty(&report.pairs).expect("serialises"),
+                )?;
             }
             StageName::Targets => {
                 let (Some(w), Some(sv)) = (world.take(), solver.take()) else {
@@ -349,6 +410,21 @@ impl RunReport {
             s += &format!(
                 "poses: {} drawn, {} kept ({} overlap an obstacle, {} off the table)\n",
                 p.drawn, p.kept, p.overlapping_obstacles, p.off_the_table
+            );
+        }
+        for (i, p) in self.pairs.iter().enumerate() {
+            s += &format!(
+                "  pair {i}: object at ({:+.3}, {:+.3}) -> ({:+.3}, {:+.3}): {} feasible at init, {} at goal, {} shared; method A picks {}  ({:.2} ms)\n",
+                p.init[0],
+                p.init[1],
+                p.goal[0],
+                p.goal[1],
+                p.feasible_init,
+                p.feasible_goal,
+                p.shared.len(),
+                p.selected
+                    .map_or("none".to_string(), |g| format!("grasp {g}")),
+                p.time_ms
             );
         }
         for t in &self.targets {

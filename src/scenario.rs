@@ -196,6 +196,8 @@ pub struct PoseSampling {
     pub method: crate::geometry::poses::SampleMethod,
     /// Poses the `poses` stage draws (before those that overlap an obstacle are dropped).
     pub count: usize,
+    /// (initial, goal) pairs the `shared` stage answers, taken in order from the kept poses.
+    pub pairs: usize,
 }
 
 /// The stages a run can do.
@@ -208,6 +210,8 @@ pub enum StageName {
     Grasps,
     /// Object poses on the table (`poses.json`).
     Poses,
+    /// Shared grasps (method A) of pose pairs (`shared.json`); needs the poses stage.
+    Shared,
     /// IK and collision at the scenario's TCP targets.
     Targets,
 }
@@ -521,10 +525,20 @@ impl LoadedScenario {
         &self,
         packages: &PackageMap,
     ) -> Result<crate::shared::SharedSearch, ScenarioError> {
-        let robot = self.robot(packages)?;
         let gripper = self.gripper()?;
         let object = self.object_model()?;
         let (grasps, _) = self.grasp_set(object.as_ref(), &gripper)?;
+        self.shared_search_with(packages, &grasps)
+    }
+
+    /// As [`LoadedScenario::shared_search`], with a grasp set already in hand.
+    pub fn shared_search_with(
+        &self,
+        packages: &PackageMap,
+        grasps: &crate::grasps::GraspSet,
+    ) -> Result<crate::shared::SharedSearch, ScenarioError> {
+        let robot = self.robot(packages)?;
+        let gripper = self.gripper()?;
         let kin = crate::resources::Kinematics {
             solver: self.ik_solver(&robot)?,
             seed_config: self.seed_config(&robot)?,
@@ -534,7 +548,7 @@ impl LoadedScenario {
             world,
             margin: self.scenario.collision.margin,
         };
-        Ok(crate::shared::SharedSearch::new(kin, scene, &grasps))
+        Ok(crate::shared::SharedSearch::new(kin, scene, grasps))
     }
 
     /// The object's pose in the world, when the scenario fixes one.

@@ -13,10 +13,10 @@ use crate::components::{
 pub fn spawn_queries(
     mut commands: Commands,
     grasps: Query<&GraspCandidate>,
-    poses: Query<(Entity, &ObjectPose, Option<&Labels>, Ref<ObjectPose>), Without<InFlight>>,
+    poses: Query<(Entity, Ref<ObjectPose>, Has<Labels>), Without<InFlight>>,
 ) {
-    for (e, pose, labels, changed) in &poses {
-        if labels.is_some() && !changed.is_changed() {
+    for (e, pose, labelled) in &poses {
+        if labelled && !pose.is_changed() {
             continue;
         }
         let batch: Vec<_> = grasps

@@ -151,3 +151,81 @@ fn one_thread_and_two_threads_agree() {
     };
     assert_eq!(run(1), run(2));
 }
+
+/// The host's conveyor for object poses: slides the goal pose 3 cm along y each tick.
+fn move_goal(mut q: Query<(&mut sharedgrasp::components::ObjectPose, &Goal)>) {
+    for (mut p, _) in &mut q {
+        p.0.translation.vector.y += 0.03;
+    }
+}
+
+#[derive(Component)]
+struct Goal;
+
+#[test]
+fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
+    use sharedgrasp::components::{
+        GraspCandidate, Method, ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps,
+    };
+    let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
+    let robot = loaded.robot(&Default::default()).unwrap();
+    let gripper = loaded.gripper().unwrap();
+    let object = loaded.object_model().unwrap();
+    let (grasps, _) = loaded.grasp_set(object.as_ref(), &gripper).unwrap();
+    let kin = Kinematics {
+        solver: loaded.ik_solver(&robot).unwrap(),
+        seed_config: loaded.seed_config(&robot).unwrap(),
+    };
+    let scene = Scene {
+        world: loaded.collision_world(&robot, Some(gripper)).unwrap(),
+        margin: 0.0,
+    };
+
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    install(&mut world, &mut schedule, kin, scene);
+    schedule.add_systems(move_goal.before(Stage::Spawn));
+    for (i, g) in grasps.grasps.iter().enumerate() {
+        world.spawn(GraspCandidate {
+            id: i as u32,
+            pose: g.pose,
+            jaw: g.width,
+        });
+    }
+    let init_pose = iso_from_xyz_rpy([0.25, 0.3, 0.0], [0.0, 0.0, 0.4]);
+    let goal_start = iso_from_xyz_rpy([-0.2, 0.15, 0.0], [0.0, 0.0, 2.0]);
+    let init = world.spawn(ObjectPose(init_pose)).id();
+    let goal = world.spawn((ObjectPose(goal_start), Goal)).id();
+    let task = world
+        .spawn((
+            PickPlaceTask {
+                init,
+                goal,
+                method: Method::A,
+                seed: 3,
+            },
+            SharedGrasps::default(),
+            SelectedGrasp::default(),
+        ))
+        .id();
+    let mut seen = Vec::new();
+    for _ in 0..6 {
+        schedule.run(&mut world);
+        seen.push(world.get::<SharedGrasps>(task).unwrap().0.clone());
+    }
+    // the goal moved 6 x 3 cm; the answer is that of a fresh search at the final poses
+    let final_goal = world.get::<ObjectPose>(goal).unwrap().0;
+    assert!((final_goal.translation.vector.y - 0.15 - 0.18).abs() < 1e-12);
+    let mut fresh = loaded.shared_search(&Default::default()).unwrap();
+    let want = fresh.query(&init_pose, &final_goal, Method::A, 3);
+    assert_eq!(seen.last().unwrap(), &want.shared);
+    assert_eq!(world.get::<SelectedGrasp>(task).unwrap().id, want.selected);
+    // the answers changed as the object moved, so they were recomputed
+    assert!(seen.windows(2).any(|w| w[0] != w[1]), "{seen:?}");
+    // no query entities are left behind
+    let left = world
+        .query::<&sharedgrasp::components::QueryOf>()
+        .iter(&world)
+        .count();
+    assert_eq!(left, 0);
+}
