@@ -17,6 +17,7 @@ pub mod systems;
 pub use nalgebra;
 pub use parry3d;
 pub mod components;
+pub mod dataset;
 pub mod grasps;
 pub mod objects;
 pub mod output;

@@ -148,6 +148,23 @@ enum Command {
         #[arg(long = "package", value_parser = PackageMap::parse_entry)]
         packages: Vec<(String, PathBuf)>,
     },
+    /// Planned data: object poses labelled with feasible masks over G0 (resumable; shardable).
+    Dataset {
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Output folder (default: the scenario's `dataset.out`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Label only chunks K, K+N, K+2N, ... (a job array's task K of N).
+        #[arg(long)]
+        shard: Option<sharedgrasp::dataset::Shard>,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        json: bool,
+        #[arg(long = "package", value_parser = PackageMap::parse_entry)]
+        packages: Vec<(String, PathBuf)>,
+    },
     /// Collision check: JSON lines of joint configurations on stdin (or {"q": [..], "jaw": w}).
     CheckCollision {
         #[arg(long)]
@@ -450,6 +467,51 @@ fn dispatch(cmd: Command) -> Result<()> {
                     )
                 })
             })
+        }
+        Command::Dataset {
+            scenario,
+            out,
+            shard,
+            threads,
+            json,
+            packages,
+        } => {
+            set_threads(threads)?;
+            let loaded = LoadedScenario::load(&scenario)?;
+            let spec = loaded.scenario.dataset.clone();
+            let dir = match (out, &spec.out) {
+                (Some(d), _) => d,
+                (None, Some(d)) => loaded.resolve(d),
+                (None, None) => bail!("{}: give --out DIR or dataset.out", scenario.display()),
+            };
+            let opts = sharedgrasp::dataset::GenerateOptions {
+                shard,
+                progress: true,
+                max_chunks: None,
+            };
+            let r = sharedgrasp::dataset::generate(
+                &loaded,
+                &package_map(&packages),
+                &spec,
+                &dir,
+                &opts,
+            )?;
+            if json {
+                say(serde_json::to_string(&r)?)?;
+            } else {
+                say(format!(
+                    "{} chunks: {} labelled now, {} already done, {} left to other shards; {}",
+                    r.chunks,
+                    r.labelled_now,
+                    r.already_done,
+                    r.left_to_other_shards,
+                    match &r.header {
+                        Some(h) => format!("assembled in {} ({:?} poses)", dir.display(), h.sets),
+                        None => "not assembled yet: chunks missing".into(),
+                    }
+                ))?;
+            }
+            Ok(())
         }
         Command::CheckCollision {
             scenario,

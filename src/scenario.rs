@@ -34,6 +34,9 @@ pub struct Scenario {
     /// How object poses are drawn on the table.
     #[serde(default)]
     pub sampling: PoseSampling,
+    /// Planned data for the learning stages: sizes, chunking, output.
+    #[serde(default)]
+    pub dataset: crate::dataset::DatasetSpec,
     /// What `run` does, in order (default: `[targets]`).
     #[serde(default = "default_stages")]
     pub stages: Vec<StageName>,

@@ -55,6 +55,22 @@ impl SharedSearch {
         Self { world, schedule }
     }
 
+    /// Labels of every grasp at each object pose (world frame), in order.
+    pub fn label(&mut self, poses: &[Iso]) -> Vec<Labels> {
+        let es: Vec<Entity> = poses
+            .iter()
+            .map(|p| self.world.spawn(ObjectPose(*p)).id())
+            .collect();
+        self.schedule.run(&mut self.world);
+        es.into_iter()
+            .map(|e| {
+                let l = self.world.get::<Labels>(e).cloned().unwrap_or_default();
+                self.world.despawn(e);
+                l
+            })
+            .collect()
+    }
+
     /// Feasible and shared grasps between object poses `init` and `goal` (world frame), and the
     /// pick of `method` (seeded by `seed`).
     pub fn query(&mut self, init: &Iso, goal: &Iso, method: Method, seed: u64) -> SharedAnswer {

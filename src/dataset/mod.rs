@@ -1,0 +1,282 @@
+//! Planned data: object poses labelled with the feasible mask over G0, written as NumPy arrays
+//! with a JSON header, readable outside Rust.
+//!
+//! A dataset is a folder of *pose sets*: `train`, `test` and `validation` for the feasibility
+//! models (J, L, F), and `d_train`, `d_test`, `d_validation` for D, whose rows pair up (rows 2k and
+//! 2k+1 are one (initial, goal) pair; its shared mask is the AND of the two rows). The validation
+//! set's consecutive rows likewise give the ground-truth shared sets used to pick h_s. For each set
+//! `S` the folder holds
+//!
+//! | file | dtype, shape | content |
+//! | --- | --- | --- |
+//! | `S_poses.npy` | f64, M x 7 | object pose in the world, `[x, y, z, qx, qy, qz, qw]` |
+//! | `S_table.npy` | f64, M x 3 | the same pose as (x, y, yaw) on the table |
+//! | `S_placement.npy` | u32, M | stable placement index |
+//! | `S_feasible.npy` | u8, M x N | 1 where grasp j is feasible at pose i |
+//!
+//! and `header.json` ([`Header`]): the grasp set's hash and size, the robot, the scenario, the
+//! seeds and every array's shape. Readers refuse a folder whose arrays disagree with the header, or
+//! whose grasp hash is not the one they expect.
+
+pub mod generate;
+
+pub use generate::{GenerateOptions, GenerateReport, Shard, generate};
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use npyz::WriterBuilder;
+
+/// The sizes of a dataset, as a scenario asks for them.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DatasetSpec {
+    /// Feasibility samples, (pose, grasp) pairs, per split; each split holds
+    /// ceil(samples / grasps) poses. The paper: 50k / 15k / 10k (or 200k / 50k / 30k).
+    pub train: usize,
+    pub test: usize,
+    pub validation: usize,
+    /// Shared-grasp samples, (pair, grasp), per split for D.
+    pub d_train: usize,
+    pub d_test: usize,
+    pub d_validation: usize,
+    /// Poses labelled per chunk file: the unit of resuming and sharding.
+    pub chunk: usize,
+    /// Output folder, relative to the scenario (`--out` overrides).
+    pub out: Option<PathBuf>,
+}
+
+impl Default for DatasetSpec {
+    fn default() -> Self {
+        Self {
+            train: 50_000,
+            test: 15_000,
+            validation: 10_000,
+            d_train: 0,
+            d_test: 0,
+            d_validation: 0,
+            chunk: 64,
+            out: None,
+        }
+    }
+}
+
+/// The pose sets, in file order.
+pub const SETS: [&str; 6] = [
+    "train",
+    "test",
+    "validation",
+    "d_train",
+    "d_test",
+    "d_validation",
+];
+
+impl DatasetSpec {
+    /// Poses in each set for a grasp set of `n` candidates (D sets rounded up to whole pairs).
+    pub fn poses(&self, n: usize) -> BTreeMap<String, usize> {
+        let per = |samples: usize| samples.div_ceil(n.max(1));
+        let mut m = BTreeMap::new();
+        for (name, samples) in SETS.iter().zip([
+            self.train,
+            self.test,
+            self.validation,
+            self.d_train,
+            self.d_test,
+            self.d_validation,
+        ]) {
+            let mut poses = per(samples);
+            if name.starts_with("d_") || *name == "validation" {
+                poses += poses % 2;
+            }
+            m.insert(name.to_string(), poses);
+        }
+        m
+    }
+}
+
+/// `header.json`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    pub format: String,
+    pub grasp_hash: String,
+    pub grasps: usize,
+    pub robot: String,
+    pub joints: Vec<String>,
+    pub scenario: String,
+    pub seed: u64,
+    pub placements: usize,
+    /// Poses per set.
+    pub sets: BTreeMap<String, usize>,
+    /// Every array file with its shape.
+    pub arrays: BTreeMap<String, Vec<u64>>,
+    /// Feasible share per set, for a first look.
+    pub feasible_fraction: BTreeMap<String, f64>,
+}
+
+/// Format tag of the header.
+pub const FORMAT: &str = "sharedgrasp-dataset-1";
+
+/// Why a dataset could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Bad { path: PathBuf, message: String },
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> DatasetError + '_ {
+    move |source| DatasetError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// One labelled pose set.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PoseSet {
+    /// M x 7, row-major.
+    pub poses: Vec<f64>,
+    /// M x 3.
+    pub table: Vec<f64>,
+    pub placement: Vec<u32>,
+    /// M x N, row-major, 0 or 1.
+    pub feasible: Vec<u8>,
+}
+
+impl PoseSet {
+    pub fn len(&self) -> usize {
+        self.placement.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.placement.is_empty()
+    }
+
+    /// Row `i` of the feasible mask.
+    pub fn mask(&self, i: usize, n: usize) -> &[u8] {
+        &self.feasible[i * n..(i + 1) * n]
+    }
+}
+
+/// Writes a NumPy array atomically.
+pub fn write_npy<T: npyz::AutoSerialize + Copy>(
+    path: &Path,
+    shape: &[u64],
+    data: &[T],
+) -> Result<(), DatasetError> {
+    let mut buf = Vec::new();
+    {
+        let mut w = npyz::WriteOptions::new()
+            .default_dtype()
+            .shape(shape)
+            .writer(&mut buf)
+            .begin_nd()
+            .map_err(io(path))?;
+        w.extend(data.iter().copied()).map_err(io(path))?;
+        w.finish().map_err(io(path))?;
+    }
+    crate::output::write_atomic(path, &buf).map_err(io(path))
+}
+
+/// Reads a NumPy array, checking its shape.
+pub fn read_npy<T: npyz::Deserialize>(path: &Path, shape: &[u64]) -> Result<Vec<T>, DatasetError> {
+    let bytes = std::fs::read(path).map_err(io(path))?;
+    let npy = npyz::NpyFile::new(&bytes[..]).map_err(io(path))?;
+    if npy.shape() != shape {
+        return Err(DatasetError::Bad {
+            path: path.to_path_buf(),
+            message: format!("shape {:?}, the header says {shape:?}", npy.shape()),
+        });
+    }
+    npy.into_vec::<T>().map_err(io(path))
+}
+
+/// A dataset read back, checked against its header.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dataset {
+    pub header: Header,
+    pub sets: BTreeMap<String, PoseSet>,
+}
+
+impl Dataset {
+    /// Reads `dir`; with `grasp_hash`, refuses a dataset made for another grasp set.
+    pub fn load(dir: &Path, grasp_hash: Option<&str>) -> Result<Self, DatasetError> {
+        let hp = dir.join("header.json");
+        let text = std::fs::read_to_string(&hp).map_err(io(&hp))?;
+        let header: Header = serde_json::from_str(&text).map_err(|e| DatasetError::Bad {
+            path: hp.clone(),
+            message: e.to_string(),
+        })?;
+        let bad = |message: String| DatasetError::Bad {
+            path: hp.clone(),
+            message,
+        };
+        if header.format != FORMAT {
+            return Err(bad(format!(
+                "format '{}', expected '{FORMAT}'",
+                header.format
+            )));
+        }
+        if let Some(h) = grasp_hash
+            && h != header.grasp_hash
+        {
+            return Err(bad(format!(
+                "made for grasp set {}, not {h}: label it again for this grasp set",
+                header.grasp_hash
+            )));
+        }
+        let n = header.grasps as u64;
+        let mut sets = BTreeMap::new();
+        for (name, &m) in &header.sets {
+            let m = m as u64;
+            let shape = |suffix: &str| -> Result<Vec<u64>, DatasetError> {
+                let key = format!("{name}_{suffix}.npy");
+                let s = header
+                    .arrays
+                    .get(&key)
+                    .ok_or_else(|| bad(format!("no array {key}")))?;
+                Ok(s.clone())
+            };
+            let expect = [
+                ("poses", vec![m, 7]),
+                ("table", vec![m, 3]),
+                ("placement", vec![m]),
+                ("feasible", vec![m, n]),
+            ];
+            for (suffix, want) in &expect {
+                if &shape(suffix)? != want {
+                    return Err(bad(format!(
+                        "{name}_{suffix}.npy is listed as {:?}, expected {want:?}",
+                        shape(suffix)?
+                    )));
+                }
+            }
+            let f = |s: &str| dir.join(format!("{name}_{s}.npy"));
+            let set = PoseSet {
+                poses: read_npy(&f("poses"), &[m, 7])?,
+                table: read_npy(&f("table"), &[m, 3])?,
+                placement: read_npy(&f("placement"), &[m])?,
+                feasible: read_npy(&f("feasible"), &[m, n])?,
+            };
+            if let Some(p) = set
+                .placement
+                .iter()
+                .find(|&&p| p as usize >= header.placements)
+            {
+                return Err(bad(format!("{name}: placement {p} out of range")));
+            }
+            if set.feasible.iter().any(|&v| v > 1) {
+                return Err(bad(format!(
+                    "{name}: feasible mask holds values other than 0 and 1"
+                )));
+            }
+            sets.insert(name.clone(), set);
+        }
+        Ok(Self { header, sets })
+    }
+}
