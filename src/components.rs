@@ -63,6 +63,16 @@ pub struct GraspCandidate {
     pub jaw: f64,
 }
 
+/// Whether a candidate's gripper is clear of the object in the object's own frame: a fact of the
+/// grasp, true at every object pose once true at one. Queries of a clear grasp skip the
+/// gripper-object pairs; queries of a blocked one are answered without IK.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GraspClearance(pub bool);
+
+/// Marks a query whose grasp is known clear of the object.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ClearGrasp;
+
 /// An object pose in the world whose feasible grasps are wanted.
 #[derive(Component, Debug, Clone, Copy, PartialEq)]
 pub struct ObjectPose(pub Iso);

@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 use crate::collision::{Query as Check, Scratch};
-use crate::components::{Feasibility, IkSolutions, ObjectAt, RobotState, WorldGrasp};
+use crate::components::{ClearGrasp, Feasibility, IkSolutions, ObjectAt, RobotState, WorldGrasp};
 use crate::resources::Scene;
 
 fn names(scene: &Scene, hit: crate::collision::Hit) -> (String, String) {
@@ -17,19 +17,28 @@ fn names(scene: &Scene, hit: crate::collision::Hit) -> (String, String) {
 /// Marks targets where the gripper alone already touches the table, an obstacle or the object.
 pub fn screen_gripper(
     scene: Res<Scene>,
-    mut q: Query<(&WorldGrasp, Option<&ObjectAt>, &mut Feasibility)>,
+    mut q: Query<(
+        &WorldGrasp,
+        Option<&ObjectAt>,
+        Has<ClearGrasp>,
+        &mut Feasibility,
+    )>,
 ) {
     let mut work: Vec<_> = q
         .iter_mut()
-        .filter(|(_, _, f)| matches!(**f, Feasibility::Pending))
+        .filter(|(_, _, _, f)| matches!(**f, Feasibility::Pending))
         .collect();
-    work.par_iter_mut().for_each(|(g, obj, f)| {
+    work.par_iter_mut().for_each(|(g, obj, clear, f)| {
         let object = obj.and_then(|o| o.0);
-        if let Some(hit) =
+        // a grasp known clear of the object needs only the scene
+        let hit = if *clear {
+            scene.world.check_gripper_scene(&g.tcp, g.jaw, scene.margin)
+        } else {
             scene
                 .world
                 .check_gripper_at(&g.tcp, g.jaw, object.as_ref(), scene.margin)
-        {
+        };
+        if let Some(hit) = hit {
             **f = Feasibility::GripperBlocked {
                 pair: names(&scene, hit),
             };
@@ -37,23 +46,25 @@ pub fn screen_gripper(
     });
 }
 
+/// What the robot check reads and writes of a query.
+type RobotCheck = (
+    &'static WorldGrasp,
+    Option<&'static ObjectAt>,
+    Has<ClearGrasp>,
+    &'static IkSolutions,
+    &'static mut Feasibility,
+    &'static mut RobotState,
+);
+
 /// Checks IK solutions nearest-first; the first free one becomes the entity's `RobotState`.
-pub fn check_robot(
-    scene: Res<Scene>,
-    mut q: Query<(
-        &WorldGrasp,
-        Option<&ObjectAt>,
-        &IkSolutions,
-        &mut Feasibility,
-        &mut RobotState,
-    )>,
-) {
+pub fn check_robot(scene: Res<Scene>, mut q: Query<RobotCheck>) {
     let mut work: Vec<_> = q
         .iter_mut()
-        .filter(|(_, _, _, f, _)| matches!(**f, Feasibility::Pending))
+        .filter(|(_, _, _, _, f, _)| matches!(**f, Feasibility::Pending))
         .collect();
-    work.par_iter_mut()
-        .for_each_init(Scratch::default, |scratch, (g, obj, sols, f, state)| {
+    work.par_iter_mut().for_each_init(
+        Scratch::default,
+        |scratch, (g, obj, clear, sols, f, state)| {
             let object = obj.and_then(|o| o.0);
             if sols.0.is_empty() {
                 **f = Feasibility::Unreachable;
@@ -67,6 +78,7 @@ pub fn check_robot(
                     object,
                     held: None,
                     margin: scene.margin,
+                    grasp_clear: *clear,
                 };
                 match scene.world.check_with(&check, scratch) {
                     None => {
@@ -89,5 +101,6 @@ pub fn check_robot(
                     first_hit.expect("at least one solution was checked"),
                 ),
             };
-        });
+        },
+    );
 }

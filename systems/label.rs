@@ -4,41 +4,66 @@
 use bevy_ecs::prelude::*;
 
 use crate::components::{
-    Feasibility, GraspCandidate, IkSolutions, InFlight, Labels, ObjectAt, ObjectPose, QueryOf,
-    RobotState, WorldGrasp,
+    ClearGrasp, Feasibility, GraspCandidate, GraspClearance, IkSolutions, InFlight, Labels,
+    ObjectAt, ObjectPose, QueryOf, RobotState, WorldGrasp,
 };
+use crate::resources::Scene;
+
+/// Checks each new grasp candidate's gripper against the object once, in the object frame.
+pub fn clear_grasps(
+    mut commands: Commands,
+    scene: Res<Scene>,
+    new: Query<(Entity, &GraspCandidate), Without<GraspClearance>>,
+) {
+    for (e, g) in &new {
+        let clear = !scene.world.gripper_touches_object(&g.pose, g.jaw);
+        commands.entity(e).insert(GraspClearance(clear));
+    }
+}
 
 /// Spawns a query for every grasp at every object pose that has no labels yet (or whose pose
-/// moved since it was labelled).
+/// moved since it was labelled). A grasp whose gripper meets the object in the object's frame is
+/// answered at once: blocked at every pose.
 pub fn spawn_queries(
     mut commands: Commands,
-    grasps: Query<&GraspCandidate>,
+    grasps: Query<(&GraspCandidate, &GraspClearance)>,
     poses: Query<(Entity, Ref<ObjectPose>, Has<Labels>), Without<InFlight>>,
 ) {
     for (e, pose, labelled) in &poses {
         if labelled && !pose.is_changed() {
             continue;
         }
-        let batch: Vec<_> = grasps
+        let query = |g: &GraspCandidate, verdict| {
+            (
+                QueryOf {
+                    pose: e,
+                    grasp: g.id,
+                },
+                WorldGrasp {
+                    tcp: pose.0 * g.pose,
+                    jaw: g.jaw,
+                },
+                ObjectAt(Some(pose.0)),
+                IkSolutions::default(),
+                RobotState::default(),
+                verdict,
+            )
+        };
+        let clear: Vec<_> = grasps
             .iter()
-            .map(|g| {
-                (
-                    QueryOf {
-                        pose: e,
-                        grasp: g.id,
-                    },
-                    WorldGrasp {
-                        tcp: pose.0 * g.pose,
-                        jaw: g.jaw,
-                    },
-                    ObjectAt(Some(pose.0)),
-                    IkSolutions::default(),
-                    RobotState::default(),
-                    Feasibility::Pending,
-                )
+            .filter(|(_, c)| c.0)
+            .map(|(g, _)| (query(g, Feasibility::Pending), ClearGrasp))
+            .collect();
+        let blocked: Vec<_> = grasps
+            .iter()
+            .filter(|(_, c)| !c.0)
+            .map(|(g, _)| {
+                let pair = ("gripper".to_string(), "object".to_string());
+                query(g, Feasibility::GripperBlocked { pair })
             })
             .collect();
-        commands.spawn_batch(batch);
+        commands.spawn_batch(clear);
+        commands.spawn_batch(blocked);
         commands.entity(e).insert(InFlight).remove::<Labels>();
     }
 }

@@ -45,7 +45,9 @@ pub fn add_systems(schedule: &mut Schedule) {
             .chain(),
     );
     schedule.add_systems((
-        label::spawn_queries.in_set(Stage::Spawn),
+        (label::clear_grasps, label::spawn_queries)
+            .chain()
+            .in_set(Stage::Spawn),
         collision::screen_gripper.in_set(Stage::Screen),
         ik::solve_ik.in_set(Stage::Ik),
         collision::check_robot.in_set(Stage::Collision),

@@ -112,6 +112,7 @@ fn query_agrees_with_brute_force() {
             object,
             held,
             margin,
+            grasp_clear: false,
         };
         let fast = world.check(&query);
         let slow = brute_force(&world, &query);

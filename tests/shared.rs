@@ -154,3 +154,29 @@ fn one_and_two_threads_give_identical_answers() {
     };
     assert_eq!(run(1), run(2));
 }
+
+#[test]
+fn a_grasp_whose_gripper_meets_the_object_is_never_feasible() {
+    use sharedgrasp::grasps::Grasp;
+    let l = scenario();
+    let gripper = l.gripper().unwrap();
+    let object = l.object_model().unwrap();
+    let (mut grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
+    // a top-down grasp with the palm sunk into the bottle's body
+    grasps.grasps.push(Grasp {
+        pose: iso_from_xyz_rpy([0.0, 0.0, 0.05], [std::f64::consts::PI, 0.0, 0.0]),
+        width: 0.08,
+    });
+    let bad = (grasps.len() - 1) as u32;
+    let mut search = l.shared_search_with(&Default::default(), &grasps).unwrap();
+    let mut plain = l.shared_search(&Default::default()).unwrap();
+    let mut rng = common::rng(34);
+    for k in 0..4 {
+        let (a, b) = (random_pose(&mut rng), random_pose(&mut rng));
+        let with = search.query(&a, &b, Method::A, k);
+        let without = plain.query(&a, &b, Method::A, k);
+        assert!(!with.feasible_init.contains(&bad) && !with.feasible_goal.contains(&bad));
+        assert_eq!(with.feasible_init, without.feasible_init);
+        assert_eq!(with.shared, without.shared);
+    }
+}

@@ -139,6 +139,10 @@ pub struct Query<'a> {
     pub held: Option<Iso>,
     /// Shapes closer than this (metres) count as touching; 0 for plain intersection.
     pub margin: f64,
+    /// The gripper is at a grasp of the object already known to be clear of it (a pose-invariant
+    /// fact, checked once per grasp with [`CollisionWorld::gripper_touches_object`]): the
+    /// gripper-object pairs are skipped.
+    pub grasp_clear: bool,
 }
 
 impl<'a> Query<'a> {
@@ -150,6 +154,7 @@ impl<'a> Query<'a> {
             object: None,
             held: None,
             margin: 0.0,
+            grasp_clear: false,
         }
     }
 }
@@ -438,6 +443,7 @@ impl CollisionWorld {
         let order = (self.first_gripper..self.moving.len()).chain(0..self.first_gripper);
         for i in order {
             let e = &self.moving[i];
+            let skip_object = query.grasp_clear && i >= self.first_gripper;
             let (pose, c) = &s.poses[i];
             for f in &self.fixed {
                 if !self.allowed(e.body, f.body)
@@ -451,6 +457,7 @@ impl CollisionWorld {
                 }
             }
             if let Some((o, op)) = &object
+                && !skip_object
                 && let Some(hit) = self.element_vs(e, pose, c, o, op, m)
             {
                 return Some(hit);
@@ -525,6 +532,31 @@ impl CollisionWorld {
         object: Option<&Iso>,
         margin: f64,
     ) -> Option<Hit> {
+        self.check_gripper_parts(tcp, jaw, object, margin, true)
+    }
+
+    /// Whether the gripper, with its TCP at `tcp_in_object` in the object's frame and open to
+    /// `jaw`, touches the object: true for every pose of the object once true for one.
+    pub fn gripper_touches_object(&self, tcp_in_object: &Iso, jaw: f64) -> bool {
+        self.check_gripper_parts(tcp_in_object, jaw, Some(&Iso::identity()), 0.0, false)
+            .is_some()
+    }
+
+    /// As [`CollisionWorld::check_gripper_at`], against the fixed scene only: for a grasp known
+    /// to be clear of the object.
+    pub fn check_gripper_scene(&self, tcp: &Iso, jaw: f64, margin: f64) -> Option<Hit> {
+        self.check_gripper_parts(tcp, jaw, None, margin, true)
+    }
+
+    /// The gripper's parts against the fixed scene (when `scene`) and the object at `object`.
+    fn check_gripper_parts(
+        &self,
+        tcp: &Iso,
+        jaw: f64,
+        object: Option<&Iso>,
+        margin: f64,
+        scene: bool,
+    ) -> Option<Hit> {
         let g = self.gripper.as_ref()?;
         let frame = tcp * nalgebra::Translation3::new(0.0, 0.0, -g.params.tcp_offset);
         for e in &self.moving[self.first_gripper..] {
@@ -534,7 +566,7 @@ impl CollisionWorld {
             let body_pose = frame * g.part_pose(part, jaw);
             let pose = to_parry(&(body_pose * e.local));
             let c = (body_pose * nalgebra::Point3::from(e.center)).coords;
-            for f in &self.fixed {
+            for f in self.fixed.iter().filter(|_| scene) {
                 if f.sphere_may_touch(&c, e.radius + margin)
                     && touches(&pose, &e.shape, &f.parry_pose, &f.shape, margin)
                 {
