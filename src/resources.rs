@@ -18,3 +18,33 @@ pub struct Scene {
     pub world: CollisionWorld,
     pub margin: f64,
 }
+
+/// Time spent in each stage's system since the resource was inserted (or reset), for the
+/// "where does the time go" report. Systems add to it when it is present.
+#[derive(Resource, Debug, Clone, Default, PartialEq)]
+pub struct StageTimes(pub std::collections::BTreeMap<&'static str, std::time::Duration>);
+
+impl StageTimes {
+    /// Adds `d` to `stage`.
+    pub fn add(&mut self, stage: &'static str, d: std::time::Duration) {
+        *self.0.entry(stage).or_default() += d;
+    }
+
+    /// Each stage's share of the total, in per cent.
+    pub fn shares(&self) -> std::collections::BTreeMap<&'static str, f64> {
+        let total: f64 = self.0.values().map(|d| d.as_secs_f64()).sum();
+        self.0
+            .iter()
+            .map(|(k, d)| {
+                (
+                    *k,
+                    if total > 0.0 {
+                        100.0 * d.as_secs_f64() / total
+                    } else {
+                        0.0
+                    },
+                )
+            })
+            .collect()
+    }
+}

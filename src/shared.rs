@@ -55,6 +55,20 @@ impl SharedSearch {
         Self { world, schedule }
     }
 
+    /// Time spent in each stage so far, and each stage's share.
+    pub fn stage_times(&self) -> crate::resources::StageTimes {
+        self.world
+            .get_resource::<crate::resources::StageTimes>()
+            .cloned()
+            .unwrap_or_default()
+    }
+
+    /// Starts the stage clock afresh.
+    pub fn reset_stage_times(&mut self) {
+        self.world
+            .insert_resource(crate::resources::StageTimes::default());
+    }
+
     /// Labels of every grasp at each object pose (world frame), in order.
     pub fn label(&mut self, poses: &[Iso]) -> Vec<Labels> {
         let es: Vec<Entity> = poses

@@ -23,7 +23,9 @@ pub fn screen_gripper(
         Has<ClearGrasp>,
         &mut Feasibility,
     )>,
+    times: Option<ResMut<crate::resources::StageTimes>>,
 ) {
+    let started = std::time::Instant::now();
     let mut work: Vec<_> = q
         .iter_mut()
         .filter(|(_, _, _, f)| matches!(**f, Feasibility::Pending))
@@ -44,6 +46,9 @@ pub fn screen_gripper(
             };
         }
     });
+    if let Some(mut t) = times {
+        t.add("screen", started.elapsed());
+    }
 }
 
 /// What the robot check reads and writes of a query.
@@ -57,7 +62,12 @@ type RobotCheck = (
 );
 
 /// Checks IK solutions nearest-first; the first free one becomes the entity's `RobotState`.
-pub fn check_robot(scene: Res<Scene>, mut q: Query<RobotCheck>) {
+pub fn check_robot(
+    scene: Res<Scene>,
+    mut q: Query<RobotCheck>,
+    times: Option<ResMut<crate::resources::StageTimes>>,
+) {
+    let started = std::time::Instant::now();
     let mut work: Vec<_> = q
         .iter_mut()
         .filter(|(_, _, _, _, f, _)| matches!(**f, Feasibility::Pending))
@@ -103,4 +113,7 @@ pub fn check_robot(scene: Res<Scene>, mut q: Query<RobotCheck>) {
             };
         },
     );
+    if let Some(mut t) = times {
+        t.add("collision", started.elapsed());
+    }
 }

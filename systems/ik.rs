@@ -11,7 +11,9 @@ pub fn solve_ik(
     kin: Res<Kinematics>,
     scene: Res<Scene>,
     mut q: Query<(&WorldGrasp, &Feasibility, &mut IkSolutions)>,
+    times: Option<ResMut<crate::resources::StageTimes>>,
 ) {
+    let started = std::time::Instant::now();
     let chain = &scene.world.chain;
     let tcp_in_flange = scene
         .world
@@ -30,4 +32,7 @@ pub fn solve_ik(
         kin.solver
             .solve_into(chain, &flange, &kin.seed_config, &mut sols.0);
     });
+    if let Some(mut t) = times {
+        t.add("ik", started.elapsed());
+    }
 }

@@ -28,7 +28,9 @@ pub fn spawn_queries(
     mut commands: Commands,
     grasps: Query<(&GraspCandidate, &GraspClearance)>,
     poses: Query<(Entity, Ref<ObjectPose>, Has<Labels>), Without<InFlight>>,
+    times: Option<ResMut<crate::resources::StageTimes>>,
 ) {
+    let started = std::time::Instant::now();
     for (e, pose, labelled) in &poses {
         if labelled && !pose.is_changed() {
             continue;
@@ -66,6 +68,9 @@ pub fn spawn_queries(
         commands.spawn_batch(blocked);
         commands.entity(e).insert(InFlight).remove::<Labels>();
     }
+    if let Some(mut t) = times {
+        t.add("spawn", started.elapsed());
+    }
 }
 
 /// Moves each answered query's verdict onto its pose's `Labels`, and despawns the query.
@@ -74,7 +79,9 @@ pub fn gather_labels(
     grasps: Query<&GraspCandidate>,
     queries: Query<(Entity, &QueryOf, &Feasibility, &RobotState)>,
     mut poses: Query<(Entity, &mut ObjectPose), With<InFlight>>,
+    times: Option<ResMut<crate::resources::StageTimes>>,
 ) {
+    let started = std::time::Instant::now();
     let n = grasps.iter().map(|g| g.id as usize + 1).max().unwrap_or(0);
     let mut labels: std::collections::HashMap<Entity, Labels> = Default::default();
     for (qe, qo, f, state) in &queries {
@@ -97,5 +104,8 @@ pub fn gather_labels(
             // labelling is not a move: keep the pose from looking changed next tick
             pose.bypass_change_detection();
         }
+    }
+    if let Some(mut t) = times {
+        t.add("label", started.elapsed());
     }
 }

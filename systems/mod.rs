@@ -62,5 +62,6 @@ pub fn add_systems(schedule: &mut Schedule) {
 pub fn install(world: &mut World, schedule: &mut Schedule, kinematics: Kinematics, scene: Scene) {
     world.insert_resource(kinematics);
     world.insert_resource(scene);
+    world.insert_resource(crate::resources::StageTimes::default());
     add_systems(schedule);
 }

@@ -13,7 +13,9 @@ pub fn select_grasps(
     grasps: Query<&GraspCandidate>,
     labels: Query<&Labels>,
     mut tasks: Query<(&PickPlaceTask, &mut SharedGrasps, &mut SelectedGrasp)>,
+    times: Option<ResMut<crate::resources::StageTimes>>,
 ) {
+    let started = std::time::Instant::now();
     let n = grasps.iter().count();
     for (task, mut shared, mut selected) in &mut tasks {
         let (Ok(a), Ok(b)) = (labels.get(task.init), labels.get(task.goal)) else {
@@ -43,5 +45,8 @@ pub fn select_grasps(
         if shared.0 != ids {
             shared.0 = ids;
         }
+    }
+    if let Some(mut t) = times {
+        t.add("select", started.elapsed());
     }
 }
