@@ -78,6 +78,8 @@ pub struct RunReport {
     pub poses: Option<PoseSummary>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub pairs: Vec<PairReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dataset: Option<crate::dataset::GenerateReport>,
     pub targets: Vec<TargetReport>,
     /// Milliseconds: `setup` (loading, allowed-collision matrix), then each stage run.
     pub timings_ms: BTreeMap<String, f64>,
@@ -159,6 +161,7 @@ pub fn run(
         grasps: None,
         poses: None,
         pairs: Vec::new(),
+        dataset: None,
         targets: Vec::new(),
         timings_ms: BTreeMap::new(),
     };
@@ -297,6 +300,26 @@ pub fn run(
                     &serde_json::to_string_pretty(&report.pairs).expect("serialises"),
                 )?;
             }
+            StageName::Dataset => {
+                let spec = &s.dataset;
+                let dir = match (out, &spec.out) {
+                    (Some(o), _) => o.join("dataset"),
+                    (None, Some(d)) => loaded.resolve(d),
+                    (None, None) => {
+                        return Err(loaded.invalid_field(
+                            "dataset.out",
+                            "the dataset stage needs --out or dataset.out",
+                        ));
+                    }
+                };
+                let opts = crate::dataset::GenerateOptions {
+                    progress: true,
+                    ..Default::default()
+                };
+                report.dataset = Some(crate::dataset::generate(
+                    loaded, packages, spec, &dir, &opts,
+                )?);
+            }
             StageName::Targets => {
                 let (Some(w), Some(sv)) = (world.take(), solver.take()) else {
                     return Err(loaded.invalid_field("stages", "targets may run once"));
@@ -425,6 +448,19 @@ impl RunReport {
                 p.selected
                     .map_or("none".to_string(), |g| format!("grasp {g}")),
                 p.time_ms
+            );
+        }
+        if let Some(d) = &self.dataset {
+            s += &format!(
+                "dataset: {} chunks ({} labelled now, {} already done){}\n",
+                d.chunks,
+                d.labelled_now,
+                d.already_done,
+                if d.header.is_some() {
+                    ", assembled"
+                } else {
+                    ""
+                }
             );
         }
         for t in &self.targets {

@@ -215,6 +215,8 @@ pub enum StageName {
     Poses,
     /// Shared grasps (method A) of pose pairs (`shared.json`); needs the poses stage.
     Shared,
+    /// Planned data (see `dataset`), into `--out DIR/dataset` or `dataset.out`.
+    Dataset,
     /// IK and collision at the scenario's TCP targets.
     Targets,
 }
