@@ -129,3 +129,15 @@ pub struct SelectedGrasp {
 }
 
 use bevy_ecs::entity::Entity;
+
+/// Asks the placement system for `count` object poses drawn with `seed`: it spawns them as
+/// `ObjectPose` entities (with their `TablePose`) and despawns the request.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PoseRequest {
+    pub count: usize,
+    pub seed: u64,
+}
+
+/// How an object pose stands on the table: placement, (x, y) and yaw.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct OnTable(pub crate::geometry::poses::TablePose);

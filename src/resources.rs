@@ -48,3 +48,11 @@ impl StageTimes {
             .collect()
     }
 }
+
+/// The object's stable placements (those that passed the drop test) and where poses are drawn.
+#[derive(Resource, Debug, Clone)]
+pub struct TablePlacements {
+    pub placements: Vec<crate::geometry::placement::Placement>,
+    pub workspace: crate::geometry::poses::Workspace,
+    pub method: crate::geometry::poses::SampleMethod,
+}

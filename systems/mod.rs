@@ -7,6 +7,7 @@
 pub mod collision;
 pub mod ik;
 pub mod label;
+pub mod placement;
 pub mod selection;
 
 use bevy_ecs::schedule::{IntoScheduleConfigs, Schedule, SystemSet};
@@ -17,6 +18,8 @@ use crate::resources::{Kinematics, Scene};
 /// The stages of a feasibility query, in order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Stage {
+    /// Object poses drawn on the table for each `PoseRequest`.
+    Sample,
     /// A query entity for each (object pose, grasp) pair still to be answered.
     Spawn,
     /// The gripper alone at the target, against table, obstacles and object.
@@ -35,6 +38,7 @@ pub enum Stage {
 pub fn add_systems(schedule: &mut Schedule) {
     schedule.configure_sets(
         (
+            Stage::Sample,
             Stage::Spawn,
             Stage::Screen,
             Stage::Ik,
@@ -45,6 +49,7 @@ pub fn add_systems(schedule: &mut Schedule) {
             .chain(),
     );
     schedule.add_systems((
+        placement::sample_placements.in_set(Stage::Sample),
         (label::clear_grasps, label::spawn_queries)
             .chain()
             .in_set(Stage::Spawn),

@@ -229,3 +229,93 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
         .count();
     assert_eq!(left, 0);
 }
+
+#[test]
+fn pose_requests_become_labelled_object_poses() {
+    use sharedgrasp::components::{GraspCandidate, Labels, ObjectPose, OnTable, PoseRequest};
+    use sharedgrasp::geometry::placement::PlacementOptions;
+    use sharedgrasp::geometry::poses::{SampleMethod, Workspace, sample_poses};
+    use sharedgrasp::objects::{kept_placements, placements};
+    use sharedgrasp::resources::TablePlacements;
+    let loaded = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
+    let robot = loaded.robot(&Default::default()).unwrap();
+    let gripper = loaded.gripper().unwrap();
+    let object = loaded.object_model().unwrap().unwrap();
+    let (list, rep) = placements(
+        &object,
+        &PlacementOptions {
+            merge_rolls: true,
+            ..Default::default()
+        },
+        &Default::default(),
+    );
+    let kept = kept_placements(list, &rep);
+    let (grasps, _) = loaded.grasp_set(Some(&object), &gripper).unwrap();
+    let kin = Kinematics {
+        solver: loaded.ik_solver(&robot).unwrap(),
+        seed_config: loaded.seed_config(&robot).unwrap(),
+    };
+    let scene = Scene {
+        world: loaded.collision_world(&robot, Some(gripper)).unwrap(),
+        margin: 0.0,
+    };
+
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    install(&mut world, &mut schedule, kin, scene);
+    world.insert_resource(TablePlacements {
+        placements: kept.clone(),
+        workspace: Workspace::default(),
+        method: SampleMethod::Uniform,
+    });
+    for (i, g) in grasps.grasps.iter().enumerate() {
+        world.spawn(GraspCandidate {
+            id: i as u32,
+            pose: g.pose,
+            jaw: g.width,
+        });
+    }
+    world.spawn(PoseRequest { count: 40, seed: 9 });
+    schedule.run(&mut world);
+    let mut got: Vec<(f64, f64, usize)> = world
+        .query::<(&ObjectPose, &OnTable, &Labels)>()
+        .iter(&world)
+        .map(|(_, t, l)| {
+            assert_eq!(l.feasible.len(), grasps.len());
+            (t.0.x, t.0.y, t.0.placement)
+        })
+        .collect();
+    got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    // the same draw, filtered by hand: the post in the quickstart scene removes the poses it covers
+    let post = (-0.35f64, 0.45f64);
+    let mut want: Vec<(f64, f64, usize)> = sample_poses(
+        kept.len(),
+        &Workspace::default(),
+        40,
+        SampleMethod::Uniform,
+        9,
+    )
+    .into_iter()
+    .map(|t| (t.x, t.y, t.placement))
+    .collect();
+    want.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    assert!(
+        got.len() <= want.len() && got.len() >= want.len() - 5,
+        "{} of {}",
+        got.len(),
+        want.len()
+    );
+    for g in &got {
+        assert!(want.contains(g));
+    }
+    for w in want.iter().filter(|w| !got.contains(w)) {
+        let d = ((w.0 - post.0).powi(2) + (w.1 - post.1).powi(2)).sqrt();
+        assert!(
+            d < 0.2,
+            "pose at ({}, {}) was dropped far from the post",
+            w.0,
+            w.1
+        );
+    }
+    assert_eq!(world.query::<&PoseRequest>().iter(&world).count(), 0);
+}
