@@ -27,14 +27,31 @@ struct Cli {
     command: Command,
 }
 
+/// `--package NAME=DIR`, repeatable: ROS package folders for `package://` mesh names.
+#[derive(clap::Args)]
+struct PackageArgs {
+    /// ROS package folder for package:// mesh names, as NAME=DIR (repeatable).
+    #[arg(long = "package", value_parser = PackageMap::parse_entry)]
+    packages: Vec<(String, PathBuf)>,
+}
+
+impl PackageArgs {
+    fn map(&self) -> PackageMap {
+        let mut m = PackageMap::default();
+        for (k, v) in &self.packages {
+            m.insert(k.clone(), v.clone());
+        }
+        m
+    }
+}
+
 #[derive(clap::Args)]
 struct RobotArgs {
     /// URDF file of the arm.
     #[arg(long)]
     robot: PathBuf,
-    /// ROS package folder for package:// mesh names, as NAME=DIR (repeatable).
-    #[arg(long = "package", value_parser = PackageMap::parse_entry)]
-    packages: Vec<(String, PathBuf)>,
+    #[command(flatten)]
+    packages: PackageArgs,
     /// Base link of the chain (default: the root).
     #[arg(long)]
     base: Option<String>,
@@ -51,18 +68,10 @@ impl RobotArgs {
         };
         Ok(UrdfRobot::from_file(
             &self.robot,
-            &package_map(&self.packages),
+            &self.packages.map(),
             &spec,
         )?)
     }
-}
-
-fn package_map(entries: &[(String, PathBuf)]) -> PackageMap {
-    let mut m = PackageMap::default();
-    for (k, v) in entries {
-        m.insert(k.clone(), v.clone());
-    }
-    m
 }
 
 #[derive(Subcommand)]
@@ -79,8 +88,8 @@ enum Command {
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
-        #[arg(long = "package", value_parser = PackageMap::parse_entry)]
-        packages: Vec<(String, PathBuf)>,
+        #[command(flatten)]
+        packages: PackageArgs,
     },
     /// Forward kinematics: JSON lines of joint values on stdin, tip poses out.
     Fk {
@@ -145,8 +154,8 @@ enum Command {
         threads: Option<usize>,
         #[arg(long)]
         json: bool,
-        #[arg(long = "package", value_parser = PackageMap::parse_entry)]
-        packages: Vec<(String, PathBuf)>,
+        #[command(flatten)]
+        packages: PackageArgs,
     },
     /// Planned data: object poses labelled with feasible masks over G0 (resumable; shardable).
     Dataset {
@@ -162,8 +171,8 @@ enum Command {
         threads: Option<usize>,
         #[arg(long)]
         json: bool,
-        #[arg(long = "package", value_parser = PackageMap::parse_entry)]
-        packages: Vec<(String, PathBuf)>,
+        #[command(flatten)]
+        packages: PackageArgs,
     },
     /// Collision check: JSON lines of joint configurations on stdin (or {"q": [..], "jaw": w}).
     CheckCollision {
@@ -171,8 +180,8 @@ enum Command {
         scenario: PathBuf,
         #[arg(long)]
         json: bool,
-        #[arg(long = "package", value_parser = PackageMap::parse_entry)]
-        packages: Vec<(String, PathBuf)>,
+        #[command(flatten)]
+        packages: PackageArgs,
     },
 }
 
@@ -266,7 +275,7 @@ fn dispatch(cmd: Command) -> Result<()> {
         } => {
             set_threads(threads)?;
             let loaded = LoadedScenario::load(&scenario)?;
-            let report = sharedgrasp::run::run(&loaded, &package_map(&packages), out.as_deref())?;
+            let report = sharedgrasp::run::run(&loaded, &packages.map(), out.as_deref())?;
             let text = serde_json::to_string_pretty(&report)?;
             if let Some(dir) = out {
                 let p = dir.join("report.json");
@@ -428,7 +437,7 @@ fn dispatch(cmd: Command) -> Result<()> {
         } => {
             set_threads(threads)?;
             let loaded = LoadedScenario::load(&scenario)?;
-            let mut search = loaded.shared_search(&package_map(&packages))?;
+            let mut search = loaded.shared_search(&packages.map())?;
             let seed = sharedgrasp::scenario::stage_seed(loaded.scenario.seed, "select");
             each_line(|n, line| {
                 #[derive(serde::Deserialize)]
@@ -489,13 +498,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                 progress: true,
                 max_chunks: None,
             };
-            let r = sharedgrasp::dataset::generate(
-                &loaded,
-                &package_map(&packages),
-                &spec,
-                &dir,
-                &opts,
-            )?;
+            let r = sharedgrasp::dataset::generate(&loaded, &packages.map(), &spec, &dir, &opts)?;
             if json {
                 say(serde_json::to_string(&r)?)?;
             } else {
@@ -519,7 +522,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             packages,
         } => {
             let loaded = LoadedScenario::load(&scenario)?;
-            let robot = loaded.robot(&package_map(&packages))?;
+            let robot = loaded.robot(&packages.map())?;
             let gripper = loaded.gripper()?;
             let default_jaw = gripper.params.jaw_max;
             let world = loaded.collision_world(&robot, Some(gripper))?;

@@ -542,6 +542,16 @@ impl LoadedScenario {
         packages: &PackageMap,
         grasps: &crate::grasps::GraspSet,
     ) -> Result<crate::shared::SharedSearch, ScenarioError> {
+        let (kin, scene) = self.ecs_resources(packages)?;
+        Ok(crate::shared::SharedSearch::new(kin, scene, grasps))
+    }
+
+    /// The resources our systems need (the robot's kinematics, the collision scene with the
+    /// object's shape), for a host that installs them in its own world.
+    pub fn ecs_resources(
+        &self,
+        packages: &PackageMap,
+    ) -> Result<(crate::resources::Kinematics, crate::resources::Scene), ScenarioError> {
         let robot = self.robot(packages)?;
         let gripper = self.gripper()?;
         let kin = crate::resources::Kinematics {
@@ -553,7 +563,7 @@ impl LoadedScenario {
             world,
             margin: self.scenario.collision.margin,
         };
-        Ok(crate::shared::SharedSearch::new(kin, scene, grasps))
+        Ok((kin, scene))
     }
 
     /// The object's pose in the world, when the scenario fixes one.

@@ -28,14 +28,8 @@ fn move_targets(mut conveyor: ResMut<Conveyor>, mut q: Query<(&mut WorldGrasp, &
 
 fn load() -> (LoadedScenario, Kinematics, Scene) {
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
-    let robot = loaded.robot(&Default::default()).unwrap();
-    let gripper = loaded.gripper().unwrap();
-    let kin = Kinematics {
-        solver: loaded.ik_solver(&robot).unwrap(),
-        seed_config: loaded.seed_config(&robot).unwrap(),
-    };
-    let world = loaded.collision_world(&robot, Some(gripper)).unwrap();
-    (loaded, kin, Scene { world, margin: 0.0 })
+    let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
+    (loaded, kin, scene)
 }
 
 /// The same question answered without the ECS.
@@ -168,18 +162,10 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
         GraspCandidate, Method, ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps,
     };
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
-    let robot = loaded.robot(&Default::default()).unwrap();
     let gripper = loaded.gripper().unwrap();
     let object = loaded.object_model().unwrap();
     let (grasps, _) = loaded.grasp_set(object.as_ref(), &gripper).unwrap();
-    let kin = Kinematics {
-        solver: loaded.ik_solver(&robot).unwrap(),
-        seed_config: loaded.seed_config(&robot).unwrap(),
-    };
-    let scene = Scene {
-        world: loaded.collision_world(&robot, Some(gripper)).unwrap(),
-        margin: 0.0,
-    };
+    let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
 
     let mut world = World::new();
     let mut schedule = Schedule::default();
@@ -238,7 +224,6 @@ fn pose_requests_become_labelled_object_poses() {
     use sharedgrasp::objects::{kept_placements, placements};
     use sharedgrasp::resources::TablePlacements;
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
-    let robot = loaded.robot(&Default::default()).unwrap();
     let gripper = loaded.gripper().unwrap();
     let object = loaded.object_model().unwrap().unwrap();
     let (list, rep) = placements(
@@ -251,14 +236,7 @@ fn pose_requests_become_labelled_object_poses() {
     );
     let kept = kept_placements(list, &rep);
     let (grasps, _) = loaded.grasp_set(Some(&object), &gripper).unwrap();
-    let kin = Kinematics {
-        solver: loaded.ik_solver(&robot).unwrap(),
-        seed_config: loaded.seed_config(&robot).unwrap(),
-    };
-    let scene = Scene {
-        world: loaded.collision_world(&robot, Some(gripper)).unwrap(),
-        margin: 0.0,
-    };
+    let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
 
     let mut world = World::new();
     let mut schedule = Schedule::default();

@@ -71,30 +71,9 @@ fn from_parts(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Point3;
 
-    pub(crate) fn unit_cube() -> TriMesh {
-        let v: Vec<Point3<f64>> = (0..8)
-            .map(|i| Point3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
-            .collect();
-        let t = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        TriMesh {
-            vertices: v,
-            triangles: t,
-        }
+    fn unit_cube() -> TriMesh {
+        TriMesh::cuboid([1.0; 3])
     }
 
     #[test]

@@ -148,6 +148,38 @@ impl TriMesh {
         Ok(())
     }
 
+    /// An axis-aligned box of full sizes `size` (metres) with one corner at the origin: 8 vertices,
+    /// 12 outward-facing triangles.
+    pub fn cuboid(size: [f64; 3]) -> Self {
+        let vertices = (0..8)
+            .map(|i| {
+                Point3::new(
+                    (i & 1) as f64 * size[0],
+                    ((i >> 1) & 1) as f64 * size[1],
+                    ((i >> 2) & 1) as f64 * size[2],
+                )
+            })
+            .collect();
+        let triangles = vec![
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6],
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7],
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5],
+        ];
+        Self {
+            vertices,
+            triangles,
+        }
+    }
+
     /// Merges vertices at bit-identical positions (OBJ files split them by normal or texture
     /// coordinate), so that shared edges are seen as shared.
     pub fn weld(&mut self) {

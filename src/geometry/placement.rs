@@ -672,33 +672,7 @@ pub(crate) mod tests {
 
     /// An axis-aligned box with one corner at the origin.
     pub(crate) fn cuboid(sx: f64, sy: f64, sz: f64) -> TriMesh {
-        let v: Vec<Point3<f64>> = (0..8)
-            .map(|i| {
-                Point3::new(
-                    (i & 1) as f64 * sx,
-                    ((i >> 1) & 1) as f64 * sy,
-                    ((i >> 2) & 1) as f64 * sz,
-                )
-            })
-            .collect();
-        let t = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        TriMesh {
-            vertices: v,
-            triangles: t,
-        }
+        TriMesh::cuboid([sx, sy, sz])
     }
 
     /// A closed solid of revolution about `z`: `profile` is `(radius, z)` from the bottom centre
