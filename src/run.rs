@@ -81,6 +81,9 @@ pub struct RunReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dataset: Option<crate::dataset::GenerateReport>,
     pub targets: Vec<TargetReport>,
+    /// What the user should know about the inputs (mesh defects, hulls standing in).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// Milliseconds: `setup` (loading, allowed-collision matrix), then each stage run.
     pub timings_ms: BTreeMap<String, f64>,
 }
@@ -163,6 +166,7 @@ pub fn run(
         pairs: Vec::new(),
         dataset: None,
         targets: Vec::new(),
+        warnings: Vec::new(),
         timings_ms: BTreeMap::new(),
     };
     report
@@ -327,6 +331,11 @@ pub fn run(
                 report.targets = run_targets(loaded, &gripper, w, sv, seed_config.clone());
             }
         }
+        if let Some(o) = &products.object
+            && report.warnings.is_empty()
+        {
+            report.warnings = o.warnings();
+        }
         let name = format!("{stage:?}").to_lowercase();
         report
             .timings_ms
@@ -484,6 +493,9 @@ impl RunReport {
                 .filter(|t| t.status == "feasible")
                 .count();
             s += &format!("{ok}/{} targets feasible\n", self.targets.len());
+        }
+        for w in &self.warnings {
+            s += &format!("warning: {w}\n");
         }
         let times: Vec<String> = self
             .timings_ms
