@@ -367,9 +367,12 @@ impl UrGeometry {
                 };
                 let rx = t14.rotation * Vector3::x();
                 let th234 = rx.y.atan2(rx.x);
-                for th3 in [acos3, -acos3] {
-                    let (s3, c3) = th3.sin_cos();
-                    let th2 = py.atan2(px) - (self.a3 * s3).atan2(self.a2 + self.a3 * c3);
+                // the elbow-up and elbow-down branches mirror each other: th3 = +-acos3 and the
+                // shoulder correction beta changes sign with it
+                let phi2 = py.atan2(px);
+                let (s3, c3) = acos3.sin_cos();
+                let beta = (self.a3 * s3).atan2(self.a2 + self.a3 * c3);
+                for (th3, th2) in [(acos3, phi2 - beta), (-acos3, phi2 + beta)] {
                     let th4 = th234 - th2 - th3;
                     let theta = [th1, th2, th3, th4, th5, th6];
                     for i in 0..6 {
