@@ -76,6 +76,8 @@ pub struct RunReport {
     pub grasps: Option<GraspSummary>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub poses: Option<PoseSummary>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub labelled: Option<LabelSummary>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub pairs: Vec<PairReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -95,6 +97,15 @@ struct Products {
     placements: Option<Vec<Placement>>,
     poses: Vec<crate::math::Iso>,
     grasps: Option<crate::grasps::GraspSet>,
+}
+
+/// What the label stage found.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LabelSummary {
+    pub poses: usize,
+    pub grasps: usize,
+    /// Feasible (pose, grasp) pairs.
+    pub feasible: usize,
 }
 
 /// One answered pair in a report.
@@ -163,6 +174,7 @@ pub fn run(
         placements: None,
         grasps: None,
         poses: None,
+        labelled: None,
         pairs: Vec::new(),
         dataset: None,
         targets: Vec::new(),
@@ -264,6 +276,36 @@ pub fn run(
                     &serde_json::to_string_pretty(&entries).expect("serialises"),
                 )?;
                 report.poses = Some(summary);
+            }
+            StageName::Label => {
+                if products.poses.is_empty() {
+                    return Err(
+                        loaded.invalid_field("stages", "label needs the poses stage before it")
+                    );
+                }
+                let mut search = match &products.grasps {
+                    Some(g) => loaded.shared_search_with(packages, g)?,
+                    None => loaded.shared_search(packages)?,
+                };
+                let labels = search.label(&products.poses);
+                let n = labels.first().map_or(0, |l| l.feasible.len());
+                let mask: Vec<u8> = labels
+                    .iter()
+                    .flat_map(|l| l.feasible.iter().map(|&f| f as u8))
+                    .collect();
+                if let Some(dir) = out {
+                    crate::dataset::write_npy(
+                        &dir.join("labels.npy"),
+                        &[labels.len() as u64, n as u64],
+                        &mask,
+                    )
+                    .map_err(|e| loaded.invalid_field("stages", e.to_string()))?;
+                }
+                report.labelled = Some(LabelSummary {
+                    poses: labels.len(),
+                    grasps: n,
+                    feasible: mask.iter().filter(|&&v| v == 1).count(),
+                });
             }
             StageName::Shared => {
                 let n = s.sampling.pairs;
@@ -442,6 +484,15 @@ impl RunReport {
             s += &format!(
                 "poses: {} drawn, {} kept ({} overlap an obstacle, {} off the table)\n",
                 p.drawn, p.kept, p.overlapping_obstacles, p.off_the_table
+            );
+        }
+        if let Some(l) = &self.labelled {
+            s += &format!(
+                "labels: {} poses x {} grasps, {} feasible pairs ({:.1} %)\n",
+                l.poses,
+                l.grasps,
+                l.feasible,
+                100.0 * l.feasible as f64 / (l.poses * l.grasps).max(1) as f64
             );
         }
         for (i, p) in self.pairs.iter().enumerate() {

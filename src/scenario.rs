@@ -213,6 +213,9 @@ pub enum StageName {
     Grasps,
     /// Object poses on the table (`poses.json`).
     Poses,
+    /// The feasible mask of every grasp at every kept pose (`labels.npy`, poses x grasps, u8);
+    /// needs the poses stage.
+    Label,
     /// Shared grasps (method A) of pose pairs (`shared.json`); needs the poses stage.
     Shared,
     /// Planned data (see `dataset`), into `--out DIR/dataset` or `dataset.out`.

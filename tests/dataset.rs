@@ -15,8 +15,8 @@ fn scenario(seed: u64) -> LoadedScenario {
     let text = std::fs::read_to_string(common::repo().join("scenarios/bottle_57.ron"))
         .unwrap()
         .replace(
-            "stages: [placements, grasps, poses],",
-            "stages: [placements, grasps, poses],\n dataset: (train: 5700, test: 1710, validation: 1140, d_train: 570, d_test: 570, d_validation: 570, chunk: 16),",
+            "stages: [placements, grasps, poses, label],",
+            "stages: [placements, grasps, poses, label],\n dataset: (train: 5700, test: 1710, validation: 1140, d_train: 570, d_test: 570, d_validation: 570, chunk: 16),",
         )
         .replace("seed: 1,", &format!("seed: {seed},"));
     LoadedScenario::parse(&text, &common::repo().join("scenarios/dataset_test.ron")).unwrap()

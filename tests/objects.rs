@@ -153,6 +153,8 @@ fn bottle_scenarios_give_the_paper_sizes_identically_on_one_and_two_threads() {
         assert_eq!(a.grasps, b.grasps);
         assert_eq!(a.placements, b.placements);
         assert_eq!(a.poses, b.poses);
+        assert_eq!(a.labelled, b.labelled);
+        assert!(a.labelled.as_ref().unwrap().feasible > 0);
     }
 }
 
@@ -160,7 +162,7 @@ fn bottle_scenarios_give_the_paper_sizes_identically_on_one_and_two_threads() {
 fn poses_that_overlap_an_obstacle_are_dropped() {
     let text = std::fs::read_to_string(repo().join("scenarios/bottle_57.ron"))
         .unwrap()
-        .replace("stages: [placements, grasps, poses]", "stages: [poses]")
+        .replace("stages: [placements, grasps, poses, label]", "stages: [poses]")
         .replace(
             "gripper: (preset: wrs),",
             "gripper: (preset: wrs),\n scene: (obstacles: [(name: \"crate\", shape: Box(size: (0.4, 0.2, 0.3)), pose: (xyz: (0.0, 0.35, 0.15)))]),",
