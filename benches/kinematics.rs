@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sharedgrasp::math::{Iso, pose_error};
 use sharedgrasp::robot::{
@@ -39,20 +39,11 @@ fn ur5() -> Chain {
     .chain
 }
 
-/// A uniformly random configuration inside the joint limits (continuous joints: one turn).
+/// A uniformly random configuration inside the joint limits (unbounded joints: one turn).
 fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
-    chain
-        .joints
-        .iter()
-        .map(|j| {
-            let (lo, hi) = if j.lower.is_finite() && j.upper.is_finite() {
-                (j.lower, j.upper)
-            } else {
-                (-std::f64::consts::PI, std::f64::consts::PI)
-            };
-            rng.random_range(lo..hi)
-        })
-        .collect()
+    let mut q = vec![0.0; chain.dof()];
+    chain.random_config(rng, &mut q);
+    q
 }
 
 fn random_configs(chain: &Chain, n: usize, seed: u64) -> Vec<Vec<f64>> {

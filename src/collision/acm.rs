@@ -175,18 +175,7 @@ impl AllowedCollisions {
             .map(|g| (g.params.jaw_min, g.params.jaw_max))
             .unwrap_or((0.0, 0.0));
         for _ in 0..opts.samples {
-            for (v, j) in q.iter_mut().zip(&chain.joints) {
-                let (lo, hi) = if j.lower.is_finite() && j.upper.is_finite() {
-                    (j.lower, j.upper)
-                } else {
-                    (-std::f64::consts::PI, std::f64::consts::PI)
-                };
-                *v = if hi > lo {
-                    rng.random_range(lo..hi)
-                } else {
-                    lo
-                };
-            }
+            chain.random_config(&mut rng, &mut q);
             let jaw = if jaw_range.1 > jaw_range.0 {
                 rng.random_range(jaw_range.0..jaw_range.1)
             } else {

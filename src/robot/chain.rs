@@ -117,6 +117,23 @@ impl Chain {
         self.joints.iter().zip(q).all(|(j, &v)| j.within_limits(v))
     }
 
+    /// Draws a configuration uniformly inside the joint limits into `q`; a joint without finite
+    /// limits is drawn over [-pi, pi] (radians, or metres for a prismatic joint).
+    pub fn random_config<R: rand::Rng + ?Sized>(&self, rng: &mut R, q: &mut [f64]) {
+        for (j, v) in self.joints.iter().zip(q.iter_mut()) {
+            let (lo, hi) = if j.lower.is_finite() && j.upper.is_finite() {
+                (j.lower, j.upper)
+            } else {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            };
+            *v = if hi > lo {
+                rng.random_range(lo..hi)
+            } else {
+                lo
+            };
+        }
+    }
+
     /// Child frame of every joint at `q`, written into `frames` (length `dof`).
     #[inline]
     pub fn joint_frames_into(&self, q: &[f64], frames: &mut [Iso]) {

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sharedgrasp::robot::{Chain, ChainSpec, PackageMap, UrdfRobot};
 
@@ -52,18 +52,9 @@ pub fn official_nova2(shared: &Path) -> UrdfRobot {
 
 /// A uniformly random configuration inside the joint limits.
 pub fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
-    chain
-        .joints
-        .iter()
-        .map(|j| {
-            let (lo, hi) = if j.lower.is_finite() {
-                (j.lower, j.upper)
-            } else {
-                (-std::f64::consts::PI, std::f64::consts::PI)
-            };
-            rng.random_range(lo..hi)
-        })
-        .collect()
+    let mut q = vec![0.0; chain.dof()];
+    chain.random_config(rng, &mut q);
+    q
 }
 
 pub fn rng(seed: u64) -> ChaCha8Rng {

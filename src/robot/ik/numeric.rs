@@ -1,12 +1,12 @@
 //! Damped least squares (Levenberg-Marquardt) IK with random restarts, for any serial chain.
 
 use nalgebra::{Matrix6, Vector6};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::Solutions;
 use crate::math::Iso;
-use crate::robot::{Chain, JointKind};
+use crate::robot::Chain;
 
 /// Settings of the numeric solver.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -215,20 +215,6 @@ fn target_seed(target: &Iso, seed: u64) -> u64 {
     h
 }
 
-fn random_config(chain: &Chain, rng: &mut ChaCha8Rng, q: &mut [f64]) {
-    for (j, v) in chain.joints.iter().zip(q.iter_mut()) {
-        let (lo, hi) = match j.kind {
-            JointKind::Continuous => (-std::f64::consts::PI, std::f64::consts::PI),
-            _ => (j.lower, j.upper),
-        };
-        *v = if hi > lo {
-            rng.random_range(lo..hi)
-        } else {
-            lo
-        };
-    }
-}
-
 pub(super) fn solve_into(
     chain: &Chain,
     target: &Iso,
@@ -245,7 +231,7 @@ pub(super) fn solve_into(
         if attempt > 0 {
             let r = rng
                 .get_or_insert_with(|| ChaCha8Rng::seed_from_u64(target_seed(target, opts.seed)));
-            random_config(chain, r, &mut q);
+            chain.random_config(r, &mut q);
         }
         if descend(chain, target, &mut q, opts, &mut scratch) && chain.within_limits(&q) {
             out.push_unique(&q, 1e-4);
