@@ -19,6 +19,7 @@ pub use parry3d;
 pub mod components;
 pub mod dataset;
 pub mod grasps;
+pub mod learning;
 pub mod objects;
 pub mod output;
 pub mod resources;

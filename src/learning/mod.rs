@@ -1,0 +1,7 @@
+//! Learning from planned data: input encodings, the paper's energy-model loss, and thresholds
+//! picked by best F1.
+
+pub mod encoding;
+pub mod loss;
+pub mod mlp;
+pub mod thresholds;
