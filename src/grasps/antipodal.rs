@@ -126,6 +126,9 @@ impl Surface {
             cumulative.push(total);
             normals.push(n.try_normalize(1e-300).unwrap_or_else(Vector3::z));
         }
+        if !(total > 0.0 && total.is_finite()) {
+            return Err(SampleError::Mesh("the mesh has no surface area".into()));
+        }
         Ok(Self {
             shape,
             normals,
@@ -494,6 +497,19 @@ mod tests {
             };
             assert_eq!(sample(&mesh, &wrs(), &opts).unwrap().0.len(), n);
         }
+    }
+
+    #[test]
+    fn a_mesh_without_area_is_an_error_not_a_panic() {
+        let flat = TriMesh {
+            vertices: vec![
+                Point3::origin(),
+                Point3::new(1.0, 0.0, 0.0),
+                Point3::new(2.0, 0.0, 0.0),
+            ],
+            triangles: vec![[0, 1, 2]],
+        };
+        assert!(sample(&flat, &wrs(), &AntipodalOptions::default()).is_err());
     }
 
     #[test]
