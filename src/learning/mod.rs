@@ -4,4 +4,5 @@
 pub mod encoding;
 pub mod loss;
 pub mod mlp;
+pub mod predict;
 pub mod thresholds;
