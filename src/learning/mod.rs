@@ -6,3 +6,4 @@ pub mod loss;
 pub mod mlp;
 pub mod predict;
 pub mod thresholds;
+pub mod train;

@@ -1,0 +1,297 @@
+//! Training the energy network with dfdx: dfdx records the forward pass on its tape and
+//! differentiates the paper's loss; the layer widths are runtime values (from the scenario), so
+//! parameters are plain runtime-shaped tensors and AdamW is applied to them here.
+
+use dfdx::prelude::*;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+
+use super::mlp::{Dense, Mlp, SELU_ALPHA, SELU_LAMBDA};
+
+/// Training settings (the authors': AdamW 1e-3, weight decay 1e-4, batches of 1024, t = 0.5,
+/// alpha = 0.2).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainOptions {
+    pub hidden: Vec<usize>,
+    pub learning_rate: f64,
+    pub weight_decay: f64,
+    pub batch: usize,
+    pub epochs: usize,
+    pub temperature: f64,
+    pub alpha: f64,
+    pub seed: u64,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        Self {
+            hidden: vec![128, 128, 128],
+            learning_rate: 1e-3,
+            weight_decay: 1e-4,
+            batch: 1024,
+            epochs: 20,
+            temperature: 0.5,
+            alpha: 0.2,
+            seed: 0,
+        }
+    }
+}
+
+type Param2 = Tensor<(usize, usize), f32, Cpu>;
+type Param1 = Tensor<(usize,), f32, Cpu>;
+
+struct Adam {
+    m: Vec<Vec<f32>>,
+    v: Vec<Vec<f32>>,
+    step: i32,
+}
+
+/// The network as dfdx tensors.
+struct Net {
+    w: Vec<Param2>,
+    b: Vec<Param1>,
+}
+
+impl Net {
+    fn from_mlp(dev: &Cpu, mlp: &Mlp) -> Self {
+        Self {
+            w: mlp
+                .layers
+                .iter()
+                .map(|l| dev.tensor_from_vec(l.weight.clone(), (l.outputs, l.inputs)))
+                .collect(),
+            b: mlp
+                .layers
+                .iter()
+                .map(|l| dev.tensor_from_vec(l.bias.clone(), (l.outputs,)))
+                .collect(),
+        }
+    }
+
+    fn to_mlp(&self) -> Mlp {
+        Mlp {
+            layers: self
+                .w
+                .iter()
+                .zip(&self.b)
+                .map(|(w, b)| {
+                    let (o, i) = *w.shape();
+                    Dense {
+                        inputs: i,
+                        outputs: o,
+                        weight: w.as_vec(),
+                        bias: b.as_vec(),
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+fn selu_t<T: Tape<f32, Cpu> + Merge<NoneTape>>(
+    x: Tensor<(usize, usize), f32, Cpu, T>,
+) -> Tensor<(usize, usize), f32, Cpu, T> {
+    // SELU = lambda relu(x) + lambda alpha (exp(-relu(-x)) - 1)
+    let neg = x.with_empty_tape().negate().relu().negate().exp() - 1.0;
+    x.relu() * SELU_LAMBDA + neg * (SELU_LAMBDA * SELU_ALPHA)
+}
+
+/// One loss evaluation with gradients: returns (loss, gradient of every weight, of every bias).
+fn step_grads(
+    net: &Net,
+    x: &[f32],
+    rows: usize,
+    labels: &[bool],
+    o: &TrainOptions,
+    dev: &Cpu,
+) -> (f32, Vec<Vec<f32>>, Vec<Vec<f32>>) {
+    let d = net.w[0].shape().1;
+    let input: Tensor<(usize, usize), f32, Cpu> = dev.tensor_from_vec(x.to_vec(), (rows, d));
+    let mut h = input.leaky_trace();
+    let last = net.w.len() - 1;
+    for (k, (w, b)) in net.w.iter().zip(&net.b).enumerate() {
+        let out = w.shape().0;
+        let y = h.matmul(w.clone().permute::<(usize, usize), Axes2<1, 0>>())
+            + b.clone().broadcast_like::<_, Axis<0>>(&(rows, out));
+        h = if k < last { selu_t(y) } else { y };
+    }
+    let e = h.reshape_like(&(rows,)) / o.temperature as f32;
+    let pos: Vec<f32> = labels.iter().map(|&l| l as u8 as f32).collect();
+    let np = pos.iter().sum::<f32>().max(1.0);
+    let nn = (rows as f32 - np).max(1.0);
+    let mp: Tensor<(usize,), f32, Cpu> =
+        dev.tensor_from_vec(pos.iter().map(|p| p / np).collect(), (rows,));
+    let mn: Tensor<(usize,), f32, Cpu> =
+        dev.tensor_from_vec(pos.iter().map(|p| (1.0 - p) / nn).collect(), (rows,));
+    let sq = e.with_empty_tape().square();
+    let mean_pos = (e.with_empty_tape() * mp.clone()).sum::<(), _>();
+    let mean_neg = (e.with_empty_tape() * mn.clone()).sum::<(), _>();
+    let log_z = e.negate().logsumexp::<(), _>();
+    let reg = (sq.with_empty_tape() * mp).sum::<(), _>() + (sq * mn).sum::<(), _>();
+    let loss = mean_pos.with_empty_tape() + log_z + (mean_pos - mean_neg) + reg * o.alpha as f32;
+    let value = loss.array();
+    let grads = loss.backward();
+    (
+        value,
+        net.w.iter().map(|w| grads.get(w).as_vec()).collect(),
+        net.b.iter().map(|b| grads.get(b).as_vec()).collect(),
+    )
+}
+
+/// Trains a network on `rows` input rows of width `d` with feasibility `labels`. Deterministic for
+/// `opts.seed` on one thread.
+pub fn train(x: &[f32], d: usize, labels: &[bool], opts: &TrainOptions) -> (Mlp, Vec<f32>) {
+    let rows = labels.len();
+    assert_eq!(x.len(), rows * d);
+    let dev = Cpu::seed_from_u64(opts.seed);
+    let mut sizes = vec![d];
+    sizes.extend(&opts.hidden);
+    sizes.push(1);
+    let mut mlp = Mlp::random(&sizes, opts.seed);
+    let mut net = Net::from_mlp(&dev, &mlp);
+    let n_params: Vec<usize> = net
+        .w
+        .iter()
+        .map(|w| w.shape().0 * w.shape().1)
+        .chain(net.b.iter().map(|b| b.shape().0))
+        .collect();
+    let mut adam = Adam {
+        m: n_params.iter().map(|&n| vec![0.0; n]).collect(),
+        v: n_params.iter().map(|&n| vec![0.0; n]).collect(),
+        step: 0,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed ^ 0x5eed);
+    let mut order: Vec<usize> = (0..rows).collect();
+    let mut history = Vec::new();
+    for _ in 0..opts.epochs {
+        order.shuffle(&mut rng);
+        let mut total = 0.0;
+        let mut batches = 0;
+        for chunk in order.chunks(opts.batch.max(2)) {
+            let has = |v: bool| chunk.iter().any(|&i| labels[i] == v);
+            if !(has(true) && has(false)) {
+                continue;
+            }
+            let bx: Vec<f32> = chunk
+                .iter()
+                .flat_map(|&i| x[i * d..(i + 1) * d].iter().copied())
+                .collect();
+            let bl: Vec<bool> = chunk.iter().map(|&i| labels[i]).collect();
+            let (loss, gw, gb) = step_grads(&net, &bx, chunk.len(), &bl, opts, &dev);
+            total += loss;
+            batches += 1;
+            adam.step += 1;
+            let (b1, b2, eps) = (0.9f32, 0.999f32, 1e-8f32);
+            let lr = opts.learning_rate as f32;
+            let wd = opts.weight_decay as f32;
+            let (c1, c2) = (1.0 - b1.powi(adam.step), 1.0 - b2.powi(adam.step));
+            let grads = gw.into_iter().chain(gb);
+            let params: Vec<Vec<f32>> = net
+                .w
+                .iter()
+                .map(|w| w.as_vec())
+                .chain(net.b.iter().map(|b| b.as_vec()))
+                .collect();
+            let mut updated = Vec::with_capacity(params.len());
+            for (k, (mut p, g)) in params.into_iter().zip(grads).enumerate() {
+                for i in 0..p.len() {
+                    let (m, v) = (&mut adam.m[k][i], &mut adam.v[k][i]);
+                    *m = b1 * *m + (1.0 - b1) * g[i];
+                    *v = b2 * *v + (1.0 - b2) * g[i] * g[i];
+                    // decoupled weight decay (AdamW)
+                    p[i] -= lr * ((*m / c1) / ((*v / c2).sqrt() + eps) + wd * p[i]);
+                }
+                updated.push(p);
+            }
+            let nw = net.w.len();
+            for (k, p) in updated.into_iter().enumerate() {
+                if k < nw {
+                    net.w[k].copy_from(&p);
+                } else {
+                    net.b[k - nw].copy_from(&p);
+                }
+            }
+        }
+        history.push(if batches > 0 {
+            total / batches as f32
+        } else {
+            f32::NAN
+        });
+    }
+    mlp = net.to_mlp();
+    (mlp, history)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learning::thresholds::best_f1;
+
+    #[test]
+    fn dfdx_loss_equals_the_reference_and_its_gradient_the_finite_difference() {
+        let dev = Cpu::seed_from_u64(0);
+        let mut mlp = Mlp::random(&[3, 5, 1], 2);
+        mlp.layers[0].bias = vec![0.1, -0.2, 0.05, 0.0, 0.3];
+        let x: Vec<f32> = (0..24)
+            .map(|i| ((i * 37 % 11) as f32 - 5.0) / 5.0)
+            .collect();
+        let labels = [true, false, true, true, false, false, true, false];
+        let o = TrainOptions::default();
+        let net = Net::from_mlp(&dev, &mlp);
+        let (value, gw, _) = step_grads(&net, &x, 8, &labels, &o, &dev);
+        let e: Vec<f64> = mlp.forward(&x, 8).iter().map(|&v| v as f64).collect();
+        let reference =
+            crate::learning::loss::ebm_loss(&e, &labels, o.temperature, o.alpha).unwrap();
+        assert!(
+            (value as f64 - reference.total).abs() < 1e-4,
+            "{value} vs {}",
+            reference.total
+        );
+        // d loss / d w[0][(1, 2)] by central differences on the f64 reference
+        let h = 1e-3f32;
+        let at = |delta: f32| {
+            let mut m = mlp.clone();
+            m.layers[0].weight[3 + 2] += delta;
+            let e: Vec<f64> = m.forward(&x, 8).iter().map(|&v| v as f64).collect();
+            crate::learning::loss::ebm_loss(&e, &labels, o.temperature, o.alpha)
+                .unwrap()
+                .total
+        };
+        let fd = (at(h) - at(-h)) / (2.0 * h as f64);
+        assert!(
+            (gw[0][5] as f64 - fd).abs() < 1e-2 * fd.abs().max(1.0),
+            "{} vs {fd}",
+            gw[0][5]
+        );
+    }
+
+    #[test]
+    fn learns_a_separable_rule_far_better_than_chance() {
+        // feasible when the point lies inside a disc: not linearly separable
+        let n = 3000;
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        use rand::Rng;
+        let x: Vec<f32> = (0..2 * n).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+        let labels: Vec<bool> = (0..n)
+            .map(|i| x[2 * i].powi(2) + x[2 * i + 1].powi(2) < 0.4)
+            .collect();
+        let opts = TrainOptions {
+            hidden: vec![32, 32],
+            batch: 256,
+            epochs: 30,
+            learning_rate: 3e-3,
+            ..Default::default()
+        };
+        let (mlp, hist) = train(&x, 2, &labels, &opts);
+        assert!(
+            hist.last().unwrap() < hist.first().unwrap(),
+            "the loss falls: {hist:?}"
+        );
+        let e = mlp.forward(&x, n);
+        let (_, s) = best_f1(&e, &labels);
+        // chance (predicting all positive) gives F1 = 2p/(1+p) with p ~ 0.31: about 0.48
+        assert!(s.f1 > 0.9, "F1 {}", s.f1);
+    }
+}
