@@ -174,6 +174,22 @@ enum Command {
         #[command(flatten)]
         packages: PackageArgs,
     },
+    /// Train the feasibility energy model on a dataset; writes a safetensors model file.
+    Train {
+        #[arg(long)]
+        scenario: PathBuf,
+        /// The dataset folder (from `sharedgrasp dataset`).
+        #[arg(long)]
+        data: PathBuf,
+        /// The model file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Share of the training poses to use.
+        #[arg(long, default_value_t = 1.0)]
+        fraction: f64,
+        #[arg(long)]
+        json: bool,
+    },
     /// Collision check: JSON lines of joint configurations on stdin (or {"q": [..], "jaw": w}).
     CheckCollision {
         #[arg(long)]
@@ -512,6 +528,34 @@ fn dispatch(cmd: Command) -> Result<()> {
                         Some(h) => format!("assembled in {} ({:?} poses)", dir.display(), h.sets),
                         None => "not assembled yet: chunks missing".into(),
                     }
+                ))?;
+            }
+            Ok(())
+        }
+        Command::Train {
+            scenario,
+            data,
+            out,
+            fraction,
+            json,
+        } => {
+            let loaded = LoadedScenario::load(&scenario)?;
+            let model = sharedgrasp::learning::fit::fit_feasibility(&loaded, &data, fraction)?;
+            model.save(&out)?;
+            let m = &model.meta;
+            if json {
+                say(serde_json::to_string(m)?)?;
+            } else {
+                let best = m.epochs.iter().map(|e| e.test_f1).fold(0.0, f64::max);
+                say(format!(
+                    "{} samples, {} epochs, best test F1 {:.3}; h_f = {:.3}, h_s = {:.3}; {:.0} samples/s; wrote {}",
+                    m.samples,
+                    m.epochs.len(),
+                    best,
+                    m.thresholds.h_f,
+                    m.thresholds.h_s,
+                    m.samples_per_second,
+                    out.display()
                 ))?;
             }
             Ok(())

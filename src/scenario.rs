@@ -37,6 +37,9 @@ pub struct Scenario {
     /// Planned data for the learning stages: sizes, chunking, output.
     #[serde(default)]
     pub dataset: crate::dataset::DatasetSpec,
+    /// How the energy model is trained.
+    #[serde(default)]
+    pub learning: crate::learning::train::TrainOptions,
     /// What `run` does, in order (default: `[targets]`).
     #[serde(default = "default_stages")]
     pub stages: Vec<StageName>,

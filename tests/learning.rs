@@ -4,31 +4,11 @@
 
 mod common;
 
-use sharedgrasp::dataset::{Dataset, GenerateOptions, PoseSet, generate};
-use sharedgrasp::learning::encoding::Encoding;
+use sharedgrasp::dataset::{Dataset, GenerateOptions, generate};
+use sharedgrasp::learning::encoding::{Encoding, encode_set};
 use sharedgrasp::learning::thresholds::{Scores, best_f1};
 use sharedgrasp::learning::train::{TrainOptions, train};
-use sharedgrasp::math::iso_from_array;
 use sharedgrasp::scenario::LoadedScenario;
-
-fn rows(
-    set: &PoseSet,
-    enc: &Encoding,
-    grasps: &sharedgrasp::grasps::GraspSet,
-) -> (Vec<f32>, Vec<bool>) {
-    let n = grasps.len();
-    let mut x = Vec::new();
-    let mut y = Vec::new();
-    for i in 0..set.len() {
-        let pose = iso_from_array(&set.poses[7 * i..7 * i + 7]).unwrap();
-        for (j, g) in grasps.grasps.iter().enumerate() {
-            enc.push_pose(&mut x, &pose, set.placement[i] as usize);
-            enc.push_grasp(&mut x, &g.pose, g.width);
-            y.push(set.mask(i, n)[j] == 1);
-        }
-    }
-    (x, y)
-}
 
 #[test]
 fn training_on_planned_data_beats_chance_on_the_test_split() {
@@ -56,9 +36,13 @@ fn training_on_planned_data_beats_chance_on_the_test_split() {
         placements: ds.header.placements,
         jaw_max: gripper.params.jaw_max,
     };
-    let (xt, yt) = rows(&ds.sets["train"], &enc, &grasps);
-    let (xv, yv) = rows(&ds.sets["validation"], &enc, &grasps);
-    let (xs, ys) = rows(&ds.sets["test"], &enc, &grasps);
+    let all = |name: &str| {
+        let set = &ds.sets[name];
+        encode_set(set, &enc, &grasps, 0..set.len())
+    };
+    let (xt, yt) = all("train");
+    let (xv, yv) = all("validation");
+    let (xs, ys) = all("test");
     let opts = TrainOptions {
         hidden: vec![64, 64],
         batch: 256,
@@ -88,4 +72,50 @@ fn training_on_planned_data_beats_chance_on_the_test_split() {
     );
     // the counts and the scores agree
     assert_eq!(Scores::from_counts(test.tp, test.fp, test.fn_), test);
+}
+
+#[test]
+fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
+    use sharedgrasp::learning::model::EnergyModel;
+    let text = std::fs::read_to_string(common::repo().join("scenarios/bottle_57.ron")).unwrap().replace(
+        "stages: [placements, grasps, poses, label],",
+        "stages: [placements, grasps, poses, label],\n dataset: (train: 11400, test: 2850, validation: 2850, chunk: 50),\n learning: (hidden: [32, 32], epochs: 4, batch: 256),",
+    );
+    let l =
+        LoadedScenario::parse(&text, &common::repo().join("scenarios/learning_test2.ron")).unwrap();
+    let dir = std::env::temp_dir().join(format!("sg-train-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    generate(
+        &l,
+        &Default::default(),
+        &l.scenario.dataset,
+        &dir.join("data"),
+        &GenerateOptions::default(),
+    )
+    .unwrap();
+    let model = sharedgrasp::learning::fit::fit_feasibility(&l, &dir.join("data"), 1.0).unwrap();
+    assert_eq!(model.meta.epochs.len(), 4);
+    assert!(model.meta.thresholds.h_f.is_finite() && model.meta.thresholds.h_s.is_finite());
+    // the best epoch's model is the one kept
+    let best = model
+        .meta
+        .epochs
+        .iter()
+        .map(|e| e.test_f1)
+        .fold(0.0, f64::max);
+    assert!(best > 0.0);
+    let path = dir.join("model.safetensors");
+    model.save(&path).unwrap();
+    let back = EnergyModel::load(&path, Some(&model.meta.grasp_hash)).unwrap();
+    assert_eq!(back, model);
+    let e = EnergyModel::load(&path, Some("0000000000000000"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("model.safetensors") && e.contains("grasp set"),
+        "{e}"
+    );
+    // a fraction trains on fewer samples
+    let half = sharedgrasp::learning::fit::fit_feasibility(&l, &dir.join("data"), 0.5).unwrap();
+    assert_eq!(half.meta.samples * 2, model.meta.samples);
 }

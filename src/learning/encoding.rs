@@ -64,6 +64,28 @@ impl Encoding {
     }
 }
 
+/// Input rows and labels of a labelled pose set: one row per (pose, grasp), pose-major.
+pub fn encode_set(
+    set: &crate::dataset::PoseSet,
+    enc: &Encoding,
+    grasps: &crate::grasps::GraspSet,
+    poses: std::ops::Range<usize>,
+) -> (Vec<f32>, Vec<bool>) {
+    let n = grasps.len();
+    let mut x = Vec::with_capacity(poses.len() * n * enc.row_len());
+    let mut y = Vec::with_capacity(poses.len() * n);
+    for i in poses {
+        let pose = crate::math::iso_from_array(&set.poses[7 * i..7 * i + 7])
+            .expect("dataset poses are checked on reading");
+        for (j, g) in grasps.grasps.iter().enumerate() {
+            enc.push_pose(&mut x, &pose, set.placement[i] as usize);
+            enc.push_grasp(&mut x, &g.pose, g.width);
+            y.push(set.mask(i, n)[j] == 1);
+        }
+    }
+    (x, y)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,8 +2,10 @@
 //! picked by best F1.
 
 pub mod encoding;
+pub mod fit;
 pub mod loss;
 pub mod mlp;
+pub mod model;
 pub mod predict;
 pub mod thresholds;
 pub mod train;

@@ -140,9 +140,23 @@ fn step_grads(
     )
 }
 
-/// Trains a network on `rows` input rows of width `d` with feasibility `labels`. Deterministic for
-/// `opts.seed` on one thread.
+/// Trains a network on `rows` input rows of width `d` with feasibility `labels`: the mean loss of
+/// each epoch. Deterministic for `opts.seed` on one thread.
 pub fn train(x: &[f32], d: usize, labels: &[bool], opts: &TrainOptions) -> (Mlp, Vec<f32>) {
+    let (m, h) = train_with(x, d, labels, opts, |_| 0.0);
+    (m, h.into_iter().map(|(l, _)| l).collect())
+}
+
+/// As [`train`], scoring the network after every epoch with `score` (higher is better, e.g. F1
+/// on a test split) and returning the best-scoring network (the last one on ties) with each
+/// epoch's (loss, score).
+pub fn train_with(
+    x: &[f32],
+    d: usize,
+    labels: &[bool],
+    opts: &TrainOptions,
+    mut score: impl FnMut(&Mlp) -> f64,
+) -> (Mlp, Vec<(f32, f64)>) {
     let rows = labels.len();
     assert_eq!(x.len(), rows * d);
     let dev = Cpu::seed_from_u64(opts.seed);
@@ -151,6 +165,7 @@ pub fn train(x: &[f32], d: usize, labels: &[bool], opts: &TrainOptions) -> (Mlp,
     sizes.push(1);
     let mut mlp = Mlp::random(&sizes, opts.seed);
     let mut net = Net::from_mlp(&dev, &mlp);
+    mlp = net.to_mlp();
     let n_params: Vec<usize> = net
         .w
         .iter()
@@ -214,13 +229,18 @@ pub fn train(x: &[f32], d: usize, labels: &[bool], opts: &TrainOptions) -> (Mlp,
                 }
             }
         }
-        history.push(if batches > 0 {
+        let snapshot = net.to_mlp();
+        let sc = score(&snapshot);
+        if history.iter().all(|&(_, best): &(f32, f64)| sc >= best) {
+            mlp = snapshot;
+        }
+        let loss = if batches > 0 {
             total / batches as f32
         } else {
             f32::NAN
-        });
+        };
+        history.push((loss, sc));
     }
-    mlp = net.to_mlp();
     (mlp, history)
 }
 

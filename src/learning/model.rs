@@ -1,0 +1,238 @@
+//! Energy model files: the weights as safetensors (`layers.K.weight`, `layers.K.bias`, f32,
+//! row-major `outputs x inputs`), and everything needed to use them in the safetensors metadata
+//! under the key `sharedgrasp`, as JSON ([`ModelMeta`]): the encoding, the layer sizes, the grasp
+//! set's hash, the thresholds and the training figures.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+
+use super::encoding::Encoding;
+use super::mlp::{Dense, Mlp};
+
+/// Format tag of the metadata.
+pub const MODEL_FORMAT: &str = "sharedgrasp-energy-1";
+
+/// Thresholds picked by best F1 on the validation split.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Thresholds {
+    /// Per-pose feasibility (F and L): feasible when E < h_f.
+    pub h_f: f32,
+    /// Joint energy of a pose pair (J): shared when E_init + E_goal < h_s.
+    pub h_s: f32,
+}
+
+/// One training epoch's figures.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EpochFigures {
+    pub loss: f32,
+    /// F1 on the test split at its own best threshold (the model kept is the best of these).
+    pub test_f1: f64,
+}
+
+/// What a model file says about itself.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelMeta {
+    pub format: String,
+    pub encoding: Encoding,
+    /// Layer widths, inputs first.
+    pub sizes: Vec<usize>,
+    pub grasp_hash: String,
+    pub grasps: usize,
+    pub thresholds: Thresholds,
+    pub epochs: Vec<EpochFigures>,
+    /// Training samples ((pose, grasp) rows) and throughput.
+    pub samples: usize,
+    pub samples_per_second: f64,
+}
+
+/// Why a model file was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Bad { path: PathBuf, message: String },
+}
+
+/// A trained model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnergyModel {
+    pub meta: ModelMeta,
+    pub mlp: Mlp,
+}
+
+impl EnergyModel {
+    /// Writes the model atomically.
+    pub fn save(&self, path: &Path) -> Result<(), ModelError> {
+        let bad = |message: String| ModelError::Bad {
+            path: path.to_path_buf(),
+            message,
+        };
+        let bytes: Vec<(String, Vec<usize>, Vec<u8>)> = self
+            .mlp
+            .layers
+            .iter()
+            .enumerate()
+            .flat_map(|(k, l)| {
+                let le = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+                [
+                    (
+                        format!("layers.{k}.weight"),
+                        vec![l.outputs, l.inputs],
+                        le(&l.weight),
+                    ),
+                    (format!("layers.{k}.bias"), vec![l.outputs], le(&l.bias)),
+                ]
+            })
+            .collect();
+        let views = bytes
+            .iter()
+            .map(|(n, s, b)| TensorView::new(Dtype::F32, s.clone(), b).map(|v| (n.clone(), v)))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| bad(e.to_string()))?;
+        let meta = HashMap::from([(
+            "sharedgrasp".to_string(),
+            serde_json::to_string(&self.meta).expect("metadata serialises"),
+        )]);
+        let out = safetensors::serialize(views, Some(meta)).map_err(|e| bad(e.to_string()))?;
+        crate::output::write_atomic(path, &out).map_err(|source| ModelError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    /// Reads a model; with `grasp_hash`, refuses one trained on another grasp set.
+    pub fn load(path: &Path, grasp_hash: Option<&str>) -> Result<Self, ModelError> {
+        let bad = |message: String| ModelError::Bad {
+            path: path.to_path_buf(),
+            message,
+        };
+        let bytes = std::fs::read(path).map_err(|source| ModelError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let st = SafeTensors::deserialize(&bytes)
+            .map_err(|e| bad(format!("not a safetensors file: {e}")))?;
+        let (_, md) = SafeTensors::read_metadata(&bytes).map_err(|e| bad(e.to_string()))?;
+        let text = md
+            .metadata()
+            .as_ref()
+            .and_then(|m| m.get("sharedgrasp"))
+            .ok_or_else(|| bad("no sharedgrasp metadata: not one of our energy models".into()))?;
+        let meta: ModelMeta =
+            serde_json::from_str(text).map_err(|e| bad(format!("metadata: {e}")))?;
+        if meta.format != MODEL_FORMAT {
+            return Err(bad(format!(
+                "format '{}', expected '{MODEL_FORMAT}'",
+                meta.format
+            )));
+        }
+        if let Some(h) = grasp_hash
+            && h != meta.grasp_hash
+        {
+            return Err(bad(format!(
+                "trained on grasp set {} ({} grasps), not {h}: train it for this grasp set",
+                meta.grasp_hash, meta.grasps
+            )));
+        }
+        let mut layers = Vec::new();
+        for (k, w) in meta.sizes.windows(2).enumerate() {
+            let read = |name: String, shape: Vec<usize>| -> Result<Vec<f32>, ModelError> {
+                let t = st.tensor(&name).map_err(|e| bad(format!("{name}: {e}")))?;
+                if t.dtype() != Dtype::F32 || t.shape() != shape.as_slice() {
+                    return Err(bad(format!(
+                        "{name}: {:?} {:?}, expected F32 {shape:?}",
+                        t.dtype(),
+                        t.shape()
+                    )));
+                }
+                let v: Vec<f32> = t
+                    .data()
+                    .chunks_exact(4)
+                    .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                    .collect();
+                if v.iter().any(|x| !x.is_finite()) {
+                    return Err(bad(format!("{name}: holds non-finite weights")));
+                }
+                Ok(v)
+            };
+            layers.push(Dense {
+                inputs: w[0],
+                outputs: w[1],
+                weight: read(format!("layers.{k}.weight"), vec![w[1], w[0]])?,
+                bias: read(format!("layers.{k}.bias"), vec![w[1]])?,
+            });
+        }
+        let mlp = Mlp { layers };
+        if mlp.inputs() != meta.encoding.row_len() {
+            return Err(bad(format!(
+                "input width {} does not match the encoding's {}",
+                mlp.inputs(),
+                meta.encoding.row_len()
+            )));
+        }
+        Ok(Self { meta, mlp })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> EnergyModel {
+        let encoding = Encoding {
+            placements: 3,
+            jaw_max: 0.104,
+        };
+        let mlp = Mlp::random(&[encoding.row_len(), 16, 8, 1], 5);
+        EnergyModel {
+            meta: ModelMeta {
+                format: MODEL_FORMAT.into(),
+                sizes: vec![encoding.row_len(), 16, 8, 1],
+                encoding,
+                grasp_hash: "0123456789abcdef".into(),
+                grasps: 57,
+                thresholds: Thresholds {
+                    h_f: -0.2,
+                    h_s: -0.5,
+                },
+                epochs: vec![EpochFigures {
+                    loss: 1.0,
+                    test_f1: 0.5,
+                }],
+                samples: 100,
+                samples_per_second: 1e5,
+            },
+            mlp,
+        }
+    }
+
+    #[test]
+    fn a_saved_model_reloads_to_identical_energies() {
+        let dir = std::env::temp_dir().join(format!("sg-model-{}", std::process::id()));
+        let p = dir.join("m.safetensors");
+        let m = model();
+        m.save(&p).unwrap();
+        let back = EnergyModel::load(&p, Some("0123456789abcdef")).unwrap();
+        assert_eq!(back, m);
+        let x: Vec<f32> = (0..5 * m.meta.encoding.row_len())
+            .map(|i| (i as f32 * 0.3).sin())
+            .collect();
+        assert_eq!(back.mlp.forward(&x, 5), m.mlp.forward(&x, 5));
+        let e = EnergyModel::load(&p, Some("fedcba9876543210"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("m.safetensors") && e.contains("grasp set"),
+            "{e}"
+        );
+        std::fs::write(&p, b"garbage").unwrap();
+        assert!(EnergyModel::load(&p, None).is_err());
+    }
+}
