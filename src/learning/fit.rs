@@ -80,10 +80,16 @@ pub fn fit_feasibility(
             sizes,
             grasp_hash: grasps.hash_hex(),
             grasps: n,
-            thresholds: Thresholds { h_f, h_s },
+            thresholds: Thresholds {
+                h_f: h_f as f64,
+                h_s: h_s as f64,
+            },
             epochs: history
                 .iter()
-                .map(|&(loss, test_f1)| EpochFigures { loss, test_f1 })
+                .map(|&(loss, test_f1)| EpochFigures {
+                    loss: loss as f64,
+                    test_f1,
+                })
                 .collect(),
             samples: yt.len(),
             samples_per_second: yt.len() as f64 * opts.epochs as f64 / seconds.max(1e-9),

@@ -14,19 +14,20 @@ use super::mlp::{Dense, Mlp};
 /// Format tag of the metadata.
 pub const MODEL_FORMAT: &str = "sharedgrasp-energy-1";
 
-/// Thresholds picked by best F1 on the validation split.
+/// Thresholds picked by best F1 on the validation split. (Stored as f64: an f32 written as its
+/// shortest decimal and read back through f64 can round twice and come back one ulp off.)
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Thresholds {
     /// Per-pose feasibility (F and L): feasible when E < h_f.
-    pub h_f: f32,
+    pub h_f: f64,
     /// Joint energy of a pose pair (J): shared when E_init + E_goal < h_s.
-    pub h_s: f32,
+    pub h_s: f64,
 }
 
 /// One training epoch's figures.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpochFigures {
-    pub loss: f32,
+    pub loss: f64,
     /// F1 on the test split at its own best threshold (the model kept is the best of these).
     pub test_f1: f64,
 }
@@ -207,7 +208,8 @@ mod tests {
                     test_f1: 0.5,
                 }],
                 samples: 100,
-                samples_per_second: 1e5,
+                // a value whose shortest decimal needs exact parsing to come back bit for bit
+                samples_per_second: 79_039.123_456_789,
             },
             mlp,
         }
