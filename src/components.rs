@@ -141,3 +141,8 @@ pub struct PoseRequest {
 /// How an object pose stands on the table: placement, (x, y) and yaw.
 #[derive(Component, Debug, Clone, Copy, PartialEq)]
 pub struct OnTable(pub crate::geometry::poses::TablePose);
+
+/// The energy of every grasp candidate at this object pose (grasp id order), from the energy
+/// model: low energy, likely feasible.
+#[derive(Component, Debug, Clone, Default, PartialEq)]
+pub struct PoseEnergies(pub Vec<f32>);

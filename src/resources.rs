@@ -56,3 +56,10 @@ pub struct TablePlacements {
     pub workspace: crate::geometry::poses::Workspace,
     pub method: crate::geometry::poses::SampleMethod,
 }
+
+/// The trained energy network bound to the grasp set, with its thresholds.
+#[derive(Resource, Debug, Clone)]
+pub struct EnergyModelResource {
+    pub scorer: crate::learning::predict::EnergyScorer,
+    pub thresholds: crate::learning::model::Thresholds,
+}

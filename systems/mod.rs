@@ -5,6 +5,7 @@
 //! is the same for any thread count.
 
 pub mod collision;
+pub mod energy;
 pub mod ik;
 pub mod label;
 pub mod placement;
@@ -20,6 +21,8 @@ use crate::resources::{Kinematics, Scene};
 pub enum Stage {
     /// Object poses drawn on the table for each `PoseRequest`.
     Sample,
+    /// Energies of every grasp at each object pose that needs them (when a model is loaded).
+    Energy,
     /// A query entity for each (object pose, grasp) pair still to be answered.
     Spawn,
     /// The gripper alone at the target, against table, obstacles and object.
@@ -39,6 +42,7 @@ pub fn add_systems(schedule: &mut Schedule) {
     schedule.configure_sets(
         (
             Stage::Sample,
+            Stage::Energy,
             Stage::Spawn,
             Stage::Screen,
             Stage::Ik,
@@ -50,6 +54,7 @@ pub fn add_systems(schedule: &mut Schedule) {
     );
     schedule.add_systems((
         placement::sample_placements.in_set(Stage::Sample),
+        energy::score_energies.in_set(Stage::Energy),
         (label::clear_grasps, label::spawn_queries)
             .chain()
             .in_set(Stage::Spawn),

@@ -297,3 +297,73 @@ fn pose_requests_become_labelled_object_poses() {
     }
     assert_eq!(world.query::<&PoseRequest>().iter(&world).count(), 0);
 }
+
+#[test]
+fn energies_are_scored_in_one_batch_and_rescored_when_a_pose_moves() {
+    use sharedgrasp::components::{ObjectPose, OnTable, PoseEnergies};
+    use sharedgrasp::geometry::poses::TablePose;
+    use sharedgrasp::learning::encoding::Encoding;
+    use sharedgrasp::learning::mlp::Mlp;
+    use sharedgrasp::learning::model::Thresholds;
+    use sharedgrasp::learning::predict::EnergyScorer;
+    use sharedgrasp::resources::EnergyModelResource;
+    let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
+    let gripper = loaded.gripper().unwrap();
+    let object = loaded.object_model().unwrap();
+    let (grasps, _) = loaded.grasp_set(object.as_ref(), &gripper).unwrap();
+    let enc = Encoding {
+        placements: 3,
+        jaw_max: gripper.params.jaw_max,
+    };
+    let scorer = EnergyScorer::new(Mlp::random(&[enc.row_len(), 32, 1], 5), enc, &grasps).unwrap();
+    let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
+    let mut world = World::new();
+    let mut schedule = Schedule::default();
+    install(&mut world, &mut schedule, kin, scene);
+    world.insert_resource(EnergyModelResource {
+        scorer: scorer.clone(),
+        thresholds: Thresholds { h_f: 0.0, h_s: 0.0 },
+    });
+    let poses: Vec<_> = (0..5)
+        .map(|k| {
+            let t = TablePose {
+                placement: k % 3,
+                x: -0.3 + 0.15 * k as f64,
+                y: 0.4,
+                yaw: 0.5 * k as f64,
+            };
+            let pose = iso_from_xyz_rpy([t.x, t.y, 0.0], [0.0, 0.0, t.yaw]);
+            world.spawn((ObjectPose(pose), OnTable(t))).id()
+        })
+        .collect();
+    schedule.run(&mut world);
+    for &e in &poses {
+        let (p, t) = (
+            world.get::<ObjectPose>(e).unwrap().0,
+            world.get::<OnTable>(e).unwrap().0,
+        );
+        let got = &world.get::<PoseEnergies>(e).unwrap().0;
+        let want = scorer.energies(&[(p, t.placement)]);
+        assert_eq!(got.len(), grasps.len());
+        for (a, b) in got.iter().zip(&want) {
+            assert!((a - b).abs() < 1e-5, "batched {a} vs alone {b}");
+        }
+    }
+    // the host moves one object: only its energies change
+    let before: Vec<Vec<f32>> = poses
+        .iter()
+        .map(|&e| world.get::<PoseEnergies>(e).unwrap().0.clone())
+        .collect();
+    world
+        .get_mut::<ObjectPose>(poses[2])
+        .unwrap()
+        .0
+        .translation
+        .vector
+        .y += 0.1;
+    schedule.run(&mut world);
+    for (k, &e) in poses.iter().enumerate() {
+        let now = &world.get::<PoseEnergies>(e).unwrap().0;
+        assert_eq!(now != &before[k], k == 2, "pose {k}");
+    }
+}
