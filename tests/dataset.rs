@@ -12,14 +12,18 @@ use sharedgrasp::scenario::LoadedScenario;
 
 /// The bundled 57-grasp bottle scenario with a small dataset (100 / 30 / 20 poses, 10-pose D sets).
 fn scenario(seed: u64) -> LoadedScenario {
-    let text = std::fs::read_to_string(common::repo().join("scenarios/bottle_57.ron"))
-        .unwrap()
-        .replace(
-            "stages: [placements, grasps, poses, label],",
-            "stages: [placements, grasps, poses, label],\n dataset: (train: 5700, test: 1710, validation: 1140, d_train: 570, d_test: 570, d_validation: 570, chunk: 16),",
-        )
-        .replace("seed: 1,", &format!("seed: {seed},"));
-    LoadedScenario::parse(&text, &common::repo().join("scenarios/dataset_test.ron")).unwrap()
+    let seed_line = format!("seed: {seed},");
+    common::edited_scenario(
+        "bottle_57.ron",
+        &[
+            (
+                "stages: [placements, grasps, poses, label],",
+                "stages: [placements, grasps, poses, label],\n dataset: (train: 5700, test: 1710, validation: 1140, d_train: 570, d_test: 570, d_validation: 570, chunk: 16),",
+            ),
+            ("seed: 1,", &seed_line),
+        ],
+        "dataset_test.ron",
+    )
 }
 
 fn tmp(name: &str) -> PathBuf {

@@ -8,16 +8,17 @@ use sharedgrasp::dataset::{Dataset, GenerateOptions, generate};
 use sharedgrasp::learning::encoding::{Encoding, encode_set};
 use sharedgrasp::learning::thresholds::{Scores, best_f1};
 use sharedgrasp::learning::train::{TrainOptions, train};
-use sharedgrasp::scenario::LoadedScenario;
 
 #[test]
 fn training_on_planned_data_beats_chance_on_the_test_split() {
-    let text = std::fs::read_to_string(common::repo().join("scenarios/bottle_57.ron")).unwrap().replace(
-        "stages: [placements, grasps, poses, label],",
-        "stages: [placements, grasps, poses, label],\n dataset: (train: 22800, test: 5700, validation: 2850, chunk: 50),",
+    let l = common::edited_scenario(
+        "bottle_57.ron",
+        &[(
+            "stages: [placements, grasps, poses, label],",
+            "stages: [placements, grasps, poses, label],\n dataset: (train: 22800, test: 5700, validation: 2850, chunk: 50),",
+        )],
+        "learning_test.ron",
     );
-    let l =
-        LoadedScenario::parse(&text, &common::repo().join("scenarios/learning_test.ron")).unwrap();
     let dir = std::env::temp_dir().join(format!("sg-learn-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     generate(
@@ -77,12 +78,14 @@ fn training_on_planned_data_beats_chance_on_the_test_split() {
 #[test]
 fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
     use sharedgrasp::learning::model::EnergyModel;
-    let text = std::fs::read_to_string(common::repo().join("scenarios/bottle_57.ron")).unwrap().replace(
-        "stages: [placements, grasps, poses, label],",
-        "stages: [placements, grasps, poses, label],\n dataset: (train: 11400, test: 2850, validation: 2850, chunk: 50),\n learning: (hidden: [32, 32], epochs: 4, batch: 256),",
+    let l = common::edited_scenario(
+        "bottle_57.ron",
+        &[(
+            "stages: [placements, grasps, poses, label],",
+            "stages: [placements, grasps, poses, label],\n dataset: (train: 11400, test: 2850, validation: 2850, chunk: 50),\n learning: (hidden: [32, 32], epochs: 4, batch: 256),",
+        )],
+        "learning_test2.ron",
     );
-    let l =
-        LoadedScenario::parse(&text, &common::repo().join("scenarios/learning_test2.ron")).unwrap();
     let dir = std::env::temp_dir().join(format!("sg-train-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     generate(

@@ -160,14 +160,20 @@ fn bottle_scenarios_give_the_paper_sizes_identically_on_one_and_two_threads() {
 
 #[test]
 fn poses_that_overlap_an_obstacle_are_dropped() {
-    let text = std::fs::read_to_string(repo().join("scenarios/bottle_57.ron"))
-        .unwrap()
-        .replace("stages: [placements, grasps, poses, label]", "stages: [poses]")
-        .replace(
-            "gripper: (preset: wrs),",
-            "gripper: (preset: wrs),\n scene: (obstacles: [(name: \"crate\", shape: Box(size: (0.4, 0.2, 0.3)), pose: (xyz: (0.0, 0.35, 0.15)))]),",
-        );
-    let loaded = LoadedScenario::parse(&text, &repo().join("scenarios/obstacle.ron")).unwrap();
+    let loaded = common::edited_scenario(
+        "bottle_57.ron",
+        &[
+            (
+                "stages: [placements, grasps, poses, label]",
+                "stages: [poses]",
+            ),
+            (
+                "gripper: (preset: wrs),",
+                "gripper: (preset: wrs),\n scene: (obstacles: [(name: \"crate\", shape: Box(size: (0.4, 0.2, 0.3)), pose: (xyz: (0.0, 0.35, 0.15)))]),",
+            ),
+        ],
+        "obstacle.ron",
+    );
     let dir = std::env::temp_dir().join(format!("sg-poses-{}", std::process::id()));
     let report = sharedgrasp::run::run(&loaded, &Default::default(), Some(&dir)).unwrap();
     let p = report.poses.unwrap();

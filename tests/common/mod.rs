@@ -60,3 +60,23 @@ pub fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
 }
+
+/// A bundled scenario with text edits applied, parsed as if it were the file `as_name` in
+/// `scenarios/`. Every pattern must occur: an edit that no longer matches the bundled file fails
+/// the test instead of silently testing the unedited scenario.
+pub fn edited_scenario(
+    file: &str,
+    edits: &[(&str, &str)],
+    as_name: &str,
+) -> sharedgrasp::scenario::LoadedScenario {
+    let mut text = std::fs::read_to_string(repo().join("scenarios").join(file)).unwrap();
+    for (from, to) in edits {
+        assert!(
+            text.contains(from),
+            "scenarios/{file} no longer contains {from:?}"
+        );
+        text = text.replacen(from, to, 1);
+    }
+    sharedgrasp::scenario::LoadedScenario::parse(&text, &repo().join("scenarios").join(as_name))
+        .unwrap()
+}
