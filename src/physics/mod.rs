@@ -444,20 +444,26 @@ mod tests {
         }
     }
 
+    /// `pose`'s orientation turned `deg` degrees about world x, lowered onto the table.
+    fn tipped_onto_table(m: &TriMesh, pose: &Iso, deg: f64) -> Iso {
+        let q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), deg.to_radians());
+        let mut tipped = Iso::from_parts(Translation3::identity(), q * pose.rotation);
+        let lowest = m
+            .vertices
+            .iter()
+            .map(|v| (tipped * v).z)
+            .fold(f64::INFINITY, f64::min);
+        tipped.translation.vector.z -= lowest;
+        tipped
+    }
+
     #[test]
     fn tilted_onto_an_edge_topples() {
         let m = cuboid(0.05, 0.05, 0.05);
         let (mass, ps) = placements(&m);
         // rest the cube on one bottom edge, 30 degrees up from its face: not a resting pose
         let p = &ps[0];
-        let tilt = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 30f64.to_radians());
-        let mut pose = Iso::from_parts(Translation3::identity(), tilt * p.pose.rotation);
-        let lowest = m
-            .vertices
-            .iter()
-            .map(|v| (pose * v).z)
-            .fold(f64::INFINITY, f64::min);
-        pose.translation.vector.z -= lowest;
+        let pose = tipped_onto_table(&m, &p.pose, 30.0);
         let r = drop_test(&m, &mass, &pose, &DropOptions::default());
         assert!(!r.ok, "{r:?}");
         assert!(r.settled, "{r:?}");
@@ -483,15 +489,12 @@ mod tests {
         // tipped about an edge of its end by less than the 3.8 degrees (atan 0.067) its margin
         // allows, it rocks back onto its end; by more, it falls
         let tip = |deg: f64| {
-            let q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), deg.to_radians());
-            let mut pose = Iso::from_parts(Translation3::identity(), q * end.pose.rotation);
-            let lowest = m
-                .vertices
-                .iter()
-                .map(|v| (pose * v).z)
-                .fold(f64::INFINITY, f64::min);
-            pose.translation.vector.z -= lowest;
-            drop_test(&m, &mass, &pose, &DropOptions::default())
+            drop_test(
+                &m,
+                &mass,
+                &tipped_onto_table(&m, &end.pose, deg),
+                &DropOptions::default(),
+            )
         };
         let inside = tip(3.0);
         assert!(inside.settled, "{inside:?}");
