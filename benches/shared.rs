@@ -50,7 +50,7 @@ fn bench_shared(c: &mut Criterion) {
             b.iter(|| {
                 let (a, z) = (&p[i % 128], &p[(i + 1) % 128]);
                 i += 2;
-                black_box(s.query(a, z, Method::A, i as u64).shared.len())
+                black_box(s.query(a, z, Method::A, i as u64).unwrap().shared.len())
             })
         });
     }

@@ -99,10 +99,23 @@ pub struct Labels {
 /// How a task picks its grasp.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Method {
-    /// The paper's A: a random grasp among those feasible at both poses.
+    /// The paper's A: a random grasp among those feasible at both poses (every candidate checked
+    /// with IK and collision at both).
     A,
     /// The paper's R: a uniformly random candidate, unchecked.
     R,
+    /// J^R: a random grasp among those the energy model predicts shared, verified with IK and
+    /// collision at both poses; the next random one on failure.
+    JR,
+    /// J^O: the predicted shared grasps by joint energy, lowest first, each verified in turn.
+    JO,
+}
+
+impl Method {
+    /// Whether the method scores energies instead of checking every candidate.
+    pub fn predicts(self) -> bool {
+        matches!(self, Self::JR | Self::JO)
+    }
 }
 
 /// A pick-and-place task between two object pose entities.
@@ -115,18 +128,36 @@ pub struct PickPlaceTask {
     pub seed: u64,
 }
 
-/// Grasp ids feasible at both of the task's poses.
+/// Grasp ids feasible at both of the task's poses (for J^R and J^O: predicted shared).
 #[derive(Component, Debug, Clone, Default, PartialEq)]
 pub struct SharedGrasps(pub Vec<u32>);
 
+/// The task's candidates in the order its method tries them: A, a shuffle of the shared grasps;
+/// R, a shuffle of all; J^R, a shuffle of the predicted shared; J^O, those by joint energy.
+#[derive(Component, Debug, Clone, Default, PartialEq)]
+pub struct GraspOrder(pub Vec<u32>);
+
 /// The task's chosen grasp and its two configurations (when the grasp is truly shared).
+///
+/// For A the choice is shared by construction; R's is unchecked (`shared` says whether it is);
+/// J^R and J^O verify their candidates in order and choose the first that passes.
 #[derive(Component, Debug, Clone, Default, PartialEq)]
 pub struct SelectedGrasp {
     pub id: Option<u32>,
     pub shared: bool,
     pub init_q: Option<Vec<f64>>,
     pub goal_q: Option<Vec<f64>>,
+    /// The method's first pick, and whether it is truly shared (the paper's S_G).
+    pub first: Option<u32>,
+    pub first_shared: bool,
+    /// Candidates verified with IK and collision before the answer (J methods).
+    pub verified: u32,
 }
+
+/// Marks an object pose that only needs energies: its grasps are not all checked (the poses of
+/// J^R and J^O tasks).
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ScoreOnly;
 
 use bevy_ecs::entity::Entity;
 

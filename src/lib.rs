@@ -5,6 +5,7 @@
 //! `collision` (parry3d scene queries) and `scenario` (RON run files); the ECS systems that move
 //! component data through that logic live in the top-level `systems/` folder.
 
+pub mod bench;
 pub mod collision;
 pub mod geometry;
 pub mod math;
@@ -18,10 +19,13 @@ pub use nalgebra;
 pub use parry3d;
 pub mod components;
 pub mod dataset;
+pub mod experiment;
+pub mod feasibility;
 pub mod grasps;
 pub mod learning;
 pub mod objects;
 pub mod output;
+pub mod progress;
 pub mod resources;
 pub mod run;
 pub mod shared;

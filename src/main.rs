@@ -150,6 +150,9 @@ enum Command {
     Shared {
         #[arg(long)]
         scenario: PathBuf,
+        /// Feasibility energy model (from `train`) for the JR and JO methods.
+        #[arg(long)]
+        model: Option<PathBuf>,
         #[arg(long)]
         threads: Option<usize>,
         #[arg(long)]
@@ -187,8 +190,49 @@ enum Command {
         /// Share of the training poses to use.
         #[arg(long, default_value_t = 1.0)]
         fraction: f64,
+        /// `feasibility` (F, J and L use it) or `pair` (the D model, on the d_* splits).
+        #[arg(long, default_value = "feasibility")]
+        model: sharedgrasp::learning::fit::ModelKind,
+        #[arg(long)]
+        threads: Option<usize>,
         #[arg(long)]
         json: bool,
+    },
+    /// Run one of the paper's experiments from a scenario (writes JSON and Markdown results).
+    Experiment {
+        which: sharedgrasp::experiment::Which,
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Results folder (default: `experiment.out`, else results/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Dataset folder to use or fill (default: <out>/data).
+        #[arg(long)]
+        data: Option<PathBuf>,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        packages: PackageArgs,
+    },
+    /// Timings as JSON, compared in one process (`bench shared`: method A against J^O).
+    Bench {
+        which: BenchWhich,
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Feasibility energy model (from `train`) for J^O.
+        #[arg(long)]
+        model: PathBuf,
+        /// Pose pairs to time.
+        #[arg(long, default_value_t = 200)]
+        pairs: usize,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        packages: PackageArgs,
     },
     /// Collision check: JSON lines of joint configurations on stdin (or {"q": [..], "jaw": w}).
     CheckCollision {
@@ -231,6 +275,16 @@ fn main() -> ExitCode {
 }
 
 /// Writes a line to stdout, as an error rather than a panic when the reader has gone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum BenchWhich {
+    /// Method A against J^O on the same pose pairs.
+    Shared,
+}
+
+fn method_a() -> Method {
+    Method::A
+}
+
 fn say(line: impl std::fmt::Display) -> Result<()> {
     writeln!(std::io::stdout().lock(), "{line}")?;
     Ok(())
@@ -447,13 +501,17 @@ fn dispatch(cmd: Command) -> Result<()> {
         }
         Command::Shared {
             scenario,
+            model,
             threads,
             json,
             packages,
         } => {
             set_threads(threads)?;
             let loaded = LoadedScenario::load(&scenario)?;
-            let mut search = loaded.shared_search(&packages.map())?;
+            let mut search = match &model {
+                Some(m) => loaded.shared_search_with_model(&packages.map(), m)?,
+                None => loaded.shared_search(&packages.map())?,
+            };
             let seed = sharedgrasp::scenario::stage_seed(loaded.scenario.seed, "select");
             each_line(|n, line| {
                 #[derive(serde::Deserialize)]
@@ -461,12 +519,15 @@ fn dispatch(cmd: Command) -> Result<()> {
                 struct Pair {
                     init: Vec<f64>,
                     goal: Vec<f64>,
+                    #[serde(default = "method_a")]
+                    method: Method,
                 }
-                let p: Pair = serde_json::from_str(line)
-                    .context("expected {\"init\": [7 numbers], \"goal\": [7 numbers]}")?;
+                let p: Pair = serde_json::from_str(line).context(
+                    "expected {\"init\": [7 numbers], \"goal\": [7 numbers], \"method\": \"A\"|\"R\"|\"JR\"|\"JO\"}",
+                )?;
                 let init = iso_from_array(&p.init).context("init")?;
                 let goal = iso_from_array(&p.goal).context("goal")?;
-                let a = search.query(&init, &goal, Method::A, seed ^ n as u64);
+                let a = search.query(&init, &goal, p.method, seed ^ n as u64)?;
                 Ok(if json {
                     let configs: serde_json::Map<String, serde_json::Value> = a
                         .configs
@@ -480,6 +541,13 @@ fn dispatch(cmd: Command) -> Result<()> {
                         "feasible_goal": a.feasible_goal,
                         "shared": a.shared,
                         "configs": configs,
+                        "method": p.method,
+                        "selected": a.selected,
+                        "selected_shared": a.selected_shared,
+                        "first": a.first,
+                        "first_shared": a.first_shared,
+                        "verified": a.verified,
+                        "time_ms": a.time_ms,
                     })
                     .to_string()
                 } else {
@@ -532,15 +600,84 @@ fn dispatch(cmd: Command) -> Result<()> {
             }
             Ok(())
         }
+        Command::Bench {
+            which: BenchWhich::Shared,
+            scenario,
+            model,
+            pairs,
+            threads,
+            json,
+            packages,
+        } => {
+            set_threads(threads)?;
+            let loaded = LoadedScenario::load(&scenario)?;
+            if pairs == 0 {
+                bail!("--pairs must be at least 1");
+            }
+            let b = sharedgrasp::bench::shared(&loaded, &packages.map(), &model, pairs)?;
+            if json {
+                say(serde_json::to_string(&b)?)
+            } else {
+                say(format!(
+                    "{} candidates, {} pairs, {} threads: A {:.3} ms, J^O {:.3} ms to a verified answer ({:.2}x A's time, {:.2} candidates verified); J^O's first pick shared in {:.1} % of the pairs A answered",
+                    b.candidates,
+                    b.pairs,
+                    b.threads,
+                    b.a_ms,
+                    b.j_ms,
+                    b.j_over_a,
+                    b.j_verified,
+                    100.0 * b.j_first_shared
+                ))
+            }
+        }
+        Command::Experiment {
+            which,
+            scenario,
+            out,
+            data,
+            threads,
+            json,
+            packages,
+        } => {
+            set_threads(threads)?;
+            let loaded = LoadedScenario::load(&scenario)?;
+            let out = sharedgrasp::experiment::out_dir(&loaded, out.as_deref());
+            let r = sharedgrasp::experiment::run(
+                which,
+                &loaded,
+                &packages.map(),
+                &out,
+                data.as_deref(),
+                true,
+            )?;
+            if json {
+                say(serde_json::to_string(&r.json)?)?;
+            } else {
+                say(format!("{}\nwritten to {}", r.markdown, r.out.display()))?;
+            }
+            Ok(())
+        }
         Command::Train {
             scenario,
             data,
             out,
             fraction,
+            model,
+            threads,
             json,
         } => {
+            set_threads(threads)?;
             let loaded = LoadedScenario::load(&scenario)?;
-            let model = sharedgrasp::learning::fit::fit_feasibility(&loaded, &data, fraction)?;
+            let planned = sharedgrasp::learning::fit::Planned::load(&loaded, &data)?;
+            let model = sharedgrasp::learning::fit::fit_on(
+                &loaded,
+                &planned,
+                model,
+                fraction,
+                &loaded.scenario.learning,
+                true,
+            )?;
             model.save(&out)?;
             let m = &model.meta;
             if json {

@@ -40,6 +40,11 @@ pub fn iso_from_array(v: &[f64]) -> Result<Iso, PoseError> {
     ))
 }
 
+/// Whether every number of the pose is finite.
+pub fn iso_is_finite(p: &Iso) -> bool {
+    iso_to_array(p).iter().all(|v| v.is_finite())
+}
+
 /// Writes `[x, y, z, qx, qy, qz, qw]` with `qw >= 0`, so one rotation has one spelling.
 pub fn iso_to_array(p: &Iso) -> [f64; 7] {
     let t = p.translation.vector;

@@ -326,7 +326,9 @@ pub fn run(
                 let seed = stage_seed(s.seed, "select");
                 for k in 0..n {
                     let (a, b) = (products.poses[2 * k], products.poses[2 * k + 1]);
-                    let ans = search.query(&a, &b, crate::components::Method::A, seed ^ k as u64);
+                    let ans = search
+                        .query(&a, &b, crate::components::Method::A, seed ^ k as u64)
+                        .map_err(|e| loaded.invalid_field("sampling.pairs", e.to_string()))?;
                     let cfg = ans.selected.and_then(|g| ans.configs.get(&g).cloned());
                     report.pairs.push(PairReport {
                         init: iso_to_array(&a),

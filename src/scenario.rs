@@ -40,6 +40,9 @@ pub struct Scenario {
     /// How the energy model is trained.
     #[serde(default)]
     pub learning: crate::learning::train::TrainOptions,
+    /// What the `experiment` commands run.
+    #[serde(default)]
+    pub experiment: crate::experiment::ExperimentOptions,
     /// What `run` does, in order (default: `[targets]`).
     #[serde(default = "default_stages")]
     pub stages: Vec<StageName>,
@@ -295,6 +298,8 @@ pub enum ScenarioError {
     },
     #[error(transparent)]
     Robot(#[from] RobotError),
+    #[error(transparent)]
+    Model(#[from] crate::learning::model::ModelError),
     #[error("{path}: {source}")]
     Collision {
         path: PathBuf,
@@ -400,6 +405,49 @@ impl LoadedScenario {
             && q.iter().any(|v| !v.is_finite())
         {
             return Err(self.invalid("robot.seed_config", "not finite"));
+        }
+        self.validate_learning()
+    }
+
+    fn validate_learning(&self) -> Result<(), ScenarioError> {
+        let l = &self.scenario.learning;
+        if l.hidden.is_empty() || l.hidden.contains(&0) {
+            return Err(self.invalid("learning.hidden", "give one or more positive widths"));
+        }
+        for (name, v) in [
+            ("learning.learning_rate", l.learning_rate),
+            ("learning.temperature", l.temperature),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(self.invalid(name, format!("must be positive, got {v}")));
+            }
+        }
+        for (name, v) in [
+            ("learning.weight_decay", l.weight_decay),
+            ("learning.alpha", l.alpha),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(self.invalid(name, format!("must be >= 0, got {v}")));
+            }
+        }
+        if !(0.0..1.0).contains(&l.dropout) {
+            return Err(self.invalid(
+                "learning.dropout",
+                format!("must be in [0, 1), got {}", l.dropout),
+            ));
+        }
+        if l.batch < 2 {
+            return Err(self.invalid("learning.batch", "must be at least 2"));
+        }
+        let e = &self.scenario.experiment;
+        if let Some(f) = e.fractions.iter().find(|f| !(**f > 0.0 && **f <= 1.0)) {
+            return Err(self.invalid(
+                "experiment.fractions",
+                format!("each must be in (0, 1], got {f}"),
+            ));
+        }
+        if e.widths.contains(&0) {
+            return Err(self.invalid("experiment.widths", "widths must be positive"));
         }
         Ok(())
     }
@@ -550,6 +598,65 @@ impl LoadedScenario {
     ) -> Result<crate::shared::SharedSearch, ScenarioError> {
         let (kin, scene) = self.ecs_resources(packages)?;
         Ok(crate::shared::SharedSearch::new(kin, scene, grasps))
+    }
+
+    /// The object's stable placements that pass their drop test, most probable first (the order
+    /// of the energy model's placement one-hot).
+    pub fn table_placements(
+        &self,
+    ) -> Result<Vec<crate::geometry::placement::Placement>, ScenarioError> {
+        let object = self
+            .object_model()?
+            .ok_or_else(|| self.invalid("object", "the scenario has no object"))?;
+        let o = self
+            .scenario
+            .object
+            .as_ref()
+            .expect("an object model implies a spec");
+        let (list, report) = crate::objects::placements(&object, &o.placements, &o.physics);
+        Ok(crate::objects::kept_placements(list, &report))
+    }
+
+    /// A search session that also answers J^R and J^O with the feasibility model in
+    /// `model_path` (refused when trained on another grasp set or other placements).
+    pub fn shared_search_with_model(
+        &self,
+        packages: &PackageMap,
+        model_path: &Path,
+    ) -> Result<crate::shared::SharedSearch, ScenarioError> {
+        let gripper = self.gripper()?;
+        let object = self.object_model()?;
+        let (grasps, _) = self.grasp_set(object.as_ref(), &gripper)?;
+        let model =
+            crate::learning::model::EnergyModel::load(model_path, Some(&grasps.hash_hex()))?;
+        let placements = self.table_placements()?;
+        let enc = &model.meta.encoding;
+        let bad = |message: String| ScenarioError::Invalid {
+            path: model_path.to_path_buf(),
+            field: "encoding".into(),
+            message,
+        };
+        if enc.pair {
+            return Err(bad(
+                "a pair (D) model: J^R and J^O need the feasibility model".into(),
+            ));
+        }
+        if enc.placements != placements.len() {
+            return Err(bad(format!(
+                "trained on {} placements, the scenario's object has {}",
+                enc.placements,
+                placements.len()
+            )));
+        }
+        let scorer = crate::learning::predict::EnergyScorer::new(model.mlp, enc.clone(), &grasps)
+            .map_err(|e| bad(e.to_string()))?;
+        let resource = crate::resources::EnergyModelResource {
+            scorer,
+            thresholds: model.meta.thresholds,
+        };
+        Ok(self
+            .shared_search_with(packages, &grasps)?
+            .with_model(resource, placements.into_iter().map(|p| p.pose).collect()))
     }
 
     /// The resources our systems need (the robot's kinematics, the collision scene with the

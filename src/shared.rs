@@ -1,6 +1,7 @@
-//! The analytic shared-grasp search (the paper's method A, and R beside it) as a reusable session:
-//! one ECS world holding the robot, the scene and the grasp candidates, asked pose pair after pose
-//! pair.
+//! The shared-grasp search as a reusable session: one ECS world holding the robot, the scene and
+//! the grasp candidates (and, for J^R and J^O, the energy model), asked pose pair after pose pair.
+//! A checks every candidate at both poses; R picks blindly; J^R and J^O score every candidate in
+//! one batched pass and verify their picks one at a time.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -8,31 +9,61 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::components::{
-    GraspCandidate, Labels, Method, ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps,
+    GraspCandidate, GraspOrder, Labels, Method, ObjectPose, OnTable, PickPlaceTask, ScoreOnly,
+    SelectedGrasp, SharedGrasps,
 };
+use crate::geometry::poses::TablePose;
 use crate::grasps::GraspSet;
 use crate::math::Iso;
-use crate::resources::{Kinematics, Scene};
+use crate::resources::{EnergyModelResource, Kinematics, Scene};
 
 /// The answer for one (initial, goal) pair.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SharedAnswer {
+    /// Grasps feasible at each pose (A and R; empty for the J methods, which check only picks).
     pub feasible_init: Vec<u32>,
     pub feasible_goal: Vec<u32>,
+    /// Grasps feasible at both poses (for J^R and J^O: predicted shared).
     pub shared: Vec<u32>,
-    /// For each shared grasp, its configuration at the initial and at the goal pose.
+    /// For each shared grasp, its configuration at the initial and at the goal pose (for the J
+    /// methods: the verified answer's).
     pub configs: BTreeMap<u32, (Vec<f64>, Vec<f64>)>,
-    /// The method's pick, and whether it is truly shared.
+    /// The method's answer, and whether it is truly shared.
     pub selected: Option<u32>,
     pub selected_shared: bool,
-    /// Wall time of the search, milliseconds.
+    /// The method's first pick and whether it is truly shared (the paper's S_G).
+    pub first: Option<u32>,
+    pub first_shared: bool,
+    /// Candidates verified with IK and collision before the answer (J methods).
+    pub verified: u32,
+    /// The order the method tries candidates in (a planner's fall-backs).
+    pub order: Vec<u32>,
+    /// Wall time of the search to a verified answer, milliseconds.
     pub time_ms: f64,
 }
+
+/// Why a pose pair cannot be answered.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SearchError {
+    #[error("method {0:?} needs an energy model: give --model (or `with_model`)")]
+    NoModel(Method),
+    #[error(
+        "the {which} pose does not rest in any stable placement of the object (within 2 degrees)"
+    )]
+    NotResting { which: &'static str },
+    #[error("the {which} pose is not finite")]
+    NotFinite { which: &'static str },
+}
+
+/// How far (radians) a pose's up direction may be from its placement's for the energy model.
+const RESTING_TOLERANCE: f64 = 2.0 * std::f64::consts::PI / 180.0;
 
 /// A world with our systems, the robot, the scene and G0, ready for pose pairs.
 pub struct SharedSearch {
     world: World,
     schedule: Schedule,
+    /// The placements' canonical poses, when an energy model is loaded.
+    placements: Option<Vec<Iso>>,
 }
 
 impl SharedSearch {
@@ -52,7 +83,27 @@ impl SharedSearch {
                     jaw: g.width,
                 }),
         );
-        Self { world, schedule }
+        Self {
+            world,
+            schedule,
+            placements: None,
+        }
+    }
+
+    /// Loads an energy model for J^R and J^O; `placements` are the canonical poses of the stable
+    /// placements it was trained on (their order is the encoding's one-hot).
+    pub fn with_model(mut self, model: EnergyModelResource, placements: Vec<Iso>) -> Self {
+        self.world.insert_resource(model);
+        self.placements = Some(placements);
+        self
+    }
+
+    /// Grasp candidates in the session.
+    pub fn candidates(&mut self) -> usize {
+        self.world
+            .query::<&GraspCandidate>()
+            .iter(&self.world)
+            .count()
     }
 
     /// Time spent in each stage so far, and each stage's share.
@@ -87,10 +138,37 @@ impl SharedSearch {
 
     /// Feasible and shared grasps between object poses `init` and `goal` (world frame), and the
     /// pick of `method` (seeded by `seed`).
-    pub fn query(&mut self, init: &Iso, goal: &Iso, method: Method, seed: u64) -> SharedAnswer {
+    pub fn query(
+        &mut self,
+        init: &Iso,
+        goal: &Iso,
+        method: Method,
+        seed: u64,
+    ) -> Result<SharedAnswer, SearchError> {
+        for (which, p) in [("initial", init), ("goal", goal)] {
+            if !crate::math::iso_is_finite(p) {
+                return Err(SearchError::NotFinite { which });
+            }
+        }
         let t = Instant::now();
-        let a = self.world.spawn(ObjectPose(*init)).id();
-        let b = self.world.spawn(ObjectPose(*goal)).id();
+        let (a, b) = if method.predicts() {
+            let placements = self
+                .placements
+                .as_ref()
+                .ok_or(SearchError::NoModel(method))?;
+            let on_table = |which, p: &Iso| {
+                TablePose::of(p, placements, RESTING_TOLERANCE)
+                    .map(|tp| (ObjectPose(*p), OnTable(tp), ScoreOnly))
+                    .ok_or(SearchError::NotResting { which })
+            };
+            let (ia, ib) = (on_table("initial", init)?, on_table("goal", goal)?);
+            (self.world.spawn(ia).id(), self.world.spawn(ib).id())
+        } else {
+            (
+                self.world.spawn(ObjectPose(*init)).id(),
+                self.world.spawn(ObjectPose(*goal)).id(),
+            )
+        };
         let task = self
             .world
             .spawn((
@@ -102,23 +180,19 @@ impl SharedSearch {
                 },
                 SharedGrasps::default(),
                 SelectedGrasp::default(),
+                GraspOrder::default(),
             ))
             .id();
         self.schedule.run(&mut self.world);
         let time_ms = t.elapsed().as_secs_f64() * 1e3;
         let la = self.world.get::<Labels>(a).cloned().unwrap_or_default();
         let lb = self.world.get::<Labels>(b).cloned().unwrap_or_default();
-        let shared = self
-            .world
-            .get::<SharedGrasps>(task)
-            .cloned()
-            .unwrap_or_default()
-            .0;
-        let sel = self
-            .world
-            .get::<SelectedGrasp>(task)
-            .cloned()
-            .unwrap_or_default();
+        let mut take = |e: Entity| {
+            self.world
+                .entity_mut(e)
+                .take::<(SharedGrasps, SelectedGrasp, GraspOrder)>()
+        };
+        let (shared, sel, order) = take(task).unwrap_or_default();
         for e in [a, b, task] {
             self.world.despawn(e);
         }
@@ -128,18 +202,30 @@ impl SharedSearch {
                 .map(|i| i as u32)
                 .collect()
         };
-        let configs = shared
-            .iter()
-            .filter_map(|&g| Some((g, (la.q[g as usize].clone()?, lb.q[g as usize].clone()?))))
-            .collect();
-        SharedAnswer {
+        let configs = if method.predicts() {
+            sel.id
+                .zip(sel.init_q.clone().zip(sel.goal_q.clone()))
+                .into_iter()
+                .collect()
+        } else {
+            shared
+                .0
+                .iter()
+                .filter_map(|&g| Some((g, (la.q[g as usize].clone()?, lb.q[g as usize].clone()?))))
+                .collect()
+        };
+        Ok(SharedAnswer {
             feasible_init: ids(&la),
             feasible_goal: ids(&lb),
-            shared,
+            shared: shared.0,
             configs,
             selected: sel.id,
             selected_shared: sel.shared,
+            first: sel.first,
+            first_shared: sel.first_shared,
+            verified: sel.verified,
+            order: order.0,
             time_ms,
-        }
+        })
     }
 }

@@ -5,9 +5,12 @@ use bevy_ecs::prelude::*;
 
 use crate::components::{
     ClearGrasp, Feasibility, GraspCandidate, GraspClearance, IkSolutions, InFlight, Labels,
-    ObjectAt, ObjectPose, QueryOf, RobotState, WorldGrasp,
+    ObjectAt, ObjectPose, QueryOf, RobotState, ScoreOnly, WorldGrasp,
 };
 use crate::resources::Scene;
+
+/// Object poses the labelling may start on: not in flight, not score-only.
+type ToLabel = (Without<InFlight>, Without<ScoreOnly>);
 
 /// Checks each new grasp candidate's gripper against the object once, in the object frame.
 pub fn clear_grasps(
@@ -22,12 +25,12 @@ pub fn clear_grasps(
 }
 
 /// Spawns a query for every grasp at every object pose that has no labels yet (or whose pose
-/// moved since it was labelled). A grasp whose gripper meets the object in the object's frame is
+/// moved since it was labelled), except poses marked `ScoreOnly`. A grasp whose gripper meets the object in the object's frame is
 /// answered at once: blocked at every pose.
 pub fn spawn_queries(
     mut commands: Commands,
     grasps: Query<(&GraspCandidate, &GraspClearance)>,
-    poses: Query<(Entity, Ref<ObjectPose>, Has<Labels>), Without<InFlight>>,
+    poses: Query<(Entity, Ref<ObjectPose>, Has<Labels>), ToLabel>,
     times: Option<ResMut<crate::resources::StageTimes>>,
 ) {
     let started = std::time::Instant::now();

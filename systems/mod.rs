@@ -33,7 +33,7 @@ pub enum Stage {
     Collision,
     /// Verdicts gathered onto their object poses.
     Label,
-    /// Shared grasps and the pick of each task.
+    /// Shared grasps and the pick of each task (J^R and J^O verify theirs here).
     Select,
 }
 
@@ -62,7 +62,7 @@ pub fn add_systems(schedule: &mut Schedule) {
         ik::solve_ik.in_set(Stage::Ik),
         collision::check_robot.in_set(Stage::Collision),
         label::gather_labels.in_set(Stage::Label),
-        selection::select_grasps.in_set(Stage::Select),
+        (selection::select_grasps, selection::select_predicted).in_set(Stage::Select),
     ));
 }
 

@@ -77,7 +77,10 @@ fn labels_match_the_shared_search_and_threads_do_not_matter() {
 
     let ds = Dataset::load(&a, None).unwrap();
     assert_eq!(ds.header.sets["train"], 100);
-    assert_eq!(ds.header.sets["d_train"], 10);
+    assert_eq!(
+        ds.header.sets["d_train"], 20,
+        "570 (pair, grasp) samples: 10 pairs"
+    );
     let train = &ds.sets["train"];
     let n = ds.header.grasps;
     let f = ds.header.feasible_fraction["train"];
@@ -86,7 +89,7 @@ fn labels_match_the_shared_search_and_threads_do_not_matter() {
     let mut search = l.shared_search(&Default::default()).unwrap();
     for i in [0usize, 7, 42, 99] {
         let pose = iso_from_array(&train.poses[7 * i..7 * i + 7]).unwrap();
-        let ans = search.query(&pose, &pose, Method::A, 0);
+        let ans = search.query(&pose, &pose, Method::A, 0).unwrap();
         let mask: Vec<u32> = (0..n)
             .filter(|&j| train.mask(i, n)[j] == 1)
             .map(|j| j as u32)

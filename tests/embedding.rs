@@ -203,7 +203,7 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
     let final_goal = world.get::<ObjectPose>(goal).unwrap().0;
     assert!((final_goal.translation.vector.y - 0.15 - 0.18).abs() < 1e-12);
     let mut fresh = loaded.shared_search(&Default::default()).unwrap();
-    let want = fresh.query(&init_pose, &final_goal, Method::A, 3);
+    let want = fresh.query(&init_pose, &final_goal, Method::A, 3).unwrap();
     assert_eq!(seen.last().unwrap(), &want.shared);
     assert_eq!(world.get::<SelectedGrasp>(task).unwrap().id, want.selected);
     // the answers changed as the object moved, so they were recomputed
@@ -311,10 +311,7 @@ fn energies_are_scored_in_one_batch_and_rescored_when_a_pose_moves() {
     let gripper = loaded.gripper().unwrap();
     let object = loaded.object_model().unwrap();
     let (grasps, _) = loaded.grasp_set(object.as_ref(), &gripper).unwrap();
-    let enc = Encoding {
-        placements: 3,
-        jaw_max: gripper.params.jaw_max,
-    };
+    let enc = Encoding::pose(3, gripper.params.jaw_max);
     let scorer = EnergyScorer::new(Mlp::random(&[enc.row_len(), 32, 1], 5), enc, &grasps).unwrap();
     let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
     let mut world = World::new();

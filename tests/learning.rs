@@ -6,6 +6,7 @@ mod common;
 
 use sharedgrasp::dataset::{Dataset, GenerateOptions, generate};
 use sharedgrasp::learning::encoding::{Encoding, encode_set};
+use sharedgrasp::learning::fit::ModelKind;
 use sharedgrasp::learning::thresholds::{Scores, best_f1};
 use sharedgrasp::learning::train::{TrainOptions, train};
 
@@ -33,10 +34,7 @@ fn training_on_planned_data_beats_chance_on_the_test_split() {
     let object = l.object_model().unwrap();
     let (grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
     let ds = Dataset::load(&dir, Some(&grasps.hash_hex())).unwrap();
-    let enc = Encoding {
-        placements: ds.header.placements,
-        jaw_max: gripper.params.jaw_max,
-    };
+    let enc = Encoding::pose(ds.header.placements, gripper.params.jaw_max);
     let all = |name: &str| {
         let set = &ds.sets[name];
         encode_set(set, &enc, &grasps, 0..set.len())
@@ -96,7 +94,8 @@ fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
         &GenerateOptions::default(),
     )
     .unwrap();
-    let model = sharedgrasp::learning::fit::fit_feasibility(&l, &dir.join("data"), 1.0).unwrap();
+    let model = sharedgrasp::learning::fit::fit(&l, &dir.join("data"), ModelKind::Feasibility, 1.0)
+        .unwrap();
     assert_eq!(model.meta.epochs.len(), 4);
     assert!(model.meta.thresholds.h_f.is_finite() && model.meta.thresholds.h_s.is_finite());
     // the best epoch's model is the one kept
@@ -119,6 +118,7 @@ fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
         "{e}"
     );
     // a fraction trains on fewer samples
-    let half = sharedgrasp::learning::fit::fit_feasibility(&l, &dir.join("data"), 0.5).unwrap();
+    let half = sharedgrasp::learning::fit::fit(&l, &dir.join("data"), ModelKind::Feasibility, 0.5)
+        .unwrap();
     assert_eq!(half.meta.samples * 2, model.meta.samples);
 }

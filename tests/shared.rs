@@ -73,7 +73,7 @@ fn ecs_labels_agree_with_direct_calls_and_a_picks_a_shared_grasp() {
     let mut any_shared = 0;
     for k in 0..6 {
         let (a, b) = (random_pose(&mut rng), random_pose(&mut rng));
-        let ans = search.query(&a, &b, Method::A, k);
+        let ans = search.query(&a, &b, Method::A, k).unwrap();
         let (da, db) = (feasible_direct(&l, &a), feasible_direct(&l, &b));
         let ids = |v: &[bool]| {
             (0..v.len())
@@ -122,7 +122,7 @@ fn method_r_picks_any_candidate_and_reports_whether_it_was_shared() {
     let mut hits = 0;
     for k in 0..20 {
         let (a, b) = (random_pose(&mut rng), random_pose(&mut rng));
-        let ans = search.query(&a, &b, Method::R, k);
+        let ans = search.query(&a, &b, Method::R, k).unwrap();
         let g = ans.selected.expect("R always picks");
         assert!(g < 57);
         assert_eq!(ans.selected_shared, ans.shared.contains(&g));
@@ -145,7 +145,7 @@ fn one_and_two_threads_give_identical_answers() {
                 (0..4)
                     .map(|k| {
                         let (a, b) = (random_pose(&mut rng), random_pose(&mut rng));
-                        let mut ans = search.query(&a, &b, Method::A, k);
+                        let mut ans = search.query(&a, &b, Method::A, k).unwrap();
                         ans.time_ms = 0.0;
                         ans
                     })
@@ -173,8 +173,8 @@ fn a_grasp_whose_gripper_meets_the_object_is_never_feasible() {
     let mut rng = common::rng(34);
     for k in 0..4 {
         let (a, b) = (random_pose(&mut rng), random_pose(&mut rng));
-        let with = search.query(&a, &b, Method::A, k);
-        let without = plain.query(&a, &b, Method::A, k);
+        let with = search.query(&a, &b, Method::A, k).unwrap();
+        let without = plain.query(&a, &b, Method::A, k).unwrap();
         assert!(!with.feasible_init.contains(&bad) && !with.feasible_goal.contains(&bad));
         assert_eq!(with.feasible_init, without.feasible_init);
         assert_eq!(with.shared, without.shared);

@@ -2,7 +2,6 @@
 //! assembled into the final arrays.
 
 use std::collections::BTreeMap;
-use std::io::IsTerminal;
 use std::path::Path;
 
 use super::{DatasetError, DatasetSpec, FORMAT, Header, SETS, read_npy, write_npy};
@@ -77,9 +76,10 @@ fn fnv(bytes: impl IntoIterator<Item = u8>) -> u64 {
     })
 }
 
-/// Draws `m` poses for `set` that stand on the table clear of obstacles: deterministic for the
-/// scenario seed (a larger draw is made, from the same seed, until enough are kept).
-fn draw(
+/// Draws `m` poses for stream `set` that stand on the table clear of obstacles: deterministic for
+/// the scenario seed and the stream's name (a larger draw is made, from the same seed, until
+/// enough are kept).
+pub fn draw(
     loaded: &LoadedScenario,
     world: &crate::collision::CollisionWorld,
     placements: &[crate::geometry::placement::Placement],
@@ -237,16 +237,10 @@ pub fn generate(
         .collect();
     report.already_done = mine.len() - todo.len();
 
-    let bar = if opts.progress && std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new(todo.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "labelling {bar:40} {pos}/{len} chunks, {per_sec}, eta {eta}",
-        )
-        .expect("a valid template"),
+    let bar = crate::progress::bar(
+        todo.len() as u64,
+        "labelling {bar:40} {pos}/{len} chunks, {per_sec}, eta {eta}",
+        opts.progress,
     );
     let mut search = loaded.shared_search_with(packages, &grasps)?;
     for (set, k, a, b) in todo.into_iter().take(opts.max_chunks.unwrap_or(usize::MAX)) {

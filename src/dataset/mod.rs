@@ -20,7 +20,7 @@
 
 pub mod generate;
 
-pub use generate::{GenerateOptions, GenerateReport, Shard, generate};
+pub use generate::{GenerateOptions, GenerateReport, Shard, draw, generate};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -72,7 +72,9 @@ pub const SETS: [&str; 6] = [
 ];
 
 impl DatasetSpec {
-    /// Poses in each set for a grasp set of `n` candidates (D sets rounded up to whole pairs).
+    /// Poses in each set for a grasp set of `n` candidates: a set of (pose, grasp) samples needs
+    /// samples / n poses; a D set of (pair, grasp) samples twice as many (validation is rounded up
+    /// to whole pairs, since h_s is picked on its pairs).
     pub fn poses(&self, n: usize) -> BTreeMap<String, usize> {
         let per = |samples: usize| samples.div_ceil(n.max(1));
         let mut m = BTreeMap::new();
@@ -84,8 +86,11 @@ impl DatasetSpec {
             self.d_test,
             self.d_validation,
         ]) {
+            // a D sample is a (pair, grasp): two poses per candidate set's worth of samples
             let mut poses = per(samples);
-            if name.starts_with("d_") || *name == "validation" {
+            if name.starts_with("d_") {
+                poses *= 2;
+            } else if *name == "validation" {
                 poses += poses % 2;
             }
             m.insert(name.to_string(), poses);

@@ -89,6 +89,33 @@ impl TablePose {
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw),
         ) * placement_pose
     }
+
+    /// The table pose of a world pose: the placement whose up direction (world z in the object
+    /// frame) is nearest, with the yaw and (x, y) that put it there. `None` when no placement is
+    /// within `tolerance` radians (the object is not resting in one of them).
+    pub fn of(pose: &Iso, placements: &[Iso], tolerance: f64) -> Option<Self> {
+        let up = pose.rotation.inverse() * Vector3::z();
+        let (k, angle) = placements
+            .iter()
+            .map(|p| (p.rotation.inverse() * Vector3::z()).angle(&up))
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))?;
+        // NaN angles (non-finite poses) fail too
+        if angle.is_nan() || angle > tolerance {
+            return None;
+        }
+        let turn = pose.rotation * placements[k].rotation.inverse();
+        let m = turn.to_rotation_matrix();
+        let yaw = m[(1, 0)].atan2(m[(0, 0)]);
+        let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
+        let t = pose.translation.vector - rz * placements[k].translation.vector;
+        Some(Self {
+            placement: k,
+            x: t.x,
+            y: t.y,
+            yaw,
+        })
+    }
 }
 
 /// Draws `count` poses over `placements` placements (at least one). Deterministic for `seed`.
@@ -154,6 +181,30 @@ pub fn sample_poses(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_world_pose_gives_back_its_table_pose() {
+        let placements = [
+            crate::math::iso_from_xyz_rpy([0.0, 0.0, 0.08], [0.0, 0.0, 0.0]),
+            crate::math::iso_from_xyz_rpy(
+                [0.0, 0.0, 0.03],
+                [std::f64::consts::FRAC_PI_2, 0.0, 0.3],
+            ),
+        ];
+        let tp = TablePose {
+            placement: 1,
+            x: 0.2,
+            y: 0.4,
+            yaw: -2.5,
+        };
+        let back = TablePose::of(&tp.iso(&placements[1]), &placements, 1e-3).unwrap();
+        assert_eq!(back.placement, 1);
+        assert!((back.x - 0.2).abs() < 1e-9 && (back.y - 0.4).abs() < 1e-9);
+        assert!((back.yaw - -2.5).abs() < 1e-9);
+        // tipped by 0.2 rad: resting in neither placement
+        let tipped = crate::math::iso_from_xyz_rpy([0.0; 3], [0.2, 0.0, 0.0]) * placements[0];
+        assert_eq!(TablePose::of(&tipped, &placements, 0.05), None);
+    }
 
     #[test]
     fn poses_stay_in_the_workspace_on_its_grid() {

@@ -8,6 +8,13 @@
 //!   of the stable placement it stands in: 9 + P numbers.
 //! - Grasp g (TCP in the object frame): position in metres and the 6-D rotation: 9 numbers.
 //! - Width w: the jaw opening divided by the gripper's maximum: 1 number.
+//! - With `world_grasp` (our addition, on by default): the grasp's TCP pose in the world, T g,
+//!   as position and 6-D rotation: 9 numbers. It is a fixed function of (T, g), so the model is
+//!   still E(T, g, w); but reachability and table contact depend on the TCP's world pose, which
+//!   the network would otherwise have to learn to compose from T and g.
+//!
+//! Row layout: pose, [world grasp], grasp, width. The D model (the appendix's direct prediction)
+//! conditions on a pose pair: initial pose, goal pose, [world grasp at each], grasp, width.
 
 use crate::math::Iso;
 
@@ -25,6 +32,13 @@ pub fn rotation_6d(p: &Iso) -> [f64; 6] {
     ]
 }
 
+/// Position and 6-D rotation of a pose: the 9 numbers of a grasp or world-grasp block.
+pub fn pose_9d(p: &Iso) -> [f64; 9] {
+    let t = p.translation.vector;
+    let r = rotation_6d(p);
+    [t.x, t.y, t.z, r[0], r[1], r[2], r[3], r[4], r[5]]
+}
+
 /// Sizes and scale of an encoding.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -33,21 +47,53 @@ pub struct Encoding {
     pub placements: usize,
     /// The width that maps to 1.
     pub jaw_max: f64,
+    /// Rows condition on a pose pair (the D model) rather than one pose.
+    #[serde(default)]
+    pub pair: bool,
+    /// Rows also hold the grasp's TCP pose in the world at each pose.
+    #[serde(default)]
+    pub world_grasp: bool,
 }
 
 impl Encoding {
+    /// The paper's encoding of single poses (F, J and L), without the world-grasp block.
+    pub fn pose(placements: usize, jaw_max: f64) -> Self {
+        Self {
+            placements,
+            jaw_max,
+            pair: false,
+            world_grasp: false,
+        }
+    }
+
+    /// Length of one pose's encoding.
     pub fn pose_len(&self) -> usize {
         9 + self.placements
     }
 
-    pub const GRASP_LEN: usize = 9;
-
-    /// Length of one input row: pose, grasp, width.
-    pub fn row_len(&self) -> usize {
-        self.pose_len() + Self::GRASP_LEN + 1
+    /// Poses a row conditions on: 1, or 2 for a pair model.
+    pub fn slots(&self) -> usize {
+        1 + self.pair as usize
     }
 
-    /// Appends the pose part of a row.
+    /// Length of the world-grasp block of one pose (0 without it).
+    pub fn world_len(&self) -> usize {
+        9 * self.world_grasp as usize
+    }
+
+    /// Column where the grasp block starts.
+    pub fn grasp_offset(&self) -> usize {
+        self.slots() * (self.pose_len() + self.world_len())
+    }
+
+    pub const GRASP_LEN: usize = 9;
+
+    /// Length of one input row.
+    pub fn row_len(&self) -> usize {
+        self.grasp_offset() + Self::GRASP_LEN + 1
+    }
+
+    /// Appends one pose's encoding.
     pub fn push_pose(&self, out: &mut Vec<f32>, pose: &Iso, placement: usize) {
         let t = pose.translation.vector;
         out.extend([t.x, t.y, t.z].map(|v| v as f32));
@@ -57,10 +103,23 @@ impl Encoding {
 
     /// Appends the grasp and width part of a row.
     pub fn push_grasp(&self, out: &mut Vec<f32>, grasp: &Iso, width: f64) {
-        let t = grasp.translation.vector;
-        out.extend([t.x, t.y, t.z].map(|v| v as f32));
-        out.extend(rotation_6d(grasp).map(|v| v as f32));
+        out.extend(pose_9d(grasp).map(|v| v as f32));
         out.push((width / self.jaw_max) as f32);
+    }
+
+    /// Appends a whole row: `poses` (one, or two for a pair model) with their placements, then
+    /// the grasp.
+    pub fn push_row(&self, out: &mut Vec<f32>, poses: &[(Iso, usize)], grasp: &Iso, width: f64) {
+        debug_assert_eq!(poses.len(), self.slots());
+        for (p, k) in poses {
+            self.push_pose(out, p, *k);
+        }
+        if self.world_grasp {
+            for (p, _) in poses {
+                out.extend(pose_9d(&(p * grasp)).map(|v| v as f32));
+            }
+        }
+        self.push_grasp(out, grasp, width);
     }
 }
 
@@ -75,12 +134,39 @@ pub fn encode_set(
     let mut x = Vec::with_capacity(poses.len() * n * enc.row_len());
     let mut y = Vec::with_capacity(poses.len() * n);
     for i in poses {
-        let pose = crate::math::iso_from_array(&set.poses[7 * i..7 * i + 7])
-            .expect("dataset poses are checked on reading");
+        let pose = [crate::learning::fit::pose_of(set, i)];
         for (j, g) in grasps.grasps.iter().enumerate() {
-            enc.push_pose(&mut x, &pose, set.placement[i] as usize);
-            enc.push_grasp(&mut x, &g.pose, g.width);
+            enc.push_row(&mut x, &pose, &g.pose, g.width);
             y.push(set.mask(i, n)[j] == 1);
+        }
+    }
+    (x, y)
+}
+
+/// Input rows and shared labels of a paired pose set (poses 2k and 2k + 1 make pair k) for the
+/// pair encoding: one row per (pair, grasp), pair-major.
+pub fn encode_pairs(
+    set: &crate::dataset::PoseSet,
+    enc: &Encoding,
+    grasps: &crate::grasps::GraspSet,
+    pairs: std::ops::Range<usize>,
+) -> (Vec<f32>, Vec<bool>) {
+    assert!(enc.pair, "pair rows need the pair encoding");
+    let n = grasps.len();
+    let mut x = Vec::with_capacity(pairs.len() * n * enc.row_len());
+    let mut y = Vec::with_capacity(pairs.len() * n);
+    for k in pairs {
+        let pair = [
+            crate::learning::fit::pose_of(set, 2 * k),
+            crate::learning::fit::pose_of(set, 2 * k + 1),
+        ];
+        for (g, truth) in grasps
+            .grasps
+            .iter()
+            .zip(crate::learning::fit::shared_labels(set, k, n))
+        {
+            enc.push_row(&mut x, &pair, &g.pose, g.width);
+            y.push(truth);
         }
     }
     (x, y)
@@ -93,25 +179,27 @@ mod tests {
 
     #[test]
     fn rows_have_the_documented_layout() {
-        let e = Encoding {
-            placements: 3,
-            jaw_max: 0.1,
-        };
+        let mut e = Encoding::pose(3, 0.1);
+        e.world_grasp = true;
         let mut row = Vec::new();
-        e.push_pose(
-            &mut row,
-            &iso_from_xyz_rpy([0.1, 0.2, 0.0], [0.0, 0.0, 0.0]),
-            1,
-        );
-        e.push_grasp(
-            &mut row,
-            &iso_from_xyz_rpy([0.0, 0.0, 0.05], [0.0; 3]),
-            0.05,
-        );
+        let pose = iso_from_xyz_rpy([0.1, 0.2, 0.0], [0.0, 0.0, std::f64::consts::FRAC_PI_2]);
+        let grasp = iso_from_xyz_rpy([0.05, 0.0, 0.03], [0.0; 3]);
+        e.push_row(&mut row, &[(pose, 1)], &grasp, 0.05);
         assert_eq!(row.len(), e.row_len());
         assert_eq!(&row[..3], &[0.1, 0.2, 0.0]);
-        assert_eq!(&row[3..9], &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        let r = &row[3..9];
+        assert!(
+            r.iter()
+                .zip([0.0, 1.0, 0.0, -1.0, 0.0, 0.0])
+                .all(|(a, b)| (a - b).abs() < 1e-6)
+        );
         assert_eq!(&row[9..12], &[0.0, 1.0, 0.0]);
+        // the world grasp: the grasp's offset turned a quarter about z
+        let w = &row[12..15];
+        assert!(
+            (w[0] - 0.1).abs() < 1e-6 && (w[1] - 0.25).abs() < 1e-6 && (w[2] - 0.03).abs() < 1e-6
+        );
+        assert_eq!(&row[21..24], &[0.05, 0.0, 0.03]);
         assert_eq!(*row.last().unwrap(), 0.5);
     }
 

@@ -1,98 +1,219 @@
-//! `sharedgrasp train`: the feasibility model (F, L and J use it) fitted on a dataset, the best
-//! epoch by test F1 kept, thresholds h_f and h_s picked by best F1 on the validation split.
+//! Fitting the energy models on a dataset: the best epoch by test F1 kept, thresholds picked by
+//! best F1 on the validation split.
+//!
+//! - The feasibility model (F, L and J use it) trains on `train` (first `fraction` of the poses),
+//!   scores epochs on `test`, and picks h_f on the `validation` poses and h_s on the joint
+//!   energies of their consecutive pairs (the paper's synthesised shared-grasp validation set).
+//! - The pair model (D) trains on the shared labels of `d_train`'s pairs, scores epochs on
+//!   `d_test`, and picks h_s' on `d_validation`.
 
 use std::path::Path;
 use std::time::Instant;
 
-use super::encoding::{Encoding, encode_set};
+use super::encoding::{Encoding, encode_pairs, encode_set};
 use super::model::{EnergyModel, EpochFigures, MODEL_FORMAT, ModelMeta, Thresholds};
 use super::predict::EnergyScorer;
 use super::thresholds::best_f1;
-use super::train::train_with;
-use crate::dataset::Dataset;
+use super::train::{TrainOptions, train_with};
+use crate::dataset::{Dataset, PoseSet};
+use crate::grasps::GraspSet;
 use crate::math::iso_from_array;
 use crate::scenario::{LoadedScenario, ScenarioError};
 
-/// Fits the feasibility model of `loaded`'s grasp set on the dataset in `data`, training on the
-/// first `fraction` of the training poses.
-pub fn fit_feasibility(
+/// Which model to fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelKind {
+    /// E(T, g, w) on per-pose feasibility: F, L and J.
+    Feasibility,
+    /// E(T_init, T_goal, g, w) on shared labels: D.
+    Pair,
+}
+
+impl std::str::FromStr for ModelKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "feasibility" | "f" | "j" => Ok(Self::Feasibility),
+            "pair" | "d" => Ok(Self::Pair),
+            _ => Err(format!("expected feasibility or pair, got '{s}'")),
+        }
+    }
+}
+
+/// A loaded dataset with the grasp set it labels.
+pub struct Planned {
+    pub grasps: GraspSet,
+    pub data: Dataset,
+    pub jaw_max: f64,
+}
+
+impl Planned {
+    /// Loads the dataset in `dir`, refusing one labelled over another grasp set.
+    pub fn load(loaded: &LoadedScenario, dir: &Path) -> Result<Self, ScenarioError> {
+        let gripper = loaded.gripper()?;
+        let object = loaded.object_model()?;
+        let (grasps, _) = loaded.grasp_set(object.as_ref(), &gripper)?;
+        let data = Dataset::load(dir, Some(&grasps.hash_hex()))
+            .map_err(|e| loaded.invalid_field("dataset", e.to_string()))?;
+        Ok(Self {
+            grasps,
+            data,
+            jaw_max: gripper.params.jaw_max,
+        })
+    }
+
+    /// A split, refused when empty.
+    pub fn set(&self, loaded: &LoadedScenario, name: &str) -> Result<&PoseSet, ScenarioError> {
+        self.data
+            .sets
+            .get(name)
+            .filter(|s| !s.is_empty())
+            .ok_or_else(|| {
+                loaded.invalid_field(
+                    "dataset",
+                    format!("the {name} split is empty: give it a size in `dataset`"),
+                )
+            })
+    }
+
+    /// The encoding of a model of `kind` on this dataset.
+    pub fn encoding(&self, kind: ModelKind, world_grasp: bool) -> Encoding {
+        Encoding {
+            pair: kind == ModelKind::Pair,
+            world_grasp,
+            ..Encoding::pose(self.data.header.placements, self.jaw_max)
+        }
+    }
+}
+
+/// Pose `i` of a set with its placement.
+pub fn pose_of(set: &PoseSet, i: usize) -> (crate::math::Iso, usize) {
+    (
+        iso_from_array(&set.poses[7 * i..7 * i + 7]).expect("dataset poses are checked on reading"),
+        set.placement[i] as usize,
+    )
+}
+
+/// Shared labels of a paired set's pair `k`, grasp by grasp.
+pub fn shared_labels(set: &PoseSet, k: usize, n: usize) -> impl Iterator<Item = bool> + '_ {
+    let (a, b) = (set.mask(2 * k, n), set.mask(2 * k + 1, n));
+    a.iter().zip(b).map(|(x, y)| *x == 1 && *y == 1)
+}
+
+/// Fits the model of `kind` on the dataset in `data` with the scenario's training settings,
+/// training on the first `fraction` of the training split.
+pub fn fit(
     loaded: &LoadedScenario,
     data: &Path,
+    kind: ModelKind,
     fraction: f64,
+) -> Result<EnergyModel, ScenarioError> {
+    let planned = Planned::load(loaded, data)?;
+    fit_on(
+        loaded,
+        &planned,
+        kind,
+        fraction,
+        &loaded.scenario.learning,
+        false,
+    )
+}
+
+/// As [`fit`], on a loaded dataset with explicit settings; `progress` draws a bar on a terminal.
+pub fn fit_on(
+    loaded: &LoadedScenario,
+    planned: &Planned,
+    kind: ModelKind,
+    fraction: f64,
+    opts: &TrainOptions,
+    progress: bool,
 ) -> Result<EnergyModel, ScenarioError> {
     if !(fraction > 0.0 && fraction <= 1.0) {
         return Err(
             loaded.invalid_field("--fraction", format!("must be in (0, 1], got {fraction}"))
         );
     }
-    let gripper = loaded.gripper()?;
-    let object = loaded.object_model()?;
-    let (grasps, _) = loaded.grasp_set(object.as_ref(), &gripper)?;
-    let ds = Dataset::load(data, Some(&grasps.hash_hex()))
-        .map_err(|e| loaded.invalid_field("dataset", e.to_string()))?;
-    let enc = Encoding {
-        placements: ds.header.placements,
-        jaw_max: gripper.params.jaw_max,
+    let grasps = &planned.grasps;
+    let enc = planned.encoding(kind, opts.world_grasp);
+    let names = match kind {
+        ModelKind::Feasibility => ["train", "test", "validation"],
+        ModelKind::Pair => ["d_train", "d_test", "d_validation"],
     };
-    let set = |name: &str| {
-        ds.sets
-            .get(name)
-            .filter(|s| !s.is_empty())
-            .ok_or_else(|| loaded.invalid_field("dataset", format!("the {name} split is empty")))
+    let (train, test, val) = (
+        planned.set(loaded, names[0])?,
+        planned.set(loaded, names[1])?,
+        planned.set(loaded, names[2])?,
+    );
+    let encode = |set: &PoseSet, units: usize| match kind {
+        ModelKind::Feasibility => encode_set(set, &enc, grasps, 0..units),
+        ModelKind::Pair => encode_pairs(set, &enc, grasps, 0..units),
     };
-    let (train, test, val) = (set("train")?, set("test")?, set("validation")?);
-    let m = ((train.len() as f64 * fraction).ceil() as usize).clamp(1, train.len());
-    let (xt, yt) = encode_set(train, &enc, &grasps, 0..m);
-    let (xs, ys) = encode_set(test, &enc, &grasps, 0..test.len());
-    let opts = loaded.scenario.learning.clone();
+    let units = |set: &PoseSet| match kind {
+        ModelKind::Feasibility => set.len(),
+        ModelKind::Pair => set.len() / 2,
+    };
+    let m = ((units(train) as f64 * fraction).ceil() as usize).clamp(1, units(train));
+    let (xt, yt) = encode(train, m);
+    let (xs, ys) = encode(test, units(test));
+    let bar = crate::progress::bar(
+        opts.epochs as u64,
+        &format!("training {kind:?} {{bar:30}} epoch {{pos}}/{{len}}, {{msg}}"),
+        progress,
+    );
     let t0 = Instant::now();
-    let (mlp, history) = train_with(&xt, enc.row_len(), &yt, &opts, |net| {
-        best_f1(&net.forward(&xs, ys.len()), &ys).1.f1
+    let (mlp, history) = train_with(&xt, enc.row_len(), &yt, opts, |net| {
+        let f1 = best_f1(&net.forward(&xs, ys.len()), &ys).1.f1;
+        bar.inc(1);
+        bar.set_message(format!("test F1 {f1:.3}"));
+        f1
     });
+    bar.finish_and_clear();
     let seconds = t0.elapsed().as_secs_f64();
 
-    // h_f on the validation poses; h_s on their consecutive pairs' joint energies
-    let (xv, yv) = encode_set(val, &enc, &grasps, 0..val.len());
-    let (h_f, _) = best_f1(&mlp.forward(&xv, yv.len()), &yv);
-    let scorer = EnergyScorer::new(mlp.clone(), enc.clone(), &grasps)
-        .map_err(|e| loaded.invalid_field("learning", e.to_string()))?;
-    let n = grasps.len();
-    let (mut joint, mut shared) = (Vec::new(), Vec::new());
-    for k in 0..val.len() / 2 {
-        let pose = |i: usize| {
-            (
-                iso_from_array(&val.poses[7 * i..7 * i + 7]).expect("checked poses"),
-                val.placement[i] as usize,
-            )
-        };
-        joint.extend(scorer.joint(pose(2 * k), pose(2 * k + 1)));
-        let (a, b) = (val.mask(2 * k, n), val.mask(2 * k + 1, n));
-        shared.extend(a.iter().zip(b).map(|(x, y)| *x == 1 && *y == 1));
-    }
-    let (h_s, _) = best_f1(&joint, &shared);
+    let (xv, yv) = encode(val, units(val));
+    let (h_v, _) = best_f1(&mlp.forward(&xv, yv.len()), &yv);
+    let thresholds = match kind {
+        ModelKind::Pair => Thresholds {
+            h_f: h_v as f64,
+            h_s: h_v as f64,
+        },
+        ModelKind::Feasibility => {
+            let scorer = EnergyScorer::new(mlp.clone(), enc.clone(), grasps)
+                .map_err(|e| loaded.invalid_field("learning", e.to_string()))?;
+            let (mut joint, mut shared) = (Vec::new(), Vec::new());
+            for k in 0..val.len() / 2 {
+                joint.extend(scorer.joint(pose_of(val, 2 * k), pose_of(val, 2 * k + 1)));
+                shared.extend(shared_labels(val, k, grasps.len()));
+            }
+            Thresholds {
+                h_f: h_v as f64,
+                h_s: best_f1(&joint, &shared).0 as f64,
+            }
+        }
+    };
     let mut sizes = vec![enc.row_len()];
     sizes.extend(&opts.hidden);
     sizes.push(1);
+    let samples_seen = yt.len() * history.len();
     Ok(EnergyModel {
         meta: ModelMeta {
             format: MODEL_FORMAT.into(),
             encoding: enc,
             sizes,
             grasp_hash: grasps.hash_hex(),
-            grasps: n,
-            thresholds: Thresholds {
-                h_f: h_f as f64,
-                h_s: h_s as f64,
-            },
+            grasps: grasps.len(),
+            thresholds,
             epochs: history
                 .iter()
-                .map(|&(loss, test_f1)| EpochFigures {
-                    loss: loss as f64,
-                    test_f1,
+                .map(|e| EpochFigures {
+                    loss: e.loss as f64,
+                    test_f1: e.score,
+                    learning_rate: e.learning_rate,
                 })
                 .collect(),
             samples: yt.len(),
-            samples_per_second: yt.len() as f64 * opts.epochs as f64 / seconds.max(1e-9),
+            samples_per_second: samples_seen as f64 / seconds.max(1e-9),
         },
         mlp,
     })

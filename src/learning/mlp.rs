@@ -2,9 +2,9 @@
 //! products by `matrixmultiply`'s sgemm, bias and SELU fused in one pass, no autograd.
 //!
 //! Layers: `Dense` (y = W x + b) with SELU between them and none after the last, which outputs
-//! one energy per row. For a fixed grasp set, the grasp part of the first layer does not change
-//! between queries: [`GraspCache`] holds W_g g_j + b for every candidate, so a query pays only
-//! for the pose part (one small product per pose) and the later layers.
+//! one energy per row. [`Mlp::finish`] runs everything after the first layer's product, in
+//! fixed blocks of rows spread over the thread pool; the scorer (`predict`) builds that first
+//! product from cached per-grasp parts.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -38,7 +38,7 @@ pub struct Mlp {
 }
 
 /// `out (rows x n) = x (rows x k) * W^T` for W of shape n x k, row-major throughout.
-fn matmul_t(x: &[f32], rows: usize, k: usize, w: &[f32], n: usize, out: &mut [f32]) {
+pub(crate) fn matmul_t(x: &[f32], rows: usize, k: usize, w: &[f32], n: usize, out: &mut [f32]) {
     debug_assert!(x.len() >= rows * k && w.len() >= n * k && out.len() >= rows * n);
     // SAFETY: the slices hold rows*k, n*k and rows*n elements (checked above in debug builds,
     // guaranteed by every caller), and the strides describe exactly those row-major layouts.
@@ -116,79 +116,36 @@ impl Mlp {
         out
     }
 
-    /// The grasp half of the first layer for every candidate: `grasps` holds `n` rows of the
-    /// grasp-and-width encoding, which sits at columns `split..` of the input.
-    pub fn precompute_grasps(&self, split: usize, grasps: &[f32], n: usize) -> GraspCache {
-        let l = &self.layers[0];
-        let gk = l.inputs - split;
-        assert_eq!(grasps.len(), n * gk, "grasp rows are {gk} wide");
-        // the grasp columns of W, as their own row-major block
-        let wg: Vec<f32> = (0..l.outputs)
-            .flat_map(|o| {
-                l.weight[o * l.inputs + split..(o + 1) * l.inputs]
-                    .iter()
-                    .copied()
-            })
-            .collect();
-        let mut partial = vec![0.0; n * l.outputs];
-        matmul_t(grasps, n, gk, &wg, l.outputs, &mut partial);
-        for r in partial.chunks_exact_mut(l.outputs) {
-            for (v, b) in r.iter_mut().zip(&l.bias) {
-                *v += b;
+    /// The rest of the network from the first layer's pre-activations (`rows x h`, bias
+    /// included): SELU, then the later layers. Rows go in blocks of a fixed size over the thread
+    /// pool; a row's result does not depend on the block it is in, so neither does the output on
+    /// the thread count.
+    pub fn finish(&self, first: Vec<f32>, rows: usize) -> Vec<f32> {
+        use rayon::prelude::*;
+        const BLOCK: usize = 128;
+        let n = self.layers.len();
+        if n == 1 {
+            return first;
+        }
+        let h = self.layers[0].outputs;
+        assert_eq!(first.len(), rows * h);
+        let run = |x: &[f32]| {
+            let r = x.len() / h;
+            let mut cur: Vec<f32> = x.iter().map(|v| selu(*v)).collect();
+            for i in 1..n {
+                cur = self.layer(i, &cur, r, i + 1 < n);
             }
+            cur
+        };
+        if rows <= BLOCK {
+            return run(&first);
         }
-        let wp: Vec<f32> = (0..l.outputs)
-            .flat_map(|o| l.weight[o * l.inputs..o * l.inputs + split].iter().copied())
-            .collect();
-        GraspCache {
-            split,
-            n,
-            partial,
-            pose_weight: wp,
-        }
+        first
+            .par_chunks(BLOCK * h)
+            .map(run)
+            .collect::<Vec<_>>()
+            .concat()
     }
-
-    /// Energies of every cached grasp at each pose (`poses` holds `m` rows of the pose encoding):
-    /// `m x n` values, pose by pose, from one pass of `m n` rows through the later layers.
-    pub fn energies(&self, cache: &GraspCache, poses: &[f32], m: usize) -> Vec<f32> {
-        let l = &self.layers[0];
-        let h = l.outputs;
-        assert_eq!(poses.len(), m * cache.split);
-        let mut pose_part = vec![0.0; m * h];
-        matmul_t(poses, m, cache.split, &cache.pose_weight, h, &mut pose_part);
-        let rows = m * cache.n;
-        let mut hidden = vec![0.0; rows * h];
-        for (p, block) in pose_part
-            .chunks_exact(h)
-            .zip(hidden.chunks_exact_mut(cache.n * h))
-        {
-            for (row, g) in block.chunks_exact_mut(h).zip(cache.partial.chunks_exact(h)) {
-                for ((v, a), b) in row.iter_mut().zip(p).zip(g) {
-                    *v = a + b;
-                }
-            }
-        }
-        let last = self.layers.len() == 1;
-        if !last {
-            hidden.iter_mut().for_each(|v| *v = selu(*v));
-        }
-        let mut cur = hidden;
-        for i in 1..self.layers.len() {
-            cur = self.layer(i, &cur, rows, i + 1 < self.layers.len());
-        }
-        cur
-    }
-}
-
-/// The first layer's grasp half for a fixed candidate set, and its pose half's weights.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GraspCache {
-    split: usize,
-    n: usize,
-    /// n x h: W_g g_j + b.
-    partial: Vec<f32>,
-    /// h x split: the pose columns of W.
-    pose_weight: Vec<f32>,
 }
 
 /// A normal sampler by Box-Muller (keeps the dependency list short and the stream stable).
@@ -242,25 +199,24 @@ mod tests {
     }
 
     #[test]
-    fn cached_grasps_give_the_plain_forward() {
-        let (pose_len, grasp_len) = (12, 10);
-        let mut m = Mlp::random(&[pose_len + grasp_len, 24, 16, 1], 4);
+    fn finishing_from_the_first_layer_equals_the_forward_pass() {
+        let mut m = Mlp::random(&[7, 24, 16, 1], 4);
         m.layers[0].bias.iter_mut().for_each(|b| *b = 0.1);
-        let (np, ng) = (3, 5);
-        let poses: Vec<f32> = (0..np * pose_len)
-            .map(|i| (i as f32 * 0.37).sin())
-            .collect();
-        let grasps: Vec<f32> = (0..ng * grasp_len)
-            .map(|i| (i as f32 * 0.91).cos())
-            .collect();
-        let cache = m.precompute_grasps(pose_len, &grasps, ng);
-        let e = m.energies(&cache, &poses, np);
-        for p in 0..np {
-            for g in 0..ng {
-                let mut row = poses[p * pose_len..(p + 1) * pose_len].to_vec();
-                row.extend_from_slice(&grasps[g * grasp_len..(g + 1) * grasp_len]);
-                assert!((e[p * ng + g] - naive(&m, &row)).abs() < 1e-4);
-            }
+        // more rows than one block, so the parallel path runs
+        let rows = 300;
+        let x: Vec<f32> = (0..rows * 7).map(|i| (i as f32 * 0.37).sin()).collect();
+        let l = &m.layers[0];
+        let mut first = vec![0.0; rows * l.outputs];
+        matmul_t(&x, rows, 7, &l.weight, l.outputs, &mut first);
+        for r in first.chunks_exact_mut(l.outputs) {
+            r.iter_mut().zip(&l.bias).for_each(|(v, b)| *v += b);
+        }
+        let e = m.finish(first, rows);
+        for (r, v) in e.iter().enumerate() {
+            assert!(
+                (v - naive(&m, &x[r * 7..(r + 1) * 7])).abs() < 1e-4,
+                "row {r}"
+            );
         }
     }
 

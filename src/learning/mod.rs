@@ -2,6 +2,7 @@
 //! picked by best F1.
 
 pub mod encoding;
+pub mod evaluate;
 pub mod fit;
 pub mod loss;
 pub mod mlp;

@@ -20,7 +20,8 @@ pub const MODEL_FORMAT: &str = "sharedgrasp-energy-1";
 pub struct Thresholds {
     /// Per-pose feasibility (F and L): feasible when E < h_f.
     pub h_f: f64,
-    /// Joint energy of a pose pair (J): shared when E_init + E_goal < h_s.
+    /// Joint energy of a pose pair (J): shared when E_init + E_goal < h_s. A pair model's (D's)
+    /// h_s' sits here, and in `h_f` too: it has one threshold.
     pub h_s: f64,
 }
 
@@ -30,6 +31,7 @@ pub struct EpochFigures {
     pub loss: f64,
     /// F1 on the test split at its own best threshold (the model kept is the best of these).
     pub test_f1: f64,
+    pub learning_rate: f64,
 }
 
 /// What a model file says about itself.
@@ -187,10 +189,7 @@ mod tests {
     use super::*;
 
     fn model() -> EnergyModel {
-        let encoding = Encoding {
-            placements: 3,
-            jaw_max: 0.104,
-        };
+        let encoding = Encoding::pose(3, 0.104);
         let mlp = Mlp::random(&[encoding.row_len(), 16, 8, 1], 5);
         EnergyModel {
             meta: ModelMeta {
@@ -206,6 +205,7 @@ mod tests {
                 epochs: vec![EpochFigures {
                     loss: 1.0,
                     test_f1: 0.5,
+                    learning_rate: 1e-3,
                 }],
                 samples: 100,
                 // a value whose shortest decimal needs exact parsing to come back bit for bit

@@ -4,18 +4,28 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::encoding::Encoding;
-use super::mlp::{GraspCache, Mlp};
+use super::encoding::{Encoding, pose_9d};
+use super::mlp::{Mlp, matmul_t};
 use crate::grasps::GraspSet;
 use crate::math::Iso;
 
-/// An energy network bound to one grasp set, with the grasp half of its first layer cached.
+/// An energy network bound to one grasp set, with what does not change between queries
+/// precomputed: the grasp block of the first layer (W_g g_j + b) for every candidate, and the
+/// grasps' object-frame coordinates for the world-grasp block.
+///
+/// The world block of T g is linear in the grasp once T is fixed: for W = [W_p | W_c1 | W_c2]
+/// over (position, rotation columns), W (T g) = (W_p R) p_g + (W_c1 R) c1_g + (W_c2 R) c2_g +
+/// W_p t. So each query turns W by its pose's rotation (a 9 x h product) and applies it to every
+/// grasp in one n x 9 by 9 x h product, instead of re-encoding n rows.
 #[derive(Debug, Clone)]
 pub struct EnergyScorer {
     pub mlp: Mlp,
     pub encoding: Encoding,
-    cache: GraspCache,
     grasps: usize,
+    /// n x h.
+    grasp_part: Vec<f32>,
+    /// n x 9: each grasp's position and first two rotation columns, object frame.
+    grasp_9: Vec<f32>,
 }
 
 /// Why a network cannot score a grasp set.
@@ -40,26 +50,91 @@ impl EnergyScorer {
         if out != 1 {
             return Err(ScorerError::Outputs(out));
         }
-        let mut rows = Vec::with_capacity(grasps.len() * (Encoding::GRASP_LEN + 1));
+        let n = grasps.len();
+        let l = &mlp.layers[0];
+        let (h, off) = (l.outputs, encoding.grasp_offset());
+        let gk = l.inputs - off;
+        let mut rows = Vec::with_capacity(n * gk);
+        let mut grasp_9 = Vec::with_capacity(n * 9);
         for g in &grasps.grasps {
             encoding.push_grasp(&mut rows, &g.pose, g.width);
+            grasp_9.extend(pose_9d(&g.pose).map(|v| v as f32));
         }
-        let cache = mlp.precompute_grasps(encoding.pose_len(), &rows, grasps.len());
+        let wg = columns(&l.weight, l.inputs, off..l.inputs);
+        let mut grasp_part = vec![0.0; n * h];
+        matmul_t(&rows, n, gk, &wg, h, &mut grasp_part);
+        for r in grasp_part.chunks_exact_mut(h) {
+            r.iter_mut().zip(&l.bias).for_each(|(v, b)| *v += b);
+        }
         Ok(Self {
             mlp,
             encoding,
-            cache,
-            grasps: grasps.len(),
+            grasps: n,
+            grasp_part,
+            grasp_9,
         })
+    }
+
+    /// The first layer's pre-activations (n x h) for one condition: a pose, or a pose pair.
+    fn first_layer(&self, condition: &[(Iso, usize)], out: &mut [f32]) {
+        let e = &self.encoding;
+        let l = &self.mlp.layers[0];
+        let (h, k) = (l.outputs, l.inputs);
+        out.copy_from_slice(&self.grasp_part);
+        let mut shift = vec![0.0f32; h];
+        let mut enc = Vec::with_capacity(e.pose_len());
+        for (s, (pose, placement)) in condition.iter().enumerate() {
+            enc.clear();
+            e.push_pose(&mut enc, pose, *placement);
+            let base = s * e.pose_len();
+            for (o, v) in shift.iter_mut().enumerate() {
+                let w = &l.weight[o * k + base..o * k + base + e.pose_len()];
+                *v += w.iter().zip(&enc).map(|(a, b)| a * b).sum::<f32>();
+            }
+            if e.world_grasp {
+                let col = e.slots() * e.pose_len() + s * 9;
+                let r = pose.rotation.to_rotation_matrix();
+                let r = r.matrix();
+                let t = pose.translation.vector;
+                // M (h x 9) = W's world block with each 3-column group turned by R
+                let mut m = vec![0.0f32; h * 9];
+                for o in 0..h {
+                    let w = &l.weight[o * k + col..o * k + col + 9];
+                    for blk in 0..3 {
+                        for j in 0..3 {
+                            m[o * 9 + 3 * blk + j] = (0..3)
+                                .map(|i| w[3 * blk + i] as f64 * r[(i, j)])
+                                .sum::<f64>()
+                                as f32;
+                        }
+                    }
+                    shift[o] += (0..3).map(|i| w[i] as f64 * t[i]).sum::<f64>() as f32;
+                }
+                let mut world = vec![0.0f32; self.grasps * h];
+                matmul_t(&self.grasp_9, self.grasps, 9, &m, h, &mut world);
+                out.iter_mut().zip(&world).for_each(|(v, w)| *v += w);
+            }
+        }
+        for row in out.chunks_exact_mut(h) {
+            row.iter_mut().zip(&shift).for_each(|(v, s)| *v += s);
+        }
+    }
+
+    fn score(&self, conditions: &[&[(Iso, usize)]]) -> Vec<f32> {
+        let h = self.mlp.layers[0].outputs;
+        let block = self.grasps * h;
+        let mut first = vec![0.0; conditions.len() * block];
+        for (c, out) in conditions.iter().zip(first.chunks_exact_mut(block.max(1))) {
+            self.first_layer(c, out);
+        }
+        self.mlp.finish(first, conditions.len() * self.grasps)
     }
 
     /// Energies of every grasp at each (pose, placement): poses one after another.
     pub fn energies(&self, poses: &[(Iso, usize)]) -> Vec<f32> {
-        let mut rows = Vec::with_capacity(poses.len() * self.encoding.pose_len());
-        for (p, k) in poses {
-            self.encoding.push_pose(&mut rows, p, *k);
-        }
-        self.mlp.energies(&self.cache, &rows, poses.len())
+        assert!(!self.encoding.pair, "a pair model scores pose pairs");
+        let conditions: Vec<&[(Iso, usize)]> = poses.chunks(1).collect();
+        self.score(&conditions)
     }
 
     /// J's joint energy E(T_init) + E(T_goal) of every grasp, from one pass of 2N rows.
@@ -68,6 +143,19 @@ impl EnergyScorer {
         let (a, b) = e.split_at(self.grasps);
         a.iter().zip(b).map(|(x, y)| x + y).collect()
     }
+
+    /// A pair model's (D's) energy of every grasp for one (initial, goal) pair.
+    pub fn pair_energies(&self, init: (Iso, usize), goal: (Iso, usize)) -> Vec<f32> {
+        assert!(self.encoding.pair, "a pose model scores single poses");
+        self.score(&[&[init, goal]])
+    }
+}
+
+/// The columns `cols` of a row-major matrix with `k` columns, as their own row-major block.
+fn columns(w: &[f32], k: usize, cols: std::ops::Range<usize>) -> Vec<f32> {
+    w.chunks_exact(k)
+        .flat_map(|row| row[cols.clone()].iter().copied())
+        .collect()
 }
 
 /// The grasps predicted shared: joint energy below `h_s`, in id order.
@@ -113,31 +201,58 @@ mod tests {
         }
     }
 
-    fn scorer(n: usize) -> EnergyScorer {
+    fn scorer(n: usize, world_grasp: bool, pair: bool) -> EnergyScorer {
         let encoding = Encoding {
-            placements: 3,
-            jaw_max: 0.104,
+            world_grasp,
+            pair,
+            ..Encoding::pose(3, 0.104)
         };
-        let mlp = Mlp::random(&[encoding.row_len(), 32, 32, 1], 9);
+        let mut mlp = Mlp::random(&[encoding.row_len(), 32, 32, 1], 9);
+        mlp.layers[0].bias.iter_mut().for_each(|b| *b = 0.05);
         EnergyScorer::new(mlp, encoding, &set(n)).unwrap()
+    }
+
+    const INIT: ([f64; 3], [f64; 3], usize) = ([0.2, 0.3, 0.0], [0.0, 0.0, 1.0], 0);
+    const GOAL: ([f64; 3], [f64; 3], usize) = ([-0.1, 0.5, 0.04], [1.57, 0.0, 0.2], 2);
+
+    fn pose((xyz, rpy, k): ([f64; 3], [f64; 3], usize)) -> (Iso, usize) {
+        (iso_from_xyz_rpy(xyz, rpy), k)
     }
 
     #[test]
     fn batched_joint_energy_equals_pair_by_pair_scoring() {
-        let s = scorer(11);
-        let init = (iso_from_xyz_rpy([0.2, 0.3, 0.0], [0.0, 0.0, 1.0]), 0);
-        let goal = (iso_from_xyz_rpy([-0.1, 0.5, 0.04], [1.57, 0.0, 0.2]), 2);
-        let joint = s.joint(init, goal);
-        let grasps = set(11);
-        for (j, g) in grasps.grasps.iter().enumerate() {
-            let row = |(p, k): (Iso, usize)| {
-                let mut r = Vec::new();
-                s.encoding.push_pose(&mut r, &p, k);
-                s.encoding.push_grasp(&mut r, &g.pose, g.width);
-                s.mlp.forward(&r, 1)[0]
-            };
+        // 300 candidates: 600 rows, more than one parallel block
+        for world in [false, true] {
+            let s = scorer(300, world, false);
+            let (init, goal) = (pose(INIT), pose(GOAL));
+            let joint = s.joint(init, goal);
+            for (j, g) in set(300).grasps.iter().enumerate() {
+                let row = |c: (Iso, usize)| {
+                    let mut r = Vec::new();
+                    s.encoding.push_row(&mut r, &[c], &g.pose, g.width);
+                    s.mlp.forward(&r, 1)[0]
+                };
+                let want = row(init) + row(goal);
+                assert!(
+                    (joint[j] - want).abs() < 1e-4 * want.abs().max(1.0),
+                    "grasp {j} (world block {world}): {} vs {want}",
+                    joint[j]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn pair_energies_equal_the_forward_pass_of_pair_rows() {
+        let s = scorer(13, true, true);
+        let (init, goal) = (pose(INIT), pose(GOAL));
+        let e = s.pair_energies(init, goal);
+        for (j, g) in set(13).grasps.iter().enumerate() {
+            let mut r = Vec::new();
+            s.encoding.push_row(&mut r, &[init, goal], &g.pose, g.width);
+            let want = s.mlp.forward(&r, 1)[0];
             assert!(
-                (joint[j] - (row(init) + row(goal))).abs() < 1e-4,
+                (e[j] - want).abs() < 1e-4 * want.abs().max(1.0),
                 "grasp {j}"
             );
         }
@@ -157,10 +272,7 @@ mod tests {
 
     #[test]
     fn a_network_of_the_wrong_width_is_refused() {
-        let encoding = Encoding {
-            placements: 3,
-            jaw_max: 0.104,
-        };
+        let encoding = Encoding::pose(3, 0.104);
         let mlp = Mlp::random(&[encoding.row_len() + 1, 8, 1], 1);
         assert!(matches!(
             EnergyScorer::new(mlp, encoding.clone(), &set(3)),

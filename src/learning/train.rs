@@ -9,8 +9,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::mlp::{Dense, Mlp, SELU_ALPHA, SELU_LAMBDA};
 
-/// Training settings (the authors': AdamW 1e-3, weight decay 1e-4, batches of 1024, t = 0.5,
-/// alpha = 0.2).
+/// Training settings (the authors': AdamW 1e-3, weight decay 1e-4, batches of 1024, dropout 0.1,
+/// t = 0.5, alpha = 0.2, up to 100 epochs, the learning rate halved on a plateau, early stopping).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrainOptions {
@@ -18,9 +18,19 @@ pub struct TrainOptions {
     pub learning_rate: f64,
     pub weight_decay: f64,
     pub batch: usize,
+    /// The most epochs; training stops earlier when the score stalls for `patience` epochs.
     pub epochs: usize,
     pub temperature: f64,
     pub alpha: f64,
+    /// Dropout after each hidden layer while training (none at inference).
+    pub dropout: f64,
+    /// Epochs without a better score before the learning rate is halved.
+    pub plateau: usize,
+    /// Epochs without a better score before training stops.
+    pub patience: usize,
+    /// Encode the grasp's TCP pose in the world too (see `encoding`); off gives the paper's
+    /// encoding.
+    pub world_grasp: bool,
     pub seed: u64,
 }
 
@@ -31,9 +41,13 @@ impl Default for TrainOptions {
             learning_rate: 1e-3,
             weight_decay: 1e-4,
             batch: 1024,
-            epochs: 20,
+            epochs: 100,
             temperature: 0.5,
             alpha: 0.2,
+            dropout: 0.1,
+            plateau: 3,
+            patience: 8,
+            world_grasp: true,
             seed: 0,
         }
     }
@@ -115,7 +129,13 @@ fn step_grads(
         let out = w.shape().0;
         let y = h.matmul(w.clone().permute::<(usize, usize), Axes2<1, 0>>())
             + b.clone().broadcast_like::<_, Axis<0>>(&(rows, out));
-        h = if k < last { selu_t(y) } else { y };
+        h = if k == last {
+            y
+        } else if o.dropout > 0.0 {
+            selu_t(y).dropout(o.dropout)
+        } else {
+            selu_t(y)
+        };
     }
     let e = h.reshape_like(&(rows,)) / o.temperature as f32;
     let pos: Vec<f32> = labels.iter().map(|&l| l as u8 as f32).collect();
@@ -140,23 +160,35 @@ fn step_grads(
     )
 }
 
+/// One epoch's figures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Epoch {
+    /// Mean training loss over the epoch's batches.
+    pub loss: f32,
+    /// The score the caller gave the network after the epoch.
+    pub score: f64,
+    /// The learning rate the epoch ran at.
+    pub learning_rate: f64,
+}
+
 /// Trains a network on `rows` input rows of width `d` with feasibility `labels`: the mean loss of
 /// each epoch. Deterministic for `opts.seed` on one thread.
 pub fn train(x: &[f32], d: usize, labels: &[bool], opts: &TrainOptions) -> (Mlp, Vec<f32>) {
     let (m, h) = train_with(x, d, labels, opts, |_| 0.0);
-    (m, h.into_iter().map(|(l, _)| l).collect())
+    (m, h.into_iter().map(|e| e.loss).collect())
 }
 
 /// As [`train`], scoring the network after every epoch with `score` (higher is better, e.g. F1
-/// on a test split) and returning the best-scoring network (the last one on ties) with each
-/// epoch's (loss, score).
+/// on a test split): returns the best-scoring network (the last one on ties) with each epoch's
+/// figures. The learning rate is halved after `opts.plateau` epochs without a better score, and
+/// training stops after `opts.patience`.
 pub fn train_with(
     x: &[f32],
     d: usize,
     labels: &[bool],
     opts: &TrainOptions,
     mut score: impl FnMut(&Mlp) -> f64,
-) -> (Mlp, Vec<(f32, f64)>) {
+) -> (Mlp, Vec<Epoch>) {
     let rows = labels.len();
     assert_eq!(x.len(), rows * d);
     let dev = Cpu::seed_from_u64(opts.seed);
@@ -179,7 +211,9 @@ pub fn train_with(
     };
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed ^ 0x5eed);
     let mut order: Vec<usize> = (0..rows).collect();
-    let mut history = Vec::new();
+    let mut history: Vec<Epoch> = Vec::new();
+    let mut lr = opts.learning_rate;
+    let (mut best, mut since_best, mut since_cut) = (f64::NEG_INFINITY, 0, 0);
     for _ in 0..opts.epochs {
         order.shuffle(&mut rng);
         let mut total = 0.0;
@@ -197,51 +231,79 @@ pub fn train_with(
             let (loss, gw, gb) = step_grads(&net, &bx, chunk.len(), &bl, opts, &dev);
             total += loss;
             batches += 1;
-            adam.step += 1;
-            let (b1, b2, eps) = (0.9f32, 0.999f32, 1e-8f32);
-            let lr = opts.learning_rate as f32;
-            let wd = opts.weight_decay as f32;
-            let (c1, c2) = (1.0 - b1.powi(adam.step), 1.0 - b2.powi(adam.step));
-            let grads = gw.into_iter().chain(gb);
-            let params: Vec<Vec<f32>> = net
-                .w
-                .iter()
-                .map(|w| w.as_vec())
-                .chain(net.b.iter().map(|b| b.as_vec()))
-                .collect();
-            let mut updated = Vec::with_capacity(params.len());
-            for (k, (mut p, g)) in params.into_iter().zip(grads).enumerate() {
-                for i in 0..p.len() {
-                    let (m, v) = (&mut adam.m[k][i], &mut adam.v[k][i]);
-                    *m = b1 * *m + (1.0 - b1) * g[i];
-                    *v = b2 * *v + (1.0 - b2) * g[i] * g[i];
-                    // decoupled weight decay (AdamW)
-                    p[i] -= lr * ((*m / c1) / ((*v / c2).sqrt() + eps) + wd * p[i]);
-                }
-                updated.push(p);
-            }
-            let nw = net.w.len();
-            for (k, p) in updated.into_iter().enumerate() {
-                if k < nw {
-                    net.w[k].copy_from(&p);
-                } else {
-                    net.b[k - nw].copy_from(&p);
-                }
-            }
+            adam.update(
+                &mut net,
+                gw.into_iter().chain(gb),
+                lr as f32,
+                opts.weight_decay as f32,
+            );
         }
         let snapshot = net.to_mlp();
         let sc = score(&snapshot);
-        if history.iter().all(|&(_, best): &(f32, f64)| sc >= best) {
+        history.push(Epoch {
+            loss: if batches > 0 {
+                total / batches as f32
+            } else {
+                f32::NAN
+            },
+            score: sc,
+            learning_rate: lr,
+        });
+        if sc >= best {
+            if sc > best {
+                since_best = 0;
+                since_cut = 0;
+            }
+            best = sc;
             mlp = snapshot;
-        }
-        let loss = if batches > 0 {
-            total / batches as f32
         } else {
-            f32::NAN
-        };
-        history.push((loss, sc));
+            since_best += 1;
+            since_cut += 1;
+        }
+        if since_best >= opts.patience.max(1) {
+            break;
+        }
+        if since_cut >= opts.plateau.max(1) {
+            lr *= 0.5;
+            since_cut = 0;
+        }
     }
     (mlp, history)
+}
+
+impl Adam {
+    /// One AdamW step on every parameter (weights first, then biases, as `grads` come).
+    fn update(
+        &mut self,
+        net: &mut Net,
+        grads: impl Iterator<Item = Vec<f32>>,
+        lr: f32,
+        weight_decay: f32,
+    ) {
+        self.step += 1;
+        let (b1, b2, eps) = (0.9f32, 0.999f32, 1e-8f32);
+        let (c1, c2) = (1.0 - b1.powi(self.step), 1.0 - b2.powi(self.step));
+        let nw = net.w.len();
+        for (k, g) in grads.enumerate() {
+            let mut p = if k < nw {
+                net.w[k].as_vec()
+            } else {
+                net.b[k - nw].as_vec()
+            };
+            for i in 0..p.len() {
+                let (m, v) = (&mut self.m[k][i], &mut self.v[k][i]);
+                *m = b1 * *m + (1.0 - b1) * g[i];
+                *v = b2 * *v + (1.0 - b2) * g[i] * g[i];
+                // decoupled weight decay (AdamW)
+                p[i] -= lr * ((*m / c1) / ((*v / c2).sqrt() + eps) + weight_decay * p[i]);
+            }
+            if k < nw {
+                net.w[k].copy_from(&p);
+            } else {
+                net.b[k - nw].copy_from(&p);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -258,7 +320,10 @@ mod tests {
             .map(|i| ((i * 37 % 11) as f32 - 5.0) / 5.0)
             .collect();
         let labels = [true, false, true, true, false, false, true, false];
-        let o = TrainOptions::default();
+        let o = TrainOptions {
+            dropout: 0.0,
+            ..Default::default()
+        };
         let net = Net::from_mlp(&dev, &mlp);
         let (value, gw, _) = step_grads(&net, &x, 8, &labels, &o, &dev);
         let e: Vec<f64> = mlp.forward(&x, 8).iter().map(|&v| v as f64).collect();

@@ -1,0 +1,144 @@
+//! Table II: data efficiency. The feasibility model (for J, L and F) and the pair model (D) are
+//! trained on shares of their training splits; each predictor is scored on held-out data
+//! (see [`crate::learning::evaluate`]).
+
+use std::time::Instant;
+
+use crate::learning::evaluate::{self, Predictor};
+use crate::learning::fit::{ModelKind, Planned, fit_on};
+use crate::learning::thresholds::Scores;
+use crate::scenario::{LoadedScenario, ScenarioError};
+
+/// One cell group of the table: a predictor at a training share. Percentages 0-100.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Row {
+    pub method: Predictor,
+    pub fraction: f64,
+    pub precision: f64,
+    pub recall: f64,
+    pub f1: f64,
+    pub tp: usize,
+    pub fp: usize,
+    #[serde(rename = "fn")]
+    pub fn_: usize,
+}
+
+impl Row {
+    pub fn new(method: Predictor, fraction: f64, s: Scores) -> Self {
+        Self {
+            method,
+            fraction,
+            precision: 100.0 * s.precision,
+            recall: 100.0 * s.recall,
+            f1: 100.0 * s.f1,
+            tp: s.tp,
+            fp: s.fp,
+            fn_: s.fn_,
+        }
+    }
+}
+
+/// What one training at one share cost.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Training {
+    pub model: ModelKind,
+    pub fraction: f64,
+    pub samples: usize,
+    pub epochs: usize,
+    pub seconds: f64,
+    pub samples_per_second: f64,
+}
+
+/// The table and how it was made.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Table2 {
+    pub rows: Vec<Row>,
+    pub grasps: usize,
+    pub hidden: Vec<usize>,
+    pub training: Vec<Training>,
+    pub seconds: f64,
+}
+
+/// Trains and scores every predictor at every share of `loaded.scenario.experiment.fractions`,
+/// on the dataset in `planned`.
+pub fn run(
+    loaded: &LoadedScenario,
+    planned: &Planned,
+    progress: bool,
+) -> Result<Table2, ScenarioError> {
+    let t0 = Instant::now();
+    let opts = &loaded.scenario.learning;
+    let grasps = &planned.grasps;
+    let bad = |e: evaluate::EvaluateError| loaded.invalid_field("learning", e.to_string());
+    let (test, d_test) = (planned.set(loaded, "test")?, planned.set(loaded, "d_test")?);
+    let mut rows = Vec::new();
+    let mut training = Vec::new();
+    for &fraction in &loaded.scenario.experiment.fractions {
+        let mut fitted = |kind| -> Result<_, ScenarioError> {
+            let t = Instant::now();
+            let m = fit_on(loaded, planned, kind, fraction, opts, progress)?;
+            training.push(Training {
+                model: kind,
+                fraction,
+                samples: m.meta.samples,
+                epochs: m.meta.epochs.len(),
+                seconds: t.elapsed().as_secs_f64(),
+                samples_per_second: m.meta.samples_per_second,
+            });
+            Ok(m)
+        };
+        let f_model = fitted(ModelKind::Feasibility)?;
+        let d_model = fitted(ModelKind::Pair)?;
+        let (j, l) = evaluate::joint_and_conjunction(&f_model, grasps, d_test).map_err(bad)?;
+        let d = evaluate::direct(&d_model, grasps, d_test).map_err(bad)?;
+        let f = evaluate::feasibility(&f_model, grasps, test).map_err(bad)?;
+        for (p, s) in [
+            (Predictor::J, j),
+            (Predictor::D, d),
+            (Predictor::L, l),
+            (Predictor::F, f),
+        ] {
+            rows.push(Row::new(p, fraction, s));
+        }
+    }
+    Ok(Table2 {
+        rows,
+        grasps: grasps.len(),
+        hidden: opts.hidden.clone(),
+        training,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+impl Table2 {
+    /// The table as Markdown, laid out like the paper's: one row per predictor, P / R / F1 per
+    /// training share.
+    pub fn markdown(&self) -> String {
+        let mut fractions: Vec<f64> = Vec::new();
+        for r in &self.rows {
+            if !fractions.contains(&r.fraction) {
+                fractions.push(r.fraction);
+            }
+        }
+        let mut s = String::from("| |");
+        for f in &fractions {
+            s += &format!(" {:.0}% P | R | F1 |", 100.0 * f);
+        }
+        s += "\n|---|";
+        s += &"---|---|---|".repeat(fractions.len());
+        s += "\n";
+        for p in [Predictor::J, Predictor::D, Predictor::L, Predictor::F] {
+            s += &format!("| {p:?} |");
+            for f in &fractions {
+                match self.rows.iter().find(|r| r.method == p && r.fraction == *f) {
+                    Some(r) => {
+                        s += &format!(" {:.1} | {:.1} | {:.1} |", r.precision, r.recall, r.f1)
+                    }
+                    None => s += " | | |",
+                }
+            }
+            s += "\n";
+        }
+        s
+    }
+}

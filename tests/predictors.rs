@@ -1,0 +1,213 @@
+//! The predictors of the paper built on planned data: D (the pair model), J^R and J^O inside the
+//! shared-grasp search with verified answers, and the Table II experiment's figures.
+
+mod common;
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use sharedgrasp::components::Method;
+use sharedgrasp::experiment::{self, Which};
+use sharedgrasp::learning::fit::{ModelKind, Planned, fit_on};
+use sharedgrasp::learning::model::EnergyModel;
+use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::shared::SearchError;
+
+/// A small bottle-57 experiment: every split, tiny networks, few epochs.
+fn scenario() -> LoadedScenario {
+    common::edited_scenario(
+        "table2_quick.ron",
+        &[
+            (
+                "dataset: (train: 40000, test: 10000, validation: 6000, d_train: 40000, d_test: 10000, d_validation: 6000, chunk: 100)",
+                "dataset: (train: 11400, test: 2850, validation: 2850, d_train: 11400, d_test: 2850, d_validation: 2850, chunk: 50)",
+            ),
+            (
+                "learning: (hidden: [128, 128, 128], epochs: 60,",
+                "learning: (hidden: [64, 64], epochs: 20, batch: 256,",
+            ),
+            ("fractions: [1.0, 0.5, 0.15, 0.05]", "fractions: [1.0, 0.5]"),
+        ],
+        "predictors_test.ron",
+    )
+}
+
+struct Fixture {
+    loaded: LoadedScenario,
+    dir: PathBuf,
+    model: PathBuf,
+}
+
+/// The dataset generated once and the feasibility model trained once, for every test here.
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let loaded = scenario();
+        let dir = std::env::temp_dir().join(format!("sg-predictors-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        experiment::ensure_dataset(&loaded, &Default::default(), &dir.join("data"), false).unwrap();
+        let planned = Planned::load(&loaded, &dir.join("data")).unwrap();
+        let m = fit_on(
+            &loaded,
+            &planned,
+            ModelKind::Feasibility,
+            1.0,
+            &loaded.scenario.learning,
+            false,
+        )
+        .unwrap();
+        let model = dir.join("model.safetensors");
+        m.save(&model).unwrap();
+        Fixture { loaded, dir, model }
+    })
+}
+
+#[test]
+fn the_pair_model_learns_shared_grasps_better_than_chance() {
+    let f = fixture();
+    let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let d = fit_on(
+        &f.loaded,
+        &planned,
+        ModelKind::Pair,
+        1.0,
+        &f.loaded.scenario.learning,
+        false,
+    )
+    .unwrap();
+    assert!(d.meta.encoding.pair);
+    let pairs = &planned.data.sets["d_test"];
+    let s = sharedgrasp::learning::evaluate::direct(&d, &planned.grasps, pairs).unwrap();
+    let p = (s.tp + s.fn_) as f64 / (pairs.len() / 2 * planned.grasps.len()) as f64;
+    let chance = 2.0 * p / (1.0 + p);
+    eprintln!(
+        "D: P {:.3} R {:.3} F1 {:.3}, chance {chance:.3}",
+        s.precision, s.recall, s.f1
+    );
+    assert!(s.f1 > chance + 0.1, "D F1 {} vs chance {chance}", s.f1);
+    // a pose model cannot stand in for D, nor D for J
+    let fm = EnergyModel::load(&f.model, None).unwrap();
+    assert!(sharedgrasp::learning::evaluate::direct(&fm, &planned.grasps, pairs).is_err());
+    assert!(
+        sharedgrasp::learning::evaluate::joint_and_conjunction(&d, &planned.grasps, pairs).is_err()
+    );
+}
+
+#[test]
+fn j_methods_answer_with_verified_shared_grasps() {
+    let f = fixture();
+    let mut search = f
+        .loaded
+        .shared_search_with_model(&Default::default(), &f.model)
+        .unwrap();
+    let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let set = &planned.data.sets["d_test"];
+    let (mut answered, mut first_ok, mut both, mut possible) = (0, 0, 0, 0);
+    for k in 0..set.len() / 2 {
+        let pose = |i| sharedgrasp::learning::fit::pose_of(set, i).0;
+        let (a, b) = (pose(2 * k), pose(2 * k + 1));
+        let truth = search.query(&a, &b, Method::A, k as u64).unwrap();
+        possible += 2 * !truth.shared.is_empty() as usize;
+        for m in [Method::JR, Method::JO] {
+            let j = search.query(&a, &b, m, k as u64).unwrap();
+            assert!(j.feasible_init.is_empty(), "J checks only its picks");
+            assert_eq!(
+                j.order.len(),
+                j.shared.len(),
+                "the order walks the predicted set"
+            );
+            if let Some(g) = j.selected {
+                assert!(truth.shared.contains(&g), "{m:?} answered {g}, not shared");
+                assert!(j.selected_shared && j.configs.contains_key(&g));
+                assert!(j.verified >= 1);
+                answered += 1;
+            } else {
+                assert_eq!(
+                    j.verified as usize,
+                    j.order.len(),
+                    "every candidate was tried"
+                );
+            }
+            // S_G: the first pick is shared exactly when the labels say so
+            if let Some(g) = j.first {
+                assert_eq!(j.first_shared, truth.shared.contains(&g), "{m:?} pair {k}");
+                first_ok += j.first_shared as usize;
+            }
+            both += 1;
+        }
+        let jo = search.query(&a, &b, Method::JO, k as u64).unwrap();
+        let jr = search.query(&a, &b, Method::JR, k as u64).unwrap();
+        let mut sorted = jo.shared.clone();
+        sorted.sort();
+        let mut shuffled = jr.order.clone();
+        shuffled.sort();
+        assert_eq!(sorted, shuffled, "J^R and J^O walk one predicted set");
+    }
+    eprintln!(
+        "{answered} J answers of {both} queries, {possible} with a shared grasp; {first_ok} first picks shared"
+    );
+    assert!(answered > possible / 2, "{answered} of {possible}");
+}
+
+#[test]
+fn j_methods_refuse_what_they_cannot_answer() {
+    let f = fixture();
+    let mut plain = f.loaded.shared_search(&Default::default()).unwrap();
+    let up = sharedgrasp::math::iso_from_xyz_rpy([0.1, 0.4, 0.0], [0.0; 3]);
+    let placements = f.loaded.table_placements().unwrap();
+    let upright = placements[0].pose;
+    let pose = up * upright;
+    assert_eq!(
+        plain.query(&pose, &pose, Method::JO, 0).unwrap_err(),
+        SearchError::NoModel(Method::JO)
+    );
+    let mut search = f
+        .loaded
+        .shared_search_with_model(&Default::default(), &f.model)
+        .unwrap();
+    let tipped = sharedgrasp::math::iso_from_xyz_rpy([0.1, 0.4, 0.1], [0.3, 0.0, 0.0]) * upright;
+    assert!(matches!(
+        search.query(&pose, &tipped, Method::JR, 0),
+        Err(SearchError::NotResting { which: "goal" })
+    ));
+    let mut nan = pose;
+    nan.translation.x = f64::NAN;
+    assert!(matches!(
+        search.query(&nan, &pose, Method::A, 0),
+        Err(SearchError::NotFinite { which: "initial" })
+    ));
+}
+
+#[test]
+fn table2_reports_every_predictor_with_scores_that_match_their_counts() {
+    let f = fixture();
+    let out = f.dir.join("table2");
+    let r = experiment::run(
+        Which::Table2,
+        &f.loaded,
+        &Default::default(),
+        &out,
+        Some(&f.dir.join("data")),
+        false,
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(out.join("table2.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v, r.json);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 8, "J, D, L, F at two fractions");
+    for row in rows {
+        let n = |k: &str| row[k].as_f64().unwrap();
+        let (tp, fp, fn_) = (n("tp"), n("fp"), n("fn"));
+        let (p, r) = (100.0 * tp / (tp + fp), 100.0 * tp / (tp + fn_));
+        assert!(
+            (n("precision") - p).abs() < 1e-9 && (n("recall") - r).abs() < 1e-9,
+            "{row}"
+        );
+        assert!((n("f1") - 2.0 * p * r / (p + r)).abs() < 1e-9, "{row}");
+        assert!(["J", "D", "L", "F"].contains(&row["method"].as_str().unwrap()));
+        assert!(n("f1") > 20.0, "better than nothing: {row}");
+    }
+    let md = std::fs::read_to_string(out.join("table2.md")).unwrap();
+    assert!(md.contains("| J |") && md.contains("50% P"), "{md}");
+}
