@@ -9,6 +9,7 @@ pub mod collision;
 pub mod geometry;
 pub mod math;
 pub mod physics;
+pub mod planning;
 pub mod robot;
 pub mod scenario;
 #[path = "../systems/mod.rs"]

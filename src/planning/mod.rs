@@ -1,0 +1,25 @@
+//! Motion planning for pick and place: RRT-Connect in joint space, straight-line Cartesian
+//! segments, time parameterisation, and the whole task from start to retreat.
+//!
+//! Layout: `options` (the settings), `validity` (the one configuration and edge check all
+//! planners use), `rrt`, `cartesian`, `timing`, `pick_place` (the stages put together),
+//! `errors`. Angles are radians, lengths metres, times seconds; poses are in the world (robot
+//! base) frame unless named otherwise.
+
+mod cartesian;
+mod errors;
+mod options;
+mod pick_place;
+mod rrt;
+mod timing;
+mod validity;
+
+pub use cartesian::cartesian_line;
+pub use errors::{Blocked, PlanError};
+pub use options::{JointLimit, OptionsError, PlanningOptions};
+pub use pick_place::{
+    Load, PickPlacePlan, PickPlaceRequest, Planner, Segment, SegmentKind, Setting, plan_pick_place,
+};
+pub use rrt::{JointPath, RrtStats, drop_redundant, rrt_connect};
+pub use timing::{JointLimits, TrajPoint, Trajectory};
+pub use validity::{Validity, segments};

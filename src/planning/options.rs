@@ -1,0 +1,211 @@
+//! Planner settings: RRT-Connect, edge checking, the Cartesian segments and the time limits of
+//! the trajectory. Angles are radians, lengths metres, times seconds.
+
+use serde::{Deserialize, Serialize};
+
+/// A limit for every joint: one value for all, or one per joint in chain order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum JointLimit {
+    All(f64),
+    Each(Vec<f64>),
+}
+
+impl JointLimit {
+    /// The limit of each of `dof` joints; an error naming `field` when the list has another length.
+    pub fn per_joint(&self, dof: usize, field: &'static str) -> Result<Vec<f64>, OptionsError> {
+        match self {
+            Self::All(v) => Ok(vec![*v; dof]),
+            Self::Each(v) if v.len() == dof => Ok(v.clone()),
+            Self::Each(v) => Err(OptionsError {
+                field,
+                message: format!("has {} values, the chain has {dof} joints", v.len()),
+            }),
+        }
+    }
+
+    fn values(&self) -> &[f64] {
+        match self {
+            Self::All(v) => std::slice::from_ref(v),
+            Self::Each(v) => v,
+        }
+    }
+}
+
+/// Everything the planners read.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlanningOptions {
+    /// RRT extension step: the longest tree edge, Euclidean joint-space distance (rad).
+    pub step: f64,
+    /// Edge-check resolution: the largest change of any joint between two checked configurations
+    /// (rad), so that no thin part is tunnelled through.
+    pub resolution: f64,
+    /// The dense re-check of a finished plan uses this finer resolution (rad).
+    pub verify_resolution: f64,
+    /// RRT iterations (samples) per query before giving up.
+    pub max_iterations: usize,
+    /// Wall time per RRT query before giving up (s).
+    pub time_limit: f64,
+    /// Random shortcut attempts on each RRT path.
+    pub shortcut_iterations: usize,
+    /// Probability of sampling the other tree's root instead of a random configuration, in [0, 1).
+    pub goal_bias: f64,
+    /// Pre-grasp and retreat distance back along the gripper's approach axis (m).
+    pub approach_distance: f64,
+    /// Lift and lower distance along world z (m).
+    pub depart_distance: f64,
+    /// Distance between IK solves along a Cartesian segment (m).
+    pub cartesian_step: f64,
+    /// The largest change of any joint between two IK solves of a Cartesian segment (rad).
+    pub max_joint_jump: f64,
+    /// How far the TCP may stray from a Cartesian line between IK solves (m).
+    pub max_deviation: f64,
+    /// Joint velocity limits (rad/s).
+    pub velocity: JointLimit,
+    /// Joint acceleration limits (rad/s^2).
+    pub acceleration: JointLimit,
+    /// Time the trajectory waits at the grasp and at the release while the jaw moves (s).
+    pub jaw_time: f64,
+    /// Grasp candidates a task may try before it counts as failed.
+    pub max_attempts: usize,
+    /// Seed of the random sampling.
+    pub seed: u64,
+}
+
+impl Default for PlanningOptions {
+    fn default() -> Self {
+        Self {
+            step: 0.15,
+            resolution: 0.02,
+            verify_resolution: 0.005,
+            max_iterations: 20_000,
+            time_limit: 1.0,
+            shortcut_iterations: 40,
+            goal_bias: 0.1,
+            approach_distance: 0.07,
+            depart_distance: 0.07,
+            cartesian_step: 0.02,
+            max_joint_jump: 0.35,
+            max_deviation: 0.005,
+            // Nova2-like: the URDF's 3.14 rad/s and a moderate acceleration
+            velocity: JointLimit::All(std::f64::consts::PI),
+            acceleration: JointLimit::All(6.0),
+            jaw_time: 0.5,
+            max_attempts: 50,
+            seed: 0,
+        }
+    }
+}
+
+/// A planning option out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("planning option '{field}' {message}")]
+pub struct OptionsError {
+    pub field: &'static str,
+    pub message: String,
+}
+
+impl PlanningOptions {
+    /// Refuses values that are not finite, not positive where a positive value is needed, or a
+    /// goal bias outside [0, 1).
+    pub fn validate(&self) -> Result<(), OptionsError> {
+        let positive = [
+            ("step", self.step),
+            ("resolution", self.resolution),
+            ("verify_resolution", self.verify_resolution),
+            ("time_limit", self.time_limit),
+            ("approach_distance", self.approach_distance),
+            ("depart_distance", self.depart_distance),
+            ("cartesian_step", self.cartesian_step),
+            ("max_joint_jump", self.max_joint_jump),
+            ("max_deviation", self.max_deviation),
+        ];
+        for (field, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(OptionsError {
+                    field,
+                    message: format!("must be positive and finite, got {v}"),
+                });
+            }
+        }
+        for (field, limit) in [
+            ("velocity", &self.velocity),
+            ("acceleration", &self.acceleration),
+        ] {
+            if let Some(v) = limit
+                .values()
+                .iter()
+                .find(|v| !(v.is_finite() && **v > 0.0))
+            {
+                return Err(OptionsError {
+                    field,
+                    message: format!("must be positive and finite, got {v}"),
+                });
+            }
+        }
+        if !(self.jaw_time.is_finite() && self.jaw_time >= 0.0) {
+            return Err(OptionsError {
+                field: "jaw_time",
+                message: format!("must be >= 0 and finite, got {}", self.jaw_time),
+            });
+        }
+        if !(0.0..1.0).contains(&self.goal_bias) {
+            return Err(OptionsError {
+                field: "goal_bias",
+                message: format!("must lie in [0, 1), got {}", self.goal_bias),
+            });
+        }
+        for (field, v) in [
+            ("max_iterations", self.max_iterations),
+            ("max_attempts", self.max_attempts),
+        ] {
+            if v == 0 {
+                return Err(OptionsError {
+                    field,
+                    message: "must be at least 1".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_round_trip() {
+        let o = PlanningOptions::default();
+        o.validate().unwrap();
+        let back: PlanningOptions =
+            serde_json::from_str(&serde_json::to_string(&o).unwrap()).unwrap();
+        assert_eq!(back, o);
+    }
+
+    #[test]
+    fn limits_read_as_a_scalar_or_a_list() {
+        let o: PlanningOptions =
+            serde_json::from_str(r#"{"velocity": 2.0, "acceleration": [1, 2, 3]}"#).unwrap();
+        assert_eq!(o.velocity.per_joint(2, "velocity").unwrap(), vec![2.0, 2.0]);
+        let e = o.acceleration.per_joint(6, "acceleration").unwrap_err();
+        assert_eq!(e.field, "acceleration");
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        let o = PlanningOptions {
+            resolution: -0.1,
+            ..Default::default()
+        };
+        assert_eq!(o.validate().unwrap_err().field, "resolution");
+        let o = PlanningOptions {
+            acceleration: JointLimit::Each(vec![1.0, f64::NAN]),
+            ..Default::default()
+        };
+        assert_eq!(o.validate().unwrap_err().field, "acceleration");
+        let e = serde_json::from_str::<PlanningOptions>(r#"{"stepp": 1}"#).unwrap_err();
+        assert!(e.to_string().contains("stepp"), "{e}");
+    }
+}

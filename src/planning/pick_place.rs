@@ -1,0 +1,407 @@
+//! A whole pick and place: start -> pre-grasp (RRT) -> approach (Cartesian, along the gripper's
+//! approach axis) -> grasp (the jaw closes to the grasp width) -> lift (Cartesian, world +z) ->
+//! transfer (RRT, carrying the object) -> pre-place -> lower (Cartesian, world -z) -> release
+//! (the jaw opens) -> retreat (Cartesian, back along the approach axis).
+//!
+//! Every segment is re-checked densely before the plan is returned, and the whole motion is time
+//! parameterised into one trajectory.
+
+use nalgebra::Vector3;
+
+use super::cartesian::cartesian_line;
+use super::rrt::{JointPath, rrt_connect};
+use super::timing::{JointLimits, Trajectory};
+use super::validity::Validity;
+use super::{Blocked, PlanError, PlanningOptions};
+use crate::collision::{CollisionWorld, Query};
+use crate::grasps::Grasp;
+use crate::math::Iso;
+use crate::robot::{IkSolver, Solutions};
+
+/// The stages of a pick and place, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SegmentKind {
+    ToPreGrasp,
+    Approach,
+    Grasp,
+    Lift,
+    Transfer,
+    Lower,
+    Release,
+    Retreat,
+}
+
+impl std::fmt::Display for SegmentKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::ToPreGrasp => "move to pre-grasp",
+            Self::Approach => "approach",
+            Self::Grasp => "grasp",
+            Self::Lift => "lift",
+            Self::Transfer => "transfer",
+            Self::Lower => "lower",
+            Self::Release => "release",
+            Self::Retreat => "retreat",
+        })
+    }
+}
+
+/// Where the object is during a segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Load {
+    /// Resting on the table at this world pose.
+    Resting(Iso),
+    /// In the gripper at this pose in the TCP frame, while it leaves or reaches the table: see
+    /// [`Validity::lifting`].
+    Lifting(Iso),
+    /// In the gripper at this pose in the TCP frame, clear of the table.
+    Held(Iso),
+}
+
+/// The scene a segment's motion is checked in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setting {
+    /// Jaw opening, metres.
+    pub jaw: f64,
+    pub load: Load,
+    /// The gripper is at the grasp, known clear of the object: the gripper-object pairs are
+    /// skipped.
+    pub grasp_clear: bool,
+}
+
+impl Setting {
+    /// A checker for this setting.
+    pub fn validity<'w>(&self, world: &'w CollisionWorld, margin: f64) -> Validity<'w> {
+        let query = |object, held| Query {
+            q: &[],
+            jaw: self.jaw,
+            object,
+            held,
+            margin,
+            grasp_clear: self.grasp_clear,
+        };
+        match self.load {
+            Load::Resting(pose) => Validity::new(world, &query(Some(pose), None)),
+            Load::Held(held) => Validity::new(world, &query(None, Some(held))),
+            Load::Lifting(held) => Validity::lifting(world, self.jaw, held, margin),
+        }
+    }
+}
+
+/// One stage of the plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    pub kind: SegmentKind,
+    /// Waypoints joined by straight joint-space edges; the first is the previous segment's last.
+    /// A grasp or a release is one configuration.
+    pub path: JointPath,
+    /// The motion is free in every one of these (a jaw change: at both openings).
+    pub settings: Vec<Setting>,
+    /// When the segment starts and ends in the trajectory, seconds.
+    pub t_start: f64,
+    pub t_end: f64,
+}
+
+impl Segment {
+    /// The first reason the segment is not free at `resolution` (rad), if any: each waypoint and
+    /// each edge between them in each of its settings.
+    pub fn blocked(&self, world: &CollisionWorld, margin: f64, resolution: f64) -> Option<Blocked> {
+        self.settings.iter().find_map(|s| {
+            let mut v = s.validity(world, margin);
+            self.path.iter().find_map(|q| v.blocked(q)).or_else(|| {
+                self.path
+                    .windows(2)
+                    .find_map(|w| v.edge_blocked(&w[0], &w[1], resolution))
+            })
+        })
+    }
+}
+
+/// A planned pick and place.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PickPlacePlan {
+    pub segments: Vec<Segment>,
+    /// The whole motion, timed, from the start configuration to the end of the retreat.
+    pub trajectory: Trajectory,
+    /// The configurations at the grasp, at the initial and at the goal pose.
+    pub grasp_q_init: Vec<f64>,
+    pub grasp_q_goal: Vec<f64>,
+}
+
+/// What a plan is made in: the world, the solver, the options and the collision margin (metres).
+#[derive(Clone, Copy)]
+pub struct Planner<'a> {
+    pub world: &'a CollisionWorld,
+    pub ik: &'a IkSolver,
+    pub opts: &'a PlanningOptions,
+    pub margin: f64,
+}
+
+/// One task: move the object from `object_init` to `object_goal` (world poses) with `grasp`.
+#[derive(Debug, Clone, Copy)]
+pub struct PickPlaceRequest<'a> {
+    /// The arm's configuration at the start.
+    pub start: &'a [f64],
+    pub object_init: Iso,
+    pub object_goal: Iso,
+    /// TCP pose in the object frame, and the jaw width it closes to.
+    pub grasp: &'a Grasp,
+    /// The configuration at the grasp at each pose, when known (from the shared-grasp search);
+    /// otherwise IK solutions are tried nearest the start first (nearest the lift at the goal).
+    pub grasp_q_init: Option<&'a [f64]>,
+    pub grasp_q_goal: Option<&'a [f64]>,
+    pub seed: u64,
+}
+
+/// Plans `req` (see the module documentation for the stages).
+///
+/// Fails with the reason: bad options or configurations, the gripper touching the object at the
+/// grasp, the goal pose inside an obstacle, the grasp out of reach or blocked at either pose, a
+/// Cartesian segment blocked or discontinuous, the start unusable, or an RRT query out of time or
+/// iterations (each wrapped in the segment it failed in).
+pub fn plan_pick_place(p: &Planner, req: &PickPlaceRequest) -> Result<PickPlacePlan, PlanError> {
+    let (world, opts) = (p.world, p.opts);
+    opts.validate()?;
+    let chain = &world.chain;
+    chain.check_config(req.start)?;
+    for q in [req.grasp_q_init, req.grasp_q_goal].into_iter().flatten() {
+        chain.check_config(q)?;
+    }
+    let limits = JointLimits {
+        velocity: opts.velocity.per_joint(chain.dof(), "velocity")?,
+        acceleration: opts.acceleration.per_joint(chain.dof(), "acceleration")?,
+    };
+    let width = req.grasp.width;
+    if world.gripper_touches_object(&req.grasp.pose, width) {
+        return Err(PlanError::GraspTouchesObject);
+    }
+    if let Some(o) = world.object_blocked(&req.object_goal) {
+        return Err(PlanError::GoalOccupied {
+            obstacle: world.body_name(o).to_string(),
+        });
+    }
+
+    let pick = pick_end(p, req, End::Pick)?;
+    let lift_end = pick.depart[pick.depart.len() - 1].clone();
+    let place = pick_end(
+        p,
+        &PickPlaceRequest {
+            start: &lift_end,
+            ..*req
+        },
+        End::Place { hold: pick.hold },
+    )?;
+
+    let resting_init = Setting {
+        jaw: pick.open,
+        load: Load::Resting(req.object_init),
+        grasp_clear: false,
+    };
+    let mut v = resting_init.validity(world, p.margin);
+    let mut approach = pick.approach;
+    approach.reverse();
+    let (to_pre, _) = rrt_connect(&mut v, opts, req.start, &approach[0], req.seed)
+        .map_err(|e| e.in_segment(SegmentKind::ToPreGrasp))?;
+    let carried = Setting {
+        jaw: width,
+        load: Load::Held(pick.hold),
+        grasp_clear: true,
+    };
+    let mut lower = place.depart;
+    lower.reverse();
+    let (transfer, _) = rrt_connect(
+        &mut carried.validity(world, p.margin),
+        opts,
+        &lift_end,
+        &lower[0],
+        req.seed ^ 0x9e37_79b9_7f4a_7c15,
+    )
+    .map_err(|e| e.in_segment(SegmentKind::Transfer))?;
+
+    let lifting = Setting {
+        load: Load::Lifting(pick.hold),
+        ..carried
+    };
+    let at_grasp = |load| Setting {
+        jaw: width,
+        load,
+        grasp_clear: true,
+    };
+    let resting_goal = Setting {
+        jaw: place.open,
+        load: Load::Resting(req.object_goal),
+        grasp_clear: false,
+    };
+    let parts = [
+        (SegmentKind::ToPreGrasp, to_pre, vec![resting_init]),
+        (SegmentKind::Approach, approach, vec![resting_init]),
+        (
+            SegmentKind::Grasp,
+            vec![pick.q.clone()],
+            vec![resting_init, at_grasp(Load::Resting(req.object_init))],
+        ),
+        (SegmentKind::Lift, pick.depart, vec![lifting]),
+        (SegmentKind::Transfer, transfer, vec![carried]),
+        (SegmentKind::Lower, lower, vec![lifting]),
+        (
+            SegmentKind::Release,
+            vec![place.q.clone()],
+            vec![at_grasp(Load::Resting(req.object_goal)), resting_goal],
+        ),
+        (SegmentKind::Retreat, place.approach, vec![resting_goal]),
+    ];
+    let mut trajectory = Trajectory::new(chain.joint_names(), req.start);
+    let mut segments = Vec::with_capacity(parts.len());
+    for (kind, path, settings) in parts {
+        let t_start = trajectory.duration();
+        if path.len() == 1 {
+            trajectory.wait(opts.jaw_time);
+        } else {
+            trajectory.extend_path(&path[1..], &limits);
+        }
+        let segment = Segment {
+            kind,
+            path,
+            settings,
+            t_start,
+            t_end: trajectory.duration(),
+        };
+        if let Some(blocked) = segment.blocked(world, p.margin, opts.verify_resolution) {
+            return Err(PlanError::Verification {
+                segment: kind,
+                blocked,
+            });
+        }
+        segments.push(segment);
+    }
+    Ok(PickPlacePlan {
+        segments,
+        trajectory,
+        grasp_q_init: pick.q,
+        grasp_q_goal: place.q,
+    })
+}
+
+/// Which end of the task a grasp configuration is for.
+#[derive(Clone, Copy)]
+enum End {
+    Pick,
+    /// The object is held at `hold` (its pose in the TCP frame) since the pick.
+    Place {
+        hold: Iso,
+    },
+}
+
+/// The grasp at one end of the task and the Cartesian segments that meet it there.
+struct GraspEnd {
+    q: Vec<f64>,
+    /// The jaw opening away from the grasp: fully open, or the grasp width when fully open
+    /// collides at the grasp.
+    open: f64,
+    /// From the grasp back along the approach axis (approach reversed at the pick, retreat at the
+    /// place).
+    approach: JointPath,
+    /// From the grasp up along world z (lift at the pick, lower reversed at the place).
+    depart: JointPath,
+    /// The object's pose in the TCP frame while held.
+    hold: Iso,
+}
+
+/// The first grasp configuration at one end whose Cartesian segments all plan: the given one,
+/// or IK solutions nearest `req.start`.
+fn pick_end(p: &Planner, req: &PickPlaceRequest, end: End) -> Result<GraspEnd, PlanError> {
+    let world = p.world;
+    let (name, object, given) = match end {
+        End::Pick => ("initial", req.object_init, req.grasp_q_init),
+        End::Place { .. } => ("goal", req.object_goal, req.grasp_q_goal),
+    };
+    let tcp = object * req.grasp.pose;
+    let candidates: Vec<Vec<f64>> = match given {
+        Some(q) => vec![q.to_vec()],
+        None => {
+            let flange_from_tcp = world
+                .gripper
+                .as_ref()
+                .map_or_else(Iso::identity, |g| g.tcp_in_flange().inverse());
+            let mut sols = Solutions::new(world.chain.dof());
+            p.ik.solve_into(&world.chain, &(tcp * flange_from_tcp), req.start, &mut sols);
+            sols.iter().map(<[f64]>::to_vec).collect()
+        }
+    };
+    if candidates.is_empty() {
+        return Err(PlanError::GraspUnreachable { pose: name });
+    }
+    let mut first_error = None;
+    for q in candidates {
+        match grasp_end(p, req, end, object, q) {
+            Ok(g) => return Ok(g),
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_error.unwrap_or(PlanError::GraspUnreachable { pose: name }))
+}
+
+/// The Cartesian segments at the grasp configuration `q`.
+fn grasp_end(
+    p: &Planner,
+    req: &PickPlaceRequest,
+    end: End,
+    object: Iso,
+    q: Vec<f64>,
+) -> Result<GraspEnd, PlanError> {
+    let (world, opts) = (p.world, p.opts);
+    let width = req.grasp.width;
+    let (name, approach_kind, depart_kind) = match end {
+        End::Pick => ("initial", SegmentKind::Approach, SegmentKind::Lift),
+        End::Place { .. } => ("goal", SegmentKind::Retreat, SegmentKind::Lower),
+    };
+    let at = |jaw, grasp_clear| Setting {
+        jaw,
+        load: Load::Resting(object),
+        grasp_clear,
+    };
+    if let Some(blocked) = at(width, true).validity(world, p.margin).blocked(&q) {
+        return Err(PlanError::GraspInvalid {
+            pose: name,
+            blocked,
+        });
+    }
+    let full = world.gripper.as_ref().map_or(width, |g| g.params.jaw_max);
+    let open = if at(full, false).validity(world, p.margin).is_free(&q) {
+        full
+    } else {
+        width
+    };
+    let tcp = world.tcp_pose(&q);
+    let hold = match end {
+        End::Pick => tcp.inverse() * object,
+        End::Place { hold } => hold,
+    };
+    let back = tcp.rotation * Vector3::new(0.0, 0.0, -opts.approach_distance);
+    let approach = cartesian_line(
+        &mut at(open, false).validity(world, p.margin),
+        p.ik,
+        opts,
+        &q,
+        &back,
+    )
+    .map_err(|e| e.in_segment(approach_kind))?;
+    let up = Vector3::new(0.0, 0.0, opts.depart_distance);
+    let lifting = Setting {
+        jaw: width,
+        load: Load::Lifting(hold),
+        grasp_clear: true,
+    };
+    let depart = cartesian_line(&mut lifting.validity(world, p.margin), p.ik, opts, &q, &up)
+        .map_err(|e| e.in_segment(depart_kind))?;
+    Ok(GraspEnd {
+        q,
+        open,
+        approach,
+        depart,
+        hold,
+    })
+}

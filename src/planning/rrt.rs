@@ -1,0 +1,279 @@
+//! RRT-Connect in joint space (Kuffner and LaValle, 2000): two trees, one grown from the start and
+//! one from the goal, each extension followed by a greedy connect of the other tree; then random
+//! shortcutting and a pass that drops redundant waypoints.
+//!
+//! Distances are Euclidean over the joint values (radians); edges are checked by
+//! [`Validity::edge_free`] at the options' resolution. A seed fixes every random draw, so one
+//! seed gives one path (unless the time limit cuts a query short).
+
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::validity::{Validity, lerp_into};
+use super::{PlanError, PlanningOptions};
+
+/// A joint-space path: waypoints joined by straight edges, start first.
+pub type JointPath = Vec<Vec<f64>>;
+
+/// What one query cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RrtStats {
+    /// Samples drawn (0 when the straight edge was free).
+    pub iterations: usize,
+    /// Tree nodes, both trees together.
+    pub nodes: usize,
+}
+
+/// A collision-free path from `start` to `goal` for the scene setting `validity` checks.
+///
+/// Fails when either end is unusable (the reason names the joint or the touching bodies), or
+/// when no path is found within `opts.max_iterations` samples or `opts.time_limit` seconds.
+pub fn rrt_connect(
+    validity: &mut Validity,
+    opts: &PlanningOptions,
+    start: &[f64],
+    goal: &[f64],
+    seed: u64,
+) -> Result<(JointPath, RrtStats), PlanError> {
+    opts.validate()?;
+    let chain = &validity.world().chain;
+    chain.check_config(start)?;
+    chain.check_config(goal)?;
+    if let Some(b) = validity.blocked(start) {
+        return Err(PlanError::StartInvalid(b));
+    }
+    if let Some(b) = validity.blocked(goal) {
+        return Err(PlanError::GoalInvalid(b));
+    }
+    if validity.edge_free(start, goal, opts.resolution) {
+        return Ok((vec![start.to_vec(), goal.to_vec()], RrtStats::default()));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut path, stats) = grow(validity, opts, start, goal, &mut rng)?;
+    shortcut(validity, opts, &mut path, &mut rng);
+    drop_redundant(validity, opts.resolution, &mut path);
+    Ok((path, stats))
+}
+
+/// Nodes stored back to back, each with its parent's index.
+struct Tree {
+    dof: usize,
+    nodes: Vec<f64>,
+    parent: Vec<u32>,
+}
+
+impl Tree {
+    fn new(root: &[f64]) -> Self {
+        Self {
+            dof: root.len(),
+            nodes: root.to_vec(),
+            parent: vec![0],
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.parent.len()
+    }
+
+    fn node(&self, i: usize) -> &[f64] {
+        &self.nodes[i * self.dof..(i + 1) * self.dof]
+    }
+
+    fn push(&mut self, q: &[f64], parent: usize) -> usize {
+        self.nodes.extend_from_slice(q);
+        self.parent.push(parent as u32);
+        self.len() - 1
+    }
+
+    /// Linear search: the trees of a tabletop query hold tens to hundreds of nodes, where a scan
+    /// of contiguous memory beats building a k-d tree.
+    fn nearest(&self, q: &[f64]) -> usize {
+        let mut best = (0, f64::INFINITY);
+        for (i, n) in self.nodes.chunks_exact(self.dof).enumerate() {
+            let d = dist2(n, q);
+            if d < best.1 {
+                best = (i, d);
+            }
+        }
+        best.0
+    }
+
+    /// Configurations from node `i` back to the root.
+    fn branch(&self, mut i: usize) -> JointPath {
+        let mut out = vec![self.node(i).to_vec()];
+        while i != 0 {
+            i = self.parent[i] as usize;
+            out.push(self.node(i).to_vec());
+        }
+        out
+    }
+}
+
+/// How an extension ended.
+enum Step {
+    Trapped,
+    Advanced(usize),
+    Reached(usize),
+}
+
+/// Grows the trees until they meet; the path runs through their meeting node.
+fn grow(
+    v: &mut Validity,
+    opts: &PlanningOptions,
+    start: &[f64],
+    goal: &[f64],
+    rng: &mut ChaCha8Rng,
+) -> Result<(JointPath, RrtStats), PlanError> {
+    let started = Instant::now();
+    let chain = &v.world().chain;
+    let (mut a, mut b) = (Tree::new(start), Tree::new(goal));
+    // whether `a` is the start tree (the trees swap roles every iteration)
+    let mut a_is_start = true;
+    let mut sample = vec![0.0; start.len()];
+    let mut target = vec![0.0; start.len()];
+    let mut new = Vec::with_capacity(start.len());
+    for it in 0..opts.max_iterations {
+        if it % 16 == 0 && started.elapsed().as_secs_f64() > opts.time_limit {
+            return Err(PlanError::TimeLimit {
+                seconds: opts.time_limit,
+                iterations: it,
+            });
+        }
+        if rng.random::<f64>() < opts.goal_bias {
+            sample.copy_from_slice(b.node(0));
+        } else {
+            chain.random_config(rng, &mut sample);
+        }
+        let near = a.nearest(&sample);
+        let i = match extend(v, opts, &mut a, near, &sample, &mut new) {
+            Step::Trapped => None,
+            Step::Advanced(i) | Step::Reached(i) => Some(i),
+        };
+        if let Some(i) = i {
+            target.copy_from_slice(a.node(i));
+            let mut from = b.nearest(&target);
+            loop {
+                match extend(v, opts, &mut b, from, &target, &mut new) {
+                    Step::Advanced(j) => from = j,
+                    Step::Trapped => break,
+                    Step::Reached(j) => {
+                        let stats = RrtStats {
+                            iterations: it + 1,
+                            nodes: a.len() + b.len(),
+                        };
+                        // node j of b repeats node i of a
+                        let mut path = a.branch(i);
+                        path.reverse();
+                        path.extend(b.branch(b.parent[j] as usize));
+                        if !a_is_start {
+                            path.reverse();
+                        }
+                        return Ok((path, stats));
+                    }
+                }
+            }
+        }
+        std::mem::swap(&mut a, &mut b);
+        a_is_start = !a_is_start;
+    }
+    Err(PlanError::IterationLimit {
+        iterations: opts.max_iterations,
+    })
+}
+
+/// One step of at most `opts.step` from node `from` towards `target`.
+fn extend(
+    v: &mut Validity,
+    opts: &PlanningOptions,
+    tree: &mut Tree,
+    from: usize,
+    target: &[f64],
+    new: &mut Vec<f64>,
+) -> Step {
+    let near = tree.node(from);
+    let d = dist2(near, target).sqrt();
+    let reached = d <= opts.step;
+    if reached {
+        new.clear();
+        new.extend_from_slice(target);
+    } else {
+        lerp_into(near, target, opts.step / d, new);
+    }
+    if !v.is_free(new) || !v.edge_free(near, new, opts.resolution) {
+        return Step::Trapped;
+    }
+    let i = tree.push(new, from);
+    if reached {
+        Step::Reached(i)
+    } else {
+        Step::Advanced(i)
+    }
+}
+
+/// Random shortcuts: two points drawn uniformly along the path's length, joined by a straight
+/// edge when it is free.
+fn shortcut(v: &mut Validity, opts: &PlanningOptions, path: &mut JointPath, rng: &mut ChaCha8Rng) {
+    let mut lengths = Vec::new();
+    let (mut p1, mut p2) = (Vec::new(), Vec::new());
+    for _ in 0..opts.shortcut_iterations {
+        if path.len() < 3 {
+            return;
+        }
+        lengths.clear();
+        lengths.push(0.0);
+        for w in path.windows(2) {
+            lengths.push(lengths[lengths.len() - 1] + dist2(&w[0], &w[1]).sqrt());
+        }
+        let total = lengths[lengths.len() - 1];
+        let (mut t1, mut t2) = (rng.random::<f64>() * total, rng.random::<f64>() * total);
+        if t1 > t2 {
+            std::mem::swap(&mut t1, &mut t2);
+        }
+        let i = point_at(path, &lengths, t1, &mut p1);
+        let j = point_at(path, &lengths, t2, &mut p2);
+        // within one edge there is nothing to gain
+        if j <= i || !v.is_free(&p1) || !v.is_free(&p2) || !v.edge_free(&p1, &p2, opts.resolution) {
+            continue;
+        }
+        let tail = path.split_off(j + 1);
+        path.truncate(i + 1);
+        path.push(p1.clone());
+        path.push(p2.clone());
+        path.extend(tail);
+    }
+}
+
+/// The point at arc length `t` into `out`; returns the index of the edge it lies on.
+fn point_at(path: &JointPath, lengths: &[f64], t: f64, out: &mut Vec<f64>) -> usize {
+    let i = lengths
+        .partition_point(|&l| l <= t)
+        .saturating_sub(1)
+        .min(path.len() - 2);
+    let span = lengths[i + 1] - lengths[i];
+    let s = if span > 0.0 {
+        ((t - lengths[i]) / span).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    lerp_into(&path[i], &path[i + 1], s, out);
+    i
+}
+
+/// Drops each waypoint whose neighbours see each other along a free edge.
+pub fn drop_redundant(v: &mut Validity, resolution: f64, path: &mut JointPath) {
+    let mut i = 1;
+    while i + 1 < path.len() {
+        if v.edge_free(&path[i - 1], &path[i + 1], resolution) {
+            path.remove(i);
+        } else {
+            i += 1;
+        }
+    }
+}
+
+#[inline]
+fn dist2(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}

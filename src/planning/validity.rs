@@ -1,0 +1,196 @@
+//! Whether configurations, and straight joint-space edges between them, are usable: inside the
+//! joint limits and free of collision for one setting of the scene (jaw opening, the object on
+//! the table or in the gripper). Every planner here checks through it.
+
+use super::Blocked;
+use crate::collision::{BodyKind, CollisionWorld, Hit, Query, Scratch};
+use crate::math::Iso;
+
+/// A configuration checker for one scene setting, with its buffers.
+pub struct Validity<'w> {
+    world: &'w CollisionWorld,
+    /// The query every configuration is checked with; its `q` is replaced per check.
+    template: Query<'static>,
+    /// The held object is near the table it was lifted from (see [`Validity::lifting`]).
+    lifting: bool,
+    scratch: Scratch,
+    /// Interpolated configuration.
+    buf: Vec<f64>,
+    /// Configurations checked so far.
+    checks: usize,
+}
+
+impl<'w> Validity<'w> {
+    /// Checks configurations with `template` (its `q` is ignored): the jaw, the object resting at
+    /// a world pose or held at a pose in the TCP frame, and the margin.
+    pub fn new(world: &'w CollisionWorld, template: &Query) -> Self {
+        Self {
+            world,
+            template: Query {
+                q: &[],
+                ..*template
+            },
+            lifting: false,
+            scratch: Scratch::default(),
+            buf: Vec::with_capacity(world.chain.dof()),
+            checks: 0,
+        }
+    }
+
+    /// For lifting an object off the table and lowering it onto it: the object held at `held`
+    /// (its pose in the TCP frame) starts or ends resting on the table, a contact the held-object
+    /// check would report. Each configuration checks the object where the gripper carries it as
+    /// if it rested there (the robot's links against it, and it against the obstacles), and the
+    /// gripper, which holds it, not against it at all.
+    pub fn lifting(world: &'w CollisionWorld, jaw: f64, held: Iso, margin: f64) -> Self {
+        let template = Query {
+            q: &[],
+            jaw,
+            object: None,
+            held: Some(held),
+            margin,
+            grasp_clear: true,
+        };
+        Self {
+            lifting: true,
+            ..Self::new(world, &template)
+        }
+    }
+
+    pub fn world(&self) -> &'w CollisionWorld {
+        self.world
+    }
+
+    /// Configurations checked since this checker was made.
+    pub fn checks(&self) -> usize {
+        self.checks
+    }
+
+    /// The first reason `q` is unusable, if any: a joint out of its limits or a colliding pair.
+    pub fn blocked(&mut self, q: &[f64]) -> Option<Blocked> {
+        let chain = &self.world.chain;
+        if let Some((j, &value)) = chain
+            .joints
+            .iter()
+            .zip(q)
+            .find(|(j, v)| !j.within_limits(**v))
+        {
+            return Some(Blocked::OutOfLimits {
+                joint: j.name.clone(),
+                value,
+            });
+        }
+        self.hit(q).map(|h| Blocked::Collision {
+            a: self.world.body_name(h.a).to_string(),
+            b: self.world.body_name(h.b).to_string(),
+        })
+    }
+
+    /// Whether `q` is inside the joint limits and free of collision.
+    #[inline]
+    pub fn is_free(&mut self, q: &[f64]) -> bool {
+        self.world.chain.within_limits(q) && self.hit(q).is_none()
+    }
+
+    fn hit(&mut self, q: &[f64]) -> Option<Hit> {
+        self.checks += 1;
+        let t = &self.template;
+        match (self.lifting, t.held) {
+            (true, Some(held)) => {
+                let object = self.world.tcp_pose(q) * held;
+                let query = Query {
+                    q,
+                    object: Some(object),
+                    held: None,
+                    ..*t
+                };
+                self.world
+                    .check_with(&query, &mut self.scratch)
+                    .or_else(|| {
+                        let o = self.world.object_blocked(&object)?;
+                        let a = self
+                            .world
+                            .bodies()
+                            .iter()
+                            .position(|b| b.kind == BodyKind::HeldObject)?;
+                        Some(Hit { a, b: o })
+                    })
+            }
+            _ => self.world.check_with(&Query { q, ..*t }, &mut self.scratch),
+        }
+    }
+
+    /// Whether the straight edge from `a` to `b` is free at `resolution` (the largest change of
+    /// any joint between checked configurations). The end points are not checked: the caller
+    /// knows them. Interior points are checked coarse to fine (midpoint first), so that an edge
+    /// through an obstacle fails after few checks.
+    pub fn edge_free(&mut self, a: &[f64], b: &[f64], resolution: f64) -> bool {
+        self.scan(a, b, resolution)
+    }
+
+    /// As [`Validity::edge_free`], with the reason the first blocked configuration found is
+    /// unusable.
+    pub fn edge_blocked(&mut self, a: &[f64], b: &[f64], resolution: f64) -> Option<Blocked> {
+        if self.scan(a, b, resolution) {
+            return None;
+        }
+        let q = self.buf.clone();
+        self.blocked(&q)
+    }
+
+    /// The edge check; on failure `buf` holds the blocked configuration.
+    fn scan(&mut self, a: &[f64], b: &[f64], resolution: f64) -> bool {
+        let n = segments(a, b, resolution);
+        let mut q = std::mem::take(&mut self.buf);
+        let mut s = n.next_power_of_two();
+        let mut free = true;
+        'levels: while s >= 1 {
+            // odd multiples of s: the points the coarser levels have not checked
+            let mut i = s;
+            while i < n {
+                lerp_into(a, b, i as f64 / n as f64, &mut q);
+                if !self.is_free(&q) {
+                    free = false;
+                    break 'levels;
+                }
+                i += 2 * s;
+            }
+            s /= 2;
+        }
+        self.buf = q;
+        free
+    }
+}
+
+/// How many pieces an edge splits into so that no joint moves more than `resolution` in one.
+#[inline]
+pub fn segments(a: &[f64], b: &[f64], resolution: f64) -> usize {
+    let d = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    ((d / resolution).ceil() as usize).max(1)
+}
+
+/// `a + t (b - a)` into `out`.
+#[inline]
+pub fn lerp_into(a: &[f64], b: &[f64], t: f64, out: &mut Vec<f64>) {
+    out.clear();
+    out.extend(a.iter().zip(b).map(|(x, y)| x + t * (y - x)));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segments_bound_every_joint_step() {
+        let a = [0.0, 0.0];
+        let b = [0.1, -0.45];
+        let n = segments(&a, &b, 0.02);
+        assert_eq!(n, 23);
+        assert!(0.45 / n as f64 <= 0.02);
+        assert_eq!(segments(&a, &a, 0.02), 1);
+    }
+}

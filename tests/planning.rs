@@ -1,0 +1,376 @@
+//! Motion planning on the quickstart scene: RRT-Connect around the post, whole pick-and-place
+//! plans for the bottle checked densely, and the clean failures.
+
+mod common;
+
+use std::sync::OnceLock;
+
+use sharedgrasp::collision::CollisionWorld;
+use sharedgrasp::components::Method;
+use sharedgrasp::grasps::Grasp;
+use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
+use sharedgrasp::planning::{
+    Blocked, JointPath, PickPlacePlan, PickPlaceRequest, PlanError, Planner, PlanningOptions,
+    Segment, SegmentKind, Trajectory, Validity, rrt_connect,
+};
+use sharedgrasp::robot::{IkSolver, PackageMap};
+use sharedgrasp::scenario::LoadedScenario;
+
+/// A shared grasp of a pose pair with its configurations at both poses.
+struct SharedGrasp {
+    grasp: Grasp,
+    q_init: Vec<f64>,
+    q_goal: Vec<f64>,
+}
+
+/// A pose pair of the bottle and its shared grasps.
+struct Task {
+    init: Iso,
+    goal: Iso,
+    shared: Vec<SharedGrasp>,
+}
+
+struct Fixture {
+    world: CollisionWorld,
+    ik: IkSolver,
+    start: Vec<f64>,
+    tasks: Vec<Task>,
+}
+
+/// The quickstart scene, and upright bottle pose pairs with their shared grasps (method A).
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let l = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
+        let robot = l.robot(&PackageMap::default()).unwrap();
+        let gripper = l.gripper().unwrap();
+        let object = l.object_model().unwrap();
+        let (grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
+        let mut search = l
+            .shared_search_with(&PackageMap::default(), &grasps)
+            .unwrap();
+        let world = l.collision_world(&robot, Some(gripper)).unwrap();
+        let upright = |x: f64, y: f64, yaw: f64| iso_from_xyz_rpy([x, y, 0.0], [0.0, 0.0, yaw]);
+        let pairs = [
+            (upright(0.25, 0.35, 0.3), upright(-0.2, 0.3, 1.2)),
+            (upright(0.1, 0.5, 2.0), upright(0.35, 0.2, -0.7)),
+            (upright(-0.1, 0.25, 0.0), upright(0.2, 0.55, 2.5)),
+        ];
+        let tasks = pairs
+            .into_iter()
+            .map(|(init, goal)| {
+                let a = search.query(&init, &goal, Method::A, 0);
+                let shared = a
+                    .configs
+                    .into_iter()
+                    .map(|(g, (q_init, q_goal))| SharedGrasp {
+                        grasp: grasps.grasps[g as usize].clone(),
+                        q_init,
+                        q_goal,
+                    })
+                    .collect();
+                Task { init, goal, shared }
+            })
+            .collect();
+        Fixture {
+            ik: l.ik_solver(&robot).unwrap(),
+            start: l.seed_config(&robot).unwrap(),
+            world,
+            tasks,
+        }
+    })
+}
+
+fn planner<'a>(f: &'a Fixture, opts: &'a PlanningOptions) -> Planner<'a> {
+    Planner {
+        world: &f.world,
+        ik: &f.ik,
+        opts,
+        margin: 0.0,
+    }
+}
+
+/// The first shared grasp of `task` that plans, trying at most `opts.max_attempts`.
+fn plan_task(f: &Fixture, opts: &PlanningOptions, task: &Task, seed: u64) -> Option<PickPlacePlan> {
+    task.shared.iter().take(opts.max_attempts).find_map(|s| {
+        plan_pick_place(
+            &planner(f, opts),
+            &PickPlaceRequest {
+                start: &f.start,
+                object_init: task.init,
+                object_goal: task.goal,
+                grasp: &s.grasp,
+                grasp_q_init: Some(&s.q_init),
+                grasp_q_goal: Some(&s.q_goal),
+                seed,
+            },
+        )
+        .ok()
+    })
+}
+
+/// The segments whose time window holds both `t0` and `t1`.
+fn segments_at(plan: &PickPlacePlan, t0: f64, t1: f64) -> Vec<&Segment> {
+    plan.segments
+        .iter()
+        .filter(|s| s.t_start <= t0 + 1e-12 && t1 <= s.t_end + 1e-12)
+        .collect()
+}
+
+fn max_step(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Everything a returned plan promises.
+fn check_plan(f: &Fixture, opts: &PlanningOptions, plan: &PickPlacePlan) {
+    let t: &Trajectory = &plan.trajectory;
+    let chain = &f.world.chain;
+    assert_eq!(t.joint_names, chain.joint_names());
+    assert_eq!(t.points[0].q, f.start, "starts at the start configuration");
+    let kinds: Vec<SegmentKind> = plan.segments.iter().map(|s| s.kind).collect();
+    assert_eq!(
+        kinds,
+        [
+            SegmentKind::ToPreGrasp,
+            SegmentKind::Approach,
+            SegmentKind::Grasp,
+            SegmentKind::Lift,
+            SegmentKind::Transfer,
+            SegmentKind::Lower,
+            SegmentKind::Release,
+            SegmentKind::Retreat,
+        ]
+    );
+    let retreat = plan.segments.last().unwrap().path.last().unwrap();
+    assert_eq!(t.last_q(), retreat.as_slice(), "ends at the retreat");
+    for w in plan.segments.windows(2) {
+        assert_eq!(w[0].path.last(), w[1].path.first(), "segments join");
+        assert_eq!(w[0].t_end, w[1].t_start);
+    }
+    // the Cartesian segments: straight, no joint jump above the bound, the TCP on its line
+    for s in &plan.segments {
+        if matches!(
+            s.kind,
+            SegmentKind::Approach | SegmentKind::Lift | SegmentKind::Lower | SegmentKind::Retreat
+        ) {
+            let a = f.world.tcp_pose(&s.path[0]).translation.vector;
+            let b = f.world.tcp_pose(s.path.last().unwrap()).translation.vector;
+            assert!(((a - b).norm() - 0.07).abs() < 1e-6, "{:?}", s.kind);
+            for w in s.path.windows(2) {
+                assert!(max_step(&w[0], &w[1]) <= opts.max_joint_jump);
+            }
+        }
+    }
+    let v = opts.velocity.per_joint(chain.dof(), "velocity").unwrap();
+    let a = opts
+        .acceleration
+        .per_joint(chain.dof(), "acceleration")
+        .unwrap();
+    for p in &t.points {
+        assert!(chain.within_limits(&p.q), "inside the joint limits");
+    }
+    for w in t.points.windows(2) {
+        let dt = w[1].t - w[0].t;
+        assert!(dt > 0.0, "time stamps increase");
+        let (qd0, qd1) = (w[0].qd.as_ref().unwrap(), w[1].qd.as_ref().unwrap());
+        for j in 0..chain.dof() {
+            assert!(((w[1].q[j] - w[0].q[j]) / dt).abs() <= v[j] + 1e-9);
+            assert!(qd1[j].abs() <= v[j] + 1e-9);
+            assert!(((qd1[j] - qd0[j]) / dt).abs() <= a[j] + 1e-9);
+        }
+        // collision-free at 5x the planning resolution, in the scene of the segment it is in
+        let segs = segments_at(plan, w[0].t, w[1].t);
+        assert!(!segs.is_empty(), "every stretch lies in a segment");
+        for s in segs {
+            for setting in &s.settings {
+                let mut check = setting.validity(&f.world, 0.0);
+                assert!(check.blocked(&w[0].q).is_none() && check.blocked(&w[1].q).is_none());
+                let blocked = check.edge_blocked(&w[0].q, &w[1].q, opts.resolution / 5.0);
+                assert!(blocked.is_none(), "{:?}: {blocked:?}", s.kind);
+            }
+        }
+    }
+}
+
+#[test]
+fn pick_and_place_plans_are_dense_checked_and_within_limits() {
+    let f = fixture();
+    let opts = PlanningOptions::default();
+    let mut planned = 0;
+    for task in &f.tasks {
+        assert!(!task.shared.is_empty(), "the pose pair has shared grasps");
+        if let Some(plan) = plan_task(f, &opts, task, 3) {
+            check_plan(f, &opts, &plan);
+            planned += 1;
+        }
+    }
+    assert_eq!(
+        planned,
+        f.tasks.len(),
+        "every task plans within 50 attempts"
+    );
+}
+
+#[test]
+fn grasp_configurations_are_found_by_ik_when_not_given() {
+    let f = fixture();
+    let opts = PlanningOptions::default();
+    let task = &f.tasks[0];
+    let plan = task
+        .shared
+        .iter()
+        .find_map(|s| {
+            plan_pick_place(
+                &planner(f, &opts),
+                &PickPlaceRequest {
+                    start: &f.start,
+                    object_init: task.init,
+                    object_goal: task.goal,
+                    grasp: &s.grasp,
+                    grasp_q_init: None,
+                    grasp_q_goal: None,
+                    seed: 5,
+                },
+            )
+            .ok()
+        })
+        .expect("a shared grasp plans with IK of its own");
+    check_plan(f, &opts, &plan);
+}
+
+#[test]
+fn same_seed_same_plan() {
+    let f = fixture();
+    let opts = PlanningOptions::default();
+    let a = plan_task(f, &opts, &f.tasks[1], 11).unwrap();
+    let b = plan_task(f, &opts, &f.tasks[1], 11).unwrap();
+    assert_eq!(a.trajectory, b.trajectory);
+}
+
+#[test]
+fn goal_inside_the_post_fails_with_a_reason() {
+    let f = fixture();
+    let opts = PlanningOptions::default();
+    let task = &f.tasks[0];
+    let s = &task.shared[0];
+    let e = plan_pick_place(
+        &planner(f, &opts),
+        &PickPlaceRequest {
+            start: &f.start,
+            object_init: task.init,
+            object_goal: iso_from_xyz_rpy([-0.35, 0.45, 0.0], [0.0; 3]),
+            grasp: &s.grasp,
+            grasp_q_init: Some(&s.q_init),
+            grasp_q_goal: None,
+            seed: 0,
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        PlanError::GoalOccupied {
+            obstacle: "post".into()
+        }
+    );
+    assert!(e.to_string().contains("post"), "{e}");
+}
+
+/// Configurations with the TCP pointing down on either side of the post (0.5 m from the base,
+/// 0.15 m above the table, 0.4 rad either side of the post's bearing), where the straight
+/// joint-space edge between them is blocked.
+fn across_the_post(f: &Fixture) -> (Vec<f64>, Vec<f64>) {
+    let tcp_in_flange = f.world.gripper.as_ref().unwrap().tcp_in_flange();
+    let mut v = Validity::new(
+        &f.world,
+        &sharedgrasp::collision::Query::robot(&f.start, 0.104),
+    );
+    let bearing = 0.45f64.atan2(-0.35);
+    let mut free = |da: f64| {
+        let (x, y) = (0.5 * (bearing + da).cos(), 0.5 * (bearing + da).sin());
+        let flange = iso_from_xyz_rpy([x, y, 0.15], [std::f64::consts::PI, 0.0, 0.0])
+            * tcp_in_flange.inverse();
+        f.ik.solve(&f.world.chain, &flange, &f.start)
+            .into_iter()
+            .find(|q| v.is_free(q))
+            .expect("a free IK solution beside the post")
+    };
+    let (a, b) = (free(-0.4), free(0.4));
+    assert!(
+        !v.edge_free(&a, &b, 0.02),
+        "the straight edge hits the post"
+    );
+    (a, b)
+}
+
+fn check_path(v: &mut Validity, path: &JointPath, a: &[f64], b: &[f64], resolution: f64) {
+    assert_eq!(path[0], a);
+    assert_eq!(path.last().unwrap(), b);
+    for w in path.windows(2) {
+        assert!(v.edge_blocked(&w[0], &w[1], resolution).is_none());
+    }
+    for q in path {
+        assert!(v.blocked(q).is_none());
+    }
+}
+
+#[test]
+fn rrt_goes_around_the_post_deterministically() {
+    let f = fixture();
+    let opts = PlanningOptions::default();
+    let (a, b) = across_the_post(f);
+    let mut v = Validity::new(&f.world, &sharedgrasp::collision::Query::robot(&a, 0.104));
+    let (path, stats) = rrt_connect(&mut v, &opts, &a, &b, 1).unwrap();
+    assert!(stats.iterations > 0 && path.len() > 2);
+    check_path(&mut v, &path, &a, &b, opts.resolution / 5.0);
+    let (again, _) = rrt_connect(&mut v, &opts, &a, &b, 1).unwrap();
+    assert_eq!(path, again, "same seed, same path");
+}
+
+#[test]
+fn impossible_time_limit_fails_cleanly() {
+    let f = fixture();
+    let opts = PlanningOptions {
+        time_limit: 1e-9,
+        ..Default::default()
+    };
+    let (a, b) = across_the_post(f);
+    let mut v = Validity::new(&f.world, &sharedgrasp::collision::Query::robot(&a, 0.104));
+    let e = rrt_connect(&mut v, &opts, &a, &b, 1).unwrap_err();
+    assert!(matches!(e, PlanError::TimeLimit { .. }), "{e}");
+    let few = PlanningOptions {
+        max_iterations: 1,
+        ..Default::default()
+    };
+    let e = rrt_connect(&mut v, &few, &a, &b, 1).unwrap_err();
+    assert_eq!(e, PlanError::IterationLimit { iterations: 1 });
+}
+
+#[test]
+fn start_in_collision_names_the_pair() {
+    let f = fixture();
+    let opts = PlanningOptions::default();
+    let (_, b) = across_the_post(f);
+    // fingertips 5 cm into the table
+    let tcp = iso_from_xyz_rpy([0.0, 0.4, -0.05], [std::f64::consts::PI, 0.0, 0.0]);
+    let flange = tcp * f.world.gripper.as_ref().unwrap().tcp_in_flange().inverse();
+    let bad = f.ik.solve(&f.world.chain, &flange, &f.start).remove(0);
+    let mut v = Validity::new(&f.world, &sharedgrasp::collision::Query::robot(&bad, 0.104));
+    let e = rrt_connect(&mut v, &opts, &bad, &b, 1).unwrap_err();
+    let PlanError::StartInvalid(blocked) = &e else {
+        panic!("{e}")
+    };
+    assert!(
+        matches!(blocked, Blocked::Collision { b, .. } if b == "table"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("touches 'table'"), "{e}");
+    let bad_opts = PlanningOptions {
+        step: f64::NAN,
+        ..Default::default()
+    };
+    let e = rrt_connect(&mut v, &bad_opts, &b, &b, 1).unwrap_err();
+    assert!(e.to_string().contains("'step'"), "{e}");
+}
