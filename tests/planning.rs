@@ -11,7 +11,7 @@ use sharedgrasp::grasps::Grasp;
 use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
 use sharedgrasp::planning::{
     Blocked, JointPath, PickPlacePlan, PickPlaceRequest, PlanError, Planner, PlanningOptions,
-    Segment, SegmentKind, Trajectory, Validity, rrt_connect,
+    Segment, SegmentKind, Trajectory, Validity, plan_pick_place, rrt_connect,
 };
 use sharedgrasp::robot::{IkSolver, PackageMap};
 use sharedgrasp::scenario::LoadedScenario;
