@@ -201,8 +201,14 @@ pub fn plan_pick_place(p: &Planner, req: &PickPlaceRequest) -> Result<PickPlaceP
     let mut v = resting_init.validity(world, p.margin);
     let mut approach = pick.approach;
     approach.reverse();
-    let (to_pre, _) = rrt_connect(&mut v, opts, req.start, &approach[0], req.seed)
-        .map_err(|e| e.in_segment(SegmentKind::ToPreGrasp))?;
+    let to_pre = rrt_verified(
+        &mut v,
+        opts,
+        req.start,
+        &approach[0],
+        req.seed,
+        SegmentKind::ToPreGrasp,
+    )?;
     let carried = Setting {
         jaw: width,
         load: Load::Held(pick.hold),
@@ -210,14 +216,14 @@ pub fn plan_pick_place(p: &Planner, req: &PickPlaceRequest) -> Result<PickPlaceP
     };
     let mut lower = place.depart;
     lower.reverse();
-    let (transfer, _) = rrt_connect(
+    let transfer = rrt_verified(
         &mut carried.validity(world, p.margin),
         opts,
         &lift_end,
         &lower[0],
         req.seed ^ 0x9e37_79b9_7f4a_7c15,
-    )
-    .map_err(|e| e.in_segment(SegmentKind::Transfer))?;
+        SegmentKind::Transfer,
+    )?;
 
     let lifting = Setting {
         load: Load::Lifting(pick.hold),
@@ -281,6 +287,40 @@ pub fn plan_pick_place(p: &Planner, req: &PickPlaceRequest) -> Result<PickPlaceP
         grasp_q_init: pick.q,
         grasp_q_goal: place.q,
     })
+}
+
+/// RRT queries per segment before a path the dense re-check refuses counts as a failure.
+const RRT_TRIES: u64 = 3;
+
+/// An RRT path from `from` to `to` that also passes the dense re-check at
+/// `opts.verify_resolution`: a path that only the finer check finds blocked (a thin part skimmed
+/// between two configurations checked at the planning resolution) is planned again with the
+/// next seed.
+fn rrt_verified(
+    v: &mut Validity,
+    opts: &PlanningOptions,
+    from: &[f64],
+    to: &[f64],
+    seed: u64,
+    segment: SegmentKind,
+) -> Result<JointPath, PlanError> {
+    let mut k = 0;
+    loop {
+        let (path, _) = rrt_connect(v, opts, from, to, seed.wrapping_add(k))
+            .map_err(|e| e.in_segment(segment))?;
+        let blocked = path
+            .windows(2)
+            .find_map(|w| v.edge_blocked(&w[0], &w[1], opts.verify_resolution));
+        match blocked {
+            None => return Ok(path),
+            Some(blocked) => {
+                k += 1;
+                if k == RRT_TRIES {
+                    return Err(PlanError::Verification { segment, blocked });
+                }
+            }
+        }
+    }
 }
 
 /// Which end of the task a grasp configuration is for.

@@ -5,6 +5,12 @@
 //! Distances are Euclidean over the joint values (radians); edges are checked by
 //! [`Validity::edge_free`] at the options' resolution. A seed fixes every random draw, so one
 //! seed gives one path (unless the time limit cuts a query short).
+//!
+//! The trees grow lazily: a new node is checked, the short edge to it is not. Most tree edges
+//! never reach the answer (smoothing replaces them by a few long ones), so their checks would be
+//! wasted; every edge of the returned path is checked at the resolution when smoothing makes
+//! it. Should a tree edge on the found path turn out blocked, the query starts again with every
+//! edge checked as it grows.
 
 use std::time::Instant;
 
@@ -50,8 +56,17 @@ pub fn rrt_connect(
     if validity.edge_free(start, goal, opts.resolution) {
         return Ok((vec![start.to_vec(), goal.to_vec()], RrtStats::default()));
     }
+    let started = Instant::now();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (mut path, stats) = grow(validity, opts, start, goal, &mut rng)?;
+    let (mut path, mut stats) = grow(validity, opts, start, goal, &mut rng, started, true)?;
+    if !reduce(validity, opts.resolution, &mut path) {
+        let (full, more) = grow(validity, opts, start, goal, &mut rng, started, false)?;
+        path = full;
+        stats.iterations += more.iterations;
+        stats.nodes += more.nodes;
+        // every edge of this path is checked already, so the reduction cannot fail
+        reduce(validity, opts.resolution, &mut path);
+    }
     shortcut(validity, opts, &mut path, &mut rng);
     drop_redundant(validity, opts.resolution, &mut path);
     Ok((path, stats))
@@ -118,15 +133,17 @@ enum Step {
     Reached(usize),
 }
 
-/// Grows the trees until they meet; the path runs through their meeting node.
+/// Grows the trees until they meet; the path runs through their meeting node. `lazy`: tree
+/// edges are not checked, only the nodes.
 fn grow(
     v: &mut Validity,
     opts: &PlanningOptions,
     start: &[f64],
     goal: &[f64],
     rng: &mut ChaCha8Rng,
+    started: Instant,
+    lazy: bool,
 ) -> Result<(JointPath, RrtStats), PlanError> {
-    let started = Instant::now();
     let chain = &v.world().chain;
     let (mut a, mut b) = (Tree::new(start), Tree::new(goal));
     // whether `a` is the start tree (the trees swap roles every iteration)
@@ -147,7 +164,7 @@ fn grow(
             chain.random_config(rng, &mut sample);
         }
         let near = a.nearest(&sample);
-        let i = match extend(v, opts, &mut a, near, &sample, &mut new) {
+        let i = match extend(v, opts, &mut a, near, &sample, &mut new, lazy) {
             Step::Trapped => None,
             Step::Advanced(i) | Step::Reached(i) => Some(i),
         };
@@ -155,7 +172,7 @@ fn grow(
             target.copy_from_slice(a.node(i));
             let mut from = b.nearest(&target);
             loop {
-                match extend(v, opts, &mut b, from, &target, &mut new) {
+                match extend(v, opts, &mut b, from, &target, &mut new, lazy) {
                     Step::Advanced(j) => from = j,
                     Step::Trapped => break,
                     Step::Reached(j) => {
@@ -183,7 +200,8 @@ fn grow(
     })
 }
 
-/// One step of at most `opts.step` from node `from` towards `target`.
+/// One step of at most `opts.step` from node `from` towards `target`; the edge to it is checked
+/// unless `lazy`.
 fn extend(
     v: &mut Validity,
     opts: &PlanningOptions,
@@ -191,6 +209,7 @@ fn extend(
     from: usize,
     target: &[f64],
     new: &mut Vec<f64>,
+    lazy: bool,
 ) -> Step {
     let near = tree.node(from);
     let d = dist2(near, target).sqrt();
@@ -201,7 +220,7 @@ fn extend(
     } else {
         lerp_into(near, target, opts.step / d, new);
     }
-    if !v.is_free(new) || !v.edge_free(near, new, opts.resolution) {
+    if !v.is_free(new) || !(lazy || v.edge_free(near, new, opts.resolution)) {
         return Step::Trapped;
     }
     let i = tree.push(new, from);
@@ -210,6 +229,27 @@ fn extend(
     } else {
         Step::Advanced(i)
     }
+}
+
+/// Replaces a tree path by a few long checked edges: from each anchor, the farthest of the
+/// waypoints tried (the last, then halfway there, halving again) that a free edge reaches. False
+/// when even the edge to the next waypoint is blocked (a lazy tree edge that is not free).
+fn reduce(v: &mut Validity, resolution: f64, path: &mut JointPath) -> bool {
+    let mut out = vec![path[0].clone()];
+    let mut a = 0;
+    while a + 1 < path.len() {
+        let mut j = path.len() - 1;
+        while !v.edge_free(&path[a], &path[j], resolution) {
+            if j == a + 1 {
+                return false;
+            }
+            j = a + (j - a) / 2;
+        }
+        out.push(path[j].clone());
+        a = j;
+    }
+    *path = out;
+    true
 }
 
 /// Random shortcuts: two points drawn uniformly along the path's length, joined by a straight

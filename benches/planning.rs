@@ -1,0 +1,180 @@
+//! Motion planning on the quickstart scene: one RRT-Connect query between random collision-free
+//! configurations, and a whole pick-and-place plan for the bottle with a shared grasp.
+//!
+//! Run: `cargo bench --bench planning`. Besides criterion's timings, this prints (outside the timed
+//! loops) the median and p95 of 500 RRT queries, how many needed no tree at all (the straight edge
+//! was free), and the median and p95 of 200 whole plans.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use sharedgrasp::collision::{CollisionWorld, Query};
+use sharedgrasp::components::Method;
+use sharedgrasp::grasps::Grasp;
+use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
+use sharedgrasp::planning::{
+    PickPlaceRequest, Planner, PlanningOptions, Validity, plan_pick_place, rrt_connect,
+};
+use sharedgrasp::robot::{IkSolver, PackageMap};
+use sharedgrasp::scenario::LoadedScenario;
+
+/// RRT queries in the printed statistics.
+const QUERIES: usize = 500;
+/// Jaw opening for the RRT queries: fully open, metres.
+const JAW: f64 = 0.104;
+
+fn scenario() -> LoadedScenario {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/quickstart.ron");
+    LoadedScenario::load(&path).expect("the quickstart scenario loads")
+}
+
+/// `n` collision-free configurations, by rejection.
+fn free_configs(world: &CollisionWorld, n: usize) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut out = Vec::with_capacity(n);
+    let mut q = vec![0.0; world.chain.dof()];
+    while out.len() < n {
+        world.chain.random_config(&mut rng, &mut q);
+        if world.check(&Query::robot(&q, JAW)).is_none() {
+            out.push(q.clone());
+        }
+    }
+    out
+}
+
+/// Median and 95th percentile, milliseconds.
+fn median_p95(mut ms: Vec<f64>) -> (f64, f64) {
+    ms.sort_by(f64::total_cmp);
+    (ms[ms.len() / 2], ms[(ms.len() * 95) / 100])
+}
+
+/// A pose pair of the upright bottle, a shared grasp of it that plans, and its configurations.
+struct Task {
+    init: Iso,
+    goal: Iso,
+    grasp: Grasp,
+    q_init: Vec<f64>,
+    q_goal: Vec<f64>,
+}
+
+fn task(l: &LoadedScenario, p: &Planner, start: &[f64]) -> Task {
+    let gripper = l.gripper().unwrap();
+    let object = l.object_model().unwrap();
+    let (grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
+    let mut search = l
+        .shared_search_with(&PackageMap::default(), &grasps)
+        .unwrap();
+    let init = iso_from_xyz_rpy([0.25, 0.35, 0.0], [0.0, 0.0, 0.3]);
+    let goal = iso_from_xyz_rpy([-0.2, 0.3, 0.0], [0.0, 0.0, 1.2]);
+    let answer = search.query(&init, &goal, Method::A, 0);
+    answer
+        .configs
+        .into_iter()
+        .map(|(g, (q_init, q_goal))| Task {
+            init,
+            goal,
+            grasp: grasps.grasps[g as usize].clone(),
+            q_init,
+            q_goal,
+        })
+        .find(|t| plan_pick_place(p, &request(t, start, 0)).is_ok())
+        .expect("a shared grasp of the pose pair plans")
+}
+
+fn request<'a>(t: &'a Task, start: &'a [f64], seed: u64) -> PickPlaceRequest<'a> {
+    PickPlaceRequest {
+        start,
+        object_init: t.init,
+        object_goal: t.goal,
+        grasp: &t.grasp,
+        grasp_q_init: Some(&t.q_init),
+        grasp_q_goal: Some(&t.q_goal),
+        seed,
+    }
+}
+
+fn bench_planning(c: &mut Criterion) {
+    let l = scenario();
+    let robot = l.robot(&PackageMap::default()).unwrap();
+    let world = l
+        .collision_world(&robot, Some(l.gripper().unwrap()))
+        .unwrap();
+    let ik: IkSolver = l.ik_solver(&robot).unwrap();
+    let start = l.seed_config(&robot).unwrap();
+    let opts = PlanningOptions::default();
+
+    let free = free_configs(&world, 2 * QUERIES);
+    let mut v = Validity::new(&world, &Query::robot(&start, JAW));
+    let (mut times, mut direct, mut failed) = (Vec::new(), 0, 0);
+    let checks0 = v.checks();
+    for (i, pair) in free.chunks_exact(2).enumerate() {
+        let t = Instant::now();
+        let r = rrt_connect(&mut v, &opts, &pair[0], &pair[1], i as u64);
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        match r {
+            Ok((_, s)) if s.iterations == 0 => direct += 1,
+            Ok(_) => {}
+            Err(_) => failed += 1,
+        }
+    }
+    let total: f64 = times.iter().sum();
+    let checks = v.checks() - checks0;
+    let (med, p95) = median_p95(times);
+    eprintln!(
+        "rrt_connect: {QUERIES} queries between random free configurations: median {med:.3} ms, \
+         p95 {p95:.3} ms; {direct} straight, {failed} failed; {:.0} checks a query, {:.2} us a check",
+        checks as f64 / QUERIES as f64,
+        total * 1e3 / checks as f64
+    );
+
+    let planner = Planner {
+        world: &world,
+        ik: &ik,
+        opts: &opts,
+        margin: l.scenario.collision.margin,
+    };
+    let t = task(&l, &planner, &start);
+    let times: Vec<f64> = (0..200)
+        .map(|seed| {
+            let s = Instant::now();
+            let r = plan_pick_place(&planner, &request(&t, &start, seed));
+            if let Err(e) = r {
+                eprintln!("seed {seed}: {e}");
+            }
+            s.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    let (med, p95) = median_p95(times);
+    eprintln!("pick_place: 200 plans of one bottle task: median {med:.3} ms, p95 {p95:.3} ms");
+
+    let mut g = c.benchmark_group("planning");
+    g.bench_function("rrt_connect_random", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let pair = &free[2 * (i % QUERIES)..];
+            i += 1;
+            black_box(rrt_connect(&mut v, &opts, &pair[0], &pair[1], i as u64).is_ok())
+        })
+    });
+    g.bench_function("pick_place_bottle", |b| {
+        let mut seed = 0;
+        b.iter(|| {
+            seed += 1;
+            black_box(plan_pick_place(&planner, &request(&t, &start, seed)).is_ok())
+        })
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3));
+    targets = bench_planning
+}
+criterion_main!(benches);
