@@ -41,7 +41,9 @@ pub struct PlanningOptions {
     /// Edge-check resolution: the largest change of any joint between two checked configurations
     /// (rad), so that no thin part is tunnelled through.
     pub resolution: f64,
-    /// The dense re-check of a finished plan uses this finer resolution (rad).
+    /// The dense re-check of a finished plan uses this finer resolution (rad): by default 5x
+    /// finer, since 0.02 rad at the shoulder moves the fingertips by over 1 cm, enough to skim
+    /// a finger through the edge of the object.
     pub verify_resolution: f64,
     /// RRT iterations (samples) per query before giving up.
     pub max_iterations: usize,
@@ -78,7 +80,7 @@ impl Default for PlanningOptions {
         Self {
             step: 0.15,
             resolution: 0.02,
-            verify_resolution: 0.005,
+            verify_resolution: 0.004,
             max_iterations: 20_000,
             time_limit: 1.0,
             shortcut_iterations: 40,
