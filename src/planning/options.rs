@@ -83,7 +83,7 @@ impl Default for PlanningOptions {
             verify_resolution: 0.004,
             max_iterations: 20_000,
             time_limit: 1.0,
-            shortcut_iterations: 40,
+            shortcut_iterations: 15,
             goal_bias: 0.1,
             approach_distance: 0.07,
             depart_distance: 0.07,

@@ -102,8 +102,9 @@ impl Tree {
         self.len() - 1
     }
 
-    /// Linear search: the trees of a tabletop query hold tens to hundreds of nodes, where a scan
-    /// of contiguous memory beats building a k-d tree.
+    /// Linear search over contiguous memory. Most tabletop queries grow a few hundred nodes; a
+    /// k-d tree built as nodes arrive was slower even on the hard queries (thousands of nodes),
+    /// since the straight chains that connect adds make it degenerate.
     fn nearest(&self, q: &[f64]) -> usize {
         let mut best = (0, f64::INFINITY);
         for (i, n) in self.nodes.chunks_exact(self.dof).enumerate() {
