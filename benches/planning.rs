@@ -3,7 +3,9 @@
 //!
 //! Run: `cargo bench --bench planning`. Besides criterion's timings, this prints (outside the timed
 //! loops) the median and p95 of 500 RRT queries, how many needed no tree at all (the straight edge
-//! was free), and the median and p95 of 200 whole plans.
+//! was free), and the median and p95 of 200 whole plans. Query times are heavy-tailed (most take
+//! a few milliseconds, a few hard ones a hundred), so criterion's mean-based estimate for the RRT
+//! mix is no median: read the printed figures.
 
 use std::hint::black_box;
 use std::path::PathBuf;
