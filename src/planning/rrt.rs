@@ -1,0 +1,320 @@
+//! RRT-Connect in joint space (Kuffner and LaValle, 2000): two trees, one grown from the start and
+//! one from the goal, each extension followed by a greedy connect of the other tree; then random
+//! shortcutting and a pass that drops redundant waypoints.
+//!
+//! Distances are Euclidean over the joint values (radians); edges are checked by
+//! [`Validity::edge_free`] at the options' resolution. A seed fixes every random draw, so one
+//! seed gives one path (unless the time limit cuts a query short).
+//!
+//! The trees grow lazily: a new node is checked, the short edge to it is not. Most tree edges
+//! never reach the answer (smoothing replaces them by a few long ones), so their checks would be
+//! wasted; every edge of the returned path is checked at the resolution when smoothing makes
+//! it. Should a tree edge on the found path turn out blocked, the query starts again with every
+//! edge checked as it grows.
+
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::validity::{Validity, lerp_into};
+use super::{PlanError, PlanningOptions};
+
+/// A joint-space path: waypoints joined by straight edges, start first.
+pub type JointPath = Vec<Vec<f64>>;
+
+/// What one query cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RrtStats {
+    /// Samples drawn (0 when the straight edge was free).
+    pub iterations: usize,
+    /// Tree nodes, both trees together.
+    pub nodes: usize,
+}
+
+/// A collision-free path from `start` to `goal` for the scene setting `validity` checks.
+///
+/// Fails when either end is unusable (the reason names the joint or the touching bodies), or
+/// when no path is found within `opts.max_iterations` samples or `opts.time_limit` seconds.
+pub fn rrt_connect(
+    validity: &mut Validity,
+    opts: &PlanningOptions,
+    start: &[f64],
+    goal: &[f64],
+    seed: u64,
+) -> Result<(JointPath, RrtStats), PlanError> {
+    opts.validate()?;
+    let chain = &validity.world().chain;
+    chain.check_config(start)?;
+    chain.check_config(goal)?;
+    if let Some(b) = validity.blocked(start) {
+        return Err(PlanError::StartInvalid(b));
+    }
+    if let Some(b) = validity.blocked(goal) {
+        return Err(PlanError::GoalInvalid(b));
+    }
+    if validity.edge_free(start, goal, opts.resolution) {
+        return Ok((vec![start.to_vec(), goal.to_vec()], RrtStats::default()));
+    }
+    let started = Instant::now();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut path, mut stats) = grow(validity, opts, start, goal, &mut rng, started, true)?;
+    if !reduce(validity, opts.resolution, &mut path) {
+        let (full, more) = grow(validity, opts, start, goal, &mut rng, started, false)?;
+        path = full;
+        stats.iterations += more.iterations;
+        stats.nodes += more.nodes;
+        // every edge of this path is checked already, so the reduction cannot fail
+        reduce(validity, opts.resolution, &mut path);
+    }
+    shortcut(validity, opts, &mut path, &mut rng);
+    drop_redundant(validity, opts.resolution, &mut path);
+    Ok((path, stats))
+}
+
+/// Nodes stored back to back, each with its parent's index.
+struct Tree {
+    dof: usize,
+    nodes: Vec<f64>,
+    parent: Vec<u32>,
+}
+
+impl Tree {
+    fn new(root: &[f64]) -> Self {
+        Self {
+            dof: root.len(),
+            nodes: root.to_vec(),
+            parent: vec![0],
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.parent.len()
+    }
+
+    fn node(&self, i: usize) -> &[f64] {
+        &self.nodes[i * self.dof..(i + 1) * self.dof]
+    }
+
+    fn push(&mut self, q: &[f64], parent: usize) -> usize {
+        self.nodes.extend_from_slice(q);
+        self.parent.push(parent as u32);
+        self.len() - 1
+    }
+
+    /// Linear search over contiguous memory. Most tabletop queries grow a few hundred nodes; a
+    /// k-d tree built as nodes arrive was slower even on the hard queries (thousands of nodes),
+    /// since the straight chains that connect adds make it degenerate.
+    fn nearest(&self, q: &[f64]) -> usize {
+        let mut best = (0, f64::INFINITY);
+        for (i, n) in self.nodes.chunks_exact(self.dof).enumerate() {
+            let d = dist2(n, q);
+            if d < best.1 {
+                best = (i, d);
+            }
+        }
+        best.0
+    }
+
+    /// Configurations from node `i` back to the root.
+    fn branch(&self, mut i: usize) -> JointPath {
+        let mut out = vec![self.node(i).to_vec()];
+        while i != 0 {
+            i = self.parent[i] as usize;
+            out.push(self.node(i).to_vec());
+        }
+        out
+    }
+}
+
+/// How an extension ended.
+enum Step {
+    Trapped,
+    Advanced(usize),
+    Reached(usize),
+}
+
+/// Grows the trees until they meet; the path runs through their meeting node. `lazy`: tree
+/// edges are not checked, only the nodes.
+fn grow(
+    v: &mut Validity,
+    opts: &PlanningOptions,
+    start: &[f64],
+    goal: &[f64],
+    rng: &mut ChaCha8Rng,
+    started: Instant,
+    lazy: bool,
+) -> Result<(JointPath, RrtStats), PlanError> {
+    let chain = &v.world().chain;
+    let (mut a, mut b) = (Tree::new(start), Tree::new(goal));
+    // whether `a` is the start tree (the trees swap roles every iteration)
+    let mut a_is_start = true;
+    let mut sample = vec![0.0; start.len()];
+    let mut target = vec![0.0; start.len()];
+    let mut new = Vec::with_capacity(start.len());
+    for it in 0..opts.max_iterations {
+        if it % 16 == 0 && started.elapsed().as_secs_f64() > opts.time_limit {
+            return Err(PlanError::TimeLimit {
+                seconds: opts.time_limit,
+                iterations: it,
+            });
+        }
+        if rng.random::<f64>() < opts.goal_bias {
+            sample.copy_from_slice(b.node(0));
+        } else {
+            chain.random_config(rng, &mut sample);
+        }
+        let near = a.nearest(&sample);
+        let i = match extend(v, opts, &mut a, near, &sample, &mut new, lazy) {
+            Step::Trapped => None,
+            Step::Advanced(i) | Step::Reached(i) => Some(i),
+        };
+        if let Some(i) = i {
+            target.copy_from_slice(a.node(i));
+            let mut from = b.nearest(&target);
+            loop {
+                match extend(v, opts, &mut b, from, &target, &mut new, lazy) {
+                    Step::Advanced(j) => from = j,
+                    Step::Trapped => break,
+                    Step::Reached(j) => {
+                        let stats = RrtStats {
+                            iterations: it + 1,
+                            nodes: a.len() + b.len(),
+                        };
+                        // node j of b repeats node i of a
+                        let mut path = a.branch(i);
+                        path.reverse();
+                        path.extend(b.branch(b.parent[j] as usize));
+                        if !a_is_start {
+                            path.reverse();
+                        }
+                        return Ok((path, stats));
+                    }
+                }
+            }
+        }
+        std::mem::swap(&mut a, &mut b);
+        a_is_start = !a_is_start;
+    }
+    Err(PlanError::IterationLimit {
+        iterations: opts.max_iterations,
+    })
+}
+
+/// One step of at most `opts.step` from node `from` towards `target`; the edge to it is checked
+/// unless `lazy`.
+fn extend(
+    v: &mut Validity,
+    opts: &PlanningOptions,
+    tree: &mut Tree,
+    from: usize,
+    target: &[f64],
+    new: &mut Vec<f64>,
+    lazy: bool,
+) -> Step {
+    let near = tree.node(from);
+    let d = dist2(near, target).sqrt();
+    let reached = d <= opts.step;
+    if reached {
+        new.clear();
+        new.extend_from_slice(target);
+    } else {
+        lerp_into(near, target, opts.step / d, new);
+    }
+    if !v.is_free(new) || !(lazy || v.edge_free(near, new, opts.resolution)) {
+        return Step::Trapped;
+    }
+    let i = tree.push(new, from);
+    if reached {
+        Step::Reached(i)
+    } else {
+        Step::Advanced(i)
+    }
+}
+
+/// Replaces a tree path by a few long checked edges: from each anchor, the farthest of the
+/// waypoints tried (the last, then halfway there, halving again) that a free edge reaches. False
+/// when even the edge to the next waypoint is blocked (a lazy tree edge that is not free).
+fn reduce(v: &mut Validity, resolution: f64, path: &mut JointPath) -> bool {
+    let mut out = vec![path[0].clone()];
+    let mut a = 0;
+    while a + 1 < path.len() {
+        let mut j = path.len() - 1;
+        while !v.edge_free(&path[a], &path[j], resolution) {
+            if j == a + 1 {
+                return false;
+            }
+            j = a + (j - a) / 2;
+        }
+        out.push(path[j].clone());
+        a = j;
+    }
+    *path = out;
+    true
+}
+
+/// Random shortcuts: two points drawn uniformly along the path's length, joined by a straight
+/// edge when it is free.
+fn shortcut(v: &mut Validity, opts: &PlanningOptions, path: &mut JointPath, rng: &mut ChaCha8Rng) {
+    let mut lengths = Vec::new();
+    let (mut p1, mut p2) = (Vec::new(), Vec::new());
+    for _ in 0..opts.shortcut_iterations {
+        if path.len() < 3 {
+            return;
+        }
+        lengths.clear();
+        lengths.push(0.0);
+        for w in path.windows(2) {
+            lengths.push(lengths[lengths.len() - 1] + dist2(&w[0], &w[1]).sqrt());
+        }
+        let total = lengths[lengths.len() - 1];
+        let (mut t1, mut t2) = (rng.random::<f64>() * total, rng.random::<f64>() * total);
+        if t1 > t2 {
+            std::mem::swap(&mut t1, &mut t2);
+        }
+        let i = point_at(path, &lengths, t1, &mut p1);
+        let j = point_at(path, &lengths, t2, &mut p2);
+        // within one edge there is nothing to gain
+        if j <= i || !v.is_free(&p1) || !v.is_free(&p2) || !v.edge_free(&p1, &p2, opts.resolution) {
+            continue;
+        }
+        let tail = path.split_off(j + 1);
+        path.truncate(i + 1);
+        path.push(p1.clone());
+        path.push(p2.clone());
+        path.extend(tail);
+    }
+}
+
+/// The point at arc length `t` into `out`; returns the index of the edge it lies on.
+fn point_at(path: &JointPath, lengths: &[f64], t: f64, out: &mut Vec<f64>) -> usize {
+    let i = lengths
+        .partition_point(|&l| l <= t)
+        .saturating_sub(1)
+        .min(path.len() - 2);
+    let span = lengths[i + 1] - lengths[i];
+    let s = if span > 0.0 {
+        ((t - lengths[i]) / span).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    lerp_into(&path[i], &path[i + 1], s, out);
+    i
+}
+
+/// Drops each waypoint whose neighbours see each other along a free edge.
+pub fn drop_redundant(v: &mut Validity, resolution: f64, path: &mut JointPath) {
+    let mut i = 1;
+    while i + 1 < path.len() {
+        if v.edge_free(&path[i - 1], &path[i + 1], resolution) {
+            path.remove(i);
+        } else {
+            i += 1;
+        }
+    }
+}
+
+#[inline]
+fn dist2(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
