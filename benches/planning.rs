@@ -72,7 +72,7 @@ fn task(l: &LoadedScenario, p: &Planner, start: &[f64]) -> Task {
         .unwrap();
     let init = iso_from_xyz_rpy([0.25, 0.35, 0.0], [0.0, 0.0, 0.3]);
     let goal = iso_from_xyz_rpy([-0.2, 0.3, 0.0], [0.0, 0.0, 1.2]);
-    let answer = search.query(&init, &goal, Method::A, 0);
+    let answer = search.query(&init, &goal, Method::A, 0).unwrap();
     answer
         .configs
         .into_iter()

@@ -77,3 +77,126 @@ pub fn shared(
         threads: rayon::current_num_threads(),
     })
 }
+
+/// Pick-and-place planning success of each method over the same tasks.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PlanBench {
+    pub candidates: usize,
+    pub tasks: usize,
+    pub methods: Vec<MethodPlanning>,
+    pub threads: usize,
+}
+
+/// One method's planning figures (the paper's S_M and N).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MethodPlanning {
+    pub method: Method,
+    /// Tasks planned within the attempt limit, of all tasks.
+    pub s_m: f64,
+    /// Of the tasks whose poses share at least one grasp (by A's labels): the ones a perfect
+    /// method could plan.
+    pub s_m_possible: f64,
+    /// Mean grasps tried until success, over the successes.
+    pub n: f64,
+    /// Mean wall time per task (search and planning, tasks run in parallel batches), ms.
+    pub ms_per_task: f64,
+    /// Failed tasks by the reason their last attempt failed (its first clause).
+    pub failures: std::collections::BTreeMap<String, usize>,
+}
+
+/// A failure's category: the reason without the grasp id and the details after its first
+/// clause.
+fn category(reason: &str) -> String {
+    let r = reason.split_once(": ").map_or(reason, |(head, rest)| {
+        if head.starts_with("grasp ") {
+            rest
+        } else {
+            reason
+        }
+    });
+    r.split(": ").next().unwrap_or(r).to_string()
+}
+
+/// Draws `tasks` pose pairs (stream `bench/plan`) and plans each with every method in
+/// `methods` from the scenario's seed configuration.
+pub fn plan(
+    loaded: &LoadedScenario,
+    packages: &PackageMap,
+    model: Option<&Path>,
+    tasks: usize,
+    methods: &[Method],
+) -> Result<PlanBench, ScenarioError> {
+    use crate::shared::TaskSpec;
+    let mut search = match model {
+        Some(m) => loaded.shared_search_with_model(packages, m)?,
+        None => loaded.shared_search(packages)?,
+    };
+    let robot = loaded.robot(packages)?;
+    let start = loaded.seed_config(&robot)?;
+    let world = loaded.collision_world(&robot, Some(loaded.gripper()?))?;
+    let placements = loaded.table_placements()?;
+    let poses = crate::dataset::draw(loaded, &world, &placements, "bench/plan", 2 * tasks)?;
+    let seed = crate::scenario::stage_seed(loaded.scenario.seed, "bench/plan");
+    let specs = |method| -> Vec<TaskSpec> {
+        (0..tasks)
+            .map(|k| TaskSpec {
+                init: poses[2 * k].1,
+                goal: poses[2 * k + 1].1,
+                method,
+                seed: seed ^ k as u64,
+            })
+            .collect()
+    };
+    let possible: Vec<bool> = search
+        .run_tasks(&specs(Method::A), None)
+        .into_iter()
+        .map(|a| a.is_ok_and(|a| !a.answer.shared.is_empty()))
+        .collect();
+    let n_possible = possible.iter().filter(|&&p| p).count().max(1) as f64;
+    let bar = crate::progress::bar(
+        (tasks * methods.len()) as u64,
+        "planning {bar:40} {pos}/{len} tasks, eta {eta}",
+        true,
+    );
+    let mut out = Vec::new();
+    for &method in methods {
+        let all = specs(method);
+        let t = std::time::Instant::now();
+        let (mut ok, mut ok_possible, mut attempts) = (0usize, 0usize, 0u64);
+        let mut failures = std::collections::BTreeMap::new();
+        for (k, chunk) in all.chunks(64).enumerate() {
+            for (i, a) in search
+                .run_tasks(chunk, Some(&start))
+                .into_iter()
+                .enumerate()
+            {
+                let a = a.map_err(|e| loaded.invalid_field("bench", e.to_string()))?;
+                let Some(p) = a.plan else { continue };
+                if p.success {
+                    ok += 1;
+                    ok_possible += possible[64 * k + i] as usize;
+                    attempts += p.attempts as u64;
+                } else {
+                    let why = category(p.reason.as_deref().unwrap_or("no reason"));
+                    *failures.entry(why).or_insert(0) += 1;
+                }
+            }
+            bar.inc(chunk.len() as u64);
+        }
+        out.push(MethodPlanning {
+            method,
+            s_m: ok as f64 / tasks.max(1) as f64,
+            s_m_possible: ok_possible as f64 / n_possible,
+            n: attempts as f64 / ok.max(1) as f64,
+            ms_per_task: t.elapsed().as_secs_f64() * 1e3 / tasks.max(1) as f64,
+            failures,
+        });
+    }
+    bar.finish_and_clear();
+    Ok(PlanBench {
+        candidates: search.candidates(),
+        tasks,
+        methods: out,
+        threads: rayon::current_num_threads(),
+    })
+}

@@ -177,3 +177,23 @@ pub struct OnTable(pub crate::geometry::poses::TablePose);
 /// model: low energy, likely feasible.
 #[derive(Component, Debug, Clone, Default, PartialEq)]
 pub struct PoseEnergies(pub Vec<f32>);
+
+/// Asks the planning system for a pick-and-place motion for this task, from `start` (joint
+/// values, chain order).
+#[derive(Component, Debug, Clone, PartialEq)]
+pub struct PlanMotion {
+    pub start: Vec<f64>,
+}
+
+/// The planning system's answer for a task: the first grasp, in the method's order, for which a
+/// whole pick and place planned (at most `PlanningOptions::max_attempts` tried).
+#[derive(Component, Debug, Clone, PartialEq)]
+pub struct MotionPlan {
+    pub success: bool,
+    /// Grasps tried, the successful one included (the paper's N when it succeeds).
+    pub attempts: u32,
+    pub grasp: Option<u32>,
+    pub trajectory: Option<crate::planning::Trajectory>,
+    /// Why the last grasp tried failed (or why none could be tried).
+    pub reason: Option<String>,
+}

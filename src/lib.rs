@@ -30,3 +30,4 @@ pub mod progress;
 pub mod resources;
 pub mod run;
 pub mod shared;
+pub mod tasks;

@@ -5,7 +5,7 @@ use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use clap::{Parser, Subcommand};
 use sharedgrasp::collision::Query;
 use sharedgrasp::components::Method;
@@ -216,17 +216,44 @@ enum Command {
         #[command(flatten)]
         packages: PackageArgs,
     },
-    /// Timings as JSON, compared in one process (`bench shared`: method A against J^O).
+    /// Plan pick-and-place motions: JSON lines of tasks on stdin
+    /// ({"init": pose, "goal": pose, "method": "A"|"R"|"JR"|"JO"}), one result line per task.
+    Plan {
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Feasibility energy model (from `train`) for the JR and JO methods.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Start configuration, comma-separated joint values (default: the scenario's
+        /// `robot.seed_config`).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        start: Option<Vec<f64>>,
+        /// Tasks planned together (in parallel) per batch.
+        #[arg(long, default_value_t = 32)]
+        batch: usize,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        packages: PackageArgs,
+    },
+    /// Figures compared in one process: `bench shared` times method A against J^O; `bench plan`
+    /// gives each method's pick-and-place planning success (S_M) and attempts (N).
     Bench {
         which: BenchWhich,
         #[arg(long)]
         scenario: PathBuf,
-        /// Feasibility energy model (from `train`) for J^O.
+        /// Feasibility energy model (from `train`) for J^O (needed by `shared`, and by `plan`
+        /// when a J method is asked for).
         #[arg(long)]
-        model: PathBuf,
-        /// Pose pairs to time.
+        model: Option<PathBuf>,
+        /// Pose pairs (tasks).
         #[arg(long, default_value_t = 200)]
         pairs: usize,
+        /// Methods `bench plan` runs, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "A,JO")]
+        methods: Vec<String>,
         #[arg(long)]
         threads: Option<usize>,
         #[arg(long)]
@@ -279,6 +306,8 @@ fn main() -> ExitCode {
 enum BenchWhich {
     /// Method A against J^O on the same pose pairs.
     Shared,
+    /// Pick-and-place planning success and attempts per method.
+    Plan,
 }
 
 fn method_a() -> Method {
@@ -600,11 +629,96 @@ fn dispatch(cmd: Command) -> Result<()> {
             }
             Ok(())
         }
+        Command::Plan {
+            scenario,
+            model,
+            start,
+            batch,
+            threads,
+            json,
+            packages,
+        } => {
+            set_threads(threads)?;
+            if batch == 0 {
+                bail!("--batch must be at least 1");
+            }
+            let loaded = LoadedScenario::load(&scenario)?;
+            let robot = loaded.robot(&packages.map())?;
+            let start = match start {
+                Some(q) => q,
+                None => loaded.seed_config(&robot)?,
+            };
+            robot
+                .chain
+                .check_config(&start)
+                .map_err(|e| anyhow!("--start: {e}"))?;
+            let mut search = match &model {
+                Some(m) => loaded.shared_search_with_model(&packages.map(), m)?,
+                None => loaded.shared_search(&packages.map())?,
+            };
+            let seed = sharedgrasp::scenario::stage_seed(loaded.scenario.seed, "plan");
+            let stdin = std::io::stdin();
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            let mut pending: Vec<(usize, sharedgrasp::shared::TaskSpec)> = Vec::new();
+            let mut flush = |pending: &mut Vec<(usize, sharedgrasp::shared::TaskSpec)>,
+                             out: &mut dyn Write|
+             -> Result<()> {
+                let specs: Vec<_> = pending.iter().map(|(_, t)| *t).collect();
+                let answers = search.run_tasks(&specs, Some(&start));
+                for ((n, spec), a) in pending.drain(..).zip(answers) {
+                    let line = match a {
+                        Ok(a) => sharedgrasp::tasks::PlanLine::new(spec.method, &a),
+                        Err(e) => sharedgrasp::tasks::PlanLine::refused(spec.method, e.to_string()),
+                    };
+                    if json {
+                        writeln!(out, "{}", serde_json::to_string(&line)?)?;
+                    } else {
+                        writeln!(
+                            out,
+                            "task {n}: {}",
+                            match (&line.trajectory, line.grasp) {
+                                (Some(t), Some(g)) => format!(
+                                    "planned with grasp {g} after {} attempt(s): {} points, {:.2} s",
+                                    line.attempts,
+                                    t.points.len(),
+                                    t.duration()
+                                ),
+                                _ => format!(
+                                    "failed after {} attempt(s): {}",
+                                    line.attempts,
+                                    line.reason.as_deref().unwrap_or("no reason given")
+                                ),
+                            }
+                        )?;
+                    }
+                }
+                Ok(())
+            };
+            for (i, line) in stdin.lock().lines().enumerate() {
+                let line = line.context("cannot read stdin")?;
+                if line.trim().is_empty() {
+                    continue;
+                }
+                let spec = sharedgrasp::tasks::parse(&line, seed ^ i as u64)
+                    .map_err(|e| anyhow!("<stdin>:{}: {e}", i + 1))?;
+                if spec.method.predicts() && model.is_none() {
+                    bail!("<stdin>:{}: method {:?} needs --model", i + 1, spec.method);
+                }
+                pending.push((i + 1, spec));
+                if pending.len() == batch {
+                    flush(&mut pending, &mut out)?;
+                }
+            }
+            flush(&mut pending, &mut out)?;
+            out.flush()?;
+            Ok(())
+        }
         Command::Bench {
-            which: BenchWhich::Shared,
+            which: BenchWhich::Plan,
             scenario,
             model,
             pairs,
+            methods,
             threads,
             json,
             packages,
@@ -614,6 +728,56 @@ fn dispatch(cmd: Command) -> Result<()> {
             if pairs == 0 {
                 bail!("--pairs must be at least 1");
             }
+            let methods = methods
+                .iter()
+                .map(|m| {
+                    serde_json::from_value::<Method>(serde_json::Value::String(m.clone()))
+                        .map_err(|_| anyhow!("--methods: '{m}' is not one of A, R, JR, JO"))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            if methods.iter().any(|m| m.predicts()) && model.is_none() {
+                bail!("--methods: JR and JO need --model");
+            }
+            let b = sharedgrasp::bench::plan(
+                &loaded,
+                &packages.map(),
+                model.as_deref(),
+                pairs,
+                &methods,
+            )?;
+            if json {
+                say(serde_json::to_string(&b)?)
+            } else {
+                for m in &b.methods {
+                    say(format!(
+                        "{:?}: S_M {:.1} % ({:.1} % of the {} tasks with a shared grasp), N {:.2}, {:.1} ms per task",
+                        m.method,
+                        100.0 * m.s_m,
+                        100.0 * m.s_m_possible,
+                        b.tasks,
+                        m.n,
+                        m.ms_per_task
+                    ))?;
+                }
+                Ok(())
+            }
+        }
+        Command::Bench {
+            which: BenchWhich::Shared,
+            scenario,
+            model,
+            pairs,
+            methods: _,
+            threads,
+            json,
+            packages,
+        } => {
+            set_threads(threads)?;
+            let loaded = LoadedScenario::load(&scenario)?;
+            if pairs == 0 {
+                bail!("--pairs must be at least 1");
+            }
+            let model = model.context("bench shared needs --model (a feasibility model)")?;
             let b = sharedgrasp::bench::shared(&loaded, &packages.map(), &model, pairs)?;
             if json {
                 say(serde_json::to_string(&b)?)

@@ -63,3 +63,7 @@ pub struct EnergyModelResource {
     pub scorer: crate::learning::predict::EnergyScorer,
     pub thresholds: crate::learning::model::Thresholds,
 }
+
+/// Settings of the motion planner (the planning system's).
+#[derive(Resource, Debug, Clone, Default)]
+pub struct Planning(pub crate::planning::PlanningOptions);

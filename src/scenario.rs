@@ -43,6 +43,9 @@ pub struct Scenario {
     /// What the `experiment` commands run.
     #[serde(default)]
     pub experiment: crate::experiment::ExperimentOptions,
+    /// The motion planner's settings (RRT-Connect, Cartesian segments, timing, attempts).
+    #[serde(default)]
+    pub planning: crate::planning::PlanningOptions,
     /// What `run` does, in order (default: `[targets]`).
     #[serde(default = "default_stages")]
     pub stages: Vec<StageName>,
@@ -449,7 +452,10 @@ impl LoadedScenario {
         if e.widths.contains(&0) {
             return Err(self.invalid("experiment.widths", "widths must be positive"));
         }
-        Ok(())
+        self.scenario
+            .planning
+            .validate()
+            .map_err(|e| self.invalid(&format!("planning.{}", e.field), e.message))
     }
 
     /// The folder relative paths are taken from.
@@ -597,7 +603,8 @@ impl LoadedScenario {
         grasps: &crate::grasps::GraspSet,
     ) -> Result<crate::shared::SharedSearch, ScenarioError> {
         let (kin, scene) = self.ecs_resources(packages)?;
-        Ok(crate::shared::SharedSearch::new(kin, scene, grasps))
+        Ok(crate::shared::SharedSearch::new(kin, scene, grasps)
+            .with_planning(self.scenario.planning.clone()))
     }
 
     /// The object's stable placements that pass their drop test, most probable first (the order

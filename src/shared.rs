@@ -9,8 +9,8 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::components::{
-    GraspCandidate, GraspOrder, Labels, Method, ObjectPose, OnTable, PickPlaceTask, ScoreOnly,
-    SelectedGrasp, SharedGrasps,
+    GraspCandidate, GraspOrder, Labels, Method, MotionPlan, ObjectPose, OnTable, PickPlaceTask,
+    PlanMotion, ScoreOnly, SelectedGrasp, SharedGrasps,
 };
 use crate::geometry::poses::TablePose;
 use crate::grasps::GraspSet;
@@ -98,6 +98,12 @@ impl SharedSearch {
         self
     }
 
+    /// Sets the motion planner's settings for tasks that ask for a plan.
+    pub fn with_planning(mut self, opts: crate::planning::PlanningOptions) -> Self {
+        self.world.insert_resource(crate::resources::Planning(opts));
+        self
+    }
+
     /// Grasp candidates in the session.
     pub fn candidates(&mut self) -> usize {
         self.world
@@ -145,12 +151,53 @@ impl SharedSearch {
         method: Method,
         seed: u64,
     ) -> Result<SharedAnswer, SearchError> {
+        let task = TaskSpec {
+            init: *init,
+            goal: *goal,
+            method,
+            seed,
+        };
+        let mut out = self.run_tasks(&[task], None);
+        out.pop()
+            .expect("one task in, one answer out")
+            .map(|t| t.answer)
+    }
+
+    /// Answers a batch of tasks in one pass of the schedule (each system runs its entities in
+    /// parallel); with `start`, also plans each task's pick and place from that configuration
+    /// with the planning settings (see [`SharedSearch::with_planning`]). A task that cannot be
+    /// answered gets its own error; the others are unaffected. The answers' `time_ms` is the
+    /// whole batch's.
+    pub fn run_tasks(
+        &mut self,
+        tasks: &[TaskSpec],
+        start: Option<&[f64]>,
+    ) -> Vec<Result<TaskAnswer, SearchError>> {
+        let t = Instant::now();
+        let spawned: Vec<Result<(Entity, Entity, Entity), SearchError>> = tasks
+            .iter()
+            .map(|task| self.spawn_task(task, start))
+            .collect();
+        self.schedule.run(&mut self.world);
+        let time_ms = t.elapsed().as_secs_f64() * 1e3;
+        spawned
+            .into_iter()
+            .zip(tasks)
+            .map(|(s, spec)| s.map(|(a, b, task)| self.collect(a, b, task, spec.method, time_ms)))
+            .collect()
+    }
+
+    fn spawn_task(
+        &mut self,
+        task: &TaskSpec,
+        start: Option<&[f64]>,
+    ) -> Result<(Entity, Entity, Entity), SearchError> {
+        let (init, goal, method) = (&task.init, &task.goal, task.method);
         for (which, p) in [("initial", init), ("goal", goal)] {
             if !crate::math::iso_is_finite(p) {
                 return Err(SearchError::NotFinite { which });
             }
         }
-        let t = Instant::now();
         let (a, b) = if method.predicts() {
             let placements = self
                 .placements
@@ -169,30 +216,40 @@ impl SharedSearch {
                 self.world.spawn(ObjectPose(*goal)).id(),
             )
         };
-        let task = self
-            .world
-            .spawn((
-                PickPlaceTask {
-                    init: a,
-                    goal: b,
-                    method,
-                    seed,
-                },
-                SharedGrasps::default(),
-                SelectedGrasp::default(),
-                GraspOrder::default(),
-            ))
-            .id();
-        self.schedule.run(&mut self.world);
-        let time_ms = t.elapsed().as_secs_f64() * 1e3;
+        let mut e = self.world.spawn((
+            PickPlaceTask {
+                init: a,
+                goal: b,
+                method,
+                seed: task.seed,
+            },
+            SharedGrasps::default(),
+            SelectedGrasp::default(),
+            GraspOrder::default(),
+        ));
+        if let Some(q) = start {
+            e.insert(PlanMotion { start: q.to_vec() });
+        }
+        Ok((a, b, e.id()))
+    }
+
+    /// Reads a task's answer and despawns it with its poses.
+    fn collect(
+        &mut self,
+        a: Entity,
+        b: Entity,
+        task: Entity,
+        method: Method,
+        time_ms: f64,
+    ) -> TaskAnswer {
         let la = self.world.get::<Labels>(a).cloned().unwrap_or_default();
         let lb = self.world.get::<Labels>(b).cloned().unwrap_or_default();
-        let mut take = |e: Entity| {
-            self.world
-                .entity_mut(e)
-                .take::<(SharedGrasps, SelectedGrasp, GraspOrder)>()
-        };
-        let (shared, sel, order) = take(task).unwrap_or_default();
+        let plan = self.world.entity_mut(task).take::<MotionPlan>();
+        let (shared, sel, order) = self
+            .world
+            .entity_mut(task)
+            .take::<(SharedGrasps, SelectedGrasp, GraspOrder)>()
+            .unwrap_or_default();
         for e in [a, b, task] {
             self.world.despawn(e);
         }
@@ -214,18 +271,37 @@ impl SharedSearch {
                 .filter_map(|&g| Some((g, (la.q[g as usize].clone()?, lb.q[g as usize].clone()?))))
                 .collect()
         };
-        Ok(SharedAnswer {
-            feasible_init: ids(&la),
-            feasible_goal: ids(&lb),
-            shared: shared.0,
-            configs,
-            selected: sel.id,
-            selected_shared: sel.shared,
-            first: sel.first,
-            first_shared: sel.first_shared,
-            verified: sel.verified,
-            order: order.0,
-            time_ms,
-        })
+        TaskAnswer {
+            answer: SharedAnswer {
+                feasible_init: ids(&la),
+                feasible_goal: ids(&lb),
+                shared: shared.0,
+                configs,
+                selected: sel.id,
+                selected_shared: sel.shared,
+                first: sel.first,
+                first_shared: sel.first_shared,
+                verified: sel.verified,
+                order: order.0,
+                time_ms,
+            },
+            plan,
+        }
     }
+}
+
+/// One pick-and-place task of a batch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskSpec {
+    pub init: Iso,
+    pub goal: Iso,
+    pub method: Method,
+    pub seed: u64,
+}
+
+/// A task's answer, with its motion plan when one was asked for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskAnswer {
+    pub answer: SharedAnswer,
+    pub plan: Option<MotionPlan>,
 }

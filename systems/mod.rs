@@ -9,6 +9,7 @@ pub mod energy;
 pub mod ik;
 pub mod label;
 pub mod placement;
+pub mod planning;
 pub mod selection;
 
 use bevy_ecs::schedule::{IntoScheduleConfigs, Schedule, SystemSet};
@@ -35,6 +36,8 @@ pub enum Stage {
     Label,
     /// Shared grasps and the pick of each task (J^R and J^O verify theirs here).
     Select,
+    /// Pick-and-place motions for the tasks that ask for one.
+    Plan,
 }
 
 /// Adds our stages and systems to a host's schedule.
@@ -49,6 +52,7 @@ pub fn add_systems(schedule: &mut Schedule) {
             Stage::Collision,
             Stage::Label,
             Stage::Select,
+            Stage::Plan,
         )
             .chain(),
     );
@@ -63,6 +67,7 @@ pub fn add_systems(schedule: &mut Schedule) {
         collision::check_robot.in_set(Stage::Collision),
         label::gather_labels.in_set(Stage::Label),
         (selection::select_grasps, selection::select_predicted).in_set(Stage::Select),
+        planning::plan_motions.in_set(Stage::Plan),
     ));
 }
 

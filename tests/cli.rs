@@ -819,3 +819,66 @@ fn mesh_error_message_states_the_cause_once() {
         "{line:?}"
     );
 }
+
+const PLAN_TASKS: &str = concat!(
+    r#"{"init": [0.2, 0.35, 0, 0, 0, 0, 1], "goal": [-0.2, 0.4, 0, 0, 0, 0.3826834, 0.9238795], "method": "A"}"#,
+    "\n",
+    r#"{"init": [0.3, 0.3, 0, 0, 0, 0, 1], "goal": [-0.35, 0.45, 0, 0, 0, 0, 1]}"#,
+    "\n",
+    r#"{"init": [0.3, 0.3, 0, 0, 0, 0, 1], "goal": [0.0, 0.3, 0, 0, 0, 0, 1], "method": "R"}"#,
+    "\n"
+);
+
+#[test]
+fn plan_writes_one_trajectory_line_per_task() {
+    let out = ok(sg(
+        &["plan", "--scenario", s(&quickstart()), "--json"],
+        PLAN_TASKS,
+    ));
+    let lines = json_lines(&out);
+    assert_eq!(lines.len(), 3);
+    let l = LoadedScenario::load(&quickstart()).unwrap();
+    let robot = l.robot(&PackageMap::default()).unwrap();
+    let start = l.seed_config(&robot).unwrap();
+    // the first task plans: from the start configuration, timed, in joint order
+    let t = &lines[0]["trajectory"];
+    assert_eq!(lines[0]["success"], true, "{}", lines[0]);
+    assert!(lines[0]["attempts"].as_u64().unwrap() >= 1);
+    assert!(lines[0]["grasp"].is_u64());
+    assert_eq!(t["joint_names"].as_array().unwrap().len(), 6);
+    let points = t["points"].as_array().unwrap();
+    assert!(dist2(&numbers(&points[0]["q"]), &start) < 1e-18);
+    let times: Vec<f64> = points.iter().map(|p| p["t"].as_f64().unwrap()).collect();
+    assert!(times[0] == 0.0 && times.windows(2).all(|w| w[1] > w[0]));
+    // the goal in the post fails cleanly, with the reason
+    assert_eq!(lines[1]["success"], false);
+    assert!(lines[1]["trajectory"].is_null());
+    let why = lines[1]["reason"].as_str().unwrap();
+    assert!(why.contains("post"), "{why}");
+    assert_eq!(lines[2]["method"], "R");
+}
+
+#[test]
+fn plan_refuses_bad_lines_and_j_without_a_model() {
+    let bad = sg(
+        &["plan", "--scenario", s(&quickstart())],
+        "{\"init\": [0.2, 0.35, 0, 0, 0, 0, 1]}\n",
+    );
+    bad_input(&bad, &["<stdin>:1", "goal"]);
+    let j = sg(
+        &["plan", "--scenario", s(&quickstart())],
+        "{\"init\": [0.2, 0.35, 0, 0, 0, 0, 1], \"goal\": [0, 0.4, 0, 0, 0, 0, 1], \"method\": \"JO\"}\n",
+    );
+    bad_input(&j, &["<stdin>:1", "--model"]);
+    let nan = sg(
+        &[
+            "plan",
+            "--scenario",
+            s(&quickstart()),
+            "--start",
+            "0,0,0,0,0",
+        ],
+        "",
+    );
+    bad_input(&nan, &["--start"]);
+}

@@ -59,7 +59,7 @@ fn fixture() -> &'static Fixture {
         let tasks = pairs
             .into_iter()
             .map(|(init, goal)| {
-                let a = search.query(&init, &goal, Method::A, 0);
+                let a = search.query(&init, &goal, Method::A, 0).unwrap();
                 let shared = a
                     .configs
                     .into_iter()
