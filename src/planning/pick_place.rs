@@ -357,18 +357,22 @@ fn pick_end(p: &Planner, req: &PickPlaceRequest, end: End) -> Result<GraspEnd, P
         End::Place { .. } => ("goal", req.object_goal, req.grasp_q_goal),
     };
     let tcp = object * req.grasp.pose;
-    let candidates: Vec<Vec<f64>> = match given {
-        Some(q) => vec![q.to_vec()],
-        None => {
-            let flange_from_tcp = world
-                .gripper
-                .as_ref()
-                .map_or_else(Iso::identity, |g| g.tcp_in_flange().inverse());
-            let mut sols = Solutions::new(world.chain.dof());
-            p.ik.solve_into(&world.chain, &(tcp * flange_from_tcp), req.start, &mut sols);
-            sols.iter().map(<[f64]>::to_vec).collect()
+    // the given configuration first, then every other IK branch: a branch whose approach or
+    // lift is blocked does not doom the grasp
+    let flange_from_tcp = world
+        .gripper
+        .as_ref()
+        .map_or_else(Iso::identity, |g| g.tcp_in_flange().inverse());
+    let mut sols = Solutions::new(world.chain.dof());
+    let seed = given.unwrap_or(req.start);
+    p.ik.solve_into(&world.chain, &(tcp * flange_from_tcp), seed, &mut sols);
+    let mut candidates: Vec<Vec<f64>> = given.map(<[f64]>::to_vec).into_iter().collect();
+    for q in sols.iter() {
+        let same = |c: &Vec<f64>| c.iter().zip(q).all(|(a, b)| (a - b).abs() < 1e-6);
+        if !candidates.iter().any(same) {
+            candidates.push(q.to_vec());
         }
-    };
+    }
     if candidates.is_empty() {
         return Err(PlanError::GraspUnreachable { pose: name });
     }
@@ -421,14 +425,22 @@ fn grasp_end(
         End::Place { hold } => hold,
     };
     let back = tcp.rotation * Vector3::new(0.0, 0.0, -opts.approach_distance);
-    let approach = cartesian_line(
-        &mut at(open, false).validity(world, p.margin),
-        p.ik,
-        opts,
-        &q,
-        &back,
-    )
-    .map_err(|e| e.in_segment(approach_kind))?;
+    let line = |jaw| {
+        cartesian_line(
+            &mut at(jaw, false).validity(world, p.margin),
+            p.ik,
+            opts,
+            &q,
+            &back,
+        )
+    };
+    // fully open fingers can meet the table or the object along the approach; the jaw pre-set
+    // to the grasp width is the fall-back
+    let (open, approach) = match line(open) {
+        Ok(path) => (open, path),
+        Err(_) if open != width => (width, line(width).map_err(|e| e.in_segment(approach_kind))?),
+        Err(e) => return Err(e.in_segment(approach_kind)),
+    };
     let up = Vector3::new(0.0, 0.0, opts.depart_distance);
     let lifting = Setting {
         jaw: width,
