@@ -231,6 +231,9 @@ enum Command {
         /// Tasks planned together (in parallel) per batch.
         #[arg(long, default_value_t = 32)]
         batch: usize,
+        /// Also write each planned trajectory as CSV (`t,joint1,..`) to DIR/task-LINE.csv.
+        #[arg(long)]
+        csv: Option<PathBuf>,
         #[arg(long)]
         threads: Option<usize>,
         #[arg(long)]
@@ -634,6 +637,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             model,
             start,
             batch,
+            csv,
             threads,
             json,
             packages,
@@ -670,6 +674,13 @@ fn dispatch(cmd: Command) -> Result<()> {
                         Ok(a) => sharedgrasp::tasks::PlanLine::new(spec.method, &a),
                         Err(e) => sharedgrasp::tasks::PlanLine::refused(spec.method, e.to_string()),
                     };
+                    if let (Some(dir), Some(t)) = (&csv, &line.trajectory) {
+                        let mut text = Vec::new();
+                        t.write_csv(&mut text)?;
+                        let p = dir.join(format!("task-{n}.csv"));
+                        sharedgrasp::output::write_atomic(&p, &text)
+                            .with_context(|| format!("{}", p.display()))?;
+                    }
                     if json {
                         writeln!(out, "{}", serde_json::to_string(&line)?)?;
                     } else {

@@ -831,8 +831,16 @@ const PLAN_TASKS: &str = concat!(
 
 #[test]
 fn plan_writes_one_trajectory_line_per_task() {
+    let csv = tmp_dir("plan-csv");
     let out = ok(sg(
-        &["plan", "--scenario", s(&quickstart()), "--json"],
+        &[
+            "plan",
+            "--scenario",
+            s(&quickstart()),
+            "--json",
+            "--csv",
+            s(&csv),
+        ],
         PLAN_TASKS,
     ));
     let lines = json_lines(&out);
@@ -856,6 +864,11 @@ fn plan_writes_one_trajectory_line_per_task() {
     let why = lines[1]["reason"].as_str().unwrap();
     assert!(why.contains("post"), "{why}");
     assert_eq!(lines[2]["method"], "R");
+    // the CSV of the first task: a header, then one row per point
+    let text = std::fs::read_to_string(csv.join("task-1.csv")).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert!(rows[0].starts_with("t,joint1,"), "{}", rows[0]);
+    assert_eq!(rows.len(), points.len() + 1);
 }
 
 #[test]
