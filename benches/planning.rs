@@ -72,7 +72,7 @@ fn task(l: &LoadedScenario, p: &Planner, start: &[f64]) -> Task {
         .unwrap();
     let init = iso_from_xyz_rpy([0.25, 0.35, 0.0], [0.0, 0.0, 0.3]);
     let goal = iso_from_xyz_rpy([-0.2, 0.3, 0.0], [0.0, 0.0, 1.2]);
-    let answer = search.query(&init, &goal, Method::A, 0);
+    let answer = search.query(&init, &goal, Method::A, 0).unwrap();
     answer
         .configs
         .into_iter()
@@ -99,6 +99,37 @@ fn request<'a>(t: &'a Task, start: &'a [f64], seed: u64) -> PickPlaceRequest<'a>
     }
 }
 
+/// Prints the median and p95 time of one RRT query per pair in `free`, the tree sizes and the
+/// checks per query.
+fn rrt_figures(label: &str, v: &mut Validity, opts: &PlanningOptions, free: &[Vec<f64>]) {
+    let (mut times, mut direct, mut failed, mut nodes) = (Vec::new(), 0, 0, Vec::new());
+    let checks0 = v.checks();
+    for (i, pair) in free.chunks_exact(2).enumerate() {
+        let t = Instant::now();
+        let r = rrt_connect(v, opts, &pair[0], &pair[1], i as u64);
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        match r {
+            Ok((_, s)) if s.iterations == 0 => direct += 1,
+            Ok((_, s)) => nodes.push(s.nodes),
+            Err(_) => failed += 1,
+        }
+    }
+    let total: f64 = times.iter().sum();
+    let checks = v.checks() - checks0;
+    let (med, p95) = median_p95(times);
+    nodes.sort_unstable();
+    let at = |f: usize| nodes.get(nodes.len() * f / 100).copied().unwrap_or(0);
+    eprintln!(
+        "{label}: {QUERIES} queries between random free configurations: median {med:.3} ms, \
+         p95 {p95:.3} ms; {direct} straight, {failed} failed; {:.0} checks a query, {:.2} us a \
+         check (with the rest of the query); tree nodes median {}, p95 {}",
+        checks as f64 / QUERIES as f64,
+        total * 1e3 / checks as f64,
+        at(50),
+        at(95),
+    );
+}
+
 fn bench_planning(c: &mut Criterion) {
     let l = scenario();
     let robot = l.robot(&PackageMap::default()).unwrap();
@@ -111,27 +142,17 @@ fn bench_planning(c: &mut Criterion) {
 
     let free = free_configs(&world, 2 * QUERIES);
     let mut v = Validity::new(&world, &Query::robot(&start, JAW));
-    let (mut times, mut direct, mut failed) = (Vec::new(), 0, 0);
-    let checks0 = v.checks();
-    for (i, pair) in free.chunks_exact(2).enumerate() {
-        let t = Instant::now();
-        let r = rrt_connect(&mut v, &opts, &pair[0], &pair[1], i as u64);
-        times.push(t.elapsed().as_secs_f64() * 1e3);
-        match r {
-            Ok((_, s)) if s.iterations == 0 => direct += 1,
-            Ok(_) => {}
-            Err(_) => failed += 1,
-        }
+    eprintln!("joint reach at the open jaw (m): {:.3?}", v.reach());
+    rrt_figures("rrt_connect", &mut v, &opts, &free);
+    // the Cartesian edge resolution, for comparison in the same run
+    let at_shoulder = opts.resolution * v.max_reach();
+    for d in [at_shoulder, 0.03] {
+        let swept = PlanningOptions {
+            cartesian_resolution: Some(d),
+            ..opts.clone()
+        };
+        rrt_figures(&format!("rrt_connect, {d:.4} m"), &mut v, &swept, &free);
     }
-    let total: f64 = times.iter().sum();
-    let checks = v.checks() - checks0;
-    let (med, p95) = median_p95(times);
-    eprintln!(
-        "rrt_connect: {QUERIES} queries between random free configurations: median {med:.3} ms, \
-         p95 {p95:.3} ms; {direct} straight, {failed} failed; {:.0} checks a query, {:.2} us a check",
-        checks as f64 / QUERIES as f64,
-        total * 1e3 / checks as f64
-    );
 
     let planner = Planner {
         world: &world,

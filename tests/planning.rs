@@ -59,7 +59,7 @@ fn fixture() -> &'static Fixture {
         let tasks = pairs
             .into_iter()
             .map(|(init, goal)| {
-                let a = search.query(&init, &goal, Method::A, 0);
+                let a = search.query(&init, &goal, Method::A, 0).unwrap();
                 let shared = a
                     .configs
                     .into_iter()
@@ -374,4 +374,111 @@ fn start_in_collision_names_the_pair() {
     };
     let e = rrt_connect(&mut v, &bad_opts, &b, &b, 1).unwrap_err();
     assert!(e.to_string().contains("'step'"), "{e}");
+}
+
+/// The largest distance any of the shapes' points in `dirs` (their support points) moves between
+/// the two queries' placements, metres.
+fn largest_displacement(
+    world: &CollisionWorld,
+    a: &sharedgrasp::collision::Query,
+    b: &sharedgrasp::collision::Query,
+) -> f64 {
+    use parry3d::math::Vector;
+    let mut dirs = Vec::new();
+    for x in [-1.0f32, 0.0, 1.0] {
+        for y in [-1.0f32, 0.0, 1.0] {
+            for z in [-1.0f32, 0.0, 1.0] {
+                if (x, y, z) != (0.0, 0.0, 0.0) {
+                    dirs.push(Vector::new(x, y, z).normalize());
+                }
+            }
+        }
+    }
+    let (pa, pb) = (world.placed_elements(a), world.placed_elements(b));
+    let mut worst = 0.0f64;
+    for ((body, p0, shape), (_, p1, _)) in pa.iter().zip(&pb) {
+        // the fixed scene and the object on the table do not move
+        if !world.robot_bodies().any(|r| r == *body)
+            && world.bodies()[*body].kind != sharedgrasp::collision::BodyKind::HeldObject
+        {
+            continue;
+        }
+        let support = shape.0.as_support_map().expect("convex robot shapes");
+        for d in &dirs {
+            let local = support.local_support_point(*d);
+            let moved = p1.transform_point(local) - p0.transform_point(local);
+            worst = worst.max(moved.length() as f64);
+        }
+    }
+    worst
+}
+
+#[test]
+fn joint_reach_bounds_every_points_displacement() {
+    use rand::{Rng, SeedableRng};
+    let f = fixture();
+    let chain = &f.world.chain;
+    let held = iso_from_xyz_rpy([0.01, -0.02, 0.04], [0.3, -0.2, 0.5]);
+    let settings = [
+        sharedgrasp::collision::Query::robot(&f.start, 0.104),
+        sharedgrasp::collision::Query {
+            held: Some(held),
+            ..sharedgrasp::collision::Query::robot(&f.start, 0.03)
+        },
+    ];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let (mut a, mut b) = (vec![0.0; chain.dof()], vec![0.0; chain.dof()]);
+    for template in settings {
+        let v = Validity::new(&f.world, &template);
+        assert_eq!(v.reach().len(), chain.dof());
+        assert!(
+            v.reach().windows(2).all(|w| w[0] >= w[1]),
+            "{:?}",
+            v.reach()
+        );
+        let mut tightest = 0.0f64;
+        for k in 0..2000 {
+            chain.random_config(&mut rng, &mut a);
+            if k % 2 == 0 {
+                // long edges, and short ones where the first-order bound is tight
+                chain.random_config(&mut rng, &mut b);
+            } else {
+                for (x, y) in b.iter_mut().zip(&a) {
+                    *x = y + rng.random_range(-0.05..0.05);
+                }
+            }
+            let moved = largest_displacement(
+                &f.world,
+                &sharedgrasp::collision::Query { q: &a, ..template },
+                &sharedgrasp::collision::Query { q: &b, ..template },
+            );
+            let bound = v.sweep(&a, &b);
+            assert!(moved <= bound + 1e-5, "moved {moved} m, bound {bound} m");
+            tightest = tightest.max(moved / bound);
+        }
+        // and the bound is not vacuous
+        assert!(tightest > 0.3, "largest moved/bound {tightest}");
+    }
+}
+
+#[test]
+fn swept_edges_meet_their_distance_and_plan_around_the_post() {
+    let f = fixture();
+    let (a, b) = across_the_post(f);
+    let mut v = Validity::new(&f.world, &sharedgrasp::collision::Query::robot(&a, 0.104));
+    let d = 0.01;
+    let n = v.swept_segments(&a, &b, d);
+    assert!(v.sweep(&a, &b) / n as f64 <= d);
+    assert!(
+        !v.edge_free_swept(&a, &b, d),
+        "the straight edge hits the post"
+    );
+    let opts = PlanningOptions {
+        cartesian_resolution: Some(d),
+        ..Default::default()
+    };
+    let (path, _) = rrt_connect(&mut v, &opts, &a, &b, 1).unwrap();
+    check_path(&mut v, &path, &a, &b, opts.resolution / 5.0);
+    let (again, _) = rrt_connect(&mut v, &opts, &a, &b, 1).unwrap();
+    assert_eq!(path, again, "same seed, same path");
 }

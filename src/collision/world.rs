@@ -411,6 +411,77 @@ impl CollisionWorld {
         }
     }
 
+    /// For each joint, a bound on how far any point of what it moves lies from its axis (metres;
+    /// 1 for a prismatic joint, whose points move as far as it does): the links carried by it and
+    /// the joints after it, the gripper at jaw opening `jaw`, and the object held at `held` (its
+    /// pose in the TCP frame), if any. The bound holds at every configuration: the distance from
+    /// the joint's origin along the chain (each later joint's offset, plus the travel of a later
+    /// prismatic joint), plus the offset and radius of each shape's bounding sphere.
+    ///
+    /// So a straight joint-space motion by `dq` moves no point of the robot farther than
+    /// `sum_i reach[i] * |dq[i]|`: each joint's rate moves a point at most its distance from the
+    /// axis times the rate.
+    pub fn joint_reach(&self, jaw: f64, held: Option<&Iso>) -> Vec<f64> {
+        let chain = &self.chain;
+        let n = chain.dof();
+        let Some(last) = n.checked_sub(1) else {
+            return Vec::new();
+        };
+        let extent = |frame: &Iso, e: &Element| {
+            (frame * nalgebra::Point3::from(e.center)).coords.norm() + e.radius
+        };
+        // (joint whose frame carries the shape, farthest point from that frame's origin)
+        let mut shapes: Vec<(usize, f64)> = Vec::with_capacity(self.moving.len() + 1);
+        for (i, e) in self.moving.iter().enumerate() {
+            match self.bodies[e.body].kind {
+                BodyKind::Link(l) => {
+                    if let Some(k) = chain.links[l].parent_joint {
+                        shapes.push((k, extent(&chain.links[l].offset, e)));
+                    }
+                }
+                BodyKind::Gripper(part) if i >= self.first_gripper => {
+                    let g = self
+                        .gripper
+                        .as_ref()
+                        .expect("gripper elements imply a gripper");
+                    let body = chain.tip_offset * g.mount * g.part_pose(part, jaw);
+                    shapes.push((last, extent(&body, e)));
+                }
+                _ => {}
+            }
+        }
+        if let (Some(h), Some(held)) = (&self.held, held) {
+            let tcp = self
+                .gripper
+                .as_ref()
+                .map_or_else(Iso::identity, Gripper::tcp_in_flange);
+            shapes.push((last, extent(&(chain.tip_offset * tcp * held), h)));
+        }
+        // the farthest joint m's origin can lie from joint i's: the offsets and travels between
+        let link = |m: usize| {
+            let j = &chain.joints[m];
+            let travel = match j.kind {
+                crate::robot::JointKind::Prismatic => j.lower.abs().max(j.upper.abs()),
+                _ => 0.0,
+            };
+            j.origin.translation.vector.norm() + travel
+        };
+        (0..n)
+            .map(|i| {
+                if chain.joints[i].kind == crate::robot::JointKind::Prismatic {
+                    return 1.0;
+                }
+                let r = shapes
+                    .iter()
+                    .filter(|(k, _)| *k >= i)
+                    .map(|&(k, d)| d + (i + 1..=k).map(link).sum::<f64>())
+                    .fold(0.0, f64::max);
+                // the shapes' radii are single precision
+                r * (1.0 + 1e-5) + 1e-6
+            })
+            .collect()
+    }
+
     /// TCP pose at `q` (the flange when there is no gripper).
     pub fn tcp_pose(&self, q: &[f64]) -> Iso {
         let flange = self.chain.tip_pose(q);

@@ -41,6 +41,17 @@ pub struct PlanningOptions {
     /// Edge-check resolution: the largest change of any joint between two checked configurations
     /// (rad), so that no thin part is tunnelled through.
     pub resolution: f64,
+    /// Edge-check resolution of the RRT's own edges (tree edges, the reduction, shortcutting,
+    /// the redundant-waypoint pass) as a distance, when given: no point of the robot, the gripper
+    /// or the held object moves more than this (m) between two checked configurations, by a
+    /// configuration-independent bound on each joint's reach (the farthest any point it moves
+    /// lies from its axis; [`crate::collision::CollisionWorld::joint_reach`]). Wrist motions are
+    /// then checked in longer steps than shoulder motions, with no thin part tunnelled through.
+    /// `resolution` times the largest reach (the shoulder's) checks a pure shoulder motion as
+    /// `resolution` does; since the bound adds every joint's share, a motion of all joints is
+    /// checked more finely than at `resolution`. `None` (the default): `resolution`. The
+    /// Cartesian segments and the dense re-check keep joint resolutions.
+    pub cartesian_resolution: Option<f64>,
     /// The dense re-check of a finished plan uses this finer resolution (rad): by default 5x
     /// finer, since 0.02 rad at the shoulder moves the fingertips by over 1 cm, enough to skim
     /// a finger through the edge of the object.
@@ -80,6 +91,7 @@ impl Default for PlanningOptions {
         Self {
             step: 0.15,
             resolution: 0.02,
+            cartesian_resolution: None,
             verify_resolution: 0.004,
             max_iterations: 20_000,
             time_limit: 1.0,
@@ -130,6 +142,14 @@ impl PlanningOptions {
                     message: format!("must be positive and finite, got {v}"),
                 });
             }
+        }
+        if let Some(v) = self.cartesian_resolution
+            && !(v.is_finite() && v > 0.0)
+        {
+            return Err(OptionsError {
+                field: "cartesian_resolution",
+                message: format!("must be positive and finite, got {v}"),
+            });
         }
         for (field, limit) in [
             ("velocity", &self.velocity),

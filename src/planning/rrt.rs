@@ -3,7 +3,9 @@
 //! shortcutting and a pass that drops redundant waypoints.
 //!
 //! Distances are Euclidean over the joint values (radians); edges are checked by
-//! [`Validity::edge_free`] at the options' resolution. A seed fixes every random draw, so one
+//! [`Validity::edge_free`] at the options' joint resolution, or, when the options give a
+//! Cartesian resolution, by [`Validity::edge_free_swept`] so that no point of the robot moves
+//! farther than it between checks. A seed fixes every random draw, so one
 //! seed gives one path (unless the time limit cuts a query short).
 //!
 //! The trees grow lazily: a new node is checked, the short edge to it is not. Most tree edges
@@ -53,23 +55,51 @@ pub fn rrt_connect(
     if let Some(b) = validity.blocked(goal) {
         return Err(PlanError::GoalInvalid(b));
     }
-    if validity.edge_free(start, goal, opts.resolution) {
+    let edges = match opts.cartesian_resolution {
+        Some(d) => Edges::Swept(d),
+        None => Edges::Joint(opts.resolution),
+    };
+    if edges.free(validity, start, goal) {
         return Ok((vec![start.to_vec(), goal.to_vec()], RrtStats::default()));
     }
     let started = Instant::now();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (mut path, mut stats) = grow(validity, opts, start, goal, &mut rng, started, true)?;
-    if !reduce(validity, opts.resolution, &mut path) {
-        let (full, more) = grow(validity, opts, start, goal, &mut rng, started, false)?;
+    let g = Grow {
+        opts,
+        edges,
+        started,
+    };
+    let (mut path, mut stats) = g.grow(validity, start, goal, &mut rng, true)?;
+    if !reduce(validity, edges, &mut path) {
+        let (full, more) = g.grow(validity, start, goal, &mut rng, false)?;
         path = full;
         stats.iterations += more.iterations;
         stats.nodes += more.nodes;
         // every edge of this path is checked already, so the reduction cannot fail
-        reduce(validity, opts.resolution, &mut path);
+        reduce(validity, edges, &mut path);
     }
-    shortcut(validity, opts, &mut path, &mut rng);
-    drop_redundant(validity, opts.resolution, &mut path);
+    shortcut(validity, opts, edges, &mut path, &mut rng);
+    drop_redundant_with(validity, edges, &mut path);
     Ok((path, stats))
+}
+
+/// How edges are checked.
+#[derive(Debug, Clone, Copy)]
+enum Edges {
+    /// No joint moves more than this (rad) between checks.
+    Joint(f64),
+    /// No point of the robot moves more than this (m) between checks.
+    Swept(f64),
+}
+
+impl Edges {
+    #[inline]
+    fn free(self, v: &mut Validity, a: &[f64], b: &[f64]) -> bool {
+        match self {
+            Self::Joint(r) => v.edge_free(a, b, r),
+            Self::Swept(d) => v.edge_free_swept(a, b, d),
+        }
+    }
 }
 
 /// Nodes stored back to back, each with its parent's index.
@@ -134,113 +164,123 @@ enum Step {
     Reached(usize),
 }
 
-/// Grows the trees until they meet; the path runs through their meeting node. `lazy`: tree
-/// edges are not checked, only the nodes.
-fn grow(
-    v: &mut Validity,
-    opts: &PlanningOptions,
-    start: &[f64],
-    goal: &[f64],
-    rng: &mut ChaCha8Rng,
+/// What growing the trees reads.
+struct Grow<'o> {
+    opts: &'o PlanningOptions,
+    edges: Edges,
     started: Instant,
-    lazy: bool,
-) -> Result<(JointPath, RrtStats), PlanError> {
-    let chain = &v.world().chain;
-    let (mut a, mut b) = (Tree::new(start), Tree::new(goal));
-    // whether `a` is the start tree (the trees swap roles every iteration)
-    let mut a_is_start = true;
-    let mut sample = vec![0.0; start.len()];
-    let mut target = vec![0.0; start.len()];
-    let mut new = Vec::with_capacity(start.len());
-    for it in 0..opts.max_iterations {
-        if it % 16 == 0 && started.elapsed().as_secs_f64() > opts.time_limit {
-            return Err(PlanError::TimeLimit {
-                seconds: opts.time_limit,
-                iterations: it,
-            });
-        }
-        if rng.random::<f64>() < opts.goal_bias {
-            sample.copy_from_slice(b.node(0));
-        } else {
-            chain.random_config(rng, &mut sample);
-        }
-        let near = a.nearest(&sample);
-        let i = match extend(v, opts, &mut a, near, &sample, &mut new, lazy) {
-            Step::Trapped => None,
-            Step::Advanced(i) | Step::Reached(i) => Some(i),
-        };
-        if let Some(i) = i {
-            target.copy_from_slice(a.node(i));
-            let mut from = b.nearest(&target);
-            loop {
-                match extend(v, opts, &mut b, from, &target, &mut new, lazy) {
-                    Step::Advanced(j) => from = j,
-                    Step::Trapped => break,
-                    Step::Reached(j) => {
-                        let stats = RrtStats {
-                            iterations: it + 1,
-                            nodes: a.len() + b.len(),
-                        };
-                        // node j of b repeats node i of a
-                        let mut path = a.branch(i);
-                        path.reverse();
-                        path.extend(b.branch(b.parent[j] as usize));
-                        if !a_is_start {
+}
+
+impl Grow<'_> {
+    /// Grows the trees until they meet; the path runs through their meeting node. `lazy`: tree
+    /// edges are not checked, only the nodes.
+    fn grow(
+        &self,
+        v: &mut Validity,
+        start: &[f64],
+        goal: &[f64],
+        rng: &mut ChaCha8Rng,
+        lazy: bool,
+    ) -> Result<(JointPath, RrtStats), PlanError> {
+        let (opts, started) = (self.opts, self.started);
+        let chain = &v.world().chain;
+        let (mut a, mut b) = (Tree::new(start), Tree::new(goal));
+        // whether `a` is the start tree (the trees swap roles every iteration)
+        let mut a_is_start = true;
+        let mut sample = vec![0.0; start.len()];
+        let mut target = vec![0.0; start.len()];
+        let mut new = Vec::with_capacity(start.len());
+        for it in 0..opts.max_iterations {
+            if it % 16 == 0 && started.elapsed().as_secs_f64() > opts.time_limit {
+                return Err(PlanError::TimeLimit {
+                    seconds: opts.time_limit,
+                    iterations: it,
+                });
+            }
+            if rng.random::<f64>() < opts.goal_bias {
+                sample.copy_from_slice(b.node(0));
+            } else {
+                chain.random_config(rng, &mut sample);
+            }
+            let near = a.nearest(&sample);
+            let i = match self.extend(v, &mut a, near, &sample, &mut new, lazy) {
+                Step::Trapped => None,
+                Step::Advanced(i) | Step::Reached(i) => Some(i),
+            };
+            if let Some(i) = i {
+                target.copy_from_slice(a.node(i));
+                let mut from = b.nearest(&target);
+                loop {
+                    match self.extend(v, &mut b, from, &target, &mut new, lazy) {
+                        Step::Advanced(j) => from = j,
+                        Step::Trapped => break,
+                        Step::Reached(j) => {
+                            let stats = RrtStats {
+                                iterations: it + 1,
+                                nodes: a.len() + b.len(),
+                            };
+                            // node j of b repeats node i of a
+                            let mut path = a.branch(i);
                             path.reverse();
+                            path.extend(b.branch(b.parent[j] as usize));
+                            if !a_is_start {
+                                path.reverse();
+                            }
+                            return Ok((path, stats));
                         }
-                        return Ok((path, stats));
                     }
                 }
             }
+            std::mem::swap(&mut a, &mut b);
+            a_is_start = !a_is_start;
         }
-        std::mem::swap(&mut a, &mut b);
-        a_is_start = !a_is_start;
+        Err(PlanError::IterationLimit {
+            iterations: opts.max_iterations,
+        })
     }
-    Err(PlanError::IterationLimit {
-        iterations: opts.max_iterations,
-    })
-}
 
-/// One step of at most `opts.step` from node `from` towards `target`; the edge to it is checked
-/// unless `lazy`.
-fn extend(
-    v: &mut Validity,
-    opts: &PlanningOptions,
-    tree: &mut Tree,
-    from: usize,
-    target: &[f64],
-    new: &mut Vec<f64>,
-    lazy: bool,
-) -> Step {
-    let near = tree.node(from);
-    let d = dist2(near, target).sqrt();
-    let reached = d <= opts.step;
-    if reached {
-        new.clear();
-        new.extend_from_slice(target);
-    } else {
-        lerp_into(near, target, opts.step / d, new);
-    }
-    if !v.is_free(new) || !(lazy || v.edge_free(near, new, opts.resolution)) {
-        return Step::Trapped;
-    }
-    let i = tree.push(new, from);
-    if reached {
-        Step::Reached(i)
-    } else {
-        Step::Advanced(i)
+    /// One step of at most `opts.step` from node `from` towards `target`; the edge to it is checked
+    /// unless `lazy`.
+    fn extend(
+        &self,
+        v: &mut Validity,
+        tree: &mut Tree,
+        from: usize,
+        target: &[f64],
+        new: &mut Vec<f64>,
+        lazy: bool,
+    ) -> Step {
+        let opts = self.opts;
+        let near = tree.node(from);
+        let d = dist2(near, target).sqrt();
+        let reached = d <= opts.step;
+        if reached {
+            new.clear();
+            new.extend_from_slice(target);
+        } else {
+            lerp_into(near, target, opts.step / d, new);
+        }
+        if !v.is_free(new) || !(lazy || self.edges.free(v, near, new)) {
+            return Step::Trapped;
+        }
+        let i = tree.push(new, from);
+        if reached {
+            Step::Reached(i)
+        } else {
+            Step::Advanced(i)
+        }
     }
 }
 
 /// Replaces a tree path by a few long checked edges: from each anchor, the farthest of the
 /// waypoints tried (the last, then halfway there, halving again) that a free edge reaches. False
 /// when even the edge to the next waypoint is blocked (a lazy tree edge that is not free).
-fn reduce(v: &mut Validity, resolution: f64, path: &mut JointPath) -> bool {
+fn reduce(v: &mut Validity, edges: Edges, path: &mut JointPath) -> bool {
     let mut out = vec![path[0].clone()];
     let mut a = 0;
     while a + 1 < path.len() {
         let mut j = path.len() - 1;
-        while !v.edge_free(&path[a], &path[j], resolution) {
+        while !edges.free(v, &path[a], &path[j]) {
             if j == a + 1 {
                 return false;
             }
@@ -255,7 +295,13 @@ fn reduce(v: &mut Validity, resolution: f64, path: &mut JointPath) -> bool {
 
 /// Random shortcuts: two points drawn uniformly along the path's length, joined by a straight
 /// edge when it is free.
-fn shortcut(v: &mut Validity, opts: &PlanningOptions, path: &mut JointPath, rng: &mut ChaCha8Rng) {
+fn shortcut(
+    v: &mut Validity,
+    opts: &PlanningOptions,
+    edges: Edges,
+    path: &mut JointPath,
+    rng: &mut ChaCha8Rng,
+) {
     let mut lengths = Vec::new();
     let (mut p1, mut p2) = (Vec::new(), Vec::new());
     for _ in 0..opts.shortcut_iterations {
@@ -275,7 +321,7 @@ fn shortcut(v: &mut Validity, opts: &PlanningOptions, path: &mut JointPath, rng:
         let i = point_at(path, &lengths, t1, &mut p1);
         let j = point_at(path, &lengths, t2, &mut p2);
         // within one edge there is nothing to gain
-        if j <= i || !v.is_free(&p1) || !v.is_free(&p2) || !v.edge_free(&p1, &p2, opts.resolution) {
+        if j <= i || !v.is_free(&p1) || !v.is_free(&p2) || !edges.free(v, &p1, &p2) {
             continue;
         }
         let tail = path.split_off(j + 1);
@@ -302,11 +348,15 @@ fn point_at(path: &JointPath, lengths: &[f64], t: f64, out: &mut Vec<f64>) -> us
     i
 }
 
-/// Drops each waypoint whose neighbours see each other along a free edge.
+/// Drops each waypoint whose neighbours see each other along an edge free at `resolution` (rad).
 pub fn drop_redundant(v: &mut Validity, resolution: f64, path: &mut JointPath) {
+    drop_redundant_with(v, Edges::Joint(resolution), path);
+}
+
+fn drop_redundant_with(v: &mut Validity, edges: Edges, path: &mut JointPath) {
     let mut i = 1;
     while i + 1 < path.len() {
-        if v.edge_free(&path[i - 1], &path[i + 1], resolution) {
+        if edges.free(v, &path[i - 1], &path[i + 1]) {
             path.remove(i);
         } else {
             i += 1;

@@ -18,6 +18,9 @@ pub struct Validity<'w> {
     buf: Vec<f64>,
     /// Configurations checked so far.
     checks: usize,
+    /// Per joint, the farthest any moving point lies from its axis in this setting (see
+    /// [`CollisionWorld::joint_reach`]).
+    reach: Vec<f64>,
 }
 
 impl<'w> Validity<'w> {
@@ -34,6 +37,7 @@ impl<'w> Validity<'w> {
             scratch: Scratch::default(),
             buf: Vec::with_capacity(world.chain.dof()),
             checks: 0,
+            reach: world.joint_reach(template.jaw, template.held.as_ref()),
         }
     }
 
@@ -59,6 +63,30 @@ impl<'w> Validity<'w> {
 
     pub fn world(&self) -> &'w CollisionWorld {
         self.world
+    }
+
+    /// Per joint, a bound on the distance from its axis of every point it moves in this setting:
+    /// the links after it, the gripper at this jaw opening and the held object (metres; 1 for a
+    /// prismatic joint). A straight edge by `dq` moves no point farther than
+    /// `sum_i reach[i] |dq[i]|`.
+    pub fn reach(&self) -> &[f64] {
+        &self.reach
+    }
+
+    /// The largest of [`Validity::reach`]: the shoulder's, for an arm.
+    pub fn max_reach(&self) -> f64 {
+        self.reach.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// A bound on how far any point of the robot (and the held object) moves along the straight
+    /// edge from `a` to `b` (metres).
+    #[inline]
+    pub fn sweep(&self, a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .zip(&self.reach)
+            .map(|((x, y), r)| r * (x - y).abs())
+            .sum()
     }
 
     /// Configurations checked since this checker was made.
@@ -125,13 +153,34 @@ impl<'w> Validity<'w> {
     /// knows them. Interior points are checked coarse to fine (midpoint first), so that an edge
     /// through an obstacle fails after few checks.
     pub fn edge_free(&mut self, a: &[f64], b: &[f64], resolution: f64) -> bool {
-        self.scan(a, b, resolution)
+        self.scan(a, b, segments(a, b, resolution))
+    }
+
+    /// Whether the straight edge from `a` to `b` is free when checked so that no point of the
+    /// robot or of the held object moves more than `distance` (metres) between checked
+    /// configurations, by the bound of [`Validity::sweep`]: a joint near the tip, which moves
+    /// little, is checked in longer steps than the shoulder. As [`Validity::edge_free`]
+    /// otherwise (end points not checked, coarse to fine). Should the reach be unbounded (a
+    /// prismatic joint without limits), no joint moves more than `distance` between checks.
+    pub fn edge_free_swept(&mut self, a: &[f64], b: &[f64], distance: f64) -> bool {
+        self.scan(a, b, self.swept_segments(a, b, distance))
+    }
+
+    /// How many pieces the edge from `a` to `b` splits into for [`Validity::edge_free_swept`].
+    #[inline]
+    pub fn swept_segments(&self, a: &[f64], b: &[f64], distance: f64) -> usize {
+        let d = self.sweep(a, b) / distance;
+        if d.is_finite() {
+            (d.ceil() as usize).max(1)
+        } else {
+            segments(a, b, distance)
+        }
     }
 
     /// As [`Validity::edge_free`], with the reason the first blocked configuration found is
     /// unusable.
     pub fn edge_blocked(&mut self, a: &[f64], b: &[f64], resolution: f64) -> Option<Blocked> {
-        if self.scan(a, b, resolution) {
+        if self.scan(a, b, segments(a, b, resolution)) {
             return None;
         }
         let q = self.buf.clone();
@@ -139,8 +188,7 @@ impl<'w> Validity<'w> {
     }
 
     /// The edge check; on failure `buf` holds the blocked configuration.
-    fn scan(&mut self, a: &[f64], b: &[f64], resolution: f64) -> bool {
-        let n = segments(a, b, resolution);
+    fn scan(&mut self, a: &[f64], b: &[f64], n: usize) -> bool {
         let mut q = std::mem::take(&mut self.buf);
         let mut s = n.next_power_of_two();
         let mut free = true;
