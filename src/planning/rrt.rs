@@ -102,20 +102,30 @@ impl Edges {
     }
 }
 
-/// Nodes stored back to back, each with its parent's index.
+/// Nodes per block of the nearest-neighbour layout.
+const LANES: usize = 8;
+
+/// Nodes stored back to back, each with its parent's index; and again in blocks of [`LANES`]
+/// nodes, joint by joint, for the nearest search.
 struct Tree {
     dof: usize,
     nodes: Vec<f64>,
     parent: Vec<u32>,
+    /// Block `k`, joint `j` at `blocks[k * dof + j]`: that joint of nodes `k * LANES ..`; the
+    /// lanes past the last node hold infinity, so that they are never nearest.
+    blocks: Vec<[f64; LANES]>,
 }
 
 impl Tree {
     fn new(root: &[f64]) -> Self {
-        Self {
+        let mut t = Self {
             dof: root.len(),
-            nodes: root.to_vec(),
-            parent: vec![0],
-        }
+            nodes: Vec::new(),
+            parent: Vec::new(),
+            blocks: Vec::new(),
+        };
+        t.push(root, 0);
+        t
     }
 
     fn len(&self) -> usize {
@@ -127,20 +137,40 @@ impl Tree {
     }
 
     fn push(&mut self, q: &[f64], parent: usize) -> usize {
+        let i = self.len();
         self.nodes.extend_from_slice(q);
         self.parent.push(parent as u32);
-        self.len() - 1
+        if i % LANES == 0 {
+            self.blocks
+                .extend(std::iter::repeat_n([f64::INFINITY; LANES], self.dof));
+        }
+        let block = (i / LANES) * self.dof;
+        for (j, &v) in q.iter().enumerate() {
+            self.blocks[block + j][i % LANES] = v;
+        }
+        i
     }
 
-    /// Linear search over contiguous memory. Most tabletop queries grow a few hundred nodes; a
-    /// k-d tree built as nodes arrive was slower even on the hard queries (thousands of nodes),
-    /// since the straight chains that connect adds make it degenerate.
+    /// Linear search, [`LANES`] nodes at a time so that the distances vectorise; the first of
+    /// equally near nodes wins, as in a plain scan. Most tabletop queries grow a few hundred
+    /// nodes; a k-d tree built as nodes arrive was slower even on the hard queries (thousands of
+    /// nodes), since the straight chains that connect adds make it degenerate.
     fn nearest(&self, q: &[f64]) -> usize {
         let mut best = (0, f64::INFINITY);
-        for (i, n) in self.nodes.chunks_exact(self.dof).enumerate() {
-            let d = dist2(n, q);
-            if d < best.1 {
-                best = (i, d);
+        for (k, block) in self.blocks.chunks_exact(self.dof).enumerate() {
+            let mut d = [0.0; LANES];
+            for (lanes, &x) in block.iter().zip(q) {
+                for (d, &v) in d.iter_mut().zip(lanes) {
+                    let e = v - x;
+                    *d += e * e;
+                }
+            }
+            if d.iter().any(|&d| d < best.1) {
+                for (l, &d) in d.iter().enumerate() {
+                    if d < best.1 {
+                        best = (k * LANES + l, d);
+                    }
+                }
             }
         }
         best.0
