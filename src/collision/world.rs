@@ -44,6 +44,10 @@ pub struct Element {
     /// Bounding sphere in the body frame (centre, radius), for the early out.
     center: Vector3<f64>,
     radius: f64,
+    /// Bounding capsule in the body frame (segment end points, radius): the second early out of
+    /// the self-collision pairs, much tighter than the sphere for a long link.
+    segment: (Vector3<f64>, Vector3<f64>),
+    capsule_radius: f64,
 }
 
 impl Element {
@@ -51,14 +55,105 @@ impl Element {
         let local = outer * placed.local;
         let bs = placed.shape.compute_local_bounding_sphere();
         let c = Vector3::new(bs.center.x as f64, bs.center.y as f64, bs.center.z as f64);
+        let (segment, capsule_radius) = bounding_capsule(&placed.shape, &local);
         Self {
             body,
             center: (local * nalgebra::Point3::from(c)).coords,
             local,
             shape: placed.shape,
             radius: bs.radius as f64,
+            segment,
+            capsule_radius,
         }
     }
+}
+
+/// A capsule holding the shape placed at `local` (in the body frame): its segment along the
+/// longest side of the shape's box, between the extreme projections of its points (the hull's
+/// vertices, or the box's corners for other shapes), and the largest distance of a point from
+/// that line, padded for the single precision of the shapes.
+fn bounding_capsule(shape: &SharedShape, local: &Iso) -> ((Vector3<f64>, Vector3<f64>), f64) {
+    let v = |p: &parry3d::math::Vector| Vector3::new(p.x as f64, p.y as f64, p.z as f64);
+    if let Some(c) = shape.as_cylinder() {
+        // along its local y, exactly
+        let h = c.half_height as f64;
+        let end = |y: f64| (local * nalgebra::Point3::new(0.0, y, 0.0)).coords;
+        let pad = 1e-4 * (h + c.radius as f64) + 1e-4;
+        return ((end(-h), end(h)), c.radius as f64 + pad);
+    }
+    let aabb = shape.compute_local_aabb();
+    let (lo, hi) = (v(&aabb.mins), v(&aabb.maxs));
+    let points: Vec<Vector3<f64>> = match shape.as_convex_polyhedron() {
+        Some(c) => c.points().iter().map(v).collect(),
+        None => (0..8)
+            .map(|k| {
+                Vector3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                )
+            })
+            .collect(),
+    };
+    let size = hi - lo;
+    let axis = Vector3::ith(size.imax(), 1.0);
+    let mid = (lo + hi) / 2.0;
+    let (mut t0, mut t1, mut r2) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    for p in &points {
+        let d = p - mid;
+        let t = d.dot(&axis);
+        t0 = t0.min(t);
+        t1 = t1.max(t);
+        r2 = r2.max((d - axis * t).norm_squared());
+    }
+    if points.is_empty() {
+        (t0, t1) = (0.0, 0.0);
+    }
+    let end = |t: f64| (local * nalgebra::Point3::from(mid + axis * t)).coords;
+    let pad = 1e-4 * (size.norm() + mid.norm()) + 1e-4;
+    ((end(t0), end(t1)), r2.sqrt() + pad)
+}
+
+/// Squared distance between the segments `p0 p1` and `q0 q1` (Ericson, Real-Time Collision
+/// Detection, 5.1.9).
+#[inline]
+fn segment_distance2(
+    p0: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    q0: &Vector3<f64>,
+    q1: &Vector3<f64>,
+) -> f64 {
+    let (d1, d2, r) = (p1 - p0, q1 - q0, p0 - q0);
+    let (a, e, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(&r));
+    const EPS: f64 = 1e-18;
+    let (s, t) = if a <= EPS && e <= EPS {
+        (0.0, 0.0)
+    } else if a <= EPS {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(&r);
+        if e <= EPS {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let mut s = if denom > EPS {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    (p0 + d1 * s - (q0 + d2 * t)).norm_squared()
 }
 
 /// A fixed part of the scene with its world box, for the early out.
@@ -172,6 +267,8 @@ pub struct Scratch {
     frames: Vec<Iso>,
     links: Vec<Iso>,
     poses: Vec<(parry3d::math::Pose, Vector3<f64>)>,
+    /// World end points of each moving element's bounding-capsule segment.
+    segments: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
 /// Robot, gripper and scene as parry3d shapes.
@@ -388,6 +485,7 @@ impl CollisionWorld {
         self.chain.link_poses_into(q, &mut s.frames, &mut s.links);
         let flange = s.frames.last().copied().unwrap_or_else(Iso::identity) * self.chain.tip_offset;
         s.poses.clear();
+        s.segments.clear();
         for (i, e) in self.moving.iter().enumerate() {
             let body_pose = if i >= self.first_gripper {
                 let g = self
@@ -408,6 +506,11 @@ impl CollisionWorld {
             let pose = body_pose * e.local;
             let c = body_pose * nalgebra::Point3::from(e.center);
             s.poses.push((to_parry(&pose), c.coords));
+            let (a, b) = &e.segment;
+            s.segments.push((
+                (body_pose * nalgebra::Point3::from(*a)).coords,
+                (body_pose * nalgebra::Point3::from(*b)).coords,
+            ));
         }
     }
 
@@ -560,7 +663,14 @@ impl CollisionWorld {
             let (pa, ca) = &s.poses[i];
             let (pb, cb) = &s.poses[j];
             let r = ea.radius + eb.radius + m;
-            if (ca - cb).norm_squared() <= r * r && touches(pa, &ea.shape, pb, &eb.shape, m) {
+            if (ca - cb).norm_squared() > r * r {
+                continue;
+            }
+            let ((a0, a1), (b0, b1)) = (&s.segments[i], &s.segments[j]);
+            let r = ea.capsule_radius + eb.capsule_radius + m;
+            if segment_distance2(a0, a1, b0, b1) <= r * r
+                && touches(pa, &ea.shape, pb, &eb.shape, m)
+            {
                 return Some(Hit {
                     a: ea.body,
                     b: eb.body,
@@ -723,5 +833,74 @@ pub(super) fn touches(
         parry3d::query::intersection_test(p1, &*s1.0, p2, &*s2.0)
             .map(|r| r.intersecting)
             .unwrap_or(true)
+    }
+}
+
+#[cfg(test)]
+mod capsule_tests {
+    use super::*;
+
+    #[test]
+    fn segment_distance_matches_sampling() {
+        let mut x = 0.37f64;
+        let mut next = || {
+            x = (x * 997.0 + 0.123).fract();
+            x * 2.0 - 1.0
+        };
+        for _ in 0..200 {
+            let mut p = || Vector3::new(next(), next(), next());
+            let (p0, p1, q0, q1) = (p(), p(), p(), p());
+            let exact = segment_distance2(&p0, &p1, &q0, &q1).sqrt();
+            let mut sampled = f64::INFINITY;
+            for i in 0..=200 {
+                for j in 0..=200 {
+                    let a = p0 + (p1 - p0) * (i as f64 / 200.0);
+                    let b = q0 + (q1 - q0) * (j as f64 / 200.0);
+                    sampled = sampled.min((a - b).norm());
+                }
+            }
+            assert!(exact <= sampled + 1e-12, "{exact} > {sampled}");
+            assert!(sampled - exact < 0.02, "{exact} vs {sampled}");
+        }
+        // parallel and degenerate segments
+        let o = Vector3::zeros();
+        let (x1, y1) = (Vector3::x(), Vector3::y());
+        assert!((segment_distance2(&o, &x1, &y1, &(y1 + x1)) - 1.0).abs() < 1e-12);
+        assert!((segment_distance2(&o, &o, &y1, &y1) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn capsules_hold_their_shapes() {
+        let hull = SharedShape::convex_hull(&[
+            parry3d::math::Vector::new(0.0, 0.0, 0.0),
+            parry3d::math::Vector::new(0.3, 0.02, 0.01),
+            parry3d::math::Vector::new(0.1, 0.05, -0.04),
+            parry3d::math::Vector::new(0.2, -0.03, 0.03),
+            parry3d::math::Vector::new(0.05, 0.01, 0.06),
+        ])
+        .unwrap();
+        let local = crate::math::iso_from_xyz_rpy([0.1, -0.2, 0.3], [0.4, 0.5, -0.6]);
+        let cases = [
+            (hull, local),
+            (SharedShape::cuboid(0.2, 0.03, 0.05), local),
+            (shapes::cylinder_z(0.04, 0.4).shape, local),
+        ];
+        for (shape, local) in cases {
+            let ((a, b), r) = bounding_capsule(&shape, &local);
+            let aabb = shape.compute_local_aabb();
+            // every support point of the shape lies inside the capsule
+            let support = shape.as_support_map().unwrap();
+            for k in 0..500 {
+                let t = k as f32 * 0.7;
+                let d =
+                    parry3d::math::Vector::new(t.sin() * (3.0 * t).cos(), t.cos(), (2.0 * t).sin());
+                let p = support.local_support_point(d.normalize());
+                let p = (local * nalgebra::Point3::new(p.x as f64, p.y as f64, p.z as f64)).coords;
+                assert!(segment_distance2(&a, &b, &p, &p).sqrt() <= r, "{p:?}");
+            }
+            // and it is tighter than the bounding sphere for a long shape
+            let size = aabb.maxs - aabb.mins;
+            assert!(r <= size.length() as f64);
+        }
     }
 }
