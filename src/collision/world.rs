@@ -286,6 +286,8 @@ pub struct CollisionWorld {
     acm: AllowedCollisions,
     /// Pairs of `moving` elements checked for self-collision.
     self_pairs: Vec<(u16, u16)>,
+    /// Whether each `moving` element is exempt against each `fixed` part, row by row.
+    fixed_allowed: Vec<bool>,
 }
 
 impl CollisionWorld {
@@ -389,6 +391,7 @@ impl CollisionWorld {
             held,
             acm: AllowedCollisions::default(),
             self_pairs: Vec::new(),
+            fixed_allowed: Vec::new(),
         };
         world.acm = AllowedCollisions::compute(&world, acm);
         world.rebuild_pairs();
@@ -405,6 +408,9 @@ impl CollisionWorld {
                 }
             }
         }
+        self.fixed_allowed = (self.moving.iter())
+            .flat_map(|e| self.fixed.iter().map(|f| self.allowed(e.body, f.body)))
+            .collect();
     }
 
     /// All bodies, indexed by `Hit` and the allowed-collision matrix.
@@ -619,8 +625,9 @@ impl CollisionWorld {
             let e = &self.moving[i];
             let skip_object = query.grasp_clear && i >= self.first_gripper;
             let (pose, c) = &s.poses[i];
-            for f in &self.fixed {
-                if !self.allowed(e.body, f.body)
+            let exempt = &self.fixed_allowed[i * self.fixed.len()..(i + 1) * self.fixed.len()];
+            for (f, &exempt) in self.fixed.iter().zip(exempt) {
+                if !exempt
                     && f.sphere_may_touch(c, e.radius + m)
                     && touches(pose, &e.shape, &f.parry_pose, &f.shape, m)
                 {

@@ -304,12 +304,14 @@ impl Grow<'_> {
 
 /// Replaces a tree path by a few long checked edges: from each anchor, the farthest of the
 /// waypoints tried (the last, then halfway there, halving again) that a free edge reaches. False
-/// when even the edge to the next waypoint is blocked (a lazy tree edge that is not free).
+/// when even the edge to the next waypoint is blocked (a lazy tree edge that is not free). The
+/// path's own ends are not tried together: the query grew trees because that edge is blocked.
 fn reduce(v: &mut Validity, edges: Edges, path: &mut JointPath) -> bool {
     let mut out = vec![path[0].clone()];
     let mut a = 0;
     while a + 1 < path.len() {
-        let mut j = path.len() - 1;
+        let last = path.len() - 1;
+        let mut j = if a == 0 && last > 1 { last / 2 } else { last };
         while !edges.free(v, &path[a], &path[j]) {
             if j == a + 1 {
                 return false;
