@@ -140,7 +140,7 @@ impl Tree {
         let i = self.len();
         self.nodes.extend_from_slice(q);
         self.parent.push(parent as u32);
-        if i % LANES == 0 {
+        if i.is_multiple_of(LANES) {
             self.blocks
                 .extend(std::iter::repeat_n([f64::INFINITY; LANES], self.dof));
         }
