@@ -3,7 +3,9 @@
 //!
 //! Run: `cargo bench --bench planning`. Besides criterion's timings, this prints (outside the timed
 //! loops) the median and p95 of 500 RRT queries, how many needed no tree at all (the straight edge
-//! was free), and the median and p95 of 200 whole plans. Query times are heavy-tailed (most take
+//! was free), the checks per query and the tree sizes, the same for variants of the options (a
+//! Cartesian edge resolution at the shoulder's equivalent and at 3 cm, a 0.3 rad step) on the
+//! same pairs, and the median and p95 of 200 whole plans. Query times are heavy-tailed (most take
 //! a few milliseconds, a few hard ones a hundred), so criterion's mean-based estimate for the RRT
 //! mix is no median: read the printed figures.
 
@@ -153,6 +155,13 @@ fn bench_planning(c: &mut Criterion) {
         };
         rrt_figures(&format!("rrt_connect, {d:.4} m"), &mut v, &swept, &free);
     }
+    // a longer extension step than the paper's 0.1-0.2 rad: fewer nodes (the edges are checked
+    // at the resolution all the same)
+    let long_step = PlanningOptions {
+        step: 0.3,
+        ..opts.clone()
+    };
+    rrt_figures("rrt_connect, step 0.3", &mut v, &long_step, &free);
 
     let planner = Planner {
         world: &world,
