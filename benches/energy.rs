@@ -1,6 +1,7 @@
-//! The energy model's inference: J's joint energy of 352 candidates (one pass of 704 rows) at
-//! each hidden width, with three hidden layers and the world-grasp encoding, on the current
-//! thread pool; and one step of training throughput.
+//! The energy model's inference: J's joint energy of 352 candidates (one pass of 704 rows) for
+//! three hidden layers of each width, and for tapered layers (a wide first layer, whose grasp
+//! part is cached, then narrow ones), with the world-grasp encoding, on the current thread pool;
+//! and training throughput.
 //!
 //! Run: `cargo bench --bench energy`. The weights are random: the cost of a pass does not depend
 //! on their values.
@@ -32,12 +33,23 @@ fn grasps(n: usize) -> GraspSet {
 fn bench_energy(c: &mut Criterion) {
     let set = grasps(352);
     let mut g = c.benchmark_group("energy");
-    for h in [64usize, 128, 256, 512] {
+    let shapes: [&[usize]; 6] = [
+        &[64, 64, 64],
+        &[128, 128, 128],
+        &[256, 256, 256],
+        &[512, 512, 512],
+        &[128, 64, 64],
+        &[256, 64, 64],
+    ];
+    for hidden in shapes {
         let enc = Encoding {
             world_grasp: true,
             ..Encoding::pose(3, 0.104)
         };
-        let mlp = Mlp::random(&[enc.row_len(), h, h, h, 1], 1);
+        let mut sizes = vec![enc.row_len()];
+        sizes.extend(hidden);
+        sizes.push(1);
+        let mlp = Mlp::random(&sizes, 1);
         let scorer = EnergyScorer::new(mlp, enc, &set).unwrap();
         let poses: Vec<_> = (0..64)
             .map(|k| {
@@ -50,7 +62,8 @@ fn bench_energy(c: &mut Criterion) {
                 )
             })
             .collect();
-        g.bench_function(format!("joint_352_h{h}"), |b| {
+        let name: Vec<String> = hidden.iter().map(|h| h.to_string()).collect();
+        g.bench_function(format!("joint_352_h{}", name.join("-")), |b| {
             let mut i = 0;
             b.iter(|| {
                 i += 2;

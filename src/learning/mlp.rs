@@ -13,13 +13,38 @@ use rand_chacha::ChaCha8Rng;
 pub const SELU_LAMBDA: f32 = 1.050_700_9;
 pub const SELU_ALPHA: f32 = 1.673_263_2;
 
+/// SELU, branch-free so that a loop over a buffer vectorises (the exponential was most of the
+/// inference time through libm's scalar `expf`).
 #[inline]
 pub fn selu(x: f32) -> f32 {
-    if x > 0.0 {
-        SELU_LAMBDA * x
-    } else {
-        SELU_LAMBDA * SELU_ALPHA * (x.exp() - 1.0)
-    }
+    let neg = SELU_LAMBDA * SELU_ALPHA * (exp(x.min(0.0)) - 1.0);
+    if x > 0.0 { SELU_LAMBDA * x } else { neg }
+}
+
+/// e^x for x in [-87, 88] (clamped outside), within 2 ulp: x = k ln 2 + r with |r| <= ln 2 / 2,
+/// e^r by Cephes' `expf` polynomial, 2^k put straight into the exponent bits. Plain arithmetic
+/// only, so it vectorises.
+#[inline]
+pub fn exp(x: f32) -> f32 {
+    const LOG2_E: f32 = std::f32::consts::LOG2_E;
+    // ln 2 split so that k * LN2_HI is exact
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    // adding and subtracting 1.5 * 2^23 rounds to the nearest integer
+    const ROUND: f32 = 12_582_912.0;
+    let x = x.clamp(-87.0, 88.0);
+    let t = x * LOG2_E + ROUND;
+    let k = t - ROUND;
+    // t's low mantissa bits hold k: integer arithmetic on the bits, which vectorises
+    let ki = t.to_bits().wrapping_sub(ROUND.to_bits()) as i32;
+    let r = x - k * LN2_HI - k * LN2_LO;
+    let z = r * r;
+    let p = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
+        + 1.666_666_5e-1)
+        * r
+        + 5.000_000_1e-1;
+    let y = p * z + r + 1.0;
+    y * f32::from_bits(((ki + 127) << 23) as u32)
 }
 
 /// One fully connected layer: `outputs x inputs` weights (row-major) and `outputs` biases.
@@ -218,6 +243,19 @@ mod tests {
                 "row {r}"
             );
         }
+    }
+
+    #[test]
+    fn the_fast_exponential_agrees_with_libm() {
+        let mut worst = 0.0f64;
+        for i in 0..=200_000 {
+            let x = -87.0 + 175.0 * i as f32 / 200_000.0;
+            let (a, b) = (exp(x) as f64, (x as f64).exp());
+            worst = worst.max(((a - b) / b).abs());
+        }
+        assert!(worst < 5e-7, "relative error {worst}");
+        assert_eq!(exp(-1000.0), exp(-87.0));
+        assert!(exp(0.0) == 1.0);
     }
 
     #[test]
