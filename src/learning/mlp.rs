@@ -21,6 +21,24 @@ pub fn selu(x: f32) -> f32 {
     if x > 0.0 { SELU_LAMBDA * x } else { neg }
 }
 
+/// SELU over a buffer, in place; on x86-64 CPUs with AVX2 through a copy of the same code
+/// compiled for it (the same operations in the same order, so the same bits, twice the lanes).
+pub fn selu_in_place(v: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, the one feature `selu_avx2` is compiled for.
+        unsafe { selu_avx2(v) };
+        return;
+    }
+    v.iter_mut().for_each(|x| *x = selu(*x));
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn selu_avx2(v: &mut [f32]) {
+    v.iter_mut().for_each(|x| *x = selu(*x));
+}
+
 /// e^x for x in [-87, 88] (clamped outside), within 2 ulp: x = k ln 2 + r with |r| <= ln 2 / 2,
 /// e^r by Cephes' `expf` polynomial, 2^k put straight into the exponent bits. Plain arithmetic
 /// only, so it vectorises.
@@ -133,10 +151,10 @@ impl Mlp {
         let mut out = vec![0.0; rows * l.outputs];
         matmul_t(x, rows, l.inputs, &l.weight, l.outputs, &mut out);
         for r in out.chunks_exact_mut(l.outputs) {
-            for (v, b) in r.iter_mut().zip(&l.bias) {
-                let y = *v + b;
-                *v = if activate { selu(y) } else { y };
-            }
+            r.iter_mut().zip(&l.bias).for_each(|(v, b)| *v += b);
+        }
+        if activate {
+            selu_in_place(&mut out);
         }
         out
     }
@@ -156,7 +174,8 @@ impl Mlp {
         assert_eq!(first.len(), rows * h);
         let run = |x: &[f32]| {
             let r = x.len() / h;
-            let mut cur: Vec<f32> = x.iter().map(|v| selu(*v)).collect();
+            let mut cur = x.to_vec();
+            selu_in_place(&mut cur);
             for i in 1..n {
                 cur = self.layer(i, &cur, r, i + 1 < n);
             }
