@@ -278,6 +278,16 @@ mod tests {
     }
 
     #[test]
+    fn selu_over_a_buffer_gives_the_scalar_bits() {
+        let x: Vec<f32> = (0..1003).map(|i| (i as f32 - 500.0) * 0.037).collect();
+        let mut y = x.clone();
+        selu_in_place(&mut y);
+        for (a, b) in x.iter().zip(&y) {
+            assert_eq!(selu(*a).to_bits(), b.to_bits(), "at {a}");
+        }
+    }
+
+    #[test]
     fn selu_is_continuous_at_zero_and_scaled() {
         assert!(selu(1e-7).abs() < 1e-6 && selu(-1e-7).abs() < 1e-6);
         assert!((selu(1.0) - SELU_LAMBDA).abs() < 1e-6);
