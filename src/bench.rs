@@ -83,6 +83,8 @@ pub fn shared(
 pub struct PlanBench {
     pub candidates: usize,
     pub tasks: usize,
+    /// Tasks whose poses share at least one grasp (by A's labels).
+    pub possible: usize,
     pub methods: Vec<MethodPlanning>,
     pub threads: usize,
 }
@@ -152,7 +154,7 @@ pub fn plan(
         .into_iter()
         .map(|a| a.is_ok_and(|a| !a.answer.shared.is_empty()))
         .collect();
-    let n_possible = possible.iter().filter(|&&p| p).count().max(1) as f64;
+    let n_possible = possible.iter().filter(|&&p| p).count();
     let bar = crate::progress::bar(
         (tasks * methods.len()) as u64,
         "planning {bar:40} {pos}/{len} tasks, eta {eta}",
@@ -186,7 +188,7 @@ pub fn plan(
         out.push(MethodPlanning {
             method,
             s_m: ok as f64 / tasks.max(1) as f64,
-            s_m_possible: ok_possible as f64 / n_possible,
+            s_m_possible: ok_possible as f64 / n_possible.max(1) as f64,
             n: attempts as f64 / ok.max(1) as f64,
             ms_per_task: t.elapsed().as_secs_f64() * 1e3 / tasks.max(1) as f64,
             failures,
@@ -196,6 +198,7 @@ pub fn plan(
     Ok(PlanBench {
         candidates: search.candidates(),
         tasks,
+        possible: n_possible,
         methods: out,
         threads: rayon::current_num_threads(),
     })

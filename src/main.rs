@@ -725,7 +725,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             Ok(())
         }
         Command::Bench {
-            which: BenchWhich::Plan,
+            which,
             scenario,
             model,
             pairs,
@@ -739,71 +739,60 @@ fn dispatch(cmd: Command) -> Result<()> {
             if pairs == 0 {
                 bail!("--pairs must be at least 1");
             }
-            let methods = methods
-                .iter()
-                .map(|m| {
-                    serde_json::from_value::<Method>(serde_json::Value::String(m.clone()))
-                        .map_err(|_| anyhow!("--methods: '{m}' is not one of A, R, JR, JO"))
-                })
-                .collect::<Result<Vec<_>>>()?;
-            if methods.iter().any(|m| m.predicts()) && model.is_none() {
-                bail!("--methods: JR and JO need --model");
-            }
-            let b = sharedgrasp::bench::plan(
-                &loaded,
-                &packages.map(),
-                model.as_deref(),
-                pairs,
-                &methods,
-            )?;
-            if json {
-                say(serde_json::to_string(&b)?)
-            } else {
-                for m in &b.methods {
+            match which {
+                BenchWhich::Shared => {
+                    let model =
+                        model.context("bench shared needs --model (a feasibility model)")?;
+                    let b = sharedgrasp::bench::shared(&loaded, &packages.map(), &model, pairs)?;
+                    if json {
+                        return say(serde_json::to_string(&b)?);
+                    }
                     say(format!(
-                        "{:?}: S_M {:.1} % ({:.1} % of the {} tasks with a shared grasp), N {:.2}, {:.1} ms per task",
-                        m.method,
-                        100.0 * m.s_m,
-                        100.0 * m.s_m_possible,
-                        b.tasks,
-                        m.n,
-                        m.ms_per_task
-                    ))?;
+                        "{} candidates, {} pairs, {} threads: A {:.3} ms, J^O {:.3} ms to a verified answer ({:.2}x A's time, {:.2} candidates verified); J^O's first pick shared in {:.1} % of the pairs A answered",
+                        b.candidates,
+                        b.pairs,
+                        b.threads,
+                        b.a_ms,
+                        b.j_ms,
+                        b.j_over_a,
+                        b.j_verified,
+                        100.0 * b.j_first_shared
+                    ))
                 }
-                Ok(())
-            }
-        }
-        Command::Bench {
-            which: BenchWhich::Shared,
-            scenario,
-            model,
-            pairs,
-            methods: _,
-            threads,
-            json,
-            packages,
-        } => {
-            set_threads(threads)?;
-            let loaded = LoadedScenario::load(&scenario)?;
-            if pairs == 0 {
-                bail!("--pairs must be at least 1");
-            }
-            let model = model.context("bench shared needs --model (a feasibility model)")?;
-            let b = sharedgrasp::bench::shared(&loaded, &packages.map(), &model, pairs)?;
-            if json {
-                say(serde_json::to_string(&b)?)
-            } else {
-                say(format!(
-                    "{} candidates, {} pairs, {} threads: A {:.3} ms, J^O {:.3} ms to a verified answer ({:.2}x A's time, {:.2} candidates verified); J^O's first pick shared in {:.1} % of the pairs A answered",
-                    b.candidates,
-                    b.pairs,
-                    b.threads,
-                    b.a_ms,
-                    b.j_ms,
-                    b.j_over_a,
-                    b.j_verified,
-                    100.0 * b.j_first_shared
-                ))
+                BenchWhich::Plan => {
+                    let methods = methods
+                        .iter()
+                        .map(|m| {
+                            serde_json::from_value::<Method>(serde_json::Value::String(m.clone()))
+                                .map_err(|_| anyhow!("--methods: '{m}' is not one of A, R, JR, JO"))
+                        })
+                        .collect::<Result<Vec<_>>>()?;
+                    if methods.iter().any(|m| m.predicts()) && model.is_none() {
+                        bail!("--methods: JR and JO need --model");
+                    }
+                    let b = sharedgrasp::bench::plan(
+                        &loaded,
+                        &packages.map(),
+                        model.as_deref(),
+                        pairs,
+                        &methods,
+                    )?;
+                    if json {
+                        return say(serde_json::to_string(&b)?);
+                    }
+                    for m in &b.methods {
+                        say(format!(
+                            "{:?}: S_M {:.1} % ({:.1} % of the {} tasks with a shared grasp), N {:.2}, {:.1} ms per task",
+                            m.method,
+                            100.0 * m.s_m,
+                            100.0 * m.s_m_possible,
+                            b.possible,
+                            m.n,
+                            m.ms_per_task
+                        ))?;
+                    }
+                    Ok(())
+                }
             }
         }
         Command::Experiment {

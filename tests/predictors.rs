@@ -211,3 +211,28 @@ fn table2_reports_every_predictor_with_scores_that_match_their_counts() {
     let md = std::fs::read_to_string(out.join("table2.md")).unwrap();
     assert!(md.contains("| J |") && md.contains("50% P"), "{md}");
 }
+
+#[test]
+fn bench_shared_prints_a_and_j_on_the_same_pairs() {
+    // the fixture's scenario is bottle_57's object and grasps, so its model fits bottle_57.ron
+    let f = fixture();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sharedgrasp"))
+        .args(["bench", "shared", "--scenario"])
+        .arg(common::repo().join("scenarios/bottle_57.ron"))
+        .arg("--model")
+        .arg(&f.model)
+        .args(["--pairs", "5", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["candidates"], 57);
+    assert_eq!(v["pairs"], 5);
+    let (a, j) = (v["a_ms"].as_f64().unwrap(), v["j_ms"].as_f64().unwrap());
+    assert!(a > 0.0 && j > 0.0);
+    assert!((v["j_over_a"].as_f64().unwrap() - j / a).abs() < 1e-9);
+}
