@@ -452,6 +452,12 @@ impl LoadedScenario {
         if e.widths.contains(&0) {
             return Err(self.invalid("experiment.widths", "widths must be positive"));
         }
+        if e.candidate_sets.contains(&0) {
+            return Err(self.invalid("experiment.candidate_sets", "sizes must be positive"));
+        }
+        if e.trials == 0 {
+            return Err(self.invalid("experiment.trials", "must be at least 1"));
+        }
         self.scenario
             .planning
             .validate()

@@ -236,3 +236,49 @@ fn bench_shared_prints_a_and_j_on_the_same_pairs() {
     assert!(a > 0.0 && j > 0.0);
     assert!((v["j_over_a"].as_f64().unwrap() - j / a).abs() < 1e-9);
 }
+
+#[test]
+fn table1_gives_every_method_and_a_is_always_shared() {
+    let l = common::edited_scenario(
+        "table1_quick.ron",
+        &[
+            (
+                "dataset: (train: 30000, test: 6000, validation: 6000, chunk: 100)",
+                "dataset: (train: 2000, test: 400, validation: 400, chunk: 50)",
+            ),
+            (
+                "learning: (hidden: [128, 128, 128], epochs: 30,",
+                "learning: (hidden: [16, 16], epochs: 3,",
+            ),
+            (
+                "experiment: (candidate_sets: [57, 109, 352], trials: 200)",
+                "experiment: (candidate_sets: [20], trials: 4)",
+            ),
+        ],
+        "table1_test.ron",
+    );
+    let out = std::env::temp_dir().join(format!("sg-table1-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let r = experiment::run(Which::Table1, &l, &Default::default(), &out, None, false).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("table1.json")).unwrap()).unwrap();
+    assert_eq!(v, r.json);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for row in rows {
+        let m = row["method"].as_str().unwrap();
+        let pct = |k: &str| row[k].as_f64().unwrap();
+        assert!((0.0..=100.0).contains(&pct("s_g")) && (0.0..=100.0).contains(&pct("s_m")));
+        // S_G counts trials in quarters here
+        assert!((pct("s_g") / 25.0).fract().abs() < 1e-9, "{row}");
+        if pct("s_m") > 0.0 {
+            assert!(pct("n") >= 1.0, "{row}");
+        }
+        match m {
+            "A" => assert_eq!(pct("s_g"), 100.0, "A picks among the shared: {row}"),
+            "R" => assert!(row["t_ms"].is_null()),
+            _ => assert!(pct("t_ms") > 0.0),
+        }
+    }
+    assert!(r.markdown.contains("S_G") && r.markdown.contains("20: R"));
+}

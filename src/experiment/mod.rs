@@ -1,6 +1,7 @@
 //! The paper's experiments as commands over scenario files: each writes JSON and a Markdown table
 //! into its output folder.
 
+pub mod table1;
 pub mod table2;
 pub mod widths;
 
@@ -16,6 +17,10 @@ pub struct ExperimentOptions {
     pub fractions: Vec<f64>,
     /// The width trade-off: hidden-layer widths tried (three layers each).
     pub widths: Vec<usize>,
+    /// Table I: the candidate-set sizes (the scenario's grasp sampler with each count).
+    pub candidate_sets: Vec<usize>,
+    /// Table I: pose pairs per set.
+    pub trials: usize,
     /// Where results go, relative to the scenario (default `results/<scenario name>` under the
     /// working directory).
     pub out: Option<PathBuf>,
@@ -26,6 +31,8 @@ impl Default for ExperimentOptions {
         Self {
             fractions: vec![1.0, 0.5, 0.15, 0.05],
             widths: vec![64, 128, 256, 512],
+            candidate_sets: vec![57, 109, 352],
+            trials: 1000,
             out: None,
         }
     }
@@ -76,6 +83,8 @@ pub fn write(dir: &Path, name: &str, text: &str) -> Result<(), ScenarioError> {
 /// The experiments `sharedgrasp experiment` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Which {
+    /// Table I: S_G, T, S_M and N of R, A, J^R and J^O per candidate set.
+    Table1,
     /// Table II: data efficiency of J, D, L and F.
     Table2,
     /// Hidden width against F1 and inference time.
@@ -90,7 +99,8 @@ pub struct Outcome {
 }
 
 /// Runs experiment `which` of `loaded`: generates (or reuses) its dataset in `data` (default
-/// `<out>/data`), then writes `<name>.json` and `<name>.md` to `out`.
+/// `<out>/data`; Table I makes one per candidate set in `out`), then writes `<name>.json` and
+/// `<name>.md` to `out`.
 pub fn run(
     which: Which,
     loaded: &LoadedScenario,
@@ -99,21 +109,26 @@ pub fn run(
     data: Option<&Path>,
     progress: bool,
 ) -> Result<Outcome, ScenarioError> {
-    let data = data.map_or_else(|| out.join("data"), Path::to_path_buf);
-    ensure_dataset(loaded, packages, &data, progress)?;
-    let planned = crate::learning::fit::Planned::load(loaded, &data)?;
     let (name, json, markdown) = match which {
-        Which::Table2 => {
-            let t = table2::run(loaded, &planned, progress)?;
-            ("table2", serde_json::to_value(&t), t.markdown())
+        Which::Table1 => {
+            let t = table1::run(loaded, packages, out, progress)?;
+            ("table1", serde_json::to_value(&t), t.markdown())
         }
-        Which::Widths => {
-            let rows = widths::run(loaded, &planned, progress)?;
-            (
-                "widths",
-                serde_json::to_value(serde_json::json!({ "rows": rows })),
-                widths::markdown(&rows),
-            )
+        Which::Table2 | Which::Widths => {
+            let data = data.map_or_else(|| out.join("data"), Path::to_path_buf);
+            ensure_dataset(loaded, packages, &data, progress)?;
+            let planned = crate::learning::fit::Planned::load(loaded, &data)?;
+            if which == Which::Table2 {
+                let t = table2::run(loaded, &planned, progress)?;
+                ("table2", serde_json::to_value(&t), t.markdown())
+            } else {
+                let rows = widths::run(loaded, &planned, progress)?;
+                (
+                    "widths",
+                    serde_json::to_value(serde_json::json!({ "rows": rows })),
+                    widths::markdown(&rows),
+                )
+            }
         }
     };
     let json = json.expect("results serialise");

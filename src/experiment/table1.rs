@@ -1,0 +1,240 @@
+//! Table I: for each grasp-candidate set, how often each method's first pick is truly shared
+//! (S_G), how long it takes to a verified answer (T), and how often a pick-and-place motion
+//! plans within the attempt limit (S_M) after how many grasps (N); methods R, A, J^R and J^O on
+//! the same pose pairs, A and J timed in the same process.
+//!
+//! Trials are pose pairs drawn over the workspace that share at least one grasp (by A), so S_G
+//! of A is 100 % by construction and every trial can succeed.
+
+use std::path::Path;
+
+use crate::components::Method;
+use crate::learning::fit::{ModelKind, Planned, fit_on};
+use crate::scenario::{GraspSource, LoadedScenario, ScenarioError};
+use crate::shared::TaskSpec;
+
+/// One method at one candidate-set size.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Row {
+    pub candidates: usize,
+    pub method: Method,
+    /// First pick truly shared, percent.
+    pub s_g: f64,
+    /// Mean time to the method's answer, ms (R: none, its pick is not checked).
+    pub t_ms: Option<f64>,
+    /// Tasks planned within the attempt limit, percent.
+    pub s_m: f64,
+    /// Mean grasps tried until a plan, over the planned tasks.
+    pub n: f64,
+}
+
+/// The table, with the J^O / A time ratio per set and the models' test F1.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Table1 {
+    pub rows: Vec<Row>,
+    pub trials: usize,
+    /// (candidates, T(J^O) / T(A)).
+    pub j_over_a: Vec<(usize, f64)>,
+    /// (candidates, the feasibility model's best test F1).
+    pub model_f1: Vec<(usize, f64)>,
+}
+
+const METHODS: [Method; 4] = [Method::R, Method::A, Method::JR, Method::JO];
+
+/// The scenario with `n` sampled candidates instead of its own count.
+fn with_candidates(loaded: &LoadedScenario, n: usize) -> Result<LoadedScenario, ScenarioError> {
+    let mut l = loaded.clone();
+    match &mut l.scenario.grasps {
+        Some(GraspSource::Sample(o)) => o.count = Some(n),
+        _ => {
+            return Err(loaded.invalid_field(
+                "grasps",
+                "table1 samples its candidate sets: give grasps: Sample((..))",
+            ));
+        }
+    }
+    Ok(l)
+}
+
+/// Runs the table for every size in `experiment.candidate_sets`, writing each set's dataset and
+/// model under `out`.
+pub fn run(
+    loaded: &LoadedScenario,
+    packages: &crate::robot::PackageMap,
+    out: &Path,
+    progress: bool,
+) -> Result<Table1, ScenarioError> {
+    let e = &loaded.scenario.experiment;
+    let mut table = Table1 {
+        rows: Vec::new(),
+        trials: e.trials,
+        j_over_a: Vec::new(),
+        model_f1: Vec::new(),
+    };
+    for &n in &e.candidate_sets {
+        let l = with_candidates(loaded, n)?;
+        let data = out.join(format!("data-{n}"));
+        super::ensure_dataset(&l, packages, &data, progress)?;
+        let planned = Planned::load(&l, &data)?;
+        let model = fit_on(
+            &l,
+            &planned,
+            ModelKind::Feasibility,
+            1.0,
+            &l.scenario.learning,
+            progress,
+        )?;
+        let best = model
+            .meta
+            .epochs
+            .iter()
+            .map(|x| x.test_f1)
+            .fold(0.0, f64::max);
+        table.model_f1.push((n, best));
+        let path = out.join(format!("model-{n}.safetensors"));
+        model.save(&path)?;
+        let mut search = l.shared_search_with_model(packages, &path)?;
+        let trials = draw_trials(&l, packages, &mut search, e.trials)?;
+        let bad = |e: crate::shared::SearchError| l.invalid_field("experiment", e.to_string());
+        let robot = l.robot(packages)?;
+        let start = l.seed_config(&robot)?;
+        let mut t_a = 0.0;
+        for method in METHODS {
+            let (mut first, mut time) = (0usize, 0.0);
+            for (k, (a, b)) in trials.iter().enumerate() {
+                let ans = search.query(a, b, method, k as u64).map_err(bad)?;
+                first += ans.first_shared as usize;
+                time += ans.time_ms;
+            }
+            let specs: Vec<TaskSpec> = trials
+                .iter()
+                .enumerate()
+                .map(|(k, (a, b))| TaskSpec {
+                    init: *a,
+                    goal: *b,
+                    method,
+                    seed: k as u64,
+                })
+                .collect();
+            let (mut planned_ok, mut attempts) = (0usize, 0u64);
+            for chunk in specs.chunks(64) {
+                for r in search.run_tasks(chunk, Some(&start)) {
+                    let plan = r.map_err(bad)?.plan;
+                    if let Some(p) = plan.filter(|p| p.success) {
+                        planned_ok += 1;
+                        attempts += p.attempts as u64;
+                    }
+                }
+            }
+            let m = trials.len().max(1) as f64;
+            let t_ms = time / m;
+            if method == Method::A {
+                t_a = t_ms;
+            }
+            if method == Method::JO {
+                table.j_over_a.push((n, t_ms / t_a.max(1e-12)));
+            }
+            table.rows.push(Row {
+                candidates: n,
+                method,
+                s_g: 100.0 * first as f64 / m,
+                t_ms: (method != Method::R).then_some(t_ms),
+                s_m: 100.0 * planned_ok as f64 / m,
+                n: attempts as f64 / planned_ok.max(1) as f64,
+            });
+        }
+    }
+    Ok(table)
+}
+
+/// `count` pose pairs (stream `table1`) with at least one shared grasp.
+fn draw_trials(
+    l: &LoadedScenario,
+    packages: &crate::robot::PackageMap,
+    search: &mut crate::shared::SharedSearch,
+    count: usize,
+) -> Result<Vec<(crate::math::Iso, crate::math::Iso)>, ScenarioError> {
+    let robot = l.robot(packages)?;
+    let world = l.collision_world(&robot, Some(l.gripper()?))?;
+    let placements = l.table_placements()?;
+    let mut drawn = 4 * count + 8;
+    loop {
+        let poses = crate::dataset::draw(l, &world, &placements, "table1", 2 * drawn)?;
+        let specs: Vec<TaskSpec> = (0..drawn)
+            .map(|k| TaskSpec {
+                init: poses[2 * k].1,
+                goal: poses[2 * k + 1].1,
+                method: Method::A,
+                seed: k as u64,
+            })
+            .collect();
+        let kept: Vec<_> = search
+            .run_tasks(&specs, None)
+            .into_iter()
+            .zip(&specs)
+            .filter(|(a, _)| a.as_ref().is_ok_and(|a| !a.answer.shared.is_empty()))
+            .map(|(_, s)| (s.init, s.goal))
+            .take(count)
+            .collect();
+        if kept.len() == count {
+            return Ok(kept);
+        }
+        if drawn > 64 * count + 64 {
+            return Err(l.invalid_field(
+                "experiment.trials",
+                format!("only {} of {drawn} pose pairs share a grasp", kept.len()),
+            ));
+        }
+        drawn *= 2;
+    }
+}
+
+impl Table1 {
+    /// The table as Markdown, laid out like the paper's: one column group per candidate set.
+    pub fn markdown(&self) -> String {
+        let mut sizes: Vec<usize> = Vec::new();
+        for r in &self.rows {
+            if !sizes.contains(&r.candidates) {
+                sizes.push(r.candidates);
+            }
+        }
+        let mut s = String::from("| |");
+        for n in &sizes {
+            s += &format!(" {n}: R | A | J^R | J^O |");
+        }
+        s += "\n|---|";
+        s += &"---|---|---|---|".repeat(sizes.len());
+        s += "\n";
+        type Cell = fn(&Row) -> String;
+        let lines: [(&str, Cell); 4] = [
+            ("S_G (%)", |r| format!("{:.1}", r.s_g)),
+            ("T (ms)", |r| {
+                r.t_ms.map_or("-".into(), |t| format!("{t:.2}"))
+            }),
+            ("S_M (%)", |r| format!("{:.1}", r.s_m)),
+            ("N", |r| format!("{:.2}", r.n)),
+        ];
+        for (name, cell) in lines {
+            s += &format!("| {name} |");
+            for n in &sizes {
+                for m in METHODS {
+                    match self
+                        .rows
+                        .iter()
+                        .find(|r| r.candidates == *n && r.method == m)
+                    {
+                        Some(r) => s += &format!(" {} |", cell(r)),
+                        None => s += " |",
+                    }
+                }
+            }
+            s += "\n";
+        }
+        s += "\nT(J^O) / T(A):";
+        for (n, r) in &self.j_over_a {
+            s += &format!(" {n}: {r:.2};");
+        }
+        s += "\n";
+        s
+    }
+}
