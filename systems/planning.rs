@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use crate::components::{
     GraspCandidate, GraspOrder, Labels, Method, MotionPlan, PickPlaceTask, PlanMotion,
-    SelectedGrasp,
+    PoseEnergies, SelectedGrasp,
 };
 use crate::grasps::Grasp;
 use crate::math::Iso;
@@ -33,7 +33,11 @@ pub fn plan_motions(
     scene: Res<Scene>,
     planning: Option<Res<Planning>>,
     grasps: Query<&GraspCandidate>,
-    poses: Query<(&crate::components::ObjectPose, Option<&Labels>)>,
+    poses: Query<(
+        &crate::components::ObjectPose,
+        Option<&Labels>,
+        Option<&PoseEnergies>,
+    )>,
     tasks: Query<TaskIn, Without<MotionPlan>>,
     times: Option<ResMut<crate::resources::StageTimes>>,
 ) {
@@ -62,7 +66,13 @@ pub fn plan_motions(
             } else {
                 a.1.is_some() && b.1.is_some()
             };
-            ready.then_some((e, task, req, sel, order, a, b))
+            let order = match (a.2, b.2) {
+                (Some(ea), Some(eb)) if task.method.predicts() && opts.energy_fallback => {
+                    with_fallback(&order.0, &ea.0, &eb.0)
+                }
+                _ => order.0.clone(),
+            };
+            ready.then_some((e, task, req, sel, order, (a.0, a.1), (b.0, b.1)))
         })
         .collect();
     if work.is_empty() {
@@ -88,7 +98,7 @@ pub fn plan_motions(
                     _ => (None, None),
                 }
             };
-            let plan = plan_task(&planner, &table, task, req, &order.0, (pa.0, pb.0), known);
+            let plan = plan_task(&planner, &table, task, req, order, (pa.0, pb.0), known);
             (*e, plan)
         })
         .collect();
@@ -98,6 +108,16 @@ pub fn plan_motions(
     if let Some(mut t) = times {
         t.add("plan", started.elapsed());
     }
+}
+
+/// `order` followed by every other candidate by joint energy, lowest first (ties by id).
+fn with_fallback(order: &[u32], ea: &[f32], eb: &[f32]) -> Vec<u32> {
+    let mut rest: Vec<u32> = (0..ea.len().min(eb.len()) as u32)
+        .filter(|g| !order.contains(g))
+        .collect();
+    let joint = |g: u32| ea[g as usize] + eb[g as usize];
+    rest.sort_by(|&a, &b| joint(a).total_cmp(&joint(b)).then(a.cmp(&b)));
+    order.iter().copied().chain(rest).collect()
 }
 
 /// Walks `order` until a grasp plans, at most `opts.max_attempts` of them.
@@ -158,4 +178,17 @@ fn plan_task(
         }
     }
     plan
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fallback_keeps_the_method_order_then_goes_by_joint_energy() {
+        let (ea, eb) = ([0.5, -1.0, 0.2, 3.0, -0.4], [0.0, 0.1, -0.9, -2.0, 0.3]);
+        // joint energies: 0.5, -0.9, -0.7, 1.0, -0.1
+        assert_eq!(with_fallback(&[4, 1], &ea, &eb), vec![4, 1, 2, 0, 3]);
+        assert_eq!(with_fallback(&[], &ea, &eb), vec![1, 2, 4, 0, 3]);
+    }
 }

@@ -82,6 +82,10 @@ pub struct PlanningOptions {
     pub jaw_time: f64,
     /// Grasp candidates a task may try before it counts as failed.
     pub max_attempts: usize,
+    /// For J^R and J^O: once the predicted shared grasps are used up, go on through the other
+    /// candidates by joint energy, lowest first (still within `max_attempts`). Off: the paper's
+    /// J, which tries only the predicted set.
+    pub energy_fallback: bool,
     /// Seed of the random sampling.
     pub seed: u64,
 }
@@ -107,6 +111,7 @@ impl Default for PlanningOptions {
             acceleration: JointLimit::All(6.0),
             jaw_time: 0.5,
             max_attempts: 50,
+            energy_fallback: false,
             seed: 0,
         }
     }
