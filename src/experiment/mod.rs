@@ -80,6 +80,17 @@ pub fn write(dir: &Path, name: &str, text: &str) -> Result<(), ScenarioError> {
     })
 }
 
+/// The values in first-seen order, each once: a table's column groups.
+fn distinct<T: PartialEq>(values: impl Iterator<Item = T>) -> Vec<T> {
+    let mut out = Vec::new();
+    for v in values {
+        if !out.contains(&v) {
+            out.push(v);
+        }
+    }
+    out
+}
+
 /// The experiments `sharedgrasp experiment` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Which {

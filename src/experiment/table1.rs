@@ -192,12 +192,7 @@ fn draw_trials(
 impl Table1 {
     /// The table as Markdown, laid out like the paper's: one column group per candidate set.
     pub fn markdown(&self) -> String {
-        let mut sizes: Vec<usize> = Vec::new();
-        for r in &self.rows {
-            if !sizes.contains(&r.candidates) {
-                sizes.push(r.candidates);
-            }
-        }
+        let sizes = super::distinct(self.rows.iter().map(|r| r.candidates));
         let mut s = String::from("| |");
         for n in &sizes {
             s += &format!(" {n}: R | A | J^R | J^O |");

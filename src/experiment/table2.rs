@@ -114,12 +114,7 @@ impl Table2 {
     /// The table as Markdown, laid out like the paper's: one row per predictor, P / R / F1 per
     /// training share.
     pub fn markdown(&self) -> String {
-        let mut fractions: Vec<f64> = Vec::new();
-        for r in &self.rows {
-            if !fractions.contains(&r.fraction) {
-                fractions.push(r.fraction);
-            }
-        }
+        let fractions = super::distinct(self.rows.iter().map(|r| r.fraction));
         let mut s = String::from("| |");
         for f in &fractions {
             s += &format!(" {:.0}% P | R | F1 |", 100.0 * f);
