@@ -80,6 +80,9 @@ pub struct RunReport {
     pub labelled: Option<LabelSummary>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub pairs: Vec<PairReport>,
+    /// The plan stage's outcome per pair (the trajectories are in `plans.json`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub plans: Vec<PlanSummary>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dataset: Option<crate::dataset::GenerateReport>,
     pub targets: Vec<TargetReport>,
@@ -88,6 +91,22 @@ pub struct RunReport {
     pub warnings: Vec<String>,
     /// Milliseconds: `setup` (loading, allowed-collision matrix), then each stage run.
     pub timings_ms: BTreeMap<String, f64>,
+}
+
+/// The number of (initial, goal) pairs `sampling.pairs` asks for, when the poses stage kept enough.
+fn pairs_of(loaded: &LoadedScenario, products: &Products) -> Result<usize, ScenarioError> {
+    let n = loaded.scenario.sampling.pairs;
+    if products.poses.len() < 2 * n {
+        return Err(loaded.invalid_field(
+            "sampling.pairs",
+            format!(
+                "{n} pairs need {} kept poses from the poses stage, there are {}",
+                2 * n,
+                products.poses.len()
+            ),
+        ));
+    }
+    Ok(n)
 }
 
 /// What the stages hand on to each other.
@@ -108,7 +127,19 @@ pub struct LabelSummary {
     pub feasible: usize,
 }
 
-/// One answered pair in a report.
+/// One pair's pick and place in a report.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PlanSummary {
+    pub success: bool,
+    pub attempts: u32,
+    pub grasp: Option<u32>,
+    /// Duration of the timed trajectory (s) and its points.
+    pub duration_s: Option<f64>,
+    pub points: usize,
+    pub reason: Option<String>,
+}
+
+/// One pair of the shared stage.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PairReport {
     pub init: [f64; 7],
@@ -176,6 +207,7 @@ pub fn run(
         poses: None,
         labelled: None,
         pairs: Vec::new(),
+        plans: Vec::new(),
         dataset: None,
         targets: Vec::new(),
         warnings: Vec::new(),
@@ -308,17 +340,7 @@ pub fn run(
                 });
             }
             StageName::Shared => {
-                let n = s.sampling.pairs;
-                if products.poses.len() < 2 * n {
-                    return Err(loaded.invalid_field(
-                        "sampling.pairs",
-                        format!(
-                            "{n} pairs need {} kept poses from the poses stage, there are {}",
-                            2 * n,
-                            products.poses.len()
-                        ),
-                    ));
-                }
+                let n = pairs_of(loaded, &products)?;
                 let mut search = match &products.grasps {
                     Some(g) => loaded.shared_search_with(packages, g)?,
                     None => loaded.shared_search(packages)?,
@@ -346,6 +368,43 @@ pub fn run(
                     out,
                     "shared.json",
                     &serde_json::to_string_pretty(&report.pairs).expect("serialises"),
+                )?;
+            }
+            StageName::Plan => {
+                let n = pairs_of(loaded, &products)?;
+                let mut search = match &products.grasps {
+                    Some(g) => loaded.shared_search_with(packages, g)?,
+                    None => loaded.shared_search(packages)?,
+                };
+                let robot = loaded.robot(packages)?;
+                let start = loaded.seed_config(&robot)?;
+                let seed = stage_seed(s.seed, "select");
+                let specs: Vec<crate::shared::TaskSpec> = (0..n)
+                    .map(|k| crate::shared::TaskSpec {
+                        init: products.poses[2 * k],
+                        goal: products.poses[2 * k + 1],
+                        method: crate::components::Method::A,
+                        seed: seed ^ k as u64,
+                    })
+                    .collect();
+                let mut lines = Vec::new();
+                for a in search.run_tasks(&specs, Some(&start)) {
+                    let a = a.map_err(|e| loaded.invalid_field("sampling.pairs", e.to_string()))?;
+                    let line = crate::tasks::PlanLine::new(crate::components::Method::A, &a);
+                    report.plans.push(PlanSummary {
+                        success: line.success,
+                        attempts: line.attempts,
+                        grasp: line.grasp,
+                        duration_s: line.trajectory.as_ref().map(|t| t.duration()),
+                        points: line.trajectory.as_ref().map_or(0, |t| t.points.len()),
+                        reason: line.reason.clone(),
+                    });
+                    lines.push(line);
+                }
+                write(
+                    out,
+                    "plans.json",
+                    &serde_json::to_string_pretty(&lines).expect("serialises"),
                 )?;
             }
             StageName::Dataset => {
@@ -511,6 +570,19 @@ impl RunReport {
                     .map_or("none".to_string(), |g| format!("grasp {g}")),
                 p.time_ms
             );
+        }
+        for (i, p) in self.plans.iter().enumerate() {
+            s += &match (p.grasp, p.duration_s) {
+                (Some(g), Some(d)) if p.success => format!(
+                    "  plan {i}: pick and place with grasp {g} after {} attempt(s): {} points, {d:.2} s\n",
+                    p.attempts, p.points
+                ),
+                _ => format!(
+                    "  plan {i}: failed after {} attempt(s): {}\n",
+                    p.attempts,
+                    p.reason.as_deref().unwrap_or("no reason given")
+                ),
+            };
         }
         if let Some(d) = &self.dataset {
             s += &format!(

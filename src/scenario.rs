@@ -227,6 +227,9 @@ pub enum StageName {
     Label,
     /// Shared grasps (method A) of pose pairs (`shared.json`); needs the poses stage.
     Shared,
+    /// A pick-and-place motion for each of those pairs with method A, from the robot's seed
+    /// configuration (`plans.json`: the trajectories); needs the poses stage.
+    Plan,
     /// Planned data (see `dataset`), into `--out DIR/dataset` or `dataset.out`.
     Dataset,
     /// IK and collision at the scenario's TCP targets.

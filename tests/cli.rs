@@ -545,6 +545,25 @@ fn run_json_and_report_file_agree() {
         assert_eq!(t["name"].as_str(), spec.name.as_deref(), "{t}");
         assert!(t["status"].is_string(), "{t}");
     }
+    // the plan stage: a summary per pair in the report, the trajectories in plans.json, each
+    // from the seed configuration, with the shared stage's pick when it planned first time
+    let plans: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("plans.json")).unwrap()).unwrap();
+    let plans = plans.as_array().unwrap();
+    let summaries = printed["plans"].as_array().unwrap();
+    assert_eq!(plans.len(), loaded.scenario.sampling.pairs);
+    assert_eq!(summaries.len(), plans.len());
+    let robot = loaded.robot(&PackageMap::default()).unwrap();
+    let start = loaded.seed_config(&robot).unwrap();
+    for (p, sum) in plans.iter().zip(summaries) {
+        assert_eq!(p["success"], sum["success"]);
+        if p["success"] == true {
+            let points = p["trajectory"]["points"].as_array().unwrap();
+            assert_eq!(points.len() as u64, sum["points"].as_u64().unwrap());
+            assert!(dist2(&numbers(&points[0]["q"]), &start) < 1e-18);
+        }
+    }
+    assert!(plans.iter().any(|p| p["success"] == true), "{plans:?}");
 }
 
 #[test]
