@@ -282,3 +282,40 @@ fn table1_gives_every_method_and_a_is_always_shared() {
     }
     assert!(r.markdown.contains("S_G") && r.markdown.contains("20: R"));
 }
+
+#[test]
+fn j_answers_do_not_depend_on_the_thread_count() {
+    let f = fixture();
+    let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let set = &planned.data.sets["d_test"];
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut search = f
+                .loaded
+                .shared_search_with_model(&Default::default(), &f.model)
+                .unwrap();
+            let specs: Vec<sharedgrasp::shared::TaskSpec> = (0..set.len() / 2)
+                .map(|k| sharedgrasp::shared::TaskSpec {
+                    init: sharedgrasp::learning::fit::pose_of(set, 2 * k).0,
+                    goal: sharedgrasp::learning::fit::pose_of(set, 2 * k + 1).0,
+                    method: if k % 2 == 0 { Method::JO } else { Method::JR },
+                    seed: k as u64,
+                })
+                .collect();
+            search
+                .run_tasks(&specs, None)
+                .into_iter()
+                .map(|a| {
+                    let mut a = a.unwrap().answer;
+                    a.time_ms = 0.0;
+                    a
+                })
+                .collect::<Vec<_>>()
+        })
+    };
+    assert_eq!(run(1), run(2));
+}
