@@ -162,6 +162,14 @@ fn bench_planning(c: &mut Criterion) {
         ..opts.clone()
     };
     rrt_figures("rrt_connect, step 0.3", &mut v, &long_step, &free);
+    // fewer random shortcuts: most of a median query's checks come after the trees meet
+    for k in [5, 0] {
+        let fewer = PlanningOptions {
+            shortcut_iterations: k,
+            ..opts.clone()
+        };
+        rrt_figures(&format!("rrt_connect, {k} shortcuts"), &mut v, &fewer, &free);
+    }
 
     let planner = Planner {
         world: &world,
