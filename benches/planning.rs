@@ -168,7 +168,12 @@ fn bench_planning(c: &mut Criterion) {
             shortcut_iterations: k,
             ..opts.clone()
         };
-        rrt_figures(&format!("rrt_connect, {k} shortcuts"), &mut v, &fewer, &free);
+        rrt_figures(
+            &format!("rrt_connect, {k} shortcuts"),
+            &mut v,
+            &fewer,
+            &free,
+        );
     }
 
     let planner = Planner {
