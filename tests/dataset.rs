@@ -60,14 +60,8 @@ fn run(
 fn labels_match_the_shared_search_and_threads_do_not_matter() {
     let l = scenario(1);
     let (a, b) = (tmp("t1"), tmp("t2"));
-    let pool = |t| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build()
-            .unwrap()
-    };
-    pool(1).install(|| run(&l, &a, &GenerateOptions::default()));
-    let r = pool(2).install(|| run(&l, &b, &GenerateOptions::default()));
+    common::on_threads(1, || run(&l, &a, &GenerateOptions::default()));
+    let r = common::on_threads(2, || run(&l, &b, &GenerateOptions::default()));
     assert!(r.header.is_some());
     assert_eq!(
         files(&a),

@@ -132,11 +132,7 @@ fn host_world_with_its_own_system_gets_standalone_answers() {
 #[test]
 fn one_thread_and_two_threads_agree() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        common::on_threads(threads, || {
             let (loaded, _, _) = load();
             sharedgrasp::run::run(&loaded, &Default::default(), None)
                 .unwrap()

@@ -135,11 +135,9 @@ fn bottle_grasps_touch_the_surface_antipodally_and_miss_the_gripper() {
 
 fn run_on(threads: usize, scenario: &str) -> sharedgrasp::run::RunReport {
     let loaded = LoadedScenario::load(&repo().join(scenario)).unwrap();
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(|| sharedgrasp::run::run(&loaded, &Default::default(), None).unwrap())
+    common::on_threads(threads, || {
+        sharedgrasp::run::run(&loaded, &Default::default(), None).unwrap()
+    })
 }
 
 #[test]

@@ -113,11 +113,7 @@ fn a_host_world_plans_its_tasks_and_records_attempts() {
 fn batched_plans_do_not_depend_on_the_thread_count() {
     let l = quickstart();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        common::on_threads(threads, || {
             let mut search = l.shared_search(&Default::default()).unwrap();
             let robot = l.robot(&Default::default()).unwrap();
             let start = l.seed_config(&robot).unwrap();

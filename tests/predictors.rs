@@ -289,11 +289,7 @@ fn j_answers_do_not_depend_on_the_thread_count() {
     let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
     let set = &planned.data.sets["d_test"];
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        common::on_threads(threads, || {
             let mut search = f
                 .loaded
                 .shared_search_with_model(&Default::default(), &f.model)

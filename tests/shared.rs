@@ -135,22 +135,18 @@ fn method_r_picks_any_candidate_and_reports_whether_it_was_shared() {
 fn one_and_two_threads_give_identical_answers() {
     let l = scenario();
     let run = |t: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build()
-            .unwrap()
-            .install(|| {
-                let mut search = l.shared_search(&Default::default()).unwrap();
-                let mut rng = common::rng(33);
-                (0..4)
-                    .map(|k| {
-                        let (a, b) = (random_pose(&mut rng), random_pose(&mut rng));
-                        let mut ans = search.query(&a, &b, Method::A, k).unwrap();
-                        ans.time_ms = 0.0;
-                        ans
-                    })
-                    .collect::<Vec<_>>()
-            })
+        common::on_threads(t, || {
+            let mut search = l.shared_search(&Default::default()).unwrap();
+            let mut rng = common::rng(33);
+            (0..4)
+                .map(|k| {
+                    let (a, b) = (random_pose(&mut rng), random_pose(&mut rng));
+                    let mut ans = search.query(&a, &b, Method::A, k).unwrap();
+                    ans.time_ms = 0.0;
+                    ans
+                })
+                .collect::<Vec<_>>()
+        })
     };
     assert_eq!(run(1), run(2));
 }

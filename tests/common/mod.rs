@@ -80,3 +80,12 @@ pub fn edited_scenario(
     sharedgrasp::scenario::LoadedScenario::parse(&text, &repo().join("scenarios").join(as_name))
         .unwrap()
 }
+
+/// Runs `f` on a rayon pool of `threads` threads (for the same-output-at-any-thread-count tests).
+pub fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool")
+        .install(f)
+}
