@@ -36,10 +36,9 @@ pub fn shared(
     pairs: usize,
 ) -> Result<SharedBench, ScenarioError> {
     let mut search = loaded.shared_search_with_model(packages, model)?;
-    let robot = loaded.robot(packages)?;
-    let world = loaded.collision_world(&robot, Some(loaded.gripper()?))?;
     let placements = loaded.table_placements()?;
-    let poses = crate::dataset::draw(loaded, &world, &placements, "bench/shared", 2 * pairs)?;
+    let world = &search.scene().world;
+    let poses = crate::dataset::draw(loaded, world, &placements, "bench/shared", 2 * pairs)?;
     let bad = |e: crate::shared::SearchError| loaded.invalid_field("bench", e.to_string());
     let (first, second) = (&poses[0].1, &poses[1.min(poses.len() - 1)].1);
     // warm both paths (allocations, caches) before timing
@@ -133,11 +132,10 @@ pub fn plan(
         Some(m) => loaded.shared_search_with_model(packages, m)?,
         None => loaded.shared_search(packages)?,
     };
-    let robot = loaded.robot(packages)?;
-    let start = loaded.seed_config(&robot)?;
-    let world = loaded.collision_world(&robot, Some(loaded.gripper()?))?;
+    let start = search.seed_config().to_vec();
     let placements = loaded.table_placements()?;
-    let poses = crate::dataset::draw(loaded, &world, &placements, "bench/plan", 2 * tasks)?;
+    let world = &search.scene().world;
+    let poses = crate::dataset::draw(loaded, world, &placements, "bench/plan", 2 * tasks)?;
     let seed = crate::scenario::stage_seed(loaded.scenario.seed, "bench/plan");
     let specs = |method| -> Vec<TaskSpec> {
         (0..tasks)
@@ -166,24 +164,18 @@ pub fn plan(
         let t = std::time::Instant::now();
         let (mut ok, mut ok_possible, mut attempts) = (0usize, 0usize, 0u64);
         let mut failures = std::collections::BTreeMap::new();
-        for (k, chunk) in all.chunks(64).enumerate() {
-            for (i, a) in search
-                .run_tasks(chunk, Some(&start))
-                .into_iter()
-                .enumerate()
-            {
-                let a = a.map_err(|e| loaded.invalid_field("bench", e.to_string()))?;
-                let Some(p) = a.plan else { continue };
-                if p.success {
-                    ok += 1;
-                    ok_possible += possible[64 * k + i] as usize;
-                    attempts += p.attempts as u64;
-                } else {
-                    let why = category(p.reason.as_deref().unwrap_or("no reason"));
-                    *failures.entry(why).or_insert(0) += 1;
-                }
+        let answers = search.run_batched(&all, Some(&start), |n| bar.inc(n as u64));
+        for (a, &could) in answers.into_iter().zip(&possible) {
+            let a = a.map_err(|e| loaded.invalid_field("bench", e.to_string()))?;
+            let Some(p) = a.plan else { continue };
+            if p.success {
+                ok += 1;
+                ok_possible += could as usize;
+                attempts += p.attempts as u64;
+            } else {
+                let why = category(p.reason.as_deref().unwrap_or("no reason"));
+                *failures.entry(why).or_insert(0) += 1;
             }
-            bar.inc(chunk.len() as u64);
         }
         out.push(MethodPlanning {
             method,

@@ -104,6 +104,16 @@ impl SharedSearch {
         self
     }
 
+    /// The session's collision scene (robot, gripper, table, obstacles, the object's shape).
+    pub fn scene(&self) -> &Scene {
+        self.world.resource::<Scene>()
+    }
+
+    /// The configuration IK solutions are sorted by, and plans start from by default.
+    pub fn seed_config(&self) -> &[f64] {
+        &self.world.resource::<Kinematics>().seed_config
+    }
+
     /// Grasp candidates in the session.
     pub fn candidates(&mut self) -> usize {
         self.world
@@ -185,6 +195,22 @@ impl SharedSearch {
             .zip(tasks)
             .map(|(s, spec)| s.map(|(a, b, task)| self.collect(a, b, task, spec.method, time_ms)))
             .collect()
+    }
+
+    /// As [`SharedSearch::run_tasks`] over many tasks, in batches of 64 (one pass of the
+    /// schedule each, so the entities alive stay bounded), calling `done` with each batch's size.
+    pub fn run_batched(
+        &mut self,
+        tasks: &[TaskSpec],
+        start: Option<&[f64]>,
+        mut done: impl FnMut(usize),
+    ) -> Vec<Result<TaskAnswer, SearchError>> {
+        let mut out = Vec::with_capacity(tasks.len());
+        for chunk in tasks.chunks(64) {
+            out.extend(self.run_tasks(chunk, start));
+            done(chunk.len());
+        }
+        out
     }
 
     fn spawn_task(

@@ -94,10 +94,9 @@ pub fn run(
         let path = out.join(format!("model-{n}.safetensors"));
         model.save(&path)?;
         let mut search = l.shared_search_with_model(packages, &path)?;
-        let trials = draw_trials(&l, packages, &mut search, e.trials)?;
+        let trials = draw_trials(&l, &mut search, e.trials)?;
         let bad = |e: crate::shared::SearchError| l.invalid_field("experiment", e.to_string());
-        let robot = l.robot(packages)?;
-        let start = l.seed_config(&robot)?;
+        let start = search.seed_config().to_vec();
         let mut t_a = 0.0;
         for method in METHODS {
             let (mut first, mut time) = (0usize, 0.0);
@@ -117,13 +116,10 @@ pub fn run(
                 })
                 .collect();
             let (mut planned_ok, mut attempts) = (0usize, 0u64);
-            for chunk in specs.chunks(64) {
-                for r in search.run_tasks(chunk, Some(&start)) {
-                    let plan = r.map_err(bad)?.plan;
-                    if let Some(p) = plan.filter(|p| p.success) {
-                        planned_ok += 1;
-                        attempts += p.attempts as u64;
-                    }
+            for r in search.run_batched(&specs, Some(&start), |_| {}) {
+                if let Some(p) = r.map_err(bad)?.plan.filter(|p| p.success) {
+                    planned_ok += 1;
+                    attempts += p.attempts as u64;
                 }
             }
             let m = trials.len().max(1) as f64;
@@ -150,16 +146,14 @@ pub fn run(
 /// `count` pose pairs (stream `table1`) with at least one shared grasp.
 fn draw_trials(
     l: &LoadedScenario,
-    packages: &crate::robot::PackageMap,
     search: &mut crate::shared::SharedSearch,
     count: usize,
 ) -> Result<Vec<(crate::math::Iso, crate::math::Iso)>, ScenarioError> {
-    let robot = l.robot(packages)?;
-    let world = l.collision_world(&robot, Some(l.gripper()?))?;
     let placements = l.table_placements()?;
     let mut drawn = 4 * count + 8;
     loop {
-        let poses = crate::dataset::draw(l, &world, &placements, "table1", 2 * drawn)?;
+        let poses =
+            crate::dataset::draw(l, &search.scene().world, &placements, "table1", 2 * drawn)?;
         let specs: Vec<TaskSpec> = (0..drawn)
             .map(|k| TaskSpec {
                 init: poses[2 * k].1,
