@@ -40,6 +40,20 @@ pub enum Stage {
     Plan,
 }
 
+/// Values indexed by grasp id (`None` where no candidate has that id): the systems' lookup of
+/// the `GraspCandidate` entities by id.
+fn by_grasp_id<T: Clone>(items: impl Iterator<Item = (u32, T)>) -> Vec<Option<T>> {
+    let mut table = Vec::new();
+    for (id, v) in items {
+        let i = id as usize;
+        if table.len() <= i {
+            table.resize(i + 1, None);
+        }
+        table[i] = Some(v);
+    }
+    table
+}
+
 /// Adds our stages and systems to a host's schedule.
 pub fn add_systems(schedule: &mut Schedule) {
     schedule.configure_sets(

@@ -43,17 +43,15 @@ pub fn plan_motions(
 ) {
     let started = std::time::Instant::now();
     let opts = planning.map(|p| p.0.clone()).unwrap_or_default();
-    let mut table: Vec<Option<Grasp>> = Vec::new();
-    for g in &grasps {
-        let i = g.id as usize;
-        if table.len() <= i {
-            table.resize(i + 1, None);
-        }
-        table[i] = Some(Grasp {
-            pose: g.pose,
-            width: g.jaw,
-        });
-    }
+    let table = super::by_grasp_id(grasps.iter().map(|g| {
+        (
+            g.id,
+            Grasp {
+                pose: g.pose,
+                width: g.jaw,
+            },
+        )
+    }));
     let work: Vec<_> = tasks
         .iter()
         .filter_map(|(e, task, req, sel, order)| {

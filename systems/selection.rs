@@ -111,14 +111,11 @@ pub fn select_predicted(
     let started = std::time::Instant::now();
     let Some(model) = model else { return };
     let h_s = model.thresholds.h_s as f32;
-    let mut table: Vec<Option<(crate::math::Iso, f64, bool)>> = Vec::new();
-    for (g, c) in &grasps {
-        let i = g.id as usize;
-        if table.len() <= i {
-            table.resize(i + 1, None);
-        }
-        table[i] = Some((g.pose, g.jaw, c.is_some_and(|c| c.0)));
-    }
+    let table = super::by_grasp_id(
+        grasps
+            .iter()
+            .map(|(g, c)| (g.id, (g.pose, g.jaw, c.is_some_and(|c| c.0)))),
+    );
     let mut work: Vec<_> = tasks
         .iter_mut()
         .filter(|(task, ..)| task.method.predicts())
