@@ -29,12 +29,7 @@ pub fn reach(
     if screened.is_some() {
         return None;
     }
-    let tcp_in_flange = w
-        .gripper
-        .as_ref()
-        .map(|g| g.tcp_in_flange())
-        .unwrap_or_else(Iso::identity);
-    let flange = tcp * tcp_in_flange.inverse();
+    let flange = tcp * w.tcp_in_flange().inverse();
     let mut solutions = crate::robot::Solutions::new(w.chain.dof());
     kin.solver
         .solve_into(&w.chain, &flange, &kin.seed_config, &mut solutions);

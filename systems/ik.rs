@@ -15,13 +15,7 @@ pub fn solve_ik(
 ) {
     let started = std::time::Instant::now();
     let chain = &scene.world.chain;
-    let tcp_in_flange = scene
-        .world
-        .gripper
-        .as_ref()
-        .map(|g| g.tcp_in_flange())
-        .unwrap_or_else(crate::math::Iso::identity);
-    let flange_from_tcp = tcp_in_flange.inverse();
+    let flange_from_tcp = scene.world.tcp_in_flange().inverse();
     let mut work: Vec<_> = q
         .iter_mut()
         .filter(|(_, f, _)| matches!(f, Feasibility::Pending))

@@ -593,11 +593,15 @@ impl CollisionWorld {
 
     /// TCP pose at `q` (the flange when there is no gripper).
     pub fn tcp_pose(&self, q: &[f64]) -> Iso {
-        let flange = self.chain.tip_pose(q);
-        match &self.gripper {
-            Some(g) => flange * g.tcp_in_flange(),
-            None => flange,
-        }
+        self.chain.tip_pose(q) * self.tcp_in_flange()
+    }
+
+    /// The TCP in the flange frame (the identity when there is no gripper): IK for a TCP target
+    /// solves for `target * tcp_in_flange().inverse()`.
+    pub fn tcp_in_flange(&self) -> Iso {
+        self.gripper
+            .as_ref()
+            .map_or_else(Iso::identity, |g| g.tcp_in_flange())
     }
 
     /// Is the configuration free of collision? Returns the first pair found in contact, checking

@@ -7,7 +7,6 @@ use nalgebra::{Translation3, Vector3};
 use super::rrt::JointPath;
 use super::validity::{Validity, lerp_into};
 use super::{PlanError, PlanningOptions};
-use crate::math::Iso;
 use crate::robot::{IkSolver, Solutions};
 
 /// The configurations that move the TCP from where it is at `q0` by `displacement` (world
@@ -35,10 +34,7 @@ pub fn cartesian_line(
             blocked,
         });
     }
-    let flange_from_tcp = world
-        .gripper
-        .as_ref()
-        .map_or_else(Iso::identity, |g| g.tcp_in_flange().inverse());
+    let flange_from_tcp = world.tcp_in_flange().inverse();
     let tcp0 = world.tcp_pose(q0);
     let along = |s: f64| Translation3::from(displacement * s) * tcp0;
     let mut path = vec![q0.to_vec()];

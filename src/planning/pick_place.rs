@@ -359,10 +359,7 @@ fn pick_end(p: &Planner, req: &PickPlaceRequest, end: End) -> Result<GraspEnd, P
     let tcp = object * req.grasp.pose;
     // the given configuration first, then every other IK branch: a branch whose approach or
     // lift is blocked does not doom the grasp
-    let flange_from_tcp = world
-        .gripper
-        .as_ref()
-        .map_or_else(Iso::identity, |g| g.tcp_in_flange().inverse());
+    let flange_from_tcp = world.tcp_in_flange().inverse();
     let mut sols = Solutions::new(world.chain.dof());
     let seed = given.unwrap_or(req.start);
     p.ik.solve_into(&world.chain, &(tcp * flange_from_tcp), seed, &mut sols);
