@@ -209,12 +209,34 @@ enum Command {
         /// Dataset folder to use or fill (default: <out>/data).
         #[arg(long)]
         data: Option<PathBuf>,
+        /// Folder the scenario's relative object meshes are read from, instead of the
+        /// scenario's own (for scenarios/paper/*.ron over the paper's meshes).
+        #[arg(long)]
+        mesh_dir: Option<PathBuf>,
         #[arg(long)]
         threads: Option<usize>,
         #[arg(long)]
         json: bool,
         #[command(flatten)]
         packages: PackageArgs,
+    },
+    /// Gather the experiments' results into one Markdown report (EXPERIMENTS.md), each table
+    /// beside the paper's with a line on each difference.
+    Report {
+        /// The folder of experiment results, one subfolder per scenario.
+        #[arg(long, default_value = "results")]
+        results: PathBuf,
+        /// Where the report goes.
+        #[arg(long, default_value = "EXPERIMENTS.md")]
+        out: PathBuf,
+        /// Hand-written notes appended to the report, when the file exists.
+        #[arg(long, default_value = "docs/experiments-notes.md")]
+        notes: PathBuf,
+        /// The pictures the report shows (its PNGs).
+        #[arg(long, default_value = "docs")]
+        docs: PathBuf,
+        #[arg(long)]
+        json: bool,
     },
     /// Plan pick-and-place motions: JSON lines of tasks on stdin
     /// ({"init": pose, "goal": pose, "method": "A"|"R"|"JR"|"JO"}), one result line per task.
@@ -800,12 +822,16 @@ fn dispatch(cmd: Command) -> Result<()> {
             scenario,
             out,
             data,
+            mesh_dir,
             threads,
             json,
             packages,
         } => {
             set_threads(threads)?;
-            let loaded = LoadedScenario::load(&scenario)?;
+            let mut loaded = LoadedScenario::load(&scenario)?;
+            if let Some(d) = &mesh_dir {
+                loaded = loaded.with_mesh_dir(d);
+            }
             let out = sharedgrasp::experiment::out_dir(&loaded, out.as_deref());
             let r = sharedgrasp::experiment::run(
                 which,
@@ -819,6 +845,32 @@ fn dispatch(cmd: Command) -> Result<()> {
                 say(serde_json::to_string(&r.json)?)?;
             } else {
                 say(format!("{}\nwritten to {}", r.markdown, r.out.display()))?;
+            }
+            Ok(())
+        }
+        Command::Report {
+            results,
+            out,
+            notes,
+            docs,
+            json,
+        } => {
+            let r = sharedgrasp::report::build(&results, Some(&notes), &docs)?;
+            sharedgrasp::output::write_atomic(&out, r.markdown.as_bytes())
+                .with_context(|| out.display().to_string())?;
+            if json {
+                say(serde_json::to_string(&r)?)?;
+            } else {
+                say(format!(
+                    "{} results ({}) gathered into {}",
+                    r.found.len(),
+                    r.found
+                        .iter()
+                        .map(|f| format!("{}/{}", f.run, f.table))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    out.display()
+                ))?;
             }
             Ok(())
         }

@@ -420,6 +420,12 @@ impl LoadedScenario {
         if l.hidden.is_empty() || l.hidden.contains(&0) {
             return Err(self.invalid("learning.hidden", "give one or more positive widths"));
         }
+        if !(l.object_grasp || l.world_grasp) {
+            return Err(self.invalid(
+                "learning.object_grasp",
+                "with world_grasp off too, rows would not say which grasp they score",
+            ));
+        }
         for (name, v) in [
             ("learning.learning_rate", l.learning_rate),
             ("learning.temperature", l.temperature),
@@ -479,6 +485,27 @@ impl LoadedScenario {
         } else {
             self.dir().join(p)
         }
+    }
+
+    /// Reads the object meshes (the `object`'s and Table IV's `experiment.objects`) given by a
+    /// relative path from `dir` instead of the scenario's folder: for scenarios over meshes that
+    /// are not ours to ship, whose folder is given on the command line.
+    pub fn with_mesh_dir(mut self, dir: &Path) -> Self {
+        let rebase = |o: &mut ObjectSpec| {
+            if o.mesh.is_relative() {
+                o.mesh =
+                    std::path::absolute(dir.join(&o.mesh)).unwrap_or_else(|_| dir.join(&o.mesh));
+            }
+        };
+        if let Some(o) = &mut self.scenario.object {
+            rebase(o);
+        }
+        self.scenario
+            .experiment
+            .objects
+            .iter_mut()
+            .for_each(|n| rebase(&mut n.object));
+        self
     }
 
     /// Loads the robot, with extra packages (from the command line) overriding the scenario's.

@@ -196,18 +196,7 @@ fn table2_reports_every_predictor_with_scores_that_match_their_counts() {
     assert_eq!(v, r.json);
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 8, "J, D, L, F at two fractions");
-    for row in rows {
-        let n = |k: &str| row[k].as_f64().unwrap();
-        let (tp, fp, fn_) = (n("tp"), n("fp"), n("fn"));
-        let (p, r) = (100.0 * tp / (tp + fp), 100.0 * tp / (tp + fn_));
-        assert!(
-            (n("precision") - p).abs() < 1e-9 && (n("recall") - r).abs() < 1e-9,
-            "{row}"
-        );
-        assert!((n("f1") - 2.0 * p * r / (p + r)).abs() < 1e-9, "{row}");
-        assert!(["J", "D", "L", "F"].contains(&row["method"].as_str().unwrap()));
-        assert!(n("f1") > 20.0, "better than nothing: {row}");
-    }
+    common::check_prf_rows(rows, 20.0);
     let md = std::fs::read_to_string(out.join("table2.md")).unwrap();
     assert!(md.contains("| J |") && md.contains("50% P"), "{md}");
 }

@@ -1,13 +1,16 @@
 //! The paper's experiments as commands over scenario files: each writes JSON and a Markdown table
 //! into its output folder.
 
+pub mod figures;
 pub mod table1;
 pub mod table2;
+pub mod table3;
+pub mod table4;
 pub mod widths;
 
 use std::path::{Path, PathBuf};
 
-use crate::scenario::{LoadedScenario, ScenarioError};
+use crate::scenario::{GraspSource, LoadedScenario, ObjectSpec, ScenarioError};
 
 /// What the experiments of a scenario run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -21,6 +24,20 @@ pub struct ExperimentOptions {
     pub candidate_sets: Vec<usize>,
     /// Table I: pose pairs per set.
     pub trials: usize,
+    /// Table III: the candidate-set sizes models are trained on.
+    pub train_sets: Vec<usize>,
+    /// Table III: the size of the unseen set they are scored on (drawn with the grasp
+    /// sampler's seed + 1).
+    pub eval_set: usize,
+    /// Table III: (pose, grasp) samples of the unseen set's `test` and (pair, grasp) samples of
+    /// its `d_test` split. The paper used 5k.
+    pub eval_samples: usize,
+    /// Table IV: the objects, each named by a short key (the paper's Bt, Bn, Mg, Pd).
+    pub objects: Vec<NamedObject>,
+    /// Table IV: the object combinations models are trained on.
+    pub train_combos: Vec<Vec<String>>,
+    /// Table IV: the objects every model is scored on.
+    pub test_objects: Vec<String>,
     /// Where results go, relative to the scenario (default `results/<scenario name>` under the
     /// working directory).
     pub out: Option<PathBuf>,
@@ -33,9 +50,38 @@ impl Default for ExperimentOptions {
             widths: vec![64, 128, 256, 512],
             candidate_sets: vec![57, 109, 352],
             trials: 1000,
+            train_sets: vec![57, 83, 109, 352],
+            eval_set: 922,
+            eval_samples: 5000,
+            objects: Vec::new(),
+            train_combos: Vec::new(),
+            test_objects: Vec::new(),
             out: None,
         }
     }
+}
+
+/// An object of Table IV: its key and its `object` section.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NamedObject {
+    pub name: String,
+    pub object: ObjectSpec,
+}
+
+/// The scenario with `n` sampled candidates instead of its own count.
+fn with_candidates(loaded: &LoadedScenario, n: usize) -> Result<LoadedScenario, ScenarioError> {
+    let mut l = loaded.clone();
+    match &mut l.scenario.grasps {
+        Some(GraspSource::Sample(o)) => o.count = Some(n),
+        _ => {
+            return Err(loaded.invalid_field(
+                "grasps",
+                "this experiment samples its candidate sets: give grasps: Sample((..))",
+            ));
+        }
+    }
+    Ok(l)
 }
 
 /// The folder an experiment of `loaded` writes to: `--out`, else `experiment.out`, else
@@ -98,6 +144,10 @@ pub enum Which {
     Table1,
     /// Table II: data efficiency of J, D, L and F.
     Table2,
+    /// Table III: J, D, L and F on unseen grasps.
+    Table3,
+    /// Table IV: J, D, L and F on unseen objects.
+    Table4,
     /// Hidden width against F1 and inference time.
     Widths,
 }
@@ -124,6 +174,14 @@ pub fn run(
         Which::Table1 => {
             let t = table1::run(loaded, packages, out, progress)?;
             ("table1", serde_json::to_value(&t), t.markdown())
+        }
+        Which::Table3 => {
+            let t = table3::run(loaded, packages, out, progress)?;
+            ("table3", serde_json::to_value(&t), t.markdown())
+        }
+        Which::Table4 => {
+            let t = table4::run(loaded, packages, out, progress)?;
+            ("table4", serde_json::to_value(&t), t.markdown())
         }
         Which::Table2 | Which::Widths => {
             let data = data.map_or_else(|| out.join("data"), Path::to_path_buf);

@@ -10,7 +10,7 @@ use std::path::Path;
 
 use crate::components::Method;
 use crate::learning::fit::{ModelKind, Planned, fit_on};
-use crate::scenario::{GraspSource, LoadedScenario, ScenarioError};
+use crate::scenario::{LoadedScenario, ScenarioError};
 use crate::shared::TaskSpec;
 
 /// One method at one candidate-set size.
@@ -41,21 +41,6 @@ pub struct Table1 {
 
 const METHODS: [Method; 4] = [Method::R, Method::A, Method::JR, Method::JO];
 
-/// The scenario with `n` sampled candidates instead of its own count.
-fn with_candidates(loaded: &LoadedScenario, n: usize) -> Result<LoadedScenario, ScenarioError> {
-    let mut l = loaded.clone();
-    match &mut l.scenario.grasps {
-        Some(GraspSource::Sample(o)) => o.count = Some(n),
-        _ => {
-            return Err(loaded.invalid_field(
-                "grasps",
-                "table1 samples its candidate sets: give grasps: Sample((..))",
-            ));
-        }
-    }
-    Ok(l)
-}
-
 /// Runs the table for every size in `experiment.candidate_sets`, writing each set's dataset and
 /// model under `out`.
 pub fn run(
@@ -72,7 +57,7 @@ pub fn run(
         model_f1: Vec::new(),
     };
     for &n in &e.candidate_sets {
-        let l = with_candidates(loaded, n)?;
+        let l = super::with_candidates(loaded, n)?;
         let data = out.join(format!("data-{n}"));
         super::ensure_dataset(&l, packages, &data, progress)?;
         let planned = Planned::load(&l, &data)?;

@@ -4,9 +4,9 @@
 
 use std::time::Instant;
 
+use super::figures::Prf;
 use crate::learning::evaluate::{self, Predictor};
 use crate::learning::fit::{ModelKind, Planned, fit_on};
-use crate::learning::thresholds::Scores;
 use crate::scenario::{LoadedScenario, ScenarioError};
 
 /// One cell group of the table: a predictor at a training share. Percentages 0-100.
@@ -14,28 +14,8 @@ use crate::scenario::{LoadedScenario, ScenarioError};
 pub struct Row {
     pub method: Predictor,
     pub fraction: f64,
-    pub precision: f64,
-    pub recall: f64,
-    pub f1: f64,
-    pub tp: usize,
-    pub fp: usize,
-    #[serde(rename = "fn")]
-    pub fn_: usize,
-}
-
-impl Row {
-    pub fn new(method: Predictor, fraction: f64, s: Scores) -> Self {
-        Self {
-            method,
-            fraction,
-            precision: 100.0 * s.precision,
-            recall: 100.0 * s.recall,
-            f1: 100.0 * s.f1,
-            tp: s.tp,
-            fp: s.fp,
-            fn_: s.fn_,
-        }
-    }
+    #[serde(flatten)]
+    pub figures: Prf,
 }
 
 /// What one training at one share cost.
@@ -98,7 +78,11 @@ pub fn run(
             (Predictor::L, l),
             (Predictor::F, f),
         ] {
-            rows.push(Row::new(p, fraction, s));
+            rows.push(Row {
+                method: p,
+                fraction,
+                figures: s.into(),
+            });
         }
     }
     Ok(Table2 {
@@ -126,9 +110,7 @@ impl Table2 {
             s += &format!("| {p:?} |");
             for f in &fractions {
                 match self.rows.iter().find(|r| r.method == p && r.fraction == *f) {
-                    Some(r) => {
-                        s += &format!(" {:.1} | {:.1} | {:.1} |", r.precision, r.recall, r.f1)
-                    }
+                    Some(r) => s += &r.figures.cells(),
                     None => s += " | | |",
                 }
             }

@@ -45,6 +45,11 @@ pub struct AntipodalOptions {
     pub cone: ConeSpec,
     /// Jaw width = contact distance + this margin (metres; the paper's files: 2 mm).
     pub width_margin: f64,
+    /// The gripper is checked against the object with each finger this much further open than
+    /// the grasp width (metres, within the jaw range): it must reach the pose open, then close.
+    /// 0 checks at the grasp width, which refuses nearly every grasp on curved, organic shapes,
+    /// since a flat finger tilted up to the cone's angle from the surface cuts into it.
+    pub clearance: f64,
     /// Sweep step about the contact axis (degrees; the authors: 60).
     pub rotation_step_deg: f64,
     /// Grasps closer than this in position (metres) and `dedup_angle_deg` in rotation merge.
@@ -63,6 +68,7 @@ impl Default for AntipodalOptions {
             min_spacing: 0.004,
             cone: ConeSpec::HalfAngleDeg(20.0),
             width_margin: 0.002,
+            clearance: 0.0,
             rotation_step_deg: 60.0,
             dedup_distance: 0.002,
             dedup_angle_deg: 5.0,
@@ -152,31 +158,47 @@ impl Surface {
         (Point3::from(p), i)
     }
 
-    /// Casts from `p` (on triangle `tri`) into the object; the opposite contact, when the pair is
-    /// antipodal within `cos_cone`.
-    fn opposite(&self, p: &Point3<f64>, tri: usize, cos_cone: f64, max_width: f64) -> Option<Pair> {
+    /// Casts from `p` (on triangle `tri`) into the object; every opposite contact within
+    /// `max_width` where the pair is antipodal within `cos_cone`. Every surface where the ray
+    /// leaves the material counts, not just the first: across a hollow part (a mug's wall, then
+    /// its cavity, then the far wall) the first exit is the wall's own inside, and the grasp
+    /// round the whole body lies beyond it.
+    fn opposites(&self, p: &Point3<f64>, tri: usize, cos_cone: f64, max_width: f64) -> Vec<Pair> {
         let n = self.normals[tri];
-        let start = p - n * 1e-6;
-        let ray = Ray::new(
-            parry3d::math::Vector::new(start.x as f32, start.y as f32, start.z as f32),
-            parry3d::math::Vector::new(-n.x as f32, -n.y as f32, -n.z as f32),
-        );
-        let hit = self.shape.cast_ray_and_get_normal(
-            &parry3d::math::Pose::IDENTITY,
-            &ray,
-            (max_width + 0.01) as f32,
-            false,
-        )?;
-        let t = hit.time_of_impact as f64;
-        if t < 1e-5 {
-            return None;
-        }
-        let q = start - n * t;
-        // parry names the triangle in `subshape` (the feature is its front or back face)
-        let nq = self.normals.get(hit.subshape as usize).copied()?;
-        // the axis runs from p to q, along -n; q's outward normal must point along it
         let axis = -n;
-        (nq.dot(&axis) >= cos_cone).then_some(Pair { p: *p, q })
+        let start = p - n * 1e-6;
+        let limit = max_width + 0.01;
+        let mut pairs = Vec::new();
+        let mut travelled = 0.0;
+        while travelled < limit {
+            let from = start + axis * travelled;
+            let ray = Ray::new(
+                parry3d::math::Vector::new(from.x as f32, from.y as f32, from.z as f32),
+                parry3d::math::Vector::new(axis.x as f32, axis.y as f32, axis.z as f32),
+            );
+            let Some(hit) = self.shape.cast_ray_and_get_normal(
+                &parry3d::math::Pose::IDENTITY,
+                &ray,
+                (limit - travelled) as f32,
+                false,
+            ) else {
+                break;
+            };
+            let t = travelled + hit.time_of_impact as f64;
+            // parry names the triangle in `subshape` (the feature is its front or back face)
+            let Some(nq) = self.normals.get(hit.subshape as usize).copied() else {
+                break;
+            };
+            // q's outward normal must point along the axis: the ray leaves the material there
+            if t >= 1e-5 && nq.dot(&axis) >= cos_cone {
+                pairs.push(Pair {
+                    p: *p,
+                    q: start + axis * t,
+                });
+            }
+            travelled = t + 1e-5;
+        }
+        pairs
     }
 }
 
@@ -309,24 +331,27 @@ fn sample_once(
     let per_point: Vec<(bool, Vec<(Grasp, bool)>)> = points
         .par_iter()
         .map(|&(p, tri, phase)| {
-            let Some(pair) = surface.opposite(&p, tri, cos_cone, jmax) else {
-                return (false, Vec::new());
-            };
-            let width = (pair.q - pair.p).norm() + opts.width_margin;
-            if width < jmin || width > jmax {
-                return (false, Vec::new());
-            }
-            let tried = (0..steps)
-                .map(|k| {
-                    let pose = grasp_pose(
-                        &pair,
-                        phase + k as f64 * opts.rotation_step_deg.to_radians(),
-                    );
-                    let hit = gripper_hits(surface, gripper, &pose, width);
-                    (Grasp { pose, width }, hit)
+            let pairs = surface.opposites(&p, tri, cos_cone, jmax);
+            let tried: Vec<(Grasp, bool)> = pairs
+                .iter()
+                .filter_map(|pair| {
+                    let width = (pair.q - pair.p).norm() + opts.width_margin;
+                    (jmin..=jmax).contains(&width).then_some((pair, width))
+                })
+                .flat_map(|(pair, width)| {
+                    // the gripper must reach the pose open by the clearance, then close
+                    let open = (width + 2.0 * opts.clearance).min(jmax);
+                    (0..steps).map(move |k| {
+                        let pose = grasp_pose(
+                            pair,
+                            phase + k as f64 * opts.rotation_step_deg.to_radians(),
+                        );
+                        let hit = gripper_hits(surface, gripper, &pose, open);
+                        (Grasp { pose, width }, hit)
+                    })
                 })
                 .collect();
-            (true, tried)
+            (!pairs.is_empty(), tried)
         })
         .collect();
     let mut stats = AntipodalStats {
@@ -526,5 +551,42 @@ mod tests {
             sample(&mesh, &wrs(), &opts),
             Err(SampleError::TooFew { .. })
         ));
+    }
+
+    #[test]
+    fn hollow_objects_are_grasped_round_the_body_not_only_through_the_wall() {
+        // the mug's 4 mm wall: the first exit of a ray from the outside is the wall's inside,
+        // yet the 80 mm grasp round the whole cup lies beyond it
+        let mesh = crate::geometry::procedural::mug();
+        let (set, _) = sample(&mesh, &wrs(), &AntipodalOptions::default()).unwrap();
+        assert!(
+            set.grasps.iter().any(|g| g.width > 0.07),
+            "{} grasps, none round the body",
+            set.len()
+        );
+    }
+
+    #[test]
+    fn clearance_admits_grasps_on_curved_shapes_and_keeps_them_free_when_open() {
+        let mesh = crate::geometry::procedural::organic();
+        let tight = sample(&mesh, &wrs(), &AntipodalOptions::default())
+            .unwrap()
+            .0;
+        let opts = AntipodalOptions {
+            clearance: 0.01,
+            ..Default::default()
+        };
+        let open = sample(&mesh, &wrs(), &opts).unwrap().0;
+        assert!(
+            open.len() > 3 * tight.len().max(1),
+            "{} vs {}",
+            open.len(),
+            tight.len()
+        );
+        let surface = Surface::new(&mesh).unwrap();
+        for g in &open.grasps {
+            let w = (g.width + 0.02).min(0.104);
+            assert!(!gripper_hits(&surface, &wrs(), &g.pose, w));
+        }
     }
 }

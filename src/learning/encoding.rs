@@ -53,6 +53,14 @@ pub struct Encoding {
     /// Rows also hold the grasp's TCP pose in the world at each pose.
     #[serde(default)]
     pub world_grasp: bool,
+    /// Rows hold the grasp's pose in the object frame (the paper's encoding; off only with the
+    /// world-grasp block, which then stands for it).
+    #[serde(default = "yes")]
+    pub object_grasp: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Encoding {
@@ -63,6 +71,7 @@ impl Encoding {
             jaw_max,
             pair: false,
             world_grasp: false,
+            object_grasp: true,
         }
     }
 
@@ -86,11 +95,14 @@ impl Encoding {
         self.slots() * (self.pose_len() + self.world_len())
     }
 
-    pub const GRASP_LEN: usize = 9;
+    /// Length of the grasp block: its object-frame pose (0 without it) and the width.
+    pub fn grasp_len(&self) -> usize {
+        9 * self.object_grasp as usize + 1
+    }
 
     /// Length of one input row.
     pub fn row_len(&self) -> usize {
-        self.grasp_offset() + Self::GRASP_LEN + 1
+        self.grasp_offset() + self.grasp_len()
     }
 
     /// Appends one pose's encoding.
@@ -103,7 +115,9 @@ impl Encoding {
 
     /// Appends the grasp and width part of a row.
     pub fn push_grasp(&self, out: &mut Vec<f32>, grasp: &Iso, width: f64) {
-        out.extend(pose_9d(grasp).map(|v| v as f32));
+        if self.object_grasp {
+            out.extend(pose_9d(grasp).map(|v| v as f32));
+        }
         out.push((width / self.jaw_max) as f32);
     }
 

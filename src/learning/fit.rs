@@ -78,11 +78,17 @@ impl Planned {
     }
 
     /// The encoding of a model of `kind` on this dataset.
-    pub fn encoding(&self, kind: ModelKind, world_grasp: bool) -> Encoding {
+    pub fn encoding(&self, kind: ModelKind, opts: &TrainOptions) -> Encoding {
+        let placements = if opts.placement_onehot {
+            self.data.header.placements
+        } else {
+            0
+        };
         Encoding {
             pair: kind == ModelKind::Pair,
-            world_grasp,
-            ..Encoding::pose(self.data.header.placements, self.jaw_max)
+            world_grasp: opts.world_grasp,
+            object_grasp: opts.object_grasp,
+            ..Encoding::pose(placements, self.jaw_max)
         }
     }
 }
@@ -129,33 +135,94 @@ pub fn fit_on(
     opts: &TrainOptions,
     progress: bool,
 ) -> Result<EnergyModel, ScenarioError> {
-    if !(fraction > 0.0 && fraction <= 1.0) {
-        return Err(
-            loaded.invalid_field("--fraction", format!("must be in (0, 1], got {fraction}"))
-        );
+    fit_sources(
+        &[Source { loaded, planned }],
+        kind,
+        fraction,
+        opts,
+        progress,
+    )
+}
+
+/// One dataset a model learns from, with the scenario that made it (for its error messages).
+#[derive(Clone, Copy)]
+pub struct Source<'a> {
+    pub loaded: &'a LoadedScenario,
+    pub planned: &'a Planned,
+}
+
+impl Source<'_> {
+    fn splits(&self, kind: ModelKind) -> Result<[&PoseSet; 3], ScenarioError> {
+        let names = match kind {
+            ModelKind::Feasibility => ["train", "test", "validation"],
+            ModelKind::Pair => ["d_train", "d_test", "d_validation"],
+        };
+        Ok([
+            self.planned.set(self.loaded, names[0])?,
+            self.planned.set(self.loaded, names[1])?,
+            self.planned.set(self.loaded, names[2])?,
+        ])
     }
-    let grasps = &planned.grasps;
-    let enc = planned.encoding(kind, opts.world_grasp);
-    let names = match kind {
-        ModelKind::Feasibility => ["train", "test", "validation"],
-        ModelKind::Pair => ["d_train", "d_test", "d_validation"],
-    };
-    let (train, test, val) = (
-        planned.set(loaded, names[0])?,
-        planned.set(loaded, names[1])?,
-        planned.set(loaded, names[2])?,
-    );
-    let encode = |set: &PoseSet, units: usize| match kind {
-        ModelKind::Feasibility => encode_set(set, &enc, grasps, 0..units),
-        ModelKind::Pair => encode_pairs(set, &enc, grasps, 0..units),
-    };
+}
+
+/// Fits one model on the union of several datasets (the paper's Table IV trains on
+/// combinations of objects): the first `fraction` of each training split, epochs scored on the
+/// union of the test splits, thresholds picked on the union of the validation splits. The
+/// datasets must agree on the encoding: the same gripper, and with the placement one-hot the
+/// same placement count. Panics when `sources` is empty.
+pub fn fit_sources(
+    sources: &[Source],
+    kind: ModelKind,
+    fraction: f64,
+    opts: &TrainOptions,
+    progress: bool,
+) -> Result<EnergyModel, ScenarioError> {
+    let first = sources
+        .first()
+        .expect("fit_sources needs at least one dataset");
+    if !(fraction > 0.0 && fraction <= 1.0) {
+        return Err(first
+            .loaded
+            .invalid_field("--fraction", format!("must be in (0, 1], got {fraction}")));
+    }
+    let enc = first.planned.encoding(kind, opts);
+    for s in &sources[1..] {
+        if s.planned.encoding(kind, opts) != enc {
+            return Err(s.loaded.invalid_field(
+                "learning",
+                format!(
+                    "this dataset's encoding ({:?}) differs from {}'s ({enc:?}): use the same \
+                     gripper, and placement_onehot: false across objects",
+                    s.planned.encoding(kind, opts),
+                    first.loaded.path.display()
+                ),
+            ));
+        }
+    }
     let units = |set: &PoseSet| match kind {
         ModelKind::Feasibility => set.len(),
         ModelKind::Pair => set.len() / 2,
     };
-    let m = ((units(train) as f64 * fraction).ceil() as usize).clamp(1, units(train));
-    let (xt, yt) = encode(train, m);
-    let (xs, ys) = encode(test, units(test));
+    let encode = |set: &PoseSet, grasps: &GraspSet, units: usize| match kind {
+        ModelKind::Feasibility => encode_set(set, &enc, grasps, 0..units),
+        ModelKind::Pair => encode_pairs(set, &enc, grasps, 0..units),
+    };
+    // train, test and validation rows and labels
+    let (mut xt, mut xs, mut xv) = (Vec::<f32>::new(), Vec::new(), Vec::new());
+    let (mut yt, mut ys, mut yv) = (Vec::<bool>::new(), Vec::new(), Vec::new());
+    for s in sources {
+        let [train, test, val] = s.splits(kind)?;
+        let grasps = &s.planned.grasps;
+        let m = ((units(train) as f64 * fraction).ceil() as usize).clamp(1, units(train));
+        for ((x, y), (set, n)) in [(&mut xt, &mut yt), (&mut xs, &mut ys), (&mut xv, &mut yv)]
+            .into_iter()
+            .zip([(train, m), (test, units(test)), (val, units(val))])
+        {
+            let (a, b) = encode(set, grasps, n);
+            x.extend(a);
+            y.extend(b);
+        }
+    }
     let bar = crate::progress::bar(
         opts.epochs as u64,
         &format!("training {kind:?} {{bar:30}} epoch {{pos}}/{{len}}, {{msg}}"),
@@ -171,7 +238,6 @@ pub fn fit_on(
     bar.finish_and_clear();
     let seconds = t0.elapsed().as_secs_f64();
 
-    let (xv, yv) = encode(val, units(val));
     let (h_v, _) = best_f1(&mlp.forward(&xv, yv.len()), &yv);
     let thresholds = match kind {
         ModelKind::Pair => Thresholds {
@@ -179,12 +245,16 @@ pub fn fit_on(
             h_s: h_v as f64,
         },
         ModelKind::Feasibility => {
-            let scorer = EnergyScorer::new(mlp.clone(), enc.clone(), grasps)
-                .map_err(|e| loaded.invalid_field("learning", e.to_string()))?;
             let (mut joint, mut shared) = (Vec::new(), Vec::new());
-            for k in 0..val.len() / 2 {
-                joint.extend(scorer.joint(pose_of(val, 2 * k), pose_of(val, 2 * k + 1)));
-                shared.extend(shared_labels(val, k, grasps.len()));
+            for s in sources {
+                let [.., val] = s.splits(kind)?;
+                let grasps = &s.planned.grasps;
+                let scorer = EnergyScorer::new(mlp.clone(), enc.clone(), grasps)
+                    .map_err(|e| s.loaded.invalid_field("learning", e.to_string()))?;
+                for k in 0..val.len() / 2 {
+                    joint.extend(scorer.joint(pose_of(val, 2 * k), pose_of(val, 2 * k + 1)));
+                    shared.extend(shared_labels(val, k, grasps.len()));
+                }
             }
             Thresholds {
                 h_f: h_v as f64,
@@ -196,13 +266,19 @@ pub fn fit_on(
     sizes.extend(&opts.hidden);
     sizes.push(1);
     let samples_seen = yt.len() * history.len();
+    // a model over several grasp sets binds to none of them: its hash names them all, so
+    // loading it against any one set is refused
+    let hashes: Vec<String> = sources
+        .iter()
+        .map(|s| s.planned.grasps.hash_hex())
+        .collect();
     Ok(EnergyModel {
         meta: ModelMeta {
             format: MODEL_FORMAT.into(),
             encoding: enc,
             sizes,
-            grasp_hash: grasps.hash_hex(),
-            grasps: grasps.len(),
+            grasp_hash: hashes.join("+"),
+            grasps: sources.iter().map(|s| s.planned.grasps.len()).sum(),
             thresholds,
             epochs: history
                 .iter()

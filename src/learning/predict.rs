@@ -202,11 +202,17 @@ mod tests {
     }
 
     fn scorer(n: usize, world_grasp: bool, pair: bool) -> EnergyScorer {
-        let encoding = Encoding {
-            world_grasp,
-            pair,
-            ..Encoding::pose(3, 0.104)
-        };
+        scorer_with(
+            n,
+            Encoding {
+                world_grasp,
+                pair,
+                ..Encoding::pose(3, 0.104)
+            },
+        )
+    }
+
+    fn scorer_with(n: usize, encoding: Encoding) -> EnergyScorer {
         let mut mlp = Mlp::random(&[encoding.row_len(), 32, 32, 1], 9);
         mlp.layers[0].bias.iter_mut().for_each(|b| *b = 0.05);
         EnergyScorer::new(mlp, encoding, &set(n)).unwrap()
@@ -221,9 +227,17 @@ mod tests {
 
     #[test]
     fn batched_joint_energy_equals_pair_by_pair_scoring() {
-        // 300 candidates: 600 rows, more than one parallel block
-        for world in [false, true] {
-            let s = scorer(300, world, false);
+        // 300 candidates: 600 rows, more than one parallel block; the paper's encoding, with
+        // the world block, and with the world block standing for the object-frame grasp
+        for (world, object) in [(false, true), (true, true), (true, false)] {
+            let s = scorer_with(
+                300,
+                Encoding {
+                    world_grasp: world,
+                    object_grasp: object,
+                    ..Encoding::pose(3, 0.104)
+                },
+            );
             let (init, goal) = (pose(INIT), pose(GOAL));
             let joint = s.joint(init, goal);
             for (j, g) in set(300).grasps.iter().enumerate() {
@@ -235,7 +249,7 @@ mod tests {
                 let want = row(init) + row(goal);
                 assert!(
                     (joint[j] - want).abs() < 1e-4 * want.abs().max(1.0),
-                    "grasp {j} (world block {world}): {} vs {want}",
+                    "grasp {j} (world block {world}, object block {object}): {} vs {want}",
                     joint[j]
                 );
             }

@@ -31,6 +31,15 @@ pub struct TrainOptions {
     /// Encode the grasp's TCP pose in the world too (see `encoding`); off gives the paper's
     /// encoding.
     pub world_grasp: bool,
+    /// Encode the placement index as a one-hot (the paper's encoding). Off for models that span
+    /// objects: one object's placement k means nothing for another, and T's rotation already
+    /// says which face is down.
+    pub placement_onehot: bool,
+    /// Encode the grasp in the object frame (the paper's encoding). With `world_grasp` it is
+    /// redundant: T and T·g give g. Off, the model sees a grasp only through where it puts the
+    /// gripper in the world, which is what IK and collision depend on; that carries over to
+    /// grasps it was not trained on (Table III).
+    pub object_grasp: bool,
     pub seed: u64,
 }
 
@@ -48,6 +57,8 @@ impl Default for TrainOptions {
             plateau: 3,
             patience: 8,
             world_grasp: true,
+            placement_onehot: true,
+            object_grasp: true,
             seed: 0,
         }
     }

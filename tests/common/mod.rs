@@ -89,3 +89,27 @@ pub fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
         .expect("a thread pool")
         .install(f)
 }
+
+/// Checks a table's classification rows: P, R and F1 (percent) agree with the tp / fp / fn
+/// counts (0/0 counting as 0), the method is one of the paper's four, and every F1 is at least
+/// `floor`.
+pub fn check_prf_rows(rows: &[serde_json::Value], floor: f64) {
+    for row in rows {
+        let n = |k: &str| row[k].as_f64().unwrap();
+        let (tp, fp, fn_) = (n("tp"), n("fp"), n("fn"));
+        let pct = |a: f64, b: f64| if b > 0.0 { 100.0 * a / b } else { 0.0 };
+        let (p, r) = (pct(tp, tp + fp), pct(tp, tp + fn_));
+        assert!(
+            (n("precision") - p).abs() < 1e-9 && (n("recall") - r).abs() < 1e-9,
+            "{row}"
+        );
+        let f1 = if p + r > 0.0 {
+            2.0 * p * r / (p + r)
+        } else {
+            0.0
+        };
+        assert!((n("f1") - f1).abs() < 1e-9, "{row}");
+        assert!(["J", "D", "L", "F"].contains(&row["method"].as_str().unwrap()));
+        assert!(n("f1") >= floor, "at least {floor}: {row}");
+    }
+}

@@ -1,0 +1,164 @@
+//! Tables III and IV on tiny scenarios: well-formed JSON whose figures agree with their counts,
+//! Markdown laid out like the paper's, and clear errors for what the tables cannot run.
+
+mod common;
+
+use sharedgrasp::experiment::{self, Which};
+use sharedgrasp::scenario::LoadedScenario;
+
+fn out_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("sg-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn tiny_learning() -> (&'static str, &'static str) {
+    (
+        "learning: (hidden: [128, 128, 128], epochs: 60, plateau: 3, patience: 8,",
+        "learning: (hidden: [32, 32], epochs: 6, batch: 256,",
+    )
+}
+
+fn table3_scenario() -> LoadedScenario {
+    common::edited_scenario(
+        "table3_quick.ron",
+        &[
+            (
+                "dataset: (train: 40000, test: 10000, validation: 6000, d_train: 40000, d_test: 10000, d_validation: 6000, chunk: 100)",
+                "dataset: (train: 3000, test: 600, validation: 600, d_train: 3000, d_test: 600, d_validation: 600, chunk: 50)",
+            ),
+            tiny_learning(),
+            (
+                "experiment: (train_sets: [57, 83, 109, 352], eval_set: 922, eval_samples: 46100)",
+                "experiment: (train_sets: [20, 30], eval_set: 60, eval_samples: 1200)",
+            ),
+        ],
+        "table3_test.ron",
+    )
+}
+
+#[test]
+fn table3_scores_each_model_on_the_unseen_set() {
+    let l = table3_scenario();
+    let out = out_dir("table3");
+    let r = experiment::run(Which::Table3, &l, &Default::default(), &out, None, false).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("table3.json")).unwrap()).unwrap();
+    assert_eq!(v, r.json);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 8, "J, D, L, F for two models");
+    common::check_prf_rows(rows, 5.0);
+    assert_eq!(v["eval_candidates"], 60);
+    // 1,200 samples over 60 grasps: 20 poses for F, 20 pairs for the pair methods
+    assert_eq!(v["eval_poses"], 20);
+    assert_eq!(v["eval_pairs"], 20);
+    for row in rows.iter().filter(|r| r["method"] != "F") {
+        let n = |k: &str| row[k].as_u64().unwrap();
+        assert!(
+            n("tp") + n("fn") <= 20 * 60,
+            "at most every (pair, grasp) is shared: {row}"
+        );
+    }
+    let overlap = v["overlap"].as_array().unwrap();
+    assert_eq!(overlap.len(), 2);
+    for o in overlap {
+        let d = o["near_duplicates"].as_f64().unwrap();
+        assert!(
+            (0.0..100.0).contains(&d),
+            "a fresh draw is not the training set: {o}"
+        );
+    }
+    assert!(r.markdown.contains("| J |") && r.markdown.contains("20: P"));
+    assert!(out.join("model-20.safetensors").is_file());
+}
+
+fn table4_scenario(edits: &[(&str, &str)]) -> LoadedScenario {
+    let mut all = vec![
+        (
+            "dataset: (train: 10000, test: 3000, validation: 2000, d_train: 10000, d_test: 3000, d_validation: 2000, chunk: 100)",
+            "dataset: (train: 2000, test: 500, validation: 500, d_train: 2000, d_test: 500, d_validation: 500, chunk: 50)",
+        ),
+        (
+            "learning: (hidden: [128, 128, 128], epochs: 40, plateau: 3, patience: 6,",
+            "learning: (hidden: [32, 32], epochs: 5, batch: 256,",
+        ),
+        ("count: 180,", "count: 24,"),
+    ];
+    all.extend_from_slice(edits);
+    common::edited_scenario("table4_quick.ron", &all, "table4_test.ron")
+}
+
+#[test]
+fn table4_trains_on_object_combinations_and_marks_the_seen_ones() {
+    let l = table4_scenario(&[
+        (
+            r#"train_combos: [["Bt"], ["Bt", "Bn"], ["Bt", "Mg"], ["Bt", "Pd"], ["Bt", "Bn", "Mg"], ["Bt", "Mg", "Pd"], ["Bt", "Bn", "Pd"]]"#,
+            r#"train_combos: [["Bt"], ["Bt", "Mg"]]"#,
+        ),
+        (
+            r#"test_objects: ["Bn", "Mg", "Pd"]"#,
+            r#"test_objects: ["Mg"]"#,
+        ),
+    ]);
+    let out = out_dir("table4");
+    let r = experiment::run(Which::Table4, &l, &Default::default(), &out, None, false).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("table4.json")).unwrap()).unwrap();
+    assert_eq!(v, r.json);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 8, "J, D, L, F of two models on one object");
+    common::check_prf_rows(rows, 0.0);
+    for row in rows {
+        assert_eq!(row["object"], "Mg");
+        let seen = row["train"] == "Bt+Mg";
+        assert_eq!(row["seen"], seen, "{row}");
+    }
+    let objects = v["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), 4, "every object gets its data");
+    for o in objects {
+        assert_eq!(o["candidates"], 24);
+        assert!(o["placements"].as_u64().unwrap() >= 1);
+    }
+    // the bottle's placements are not the mug's, yet one model scores both: no one-hot
+    assert_ne!(objects[0]["placements"], objects[2]["placements"]);
+    assert!(r.markdown.contains("| J | Bt+Mg |") && r.markdown.contains(" _"));
+}
+
+#[test]
+fn table4_refuses_names_that_are_not_its_objects() {
+    let l = table4_scenario(&[(
+        r#"test_objects: ["Bn", "Mg", "Pd"]"#,
+        r#"test_objects: ["Xx"]"#,
+    )]);
+    let e = experiment::run(
+        Which::Table4,
+        &l,
+        &Default::default(),
+        &out_dir("table4-bad"),
+        None,
+        false,
+    )
+    .err()
+    .expect("an unknown object is an error");
+    assert!(e.to_string().contains("'Xx'"), "{e}");
+}
+
+#[test]
+fn the_paper_scenario_reads_its_meshes_from_the_folder_given() {
+    let out = out_dir("table4-paper");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_sharedgrasp"))
+        .current_dir(common::repo())
+        .args([
+            "experiment",
+            "table4",
+            "--scenario",
+            "scenarios/paper/table4.ron",
+        ])
+        .args(["--mesh-dir", "/nonexistent-meshes", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("/nonexistent-meshes/bottle.stl"), "{err}");
+}
