@@ -604,6 +604,19 @@ fn dispatch(cmd: Command) -> Result<()> {
                         "time_ms": a.time_ms,
                     })
                     .to_string()
+                } else if p.method.predicts() {
+                    // the J methods check only their picks: say what they predicted and chose
+                    let pick = match a.selected {
+                        Some(g) => format!("grasp {g}"),
+                        None => "none".into(),
+                    };
+                    format!(
+                        "{:?}: {} predicted shared; answer {pick} after {} verified ({:.2} ms)",
+                        p.method,
+                        a.shared.len(),
+                        a.verified,
+                        a.time_ms
+                    )
                 } else {
                     format!(
                         "{} feasible at init, {} at goal, {} shared: {:?}",

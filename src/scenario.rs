@@ -95,6 +95,9 @@ pub struct GripperSpec {
     /// Overrides the preset when given.
     #[serde(default)]
     pub params: Option<GripperParams>,
+    /// Overrides the preset's (or params') `grasp_clearance` (metres).
+    #[serde(default)]
+    pub grasp_clearance: Option<f64>,
     /// Gripper frame in the flange frame.
     #[serde(default)]
     pub mount: PoseSpec,
@@ -105,6 +108,7 @@ impl Default for GripperSpec {
         Self {
             preset: Some(GripperPreset::Wrs),
             params: None,
+            grasp_clearance: None,
             mount: PoseSpec::default(),
         }
     }
@@ -532,11 +536,14 @@ impl LoadedScenario {
     /// The mounted gripper.
     pub fn gripper(&self) -> Result<Gripper, ScenarioError> {
         let g = &self.scenario.gripper;
-        let params = match (&g.params, g.preset) {
+        let mut params = match (&g.params, g.preset) {
             (Some(p), _) => p.clone(),
             (None, Some(p)) => p.params(),
             (None, None) => return Err(self.invalid("gripper", "give a preset or params")),
         };
+        if let Some(c) = g.grasp_clearance {
+            params.grasp_clearance = c;
+        }
         Gripper::new(params, g.mount.iso()).map_err(|e| self.invalid("gripper", e.to_string()))
     }
 

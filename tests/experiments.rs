@@ -38,9 +38,10 @@ fn table3_scenario() -> LoadedScenario {
 }
 
 #[test]
-fn table3_scores_each_model_on_the_unseen_set() {
+fn table3_scores_each_model_on_the_unseen_set_and_the_report_shows_it() {
     let l = table3_scenario();
-    let out = out_dir("table3");
+    let results = out_dir("table3");
+    let out = results.join("table3_test");
     let r = experiment::run(Which::Table3, &l, &Default::default(), &out, None, false).unwrap();
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("table3.json")).unwrap()).unwrap();
@@ -70,6 +71,51 @@ fn table3_scores_each_model_on_the_unseen_set() {
     }
     assert!(r.markdown.contains("| J |") && r.markdown.contains("20: P"));
     assert!(out.join("model-20.safetensors").is_file());
+
+    // the report gathers it beside the paper's table, through the command line
+    let md = results.join("EXPERIMENTS.md");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_sharedgrasp"))
+        .arg("report")
+        .arg("--results")
+        .arg(&results)
+        .arg("--out")
+        .arg(&md)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(v["found"][0]["table"], "table3");
+    assert_eq!(v["found"][0]["run"], "table3_test");
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert!(text.contains("## Table III: unseen grasps"), "{text}");
+    assert!(text.contains("The paper's:") && text.contains("| J | 72.7 | 62.7 | 67.3 |"));
+    assert!(
+        text.contains(&r.markdown),
+        "our table as the experiment wrote it"
+    );
+    assert!(text.contains("Machine: "));
+}
+
+#[test]
+fn a_report_over_nothing_is_an_error() {
+    let empty = out_dir("report-empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_sharedgrasp"))
+        .arg("report")
+        .arg("--results")
+        .arg(&empty)
+        .arg("--out")
+        .arg(empty.join("x.md"))
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("no experiment results"));
+    assert!(!empty.join("x.md").exists());
 }
 
 fn table4_scenario(edits: &[(&str, &str)]) -> LoadedScenario {

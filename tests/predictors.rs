@@ -202,6 +202,42 @@ fn table2_reports_every_predictor_with_scores_that_match_their_counts() {
 }
 
 #[test]
+fn shared_says_what_the_j_methods_predicted_and_answered() {
+    let f = fixture();
+    let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let set = &planned.data.sets["d_test"];
+    let pose = |i: usize| serde_json::to_string(&set.poses[7 * i..7 * i + 7]).unwrap();
+    let line = format!(
+        "{{\"init\": {}, \"goal\": {}, \"method\": \"JO\"}}\n",
+        pose(0),
+        pose(1)
+    );
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_sharedgrasp"))
+        .args(["shared", "--scenario"])
+        .arg(common::repo().join("scenarios/bottle_57.ron"))
+        .arg("--model")
+        .arg(&f.model)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(line.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with("JO: ") && text.contains("predicted shared; answer "),
+        "{text}"
+    );
+}
+
+#[test]
 fn bench_shared_prints_a_and_j_on_the_same_pairs() {
     // the fixture's scenario is bottle_57's object and grasps, so its model fits bottle_57.ron
     let f = fixture();

@@ -195,3 +195,21 @@ fn our_sampler_covers_the_papers_bottle_grasps() {
     );
     assert!(c_pool >= 0.9, "coverage {c_pool}");
 }
+
+#[test]
+#[ignore = "reads ../shared"]
+fn the_paper_table4_scenario_gets_180_candidates_on_each_paper_mesh() {
+    use sharedgrasp::scenario::LoadedScenario;
+    let loaded = LoadedScenario::load(&common::repo().join("scenarios/paper/table4.ron"))
+        .unwrap()
+        .with_mesh_dir(&shared_dir().join("assets/paper_objects"));
+    let gripper = loaded.gripper().unwrap();
+    for named in &loaded.scenario.experiment.objects {
+        let mut l = loaded.clone();
+        l.scenario.object = Some(named.object.clone());
+        let object = l.object_model().unwrap().expect("an object");
+        let (set, _) = l.grasp_set(Some(&object), &gripper).unwrap();
+        assert_eq!(set.len(), 180, "{}", named.name);
+        assert!(!l.table_placements().unwrap().is_empty(), "{}", named.name);
+    }
+}

@@ -727,9 +727,14 @@ impl CollisionWorld {
         self.check_gripper_parts(tcp, jaw, object, margin, true)
     }
 
-    /// Whether the gripper, with its TCP at `tcp_in_object` in the object's frame and open to
-    /// `jaw`, touches the object: true for every pose of the object once true for one.
-    pub fn gripper_touches_object(&self, tcp_in_object: &Iso, jaw: f64) -> bool {
+    /// Whether a grasp of width `width`, its TCP at `tcp_in_object` in the object's frame,
+    /// touches the object: the gripper is checked open to [`Gripper::clear_jaw`]. True for every
+    /// pose of the object once true for one.
+    pub fn gripper_touches_object(&self, tcp_in_object: &Iso, width: f64) -> bool {
+        let Some(g) = self.gripper.as_ref() else {
+            return false;
+        };
+        let jaw = g.clear_jaw(width);
         self.check_gripper_parts(tcp_in_object, jaw, Some(&Iso::identity()), 0.0, false)
             .is_some()
     }

@@ -27,6 +27,13 @@ pub struct GripperParams {
     /// which would then always touch a grasped object).
     #[serde(default)]
     pub padding: f64,
+    /// A grasp candidate is clear of its object when the gripper, each finger this much further
+    /// open than the grasp width (within the jaw range), does not touch it: the gripper reaches
+    /// the pose open and then closes. 0 checks at the grasp width itself, which refuses nearly
+    /// every grasp on curved, organic shapes, since a flat finger tilted up to the friction
+    /// cone's angle from the surface cuts into it beside the contact.
+    #[serde(default)]
+    pub grasp_clearance: f64,
 }
 
 /// The named gripper models.
@@ -61,6 +68,7 @@ impl GripperPreset {
                 finger: [0.03, 0.01, 0.12],
                 finger_tip: 0.18,
                 padding: 0.005,
+                grasp_clearance: 0.0,
             },
             Self::Robotiq2f85 => GripperParams {
                 jaw_min: 0.0,
@@ -70,6 +78,7 @@ impl GripperPreset {
                 finger: [0.022, 0.008, 0.06],
                 finger_tip: 0.175,
                 padding: 0.0,
+                grasp_clearance: 0.0,
             },
         }
     }
@@ -128,6 +137,7 @@ impl Gripper {
             p.finger[2],
             p.finger_tip,
             p.padding,
+            p.grasp_clearance,
         ];
         if !all.iter().all(|v| v.is_finite()) {
             return Err(GripperError::Invalid("a dimension is not finite".into()));
@@ -141,12 +151,26 @@ impl Gripper {
         if p.palm.iter().chain(&p.finger).any(|&v| v <= 0.0) || p.padding < 0.0 {
             return Err(GripperError::Invalid("box sizes must be positive".into()));
         }
+        if p.grasp_clearance < 0.0 {
+            return Err(GripperError::Invalid(format!(
+                "grasp_clearance must be >= 0, got {}",
+                p.grasp_clearance
+            )));
+        }
         Ok(Self { params, mount })
     }
 
     /// TCP pose in the flange frame.
     pub fn tcp_in_flange(&self) -> Iso {
         self.mount * Translation3::new(0.0, 0.0, self.params.tcp_offset)
+    }
+
+    /// The opening a grasp of width `width` is checked clear of its object at (see
+    /// [`GripperParams::grasp_clearance`]).
+    pub fn clear_jaw(&self, width: f64) -> f64 {
+        (width + 2.0 * self.params.grasp_clearance)
+            .min(self.params.jaw_max)
+            .max(width)
     }
 
     /// Clamps a jaw opening into the gripper's range.

@@ -45,11 +45,6 @@ pub struct AntipodalOptions {
     pub cone: ConeSpec,
     /// Jaw width = contact distance + this margin (metres; the paper's files: 2 mm).
     pub width_margin: f64,
-    /// The gripper is checked against the object with each finger this much further open than
-    /// the grasp width (metres, within the jaw range): it must reach the pose open, then close.
-    /// 0 checks at the grasp width, which refuses nearly every grasp on curved, organic shapes,
-    /// since a flat finger tilted up to the cone's angle from the surface cuts into it.
-    pub clearance: f64,
     /// Sweep step about the contact axis (degrees; the authors: 60).
     pub rotation_step_deg: f64,
     /// Grasps closer than this in position (metres) and `dedup_angle_deg` in rotation merge.
@@ -68,7 +63,6 @@ impl Default for AntipodalOptions {
             min_spacing: 0.004,
             cone: ConeSpec::HalfAngleDeg(20.0),
             width_margin: 0.002,
-            clearance: 0.0,
             rotation_step_deg: 60.0,
             dedup_distance: 0.002,
             dedup_angle_deg: 5.0,
@@ -339,8 +333,7 @@ fn sample_once(
                     (jmin..=jmax).contains(&width).then_some((pair, width))
                 })
                 .flat_map(|(pair, width)| {
-                    // the gripper must reach the pose open by the clearance, then close
-                    let open = (width + 2.0 * opts.clearance).min(jmax);
+                    let open = gripper.clear_jaw(width);
                     (0..steps).map(move |k| {
                         let pose = grasp_pose(
                             pair,
@@ -572,11 +565,12 @@ mod tests {
         let tight = sample(&mesh, &wrs(), &AntipodalOptions::default())
             .unwrap()
             .0;
-        let opts = AntipodalOptions {
-            clearance: 0.01,
-            ..Default::default()
-        };
-        let open = sample(&mesh, &wrs(), &opts).unwrap().0;
+        let mut params = GripperPreset::Wrs.params();
+        params.grasp_clearance = 0.01;
+        let loose = Gripper::new(params, Iso::identity()).unwrap();
+        let open = sample(&mesh, &loose, &AntipodalOptions::default())
+            .unwrap()
+            .0;
         assert!(
             open.len() > 3 * tight.len().max(1),
             "{} vs {}",
@@ -586,7 +580,8 @@ mod tests {
         let surface = Surface::new(&mesh).unwrap();
         for g in &open.grasps {
             let w = (g.width + 0.02).min(0.104);
-            assert!(!gripper_hits(&surface, &wrs(), &g.pose, w));
+            assert_eq!(loose.clear_jaw(g.width), w);
+            assert!(!gripper_hits(&surface, &loose, &g.pose, w));
         }
     }
 }

@@ -336,8 +336,8 @@ enum End {
 /// The grasp at one end of the task and the Cartesian segments that meet it there.
 struct GraspEnd {
     q: Vec<f64>,
-    /// The jaw opening away from the grasp: fully open, or the grasp width when fully open
-    /// collides at the grasp.
+    /// The jaw opening away from the grasp: fully open, or the grasp's clear opening
+    /// ([`crate::geometry::Gripper::clear_jaw`]) when fully open collides.
     open: f64,
     /// From the grasp back along the approach axis (approach reversed at the pick, retreat at the
     /// place).
@@ -411,10 +411,12 @@ fn grasp_end(
         });
     }
     let full = world.gripper.as_ref().map_or(width, |g| g.params.jaw_max);
+    // the narrowest opening the grasp is known clear of the object at
+    let preset = world.gripper.as_ref().map_or(width, |g| g.clear_jaw(width));
     let open = if at(full, false).validity(world, p.margin).is_free(&q) {
         full
     } else {
-        width
+        preset
     };
     let tcp = world.tcp_pose(&q);
     let hold = match end {
@@ -432,10 +434,13 @@ fn grasp_end(
         )
     };
     // fully open fingers can meet the table or the object along the approach; the jaw pre-set
-    // to the grasp width is the fall-back
+    // to the grasp's clear opening is the fall-back
     let (open, approach) = match line(open) {
         Ok(path) => (open, path),
-        Err(_) if open != width => (width, line(width).map_err(|e| e.in_segment(approach_kind))?),
+        Err(_) if open != preset => (
+            preset,
+            line(preset).map_err(|e| e.in_segment(approach_kind))?,
+        ),
         Err(e) => return Err(e.in_segment(approach_kind)),
     };
     let up = Vector3::new(0.0, 0.0, opts.depart_distance);
