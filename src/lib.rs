@@ -27,6 +27,7 @@ pub mod learning;
 pub mod objects;
 pub mod output;
 pub mod progress;
+pub mod render;
 pub mod resources;
 pub mod run;
 pub mod shared;

@@ -264,6 +264,34 @@ enum Command {
         #[command(flatten)]
         packages: PackageArgs,
     },
+    /// 3-D pictures of a scenario: a glTF 2.0 binary (.glb) and a PNG still of the scene, the
+    /// grasp candidates coloured by feasibility, or an animated pick and place.
+    Render {
+        #[arg(long)]
+        scenario: PathBuf,
+        #[arg(long, value_enum)]
+        what: sharedgrasp::render::Content,
+        /// The .glb file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// The PNG still to write (default: beside --out, same stem).
+        #[arg(long)]
+        png: Option<PathBuf>,
+        /// The object's initial pose [x, y, z, qx, qy, qz, qw] as JSON (with --goal; default:
+        /// drawn from the scenario's seed).
+        #[arg(long, allow_hyphen_values = true)]
+        init: Option<String>,
+        /// The object's goal pose, as --init.
+        #[arg(long, allow_hyphen_values = true)]
+        goal: Option<String>,
+        /// The PNG's size, WIDTHxHEIGHT pixels.
+        #[arg(long, default_value = "800x600", value_parser = parse_size)]
+        size: (u32, u32),
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        packages: PackageArgs,
+    },
     /// Collision check: JSON lines of joint configurations on stdin (or {"q": [..], "jaw": w}).
     CheckCollision {
         #[arg(long)]
@@ -357,6 +385,35 @@ fn parse_numbers(line: &str) -> Result<Vec<f64>> {
         bail!("value {i} is not finite");
     }
     Ok(v)
+}
+
+/// `WIDTHxHEIGHT`, each 16 to 8192 pixels.
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("'{s}' is not WIDTHxHEIGHT with each 16 to 8192 pixels");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|v| (16..=8192).contains(v))
+    };
+    Ok((n(w).ok_or_else(bad)?, n(h).ok_or_else(bad)?))
+}
+
+/// A pose given on the command line as `[x, y, z, qx, qy, qz, qw]`. The numbers are read one by
+/// one rather than as JSON, so that a `NaN` or `inf` is refused as what it is, not as bad JSON.
+fn parse_pose(flag: &str, text: &str) -> Result<sharedgrasp::math::Iso> {
+    let expected = || anyhow!("{flag}: expected [x, y, z, qx, qy, qz, qw], got '{text}'");
+    let inner = text
+        .trim()
+        .strip_prefix('[')
+        .and_then(|t| t.strip_suffix(']'))
+        .ok_or_else(expected)?;
+    let v = inner
+        .split(',')
+        .map(|n| n.trim().parse::<f64>().map_err(|_| expected()))
+        .collect::<Result<Vec<f64>>>()?;
+    iso_from_array(&v).with_context(|| flag.to_string())
 }
 
 fn fmt_numbers(v: &[f64]) -> String {
@@ -860,6 +917,72 @@ fn dispatch(cmd: Command) -> Result<()> {
                 ))?;
             }
             Ok(())
+        }
+        Command::Render {
+            scenario,
+            what,
+            out,
+            png,
+            init,
+            goal,
+            size: (width, height),
+            json,
+            packages,
+        } => {
+            let poses = match (init, goal) {
+                (Some(i), Some(g)) => Some((parse_pose("--init", &i)?, parse_pose("--goal", &g)?)),
+                (None, None) => None,
+                _ => bail!("give both --init and --goal, or neither"),
+            };
+            let png = png.unwrap_or_else(|| out.with_extension("png"));
+            if png == out {
+                bail!("--png {} is the same file as --out", png.display());
+            }
+            let loaded = LoadedScenario::load(&scenario)?;
+            let request = sharedgrasp::render::RenderRequest {
+                content: what,
+                poses,
+                packages: &packages.map(),
+            };
+            let p = sharedgrasp::render::render(&loaded, &request)
+                .with_context(|| format!("{}", scenario.display()))?;
+            let glb = sharedgrasp::render::glb::write(&p.scene);
+            sharedgrasp::output::write_atomic(&out, &glb)
+                .with_context(|| format!("cannot write {}", out.display()))?;
+            let image = sharedgrasp::render::raster::render_png(&p.scene, width, height)
+                .with_context(|| format!("cannot encode {}", png.display()))?;
+            sharedgrasp::output::write_atomic(&png, &image)
+                .with_context(|| format!("cannot write {}", png.display()))?;
+            let seconds = p.scene.animation.as_ref().map(|a| a.duration());
+            if json {
+                say(serde_json::json!({
+                    "glb": out,
+                    "png": png,
+                    "what": what,
+                    "nodes": sharedgrasp::render::glb::node_count(&p.scene),
+                    "triangles": p.scene.triangles(),
+                    "animation_seconds": seconds,
+                    "init": iso_to_array(&p.init),
+                    "goal": iso_to_array(&p.goal),
+                    "candidates": p.candidates,
+                    "shared": p.shared,
+                    "grasp": p.grasp,
+                    "size": [width, height],
+                }))
+            } else {
+                say(format!(
+                    "wrote {} ({} nodes, {} triangles{}) and {} ({width}x{height})",
+                    out.display(),
+                    sharedgrasp::render::glb::node_count(&p.scene),
+                    p.scene.triangles(),
+                    match (seconds, p.grasp) {
+                        (Some(t), Some(g)) => format!(", {t:.2} s pick and place with grasp {g}"),
+                        (Some(t), None) => format!(", {t:.2} s animation"),
+                        _ => String::new(),
+                    },
+                    png.display()
+                ))
+            }
         }
         Command::CheckCollision {
             scenario,

@@ -109,6 +109,11 @@ impl SharedSearch {
         self.world.resource::<Scene>()
     }
 
+    /// The session's kinematics (the IK solver and the seed configuration).
+    pub fn kinematics(&self) -> &Kinematics {
+        self.world.resource::<Kinematics>()
+    }
+
     /// The configuration IK solutions are sorted by, and plans start from by default.
     pub fn seed_config(&self) -> &[f64] {
         &self.world.resource::<Kinematics>().seed_config

@@ -1,0 +1,522 @@
+//! What the pictures of a scenario show, as [`Scene`]s:
+//!
+//! - `scene`: the robot at its seed configuration, the table, the obstacles, and the object at
+//!   its initial (orange) and goal (blue) pose;
+//! - `grasps`: the object at both poses with every grasp candidate drawn as a small gripper at
+//!   its TCP pose, coloured by the analytic answer (method A: IK and collision): green when
+//!   feasible at both poses (shared), amber when feasible at that pose only, red when not;
+//! - `trajectory`: the pick and place of the first shared grasp that plans, animated at 30 Hz
+//!   (links and fingers moving, the object carried between grasp and release), the still showing
+//!   the start with the robot at the grasp and at the release, paler, and the TCP's path.
+//!
+//! Without given poses, pose pairs are drawn from the scenario's seed with the dataset's sampler
+//! (stream `render`) and the first pair that shares a grasp is shown, so that the three pictures
+//! of one scenario show the same pair.
+
+use std::collections::BTreeMap;
+
+use nalgebra::{Point3, Translation3};
+
+use super::mesh::from_parry;
+use super::{Animation, Color, Mesh, Node, Polyline, Scene, Track, bounds};
+use crate::collision::{BodyKind, CollisionWorld, Query};
+use crate::components::Method;
+use crate::geometry::placement::Placement;
+use crate::geometry::poses::TablePose;
+use crate::geometry::{Gripper, GripperPart};
+use crate::grasps::GraspSet;
+use crate::math::{Iso, pose_error};
+use crate::planning::{PickPlacePlan, PickPlaceRequest, Planner, SegmentKind, plan_pick_place};
+use crate::robot::PackageMap;
+use crate::scenario::{LoadedScenario, ScenarioError, stage_seed};
+use crate::shared::{SearchError, SharedAnswer, SharedSearch};
+
+/// Which picture.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Content {
+    Scene,
+    Grasps,
+    Trajectory,
+}
+
+/// What to draw.
+#[derive(Debug, Clone, Copy)]
+pub struct RenderRequest<'a> {
+    pub content: Content,
+    /// The object's initial and goal pose (world frame); drawn from the scenario's seed when
+    /// `None`.
+    pub poses: Option<(Iso, Iso)>,
+    /// ROS packages for `package://` mesh names, besides the scenario's.
+    pub packages: &'a PackageMap,
+}
+
+/// A scene to write, with what it shows.
+#[derive(Debug, Clone)]
+pub struct Pictures {
+    pub scene: Scene,
+    pub init: Iso,
+    pub goal: Iso,
+    /// Grasp candidates, and those feasible at both poses.
+    pub candidates: usize,
+    pub shared: Vec<u32>,
+    /// The grasp the trajectory uses.
+    pub grasp: Option<u32>,
+}
+
+/// Why a picture cannot be made.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error(transparent)]
+    Search(#[from] SearchError),
+    #[error("the {which} pose {why}")]
+    BadPose { which: &'static str, why: String },
+    #[error("none of the {0} pose pairs drawn from the scenario's seed shares a grasp")]
+    NoSharedPair(usize),
+    #[error("no pick and place planned: {0}")]
+    NotPlanned(String),
+}
+
+/// Pose pairs drawn when none are given.
+const PAIRS: usize = 16;
+/// Keyframes per second of the trajectory's animation.
+const FPS: f64 = 30.0;
+/// Size of a drawn grasp candidate relative to the real gripper, about its TCP.
+const GRASP_SCALE: f32 = 0.22;
+/// How far a given pose may be from resting on the table: metres, radians.
+const REST_POSITION: f64 = 5e-3;
+const REST_ANGLE: f64 = 2.0 * std::f64::consts::PI / 180.0;
+
+const LINK: Color = [0.45, 0.54, 0.68, 1.0];
+const GRIPPER: Color = [0.25, 0.27, 0.30, 1.0];
+const TABLE: Color = [0.82, 0.72, 0.56, 1.0];
+const OBSTACLE: Color = [0.55, 0.36, 0.30, 1.0];
+const OBJECT_INIT: Color = [0.93, 0.48, 0.12, 1.0];
+const OBJECT_GOAL: Color = [0.20, 0.50, 0.85, 1.0];
+const OBJECT_PLAIN: Color = [0.80, 0.80, 0.78, 1.0];
+const SHARED: Color = [0.15, 0.68, 0.25, 1.0];
+const ONE_POSE: Color = [0.96, 0.66, 0.10, 1.0];
+const INFEASIBLE: Color = [0.82, 0.30, 0.28, 1.0];
+const PATH: Color = [0.70, 0.10, 0.55, 1.0];
+
+/// Builds the picture `req` asks for from `loaded`. Deterministic for the scenario (its seed
+/// included) and the request.
+pub fn render(loaded: &LoadedScenario, req: &RenderRequest) -> Result<Pictures, RenderError> {
+    let gripper = loaded.gripper()?;
+    let object = loaded
+        .object_model()?
+        .ok_or_else(|| loaded.invalid_field("object", "a picture needs an object"))?;
+    let (grasps, _) = loaded.grasp_set(Some(&object), &gripper)?;
+    let mut search = loaded.shared_search_with(req.packages, &grasps)?;
+    let placements = loaded.table_placements()?;
+    let seed = stage_seed(loaded.scenario.seed, "render");
+    let (init, goal, answer) = match req.poses {
+        Some((init, goal)) => {
+            let world = &search.scene().world;
+            check_resting("initial", &init, &placements, world)?;
+            check_resting("goal", &goal, &placements, world)?;
+            let a = search.query(&init, &goal, Method::A, seed)?;
+            (init, goal, a)
+        }
+        None => first_shared_pair(loaded, &mut search, &placements, seed)?,
+    };
+    let object_mesh = Mesh::from_indexed(&object.mesh.vertices, &object.mesh.triangles, false);
+    let world = &search.scene().world;
+    let seed_q = search.seed_config().to_vec();
+    let jaw = gripper.params.jaw_max;
+    let mut grasp = None;
+    let scene = match req.content {
+        Content::Scene => {
+            let mut s = Scene::default();
+            for (_, n) in body_nodes(world, &Query::robot(&seed_q, jaw)) {
+                s.push(n);
+            }
+            s.push(object_node("object_init", &object_mesh, OBJECT_INIT, init));
+            s.push(object_node("object_goal", &object_mesh, OBJECT_GOAL, goal));
+            s
+        }
+        Content::Grasps => grasps_scene(
+            world,
+            &gripper,
+            &grasps,
+            &object_mesh,
+            (init, goal),
+            &answer,
+        ),
+        Content::Trajectory => {
+            let (g, plan) = plan_first(loaded, &search, &grasps, (init, goal), &answer, seed)?;
+            grasp = Some(g);
+            trajectory_scene(world, &object_mesh, (init, goal), &plan)
+        }
+    };
+    Ok(Pictures {
+        scene,
+        init,
+        goal,
+        candidates: grasps.len(),
+        shared: answer.shared,
+        grasp,
+    })
+}
+
+/// Refuses a pose that does not rest on the table in one of the object's stable placements,
+/// lies off the table or overlaps an obstacle.
+fn check_resting(
+    which: &'static str,
+    pose: &Iso,
+    placements: &[Placement],
+    world: &CollisionWorld,
+) -> Result<(), RenderError> {
+    let bad = |why: String| RenderError::BadPose { which, why };
+    if !crate::math::iso_is_finite(pose) {
+        return Err(bad("is not finite".into()));
+    }
+    let canonical: Vec<Iso> = placements.iter().map(|p| p.pose).collect();
+    let tp = TablePose::of(pose, &canonical, REST_ANGLE).ok_or_else(|| {
+        bad("does not rest in any stable placement of the object (within 2 degrees)".into())
+    })?;
+    let resting = tp.iso(&canonical[tp.placement]);
+    let (dp, _) = pose_error(pose, &resting);
+    if dp > REST_POSITION {
+        return Err(bad(format!(
+            "is {dp:.3} m from resting on the table (resting there, its frame would be at z = {:.4})",
+            resting.translation.z
+        )));
+    }
+    if !world.on_table(tp.x, tp.y) {
+        return Err(bad(format!(
+            "at ({:.3}, {:.3}) is off the table",
+            tp.x, tp.y
+        )));
+    }
+    if let Some(o) = world.object_blocked(pose) {
+        return Err(bad(format!("overlaps '{}'", world.body_name(o))));
+    }
+    Ok(())
+}
+
+/// The first of `PAIRS` drawn pose pairs with a shared grasp, and A's answer for it.
+fn first_shared_pair(
+    loaded: &LoadedScenario,
+    search: &mut SharedSearch,
+    placements: &[Placement],
+    seed: u64,
+) -> Result<(Iso, Iso, SharedAnswer), RenderError> {
+    let poses = crate::dataset::draw(
+        loaded,
+        &search.scene().world,
+        placements,
+        "render",
+        2 * PAIRS,
+    )?;
+    for pair in poses.chunks_exact(2) {
+        let (init, goal) = (pair[0].1, pair[1].1);
+        let a = search.query(&init, &goal, Method::A, seed)?;
+        if !a.shared.is_empty() {
+            return Ok((init, goal, a));
+        }
+    }
+    Err(RenderError::NoSharedPair(PAIRS))
+}
+
+fn body_color(kind: BodyKind) -> Color {
+    match kind {
+        BodyKind::Link(_) => LINK,
+        BodyKind::Gripper(_) => GRIPPER,
+        BodyKind::Table => TABLE,
+        BodyKind::Obstacle(_) => OBSTACLE,
+        BodyKind::Object | BodyKind::HeldObject => OBJECT_PLAIN,
+    }
+}
+
+/// One node per body placed by `query` (robot links, gripper parts, table, obstacles; the object
+/// too when the query places it), keyed by body. A body's frame is its first element's pose;
+/// its other elements are meshed relative to it.
+fn body_nodes(world: &CollisionWorld, query: &Query) -> BTreeMap<usize, Node> {
+    let mut out: BTreeMap<usize, Node> = BTreeMap::new();
+    for (body, pose, shape) in world.placed_elements(query) {
+        let pose = from_parry(&pose);
+        let node = out.entry(body).or_insert_with(|| Node {
+            name: world.body_name(body).to_string(),
+            mesh: Mesh::default(),
+            color: body_color(world.bodies()[body].kind),
+            pose,
+        });
+        let local = node.pose.inverse() * pose;
+        node.mesh.append(&Mesh::of_shape(&shape), &local);
+    }
+    out
+}
+
+/// Each body's pose (its first element's) placed by `query`.
+fn body_poses(world: &CollisionWorld, query: &Query) -> BTreeMap<usize, Iso> {
+    let mut out = BTreeMap::new();
+    for (body, pose, _) in world.placed_elements(query) {
+        out.entry(body).or_insert_with(|| from_parry(&pose));
+    }
+    out
+}
+
+fn object_node(name: &str, mesh: &Mesh, color: Color, pose: Iso) -> Node {
+    Node {
+        name: name.into(),
+        mesh: mesh.clone(),
+        color,
+        pose,
+    }
+}
+
+/// The gripper's three boxes at jaw `width`, in the TCP frame, shrunk by `GRASP_SCALE`.
+fn small_gripper(gripper: &Gripper, width: f64) -> Mesh {
+    let frame = Iso::from_parts(
+        Translation3::new(0.0, 0.0, -gripper.params.tcp_offset),
+        nalgebra::UnitQuaternion::identity(),
+    );
+    let mut m = Mesh::default();
+    for part in GripperPart::ALL {
+        let b = Mesh::cuboid(gripper.half_extents(part));
+        m.append(&b, &(frame * gripper.part_pose(part, width)));
+    }
+    for p in &mut m.positions {
+        *p = p.map(|v| v * GRASP_SCALE);
+    }
+    m
+}
+
+/// The table and obstacles, the object at both poses, and every candidate at both.
+fn grasps_scene(
+    world: &CollisionWorld,
+    gripper: &Gripper,
+    grasps: &GraspSet,
+    object_mesh: &Mesh,
+    (init, goal): (Iso, Iso),
+    answer: &SharedAnswer,
+) -> Scene {
+    let mut s = Scene::default();
+    let fixed = body_nodes(world, &Query::robot(&[], 0.0));
+    for (b, n) in fixed {
+        if matches!(
+            world.bodies()[b].kind,
+            BodyKind::Table | BodyKind::Obstacle(_)
+        ) {
+            s.push(n);
+        }
+    }
+    s.push(object_node("object_init", object_mesh, OBJECT_PLAIN, init));
+    s.push(object_node("object_goal", object_mesh, OBJECT_PLAIN, goal));
+    let mut focus: Vec<[f64; 3]> = Vec::new();
+    for (which, pose, feasible) in [
+        ("init", init, &answer.feasible_init),
+        ("goal", goal, &answer.feasible_goal),
+    ] {
+        focus.extend(object_mesh.points_at(&pose));
+        for (i, g) in grasps.grasps.iter().enumerate() {
+            let id = i as u32;
+            let color = if answer.shared.contains(&id) {
+                SHARED
+            } else if feasible.contains(&id) {
+                ONE_POSE
+            } else {
+                INFEASIBLE
+            };
+            let n = Node {
+                name: format!("grasp_{which}_{i}"),
+                mesh: small_gripper(gripper, g.width),
+                color,
+                pose: pose * g.pose,
+            };
+            focus.extend(n.mesh.points_at(&n.pose));
+            s.push(n);
+        }
+    }
+    s.focus = bounds(focus);
+    s
+}
+
+/// Plans A's shared grasps in its order until one plans (at most the planner's
+/// `max_attempts`), from the seed configuration.
+fn plan_first(
+    loaded: &LoadedScenario,
+    search: &SharedSearch,
+    grasps: &GraspSet,
+    (init, goal): (Iso, Iso),
+    answer: &SharedAnswer,
+    seed: u64,
+) -> Result<(u32, PickPlacePlan), RenderError> {
+    let opts = &loaded.scenario.planning;
+    let planner = Planner {
+        world: &search.scene().world,
+        ik: &search.kinematics().solver,
+        opts,
+        margin: search.scene().margin,
+    };
+    let mut reason = "no grasp is feasible at both poses".to_string();
+    let candidates = answer.order.iter().filter(|g| answer.shared.contains(g));
+    for (k, &g) in candidates.take(opts.max_attempts).enumerate() {
+        let Some(grasp) = grasps.grasps.get(g as usize) else {
+            continue;
+        };
+        let known = answer.configs.get(&g);
+        let request = PickPlaceRequest {
+            start: search.seed_config(),
+            object_init: init,
+            object_goal: goal,
+            grasp,
+            grasp_q_init: known.map(|(a, _)| a.as_slice()),
+            grasp_q_goal: known.map(|(_, b)| b.as_slice()),
+            seed: stage_seed(seed, &format!("plan/{k}")),
+        };
+        match plan_pick_place(&planner, &request) {
+            Ok(p) => return Ok((g, p)),
+            Err(e) => reason = format!("grasp {g}: {e}"),
+        }
+    }
+    Err(RenderError::NotPlanned(reason))
+}
+
+/// Joint values at `t` along the trajectory: constant acceleration between timed points (as the
+/// time parameterisation made them), linear where velocities are unknown.
+fn q_at(plan: &PickPlacePlan, t: f64) -> Vec<f64> {
+    let pts = &plan.trajectory.points;
+    let k = pts.partition_point(|p| p.t <= t).clamp(1, pts.len().max(1)) - 1;
+    let Some(b) = pts.get(k + 1) else {
+        return pts[k].q.clone();
+    };
+    let a = &pts[k];
+    let (span, dt) = (b.t - a.t, (t - a.t).max(0.0));
+    if span <= 0.0 {
+        return b.q.clone();
+    }
+    match (&a.qd, &b.qd) {
+        (Some(va), Some(vb)) => (0..a.q.len())
+            .map(|j| a.q[j] + va[j] * dt + 0.5 * (vb[j] - va[j]) / span * dt * dt)
+            .collect(),
+        _ => (0..a.q.len())
+            .map(|j| a.q[j] + (b.q[j] - a.q[j]) * dt / span)
+            .collect(),
+    }
+}
+
+/// The jaw opening at `t`: open until the grasp, closing during it, at the grasp width until the
+/// release, opening during it.
+fn jaw_at(plan: &PickPlacePlan, t: f64) -> f64 {
+    let seg = |kind| plan.segments.iter().find(|s| s.kind == kind);
+    let (Some(g), Some(r)) = (seg(SegmentKind::Grasp), seg(SegmentKind::Release)) else {
+        return 0.0;
+    };
+    // a jaw change is checked at both openings: the one before, then the one after
+    let jaws = |s: &crate::planning::Segment| {
+        let j = |i: usize| s.settings.get(i).map_or(0.0, |x| x.jaw);
+        (j(0), j(1))
+    };
+    let ((open, width), (_, reopen)) = (jaws(g), jaws(r));
+    let lerp = |s: &crate::planning::Segment, a: f64, b: f64| {
+        let span = s.t_end - s.t_start;
+        let f = if span > 0.0 {
+            ((t - s.t_start) / span).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        a + (b - a) * f
+    };
+    if t < g.t_start {
+        open
+    } else if t <= g.t_end {
+        lerp(g, open, width)
+    } else if t < r.t_start {
+        width
+    } else {
+        lerp(r, width, reopen)
+    }
+}
+
+/// The robot, table, obstacles and object moving through `plan`, keyframed at `FPS`.
+fn trajectory_scene(
+    world: &CollisionWorld,
+    object_mesh: &Mesh,
+    (init, goal): (Iso, Iso),
+    plan: &PickPlacePlan,
+) -> Scene {
+    let duration = plan.trajectory.duration();
+    let frames = (duration * FPS).ceil() as usize;
+    let mut times: Vec<f64> = (0..frames).map(|k| k as f64 / FPS).collect();
+    times.push(duration);
+    let seg = |kind| plan.segments.iter().find(|s| s.kind == kind);
+    let (grasped, released) = match (seg(SegmentKind::Grasp), seg(SegmentKind::Release)) {
+        (Some(g), Some(r)) => (g.t_end, r.t_start),
+        _ => (duration, duration),
+    };
+    // the object rides in the gripper as it was at the grasp
+    let hold = world.tcp_pose(&plan.grasp_q_init).inverse() * init;
+    let object_at = |t: f64, q: &[f64]| {
+        if t <= grasped {
+            init
+        } else if t >= released {
+            goal
+        } else {
+            world.tcp_pose(q) * hold
+        }
+    };
+    let start = q_at(plan, 0.0);
+    let mut s = Scene::default();
+    let robot = |b: usize| {
+        matches!(
+            world.bodies()[b].kind,
+            BodyKind::Link(_) | BodyKind::Gripper(_)
+        )
+    };
+    let mut moving: Vec<(usize, usize)> = Vec::new();
+    for (b, n) in body_nodes(world, &Query::robot(&start, jaw_at(plan, 0.0))) {
+        let moves = robot(b);
+        let i = s.push(n);
+        if moves {
+            moving.push((b, i));
+        }
+    }
+    let object = s.push(object_node("object", object_mesh, OBJECT_INIT, init));
+    let mut goal_node = object_node("object_goal", object_mesh, OBJECT_GOAL, goal);
+    goal_node.color = super::paler(OBJECT_GOAL, 0.5);
+    s.push(goal_node);
+    let mut tracks: Vec<Track> = moving
+        .iter()
+        .map(|&(_, node)| Track {
+            node,
+            poses: Vec::with_capacity(times.len()),
+        })
+        .chain([Track {
+            node: object,
+            poses: Vec::with_capacity(times.len()),
+        }])
+        .collect();
+    let mut path = Vec::with_capacity(times.len());
+    for &t in &times {
+        let q = q_at(plan, t);
+        let poses = body_poses(world, &Query::robot(&q, jaw_at(plan, t)));
+        for (track, &(b, _)) in tracks.iter_mut().zip(&moving) {
+            track
+                .poses
+                .push(poses.get(&b).copied().unwrap_or_else(Iso::identity));
+        }
+        if let Some(last) = tracks.last_mut() {
+            last.poses.push(object_at(t, &q));
+        }
+        let tcp = world.tcp_pose(&q) * Point3::origin();
+        path.push([tcp.x, tcp.y, tcp.z]);
+    }
+    s.lines.push(Polyline {
+        name: "tcp_path".into(),
+        points: path,
+        color: PATH,
+    });
+    s.animation = Some(Animation {
+        name: "pick_and_place".into(),
+        times,
+        tracks,
+    });
+    s.ghosts = vec![grasped, released];
+    s
+}
