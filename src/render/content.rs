@@ -15,7 +15,7 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::{Point3, Translation3};
+use nalgebra::{Point3, Translation3, Vector3};
 
 use super::mesh::from_parry;
 use super::{Animation, Color, Mesh, Node, Polyline, Scene, Track, bounds};
@@ -86,7 +86,7 @@ const PAIRS: usize = 16;
 /// Keyframes per second of the trajectory's animation.
 const FPS: f64 = 30.0;
 /// Size of a drawn grasp candidate relative to the real gripper, about its TCP.
-const GRASP_SCALE: f32 = 0.22;
+const GRASP_SCALE: f32 = 0.16;
 /// How far a given pose may be from resting on the table: metres, radians.
 const REST_POSITION: f64 = 5e-3;
 const REST_ANGLE: f64 = 2.0 * std::f64::consts::PI / 180.0;
@@ -287,6 +287,34 @@ fn small_gripper(gripper: &Gripper, width: f64) -> Mesh {
     m
 }
 
+/// How far from `origin` along the unit direction `dir` the ray last leaves `mesh` (0 when it
+/// meets no triangle): Moeller-Trumbore against every triangle.
+fn exit_distance(mesh: &Mesh, origin: &Vector3<f64>, dir: &Vector3<f64>) -> f64 {
+    let v = |i: u32| {
+        let p = mesh.positions[i as usize];
+        Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+    };
+    let mut far = 0.0f64;
+    for t in mesh.indices.chunks_exact(3) {
+        let (a, b, c) = (v(t[0]), v(t[1]), v(t[2]));
+        let (e1, e2) = (b - a, c - a);
+        let p = dir.cross(&e2);
+        let det = e1.dot(&p);
+        if det.abs() < 1e-15 {
+            continue;
+        }
+        let s = (origin - a) / det;
+        let u = s.dot(&p);
+        let q = s.cross(&e1);
+        let w = dir.dot(&q);
+        if u < 0.0 || w < 0.0 || u + w > 1.0 {
+            continue;
+        }
+        far = far.max(e2.dot(&q));
+    }
+    far
+}
+
 /// The table and obstacles, the object at both poses, and every candidate at both.
 fn grasps_scene(
     world: &CollisionWorld,
@@ -308,6 +336,16 @@ fn grasps_scene(
     }
     s.push(object_node("object_init", object_mesh, OBJECT_PLAIN, init));
     s.push(object_node("object_goal", object_mesh, OBJECT_PLAIN, goal));
+    // the TCP lies inside the object: each small gripper is backed out along its approach axis
+    // until its fingertips meet the surface, so that it shows around the object, not in it
+    let out: Vec<f64> = grasps
+        .grasps
+        .iter()
+        .map(|g| {
+            let back = g.pose.rotation * -Vector3::z();
+            exit_distance(object_mesh, &g.pose.translation.vector, &back)
+        })
+        .collect();
     let mut focus: Vec<[f64; 3]> = Vec::new();
     for (which, pose, feasible) in [
         ("init", init, &answer.feasible_init),
@@ -327,7 +365,7 @@ fn grasps_scene(
                 name: format!("grasp_{which}_{i}"),
                 mesh: small_gripper(gripper, g.width),
                 color,
-                pose: pose * g.pose,
+                pose: pose * g.pose * Translation3::new(0.0, 0.0, -out[i]),
             };
             focus.extend(n.mesh.points_at(&n.pose));
             s.push(n);
@@ -519,4 +557,81 @@ fn trajectory_scene(
     });
     s.ghosts = vec![grasped, released];
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::{JointLimits, Load, Segment, Setting, Trajectory};
+
+    /// One joint from 0 to 1 rad and back, with a grasp and a release in between.
+    fn plan() -> PickPlacePlan {
+        let limits = JointLimits {
+            velocity: vec![1.0],
+            acceleration: vec![2.0],
+        };
+        let mut trajectory =
+            Trajectory::from_path(vec!["j".into()], &[vec![0.0], vec![1.0]], &limits);
+        let setting = |jaw| Setting {
+            jaw,
+            load: Load::Resting(Iso::identity()),
+            grasp_clear: false,
+        };
+        let segment = |kind, jaws: [f64; 2], trajectory: &mut Trajectory| {
+            let t_start = trajectory.duration();
+            trajectory.wait(0.5);
+            Segment {
+                kind,
+                path: vec![trajectory.last_q().to_vec()],
+                settings: jaws.iter().map(|&j| setting(j)).collect(),
+                t_start,
+                t_end: trajectory.duration(),
+            }
+        };
+        let grasp = segment(SegmentKind::Grasp, [0.08, 0.03], &mut trajectory);
+        trajectory.extend_path(&[vec![0.0]], &limits);
+        let release = segment(SegmentKind::Release, [0.03, 0.07], &mut trajectory);
+        PickPlacePlan {
+            segments: vec![grasp, release],
+            trajectory,
+            grasp_q_init: vec![1.0],
+            grasp_q_goal: vec![0.0],
+        }
+    }
+
+    #[test]
+    fn joints_follow_the_timed_points_at_constant_acceleration() {
+        let p = plan();
+        for pt in &p.trajectory.points {
+            assert!((q_at(&p, pt.t)[0] - pt.q[0]).abs() < 1e-12, "at {}", pt.t);
+        }
+        // from rest at constant acceleration: a quarter of the way at half the time
+        let first = &p.trajectory.points[1];
+        assert!((q_at(&p, first.t / 2.0)[0] - first.q[0] / 4.0).abs() < 1e-12);
+        assert_eq!(q_at(&p, 1e3), vec![0.0]);
+        assert_eq!(q_at(&p, -1.0), vec![0.0]);
+    }
+
+    #[test]
+    fn the_jaw_closes_during_the_grasp_and_opens_during_the_release() {
+        let p = plan();
+        let (g, r) = (&p.segments[0], &p.segments[1]);
+        assert_eq!(jaw_at(&p, 0.0), 0.08);
+        assert!((jaw_at(&p, (g.t_start + g.t_end) / 2.0) - 0.055).abs() < 1e-12);
+        assert_eq!(jaw_at(&p, (g.t_end + r.t_start) / 2.0), 0.03);
+        assert!((jaw_at(&p, r.t_end) - 0.07).abs() < 1e-12);
+        assert_eq!(jaw_at(&p, 1e3), 0.07);
+    }
+
+    #[test]
+    fn a_ray_leaves_a_box_through_its_far_face() {
+        let cube = Mesh::cuboid(Vector3::new(0.5, 0.25, 0.1));
+        let o = Vector3::new(0.1, 0.0, 0.0);
+        assert!((exit_distance(&cube, &o, &Vector3::x()) - 0.4).abs() < 1e-6);
+        assert!((exit_distance(&cube, &o, &-Vector3::x()) - 0.6).abs() < 1e-6);
+        assert!((exit_distance(&cube, &o, &Vector3::z()) - 0.1).abs() < 1e-6);
+        // from outside, looking away: no exit
+        let away = Vector3::new(2.0, 0.0, 0.0);
+        assert_eq!(exit_distance(&cube, &away, &Vector3::x()), 0.0);
+    }
 }

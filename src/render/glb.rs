@@ -138,6 +138,13 @@ pub fn write(scene: &Scene) -> Vec<u8> {
     let mut materials = Materials::default();
     let (mut nodes, mut meshes) = (Vec::new(), Vec::new());
     for n in &scene.nodes {
+        let (t, r) = trs(&n.pose);
+        let mut node = json!({ "name": n.name, "translation": t, "rotation": r });
+        // glTF has no empty accessors: a node with nothing to draw keeps its place, meshless
+        if n.mesh.indices.is_empty() {
+            nodes.push(node);
+            continue;
+        }
         let pos: Vec<f32> = n.mesh.positions.iter().flatten().copied().collect();
         let nor: Vec<f32> = n.mesh.normals.iter().flatten().copied().collect();
         let p = b.floats(&pos, 3, Some(ARRAY_BUFFER), true);
@@ -152,13 +159,8 @@ pub fn write(scene: &Scene) -> Vec<u8> {
                 "mode": TRIANGLES,
             }],
         }));
-        let (t, r) = trs(&n.pose);
-        nodes.push(json!({
-            "name": n.name,
-            "mesh": meshes.len() - 1,
-            "translation": t,
-            "rotation": r,
-        }));
+        node["mesh"] = json!(meshes.len() - 1);
+        nodes.push(node);
     }
     for l in &scene.lines {
         // a polyline as line segments between consecutive points
@@ -281,6 +283,10 @@ mod tests {
                 node("a", [1.0, 0.0, 0.0, 1.0]),
                 node("b", [1.0, 0.0, 0.0, 1.0]),
                 node("c", [0.0, 1.0, 0.0, 1.0]),
+                Node {
+                    mesh: Mesh::default(),
+                    ..node("empty", [0.0, 0.0, 1.0, 1.0])
+                },
             ],
             lines: vec![Polyline {
                 name: "path".into(),
@@ -316,9 +322,11 @@ mod tests {
         assert_eq!(bin_len % 4, 0);
         assert_eq!(&bytes[bin + 4..bin + 8], b"BIN\0");
         assert_eq!(doc["buffers"][0]["byteLength"], bin_len);
-        // root + three meshes + the polyline; two colours of mesh and one of line
-        assert_eq!(doc["nodes"].as_array().unwrap().len(), 5);
-        assert_eq!(node_count(&scene()), 5);
+        // root + three meshes + an empty node + the polyline; two colours of mesh and one of
+        // line (the empty node's is never used)
+        assert_eq!(doc["nodes"].as_array().unwrap().len(), 6);
+        assert_eq!(node_count(&scene()), 6);
+        assert!(doc["nodes"][4].get("mesh").is_none());
         assert_eq!(doc["materials"].as_array().unwrap().len(), 3);
         assert_eq!(doc["meshes"][3]["primitives"][0]["mode"], LINES);
         // the animated node is "c", behind the root
