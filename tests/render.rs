@@ -264,6 +264,10 @@ fn trajectory_animates_the_planned_pick_and_place() {
     let (w, h, rgb) = png_pixels(&dir.join("trajectory.png"));
     assert_eq!((w, h), (200, 150));
     assert!(drawn_share(&rgb) > 0.2);
+    // planned again from the same seed: the same motion, byte for byte
+    let glb = std::fs::read(dir.join("trajectory.glb")).unwrap();
+    render("trajectory", &dir, &["--size", "200x150"]);
+    assert!(std::fs::read(dir.join("trajectory.glb")).unwrap() == glb);
 }
 
 #[test]

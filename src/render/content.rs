@@ -11,7 +11,8 @@
 //!
 //! Without given poses, pose pairs are drawn from the scenario's seed with the dataset's sampler
 //! (stream `render`) and the first pair that shares a grasp is shown, so that the three pictures
-//! of one scenario show the same pair.
+//! of one scenario show the same pair (the scene and the grasps fall back to the first pair when
+//! none shares one; a trajectory cannot).
 
 use std::collections::BTreeMap;
 
@@ -122,7 +123,10 @@ pub fn render(loaded: &LoadedScenario, req: &RenderRequest) -> Result<Pictures, 
             let a = search.query(&init, &goal, Method::A, seed)?;
             (init, goal, a)
         }
-        None => first_shared_pair(loaded, &mut search, &placements, seed)?,
+        None => {
+            let need = req.content == Content::Trajectory;
+            first_shared_pair(loaded, &mut search, &placements, seed, need)?
+        }
     };
     let object_mesh = Mesh::from_indexed(&object.mesh.vertices, &object.mesh.triangles, false);
     let world = &search.scene().world;
@@ -199,12 +203,14 @@ fn check_resting(
     Ok(())
 }
 
-/// The first of `PAIRS` drawn pose pairs with a shared grasp, and A's answer for it.
+/// The first of `PAIRS` drawn pose pairs with a shared grasp, and A's answer for it; when none
+/// has one, the first pair, or an error if `need_shared`.
 fn first_shared_pair(
     loaded: &LoadedScenario,
     search: &mut SharedSearch,
     placements: &[Placement],
     seed: u64,
+    need_shared: bool,
 ) -> Result<(Iso, Iso, SharedAnswer), RenderError> {
     let poses = crate::dataset::draw(
         loaded,
@@ -213,14 +219,19 @@ fn first_shared_pair(
         "render",
         2 * PAIRS,
     )?;
+    let mut first = None;
     for pair in poses.chunks_exact(2) {
         let (init, goal) = (pair[0].1, pair[1].1);
         let a = search.query(&init, &goal, Method::A, seed)?;
         if !a.shared.is_empty() {
             return Ok((init, goal, a));
         }
+        first.get_or_insert((init, goal, a));
     }
-    Err(RenderError::NoSharedPair(PAIRS))
+    match first {
+        Some(f) if !need_shared => Ok(f),
+        _ => Err(RenderError::NoSharedPair(PAIRS)),
+    }
 }
 
 fn body_color(kind: BodyKind) -> Color {
