@@ -18,12 +18,20 @@ pub struct Mesh {
 }
 
 impl Mesh {
-    /// Flat-shaded triangles of an indexed mesh; zero-area triangles are left out. With
-    /// `outward`, each triangle is turned to face away from the vertices' centroid (right for a
-    /// convex shape, whatever order its generator wound the triangles in).
-    pub fn from_indexed(vertices: &[Point3<f64>], triangles: &[[u32; 3]], outward: bool) -> Self {
+    /// Flat-shaded triangles of an indexed mesh; zero-area triangles and bad indices are left
+    /// out. With `convex`, each triangle is turned to face away from the vertices' centroid
+    /// (right for a convex shape, whatever order its generator wound the triangles in);
+    /// otherwise all are turned over when they enclose a negative volume (a mesh wound
+    /// clockwise), so that the normals point out either way.
+    pub fn from_indexed(vertices: &[Point3<f64>], triangles: &[[u32; 3]], convex: bool) -> Self {
         let centroid = vertices.iter().fold(Vector3::zeros(), |s, p| s + p.coords)
             / vertices.len().max(1) as f64;
+        let at = |i: u32| vertices.get(i as usize).map(|p| p.coords - centroid);
+        let volume: f64 = triangles
+            .iter()
+            .filter_map(|t| Some(at(t[0])?.dot(&at(t[1])?.cross(&at(t[2])?))))
+            .sum();
+        let flip_all = !convex && volume < 0.0;
         let mut m = Mesh::default();
         for t in triangles {
             let Some([a, b, c]) = t
@@ -40,13 +48,17 @@ impl Mesh {
                 continue;
             }
             n /= len;
-            let (b, c) =
-                if outward && n.dot(&((a.coords + b.coords + c.coords) / 3.0 - centroid)) < 0.0 {
-                    n = -n;
-                    (c, b)
-                } else {
-                    (b, c)
-                };
+            let inward = if convex {
+                n.dot(&((a.coords + b.coords + c.coords) / 3.0 - centroid)) < 0.0
+            } else {
+                flip_all
+            };
+            let (b, c) = if inward {
+                n = -n;
+                (c, b)
+            } else {
+                (b, c)
+            };
             m.push_triangle([a, b, c], n);
         }
         m
@@ -75,7 +87,7 @@ impl Mesh {
     /// A collision shape's surface in the shape's frame. Shapes with no triangulation of their
     /// own (none that our worlds build) are drawn as their bounding box.
     pub fn of_shape(shape: &SharedShape) -> Self {
-        let (v, t, outward) = if let Some(s) = shape.as_cuboid() {
+        let (v, t, convex) = if let Some(s) = shape.as_cuboid() {
             let (v, t) = s.to_trimesh();
             (v, t, true)
         } else if let Some(s) = shape.as_cylinder() {
@@ -97,7 +109,7 @@ impl Mesh {
             let (v, t) = aabb.to_trimesh();
             (v, t, true)
         };
-        Self::from_indexed(&points(&v), &t, outward)
+        Self::from_indexed(&points(&v), &t, convex)
     }
 
     /// Appends `other`, moved by `at`.
@@ -165,6 +177,25 @@ mod tests {
         }
         // a box has 12 triangles
         assert_eq!(Mesh::cuboid(Vector3::new(1.0, 1.0, 1.0)).indices.len(), 36);
+    }
+
+    #[test]
+    fn a_clockwise_mesh_is_turned_outward() {
+        let v = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(0.0, 0.0, 1.0),
+        ];
+        let ccw = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+        let cw = ccw.map(|[a, b, c]| [a, c, b]);
+        let (a, b) = (
+            Mesh::from_indexed(&v, &ccw, false),
+            Mesh::from_indexed(&v, &cw, false),
+        );
+        // the bottom face (z = 0) looks down either way
+        assert_eq!(a.normals[0], [0.0, 0.0, -1.0]);
+        assert_eq!(b.normals[0], [0.0, 0.0, -1.0]);
     }
 
     #[test]
