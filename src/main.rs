@@ -269,6 +269,7 @@ enum Command {
     Render {
         #[arg(long)]
         scenario: PathBuf,
+        /// What the picture shows.
         #[arg(long, value_enum)]
         what: sharedgrasp::render::Content,
         /// The .glb file to write.
@@ -277,8 +278,8 @@ enum Command {
         /// The PNG still to write (default: beside --out, same stem).
         #[arg(long)]
         png: Option<PathBuf>,
-        /// The object's initial pose [x, y, z, qx, qy, qz, qw] as JSON (with --goal; default:
-        /// drawn from the scenario's seed).
+        /// The object's initial pose, "[x, y, z, qx, qy, qz, qw]" (world frame, metres; with
+        /// --goal; default: drawn from the scenario's seed).
         #[arg(long, allow_hyphen_values = true)]
         init: Option<String>,
         /// The object's goal pose, as --init.

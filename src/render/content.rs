@@ -38,8 +38,11 @@ use crate::shared::{SearchError, SharedAnswer, SharedSearch};
 )]
 #[serde(rename_all = "snake_case")]
 pub enum Content {
+    /// The robot at its seed configuration, the table, obstacles and the object at both poses.
     Scene,
+    /// Every grasp candidate at both poses, coloured by feasibility (green: shared).
     Grasps,
+    /// The pick and place of the first shared grasp that plans, animated.
     Trajectory,
 }
 
@@ -283,10 +286,7 @@ fn object_node(name: &str, mesh: &Mesh, color: Color, pose: Iso) -> Node {
 
 /// The gripper's three boxes at jaw `width`, in the TCP frame, shrunk by `GRASP_SCALE`.
 fn small_gripper(gripper: &Gripper, width: f64) -> Mesh {
-    let frame = Iso::from_parts(
-        Translation3::new(0.0, 0.0, -gripper.params.tcp_offset),
-        nalgebra::UnitQuaternion::identity(),
-    );
+    let frame = Iso::translation(0.0, 0.0, -gripper.params.tcp_offset);
     let mut m = Mesh::default();
     for part in GripperPart::ALL {
         let b = Mesh::cuboid(gripper.half_extents(part));

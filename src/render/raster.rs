@@ -196,19 +196,15 @@ impl View {
 /// Every world point the still shows: the nodes at their poses and the ghost times, the lines.
 fn scene_points(scene: &Scene) -> Vec<[f64; 3]> {
     let mut out: Vec<[f64; 3]> = Vec::new();
-    for (n, pose) in drawn(scene) {
-        out.extend(n.points_at(&pose));
+    for n in &scene.nodes {
+        out.extend(n.mesh.points_at(&n.pose));
+    }
+    for (i, pose) in ghosts(scene) {
+        out.extend(scene.nodes[i].mesh.points_at(&pose));
     }
     for l in &scene.lines {
         out.extend(&l.points);
     }
-    out
-}
-
-/// (mesh, pose) of everything solid, then of each ghost (paler in `render`).
-fn drawn(scene: &Scene) -> Vec<(&Mesh, Iso)> {
-    let mut out: Vec<(&Mesh, Iso)> = scene.nodes.iter().map(|n| (&n.mesh, n.pose)).collect();
-    out.extend(ghosts(scene).map(|(i, p)| (&scene.nodes[i].mesh, p)));
     out
 }
 
