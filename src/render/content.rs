@@ -66,8 +66,9 @@ pub struct Pictures {
     /// Grasp candidates, and those feasible at both poses.
     pub candidates: usize,
     pub shared: Vec<u32>,
-    /// The grasp the trajectory uses.
+    /// The grasp the trajectory uses, and its plan.
     pub grasp: Option<u32>,
+    pub plan: Option<PickPlacePlan>,
 }
 
 /// Why a picture cannot be made.
@@ -135,7 +136,7 @@ pub fn render(loaded: &LoadedScenario, req: &RenderRequest) -> Result<Pictures, 
     let world = &search.scene().world;
     let seed_q = search.seed_config().to_vec();
     let jaw = gripper.params.jaw_max;
-    let mut grasp = None;
+    let (mut grasp, mut planned) = (None, None);
     let scene = match req.content {
         Content::Scene => {
             let mut s = Scene::default();
@@ -156,8 +157,9 @@ pub fn render(loaded: &LoadedScenario, req: &RenderRequest) -> Result<Pictures, 
         ),
         Content::Trajectory => {
             let (g, plan) = plan_first(loaded, &search, &grasps, (init, goal), &answer, seed)?;
-            grasp = Some(g);
-            trajectory_scene(world, &object_mesh, (init, goal), &plan)
+            let s = trajectory_scene(world, &object_mesh, (init, goal), &plan);
+            (grasp, planned) = (Some(g), Some(plan));
+            s
         }
     };
     Ok(Pictures {
@@ -167,6 +169,7 @@ pub fn render(loaded: &LoadedScenario, req: &RenderRequest) -> Result<Pictures, 
         candidates: grasps.len(),
         shared: answer.shared,
         grasp,
+        plan: planned,
     })
 }
 

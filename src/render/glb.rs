@@ -43,7 +43,7 @@ impl Builder {
     }
 
     /// An accessor of float vectors (`width` 1, 3 or 4), with min and max when `bounds` (glTF
-    /// asks for them on positions and animation inputs).
+    /// asks for them on positions and animation inputs; we give them for normals too).
     fn floats(&mut self, data: &[f32], width: usize, target: Option<u32>, bounds: bool) -> usize {
         let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
         let view = self.view(&bytes, target);
@@ -148,7 +148,7 @@ pub fn write(scene: &Scene) -> Vec<u8> {
         let pos: Vec<f32> = n.mesh.positions.iter().flatten().copied().collect();
         let nor: Vec<f32> = n.mesh.normals.iter().flatten().copied().collect();
         let p = b.floats(&pos, 3, Some(ARRAY_BUFFER), true);
-        let q = b.floats(&nor, 3, Some(ARRAY_BUFFER), false);
+        let q = b.floats(&nor, 3, Some(ARRAY_BUFFER), true);
         let i = b.indices(&n.mesh.indices);
         meshes.push(json!({
             "name": n.name,
