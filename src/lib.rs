@@ -26,6 +26,7 @@ pub mod grasps;
 pub mod learning;
 pub mod objects;
 pub mod output;
+pub mod plots;
 pub mod progress;
 pub mod resources;
 pub mod run;

@@ -264,6 +264,48 @@ enum Command {
         #[command(flatten)]
         packages: PackageArgs,
     },
+    /// Figures, each written as <out>/<what>.png and .svg: `thresholds` (F1 against h_f and h_s),
+    /// `pr` (precision-recall of J, D, L, F), `energy` (one grasp's energy over the table beside
+    /// its true feasibility), `timing` (time against candidate count for A and J).
+    Plot {
+        what: sharedgrasp::plots::make::What,
+        /// The scenario (thresholds, pr, energy).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Folder the figures are written to.
+        #[arg(long)]
+        out: PathBuf,
+        /// Feasibility energy model (from `train`): thresholds, pr, energy.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Pair model (from `train --model pair`): adds D to `pr`.
+        #[arg(long)]
+        pair_model: Option<PathBuf>,
+        /// The dataset folder the models were trained on (thresholds, pr).
+        #[arg(long)]
+        data: Option<PathBuf>,
+        /// table1.json or `bench shared --json` output files (timing; repeatable).
+        #[arg(long, num_args = 1..)]
+        table1: Vec<PathBuf>,
+        /// Grasp id mapped by `energy`.
+        #[arg(long, default_value_t = 0)]
+        grasp: usize,
+        /// Stable placement index mapped by `energy`.
+        #[arg(long, default_value_t = 0)]
+        placement: usize,
+        /// Object yaw for `energy`, degrees.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        yaw: f64,
+        /// Grid cells along the longer side of the map (`energy`).
+        #[arg(long, default_value_t = 60)]
+        cells: usize,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        packages: PackageArgs,
+    },
     /// Collision check: JSON lines of joint configurations on stdin (or {"q": [..], "jaw": w}).
     CheckCollision {
         #[arg(long)]
@@ -860,6 +902,47 @@ fn dispatch(cmd: Command) -> Result<()> {
                 ))?;
             }
             Ok(())
+        }
+        Command::Plot {
+            what,
+            scenario,
+            out,
+            model,
+            pair_model,
+            data,
+            table1,
+            grasp,
+            placement,
+            yaw,
+            cells,
+            threads,
+            json,
+            packages,
+        } => {
+            set_threads(threads)?;
+            let loaded = scenario.as_deref().map(LoadedScenario::load).transpose()?;
+            let packages = packages.map();
+            let inputs = sharedgrasp::plots::make::Inputs {
+                scenario: loaded.as_ref(),
+                packages: &packages,
+                model: model.as_deref(),
+                pair_model: pair_model.as_deref(),
+                data: data.as_deref(),
+                table1: &table1,
+                grid: sharedgrasp::plots::data::grid::GridSpec {
+                    grasp,
+                    placement,
+                    yaw: yaw.to_radians(),
+                    cells,
+                },
+            };
+            let r = sharedgrasp::plots::make::make(what, &inputs, &out)?;
+            if json {
+                say(serde_json::to_string(&r)?)
+            } else {
+                let files: Vec<String> = r.files.iter().map(|f| f.display().to_string()).collect();
+                say(format!("wrote {}", files.join(", ")))
+            }
         }
         Command::CheckCollision {
             scenario,

@@ -1,0 +1,153 @@
+//! The curves of the thresholds and precision-recall figures, from energy models and a planned
+//! dataset: the energies each predictor thresholds, with the labels they are scored against.
+//!
+//! - h_f: per-pose energies on the `validation` poses against their feasibility masks;
+//! - h_s: joint energies E_init + E_goal on the `validation` pairs against their shared labels;
+//! - F: per-pose energies on the `test` poses (operating point h_f);
+//! - J: E_init + E_goal on the `d_test` pairs' shared labels (operating point h_s);
+//! - L: max(E_init, E_goal) on the same pairs, shared when both are below h_f (operating point h_f);
+//! - D: the pair model's energy on the same pairs (operating point its own h_s').
+
+use super::sweep::{SweepPoint, average_precision, best, pr_points, sweep, thin};
+use crate::dataset::PoseSet;
+use crate::grasps::GraspSet;
+use crate::learning::evaluate::Predictor;
+use crate::learning::fit::{pose_of, shared_labels};
+use crate::learning::model::EnergyModel;
+use crate::learning::predict::EnergyScorer;
+use crate::learning::thresholds::Scores;
+use crate::plots::PlotError;
+use crate::plots::pr::PrCurve;
+use crate::plots::thresholds::ThresholdCurve;
+
+/// Points a drawn curve keeps at most.
+const CURVE_POINTS: usize = 400;
+
+/// Energies with the labels they are scored against, sample by sample.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Scored {
+    pub energies: Vec<f32>,
+    pub labels: Vec<bool>,
+}
+
+fn scorer(model: &EnergyModel, grasps: &GraspSet, pair: bool) -> Result<EnergyScorer, PlotError> {
+    let kind = if pair { "pair (D)" } else { "feasibility" };
+    if model.meta.encoding.pair != pair {
+        return Err(PlotError::Model(format!("expected a {kind} model")));
+    }
+    if model.meta.grasps != grasps.len() {
+        return Err(PlotError::Model(format!(
+            "the {kind} model scores {} grasps, the dataset labels {}",
+            model.meta.grasps,
+            grasps.len()
+        )));
+    }
+    EnergyScorer::new(model.mlp.clone(), model.meta.encoding.clone(), grasps)
+        .map_err(|e| PlotError::Model(e.to_string()))
+}
+
+/// Per-pose energies of every grasp at every pose of `set`, against its feasibility masks.
+pub fn per_pose(
+    model: &EnergyModel,
+    grasps: &GraspSet,
+    set: &PoseSet,
+) -> Result<Scored, PlotError> {
+    let s = scorer(model, grasps, false)?;
+    let n = grasps.len();
+    let mut out = Scored::default();
+    for i in 0..set.len() {
+        out.energies.extend(s.energies(&[pose_of(set, i)]));
+        out.labels.extend(set.mask(i, n).iter().map(|&m| m == 1));
+    }
+    Ok(out)
+}
+
+/// For every pair of `pairs` (poses 2k, 2k + 1) and grasp: J's joint energy and L's larger
+/// energy, each against the pair's shared label.
+pub fn joint_and_conjunction(
+    model: &EnergyModel,
+    grasps: &GraspSet,
+    pairs: &PoseSet,
+) -> Result<(Scored, Scored), PlotError> {
+    let s = scorer(model, grasps, false)?;
+    let n = grasps.len();
+    let (mut j, mut l) = (Scored::default(), Scored::default());
+    for k in 0..pairs.len() / 2 {
+        let e = s.energies(&[pose_of(pairs, 2 * k), pose_of(pairs, 2 * k + 1)]);
+        let (a, b) = e.split_at(n);
+        let labels: Vec<bool> = shared_labels(pairs, k, n).collect();
+        j.energies.extend(a.iter().zip(b).map(|(x, y)| x + y));
+        l.energies.extend(a.iter().zip(b).map(|(x, y)| x.max(*y)));
+        j.labels.extend(&labels);
+        l.labels.extend(labels);
+    }
+    Ok((j, l))
+}
+
+/// The pair model's energy for every pair of `pairs` and grasp, against the shared labels.
+pub fn direct(
+    model: &EnergyModel,
+    grasps: &GraspSet,
+    pairs: &PoseSet,
+) -> Result<Scored, PlotError> {
+    let s = scorer(model, grasps, true)?;
+    let n = grasps.len();
+    let mut out = Scored::default();
+    for k in 0..pairs.len() / 2 {
+        out.energies
+            .extend(s.pair_energies(pose_of(pairs, 2 * k), pose_of(pairs, 2 * k + 1)));
+        out.labels.extend(shared_labels(pairs, k, n));
+    }
+    Ok(out)
+}
+
+/// The F1 (with precision and recall) curve of `scored` against h, thinned for drawing, with
+/// the model's threshold `chosen` marked.
+pub fn threshold_curve(symbol: &str, what: &str, scored: &Scored, chosen: f64) -> ThresholdCurve {
+    let points = sweep(&scored.energies, &scored.labels);
+    let best_point = best(&points);
+    let at_chosen = Scores::at(&scored.energies, &scored.labels, chosen as f32);
+    // the drawn range: the central 98 % of the thresholds, and the chosen one
+    let (lo, hi) = central(&points);
+    let inside: Vec<SweepPoint> = points
+        .into_iter()
+        .filter(|p| p.h >= lo.min(chosen) && p.h <= hi.max(chosen))
+        .collect();
+    let keep = inside
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.scores.f1.total_cmp(&b.1.scores.f1).then(b.0.cmp(&a.0)))
+        .map(|(i, _)| i);
+    ThresholdCurve {
+        symbol: symbol.into(),
+        what: what.into(),
+        points: thin(&inside, CURVE_POINTS, keep),
+        chosen,
+        at_chosen,
+        best: best_point,
+        samples: scored.labels.len(),
+    }
+}
+
+/// The thresholds at the 1st and 99th percentile of a sweep's points.
+fn central(points: &[SweepPoint]) -> (f64, f64) {
+    if points.is_empty() {
+        return (0.0, 0.0);
+    }
+    let last = points.len() - 1;
+    (points[last / 100].h, points[last - last / 100].h)
+}
+
+/// The precision-recall curve of `predictor` on `scored`, its average precision, and its
+/// operating point at `threshold`.
+pub fn pr_curve(predictor: Predictor, scored: &Scored, threshold: f64) -> PrCurve {
+    let points = sweep(&scored.energies, &scored.labels);
+    PrCurve {
+        predictor,
+        auc: average_precision(&points),
+        points: thin(&pr_points(&points), CURVE_POINTS, None),
+        threshold,
+        operating: Scores::at(&scored.energies, &scored.labels, threshold as f32),
+        samples: scored.labels.len(),
+    }
+}

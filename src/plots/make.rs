@@ -1,0 +1,189 @@
+//! Each figure from its inputs, as the `plot` command asks for it: load what it needs, compute
+//! its data, draw it into the output folder, and report the files and key numbers.
+
+use std::path::{Path, PathBuf};
+
+use super::PlotError;
+use super::canvas::render;
+use super::data::grid::{GridSpec, energy_grid};
+use super::data::predictors::{self, Scored};
+use super::data::timing::timing_series;
+use super::pr::PrFigure;
+use super::thresholds::ThresholdsFigure;
+use super::timing::TimingFigure;
+use crate::learning::evaluate::Predictor;
+use crate::learning::fit::Planned;
+use crate::learning::model::EnergyModel;
+use crate::robot::PackageMap;
+use crate::scenario::LoadedScenario;
+
+/// The figures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum What {
+    /// F1, precision and recall against h_f and h_s (validation split).
+    Thresholds,
+    /// Precision-recall curves of J, D, L and F (test splits).
+    Pr,
+    /// One grasp's energy over the table beside its true feasibility.
+    Energy,
+    /// Time against candidate count for A and J (from table1.json or `bench shared` JSON).
+    Timing,
+}
+
+impl What {
+    /// The file stem the figure is written under.
+    pub fn stem(self) -> &'static str {
+        match self {
+            What::Thresholds => "thresholds",
+            What::Pr => "pr",
+            What::Energy => "energy",
+            What::Timing => "timing",
+        }
+    }
+}
+
+/// Everything a figure may need; each takes what it uses and refuses to start without it.
+pub struct Inputs<'a> {
+    pub scenario: Option<&'a LoadedScenario>,
+    pub packages: &'a PackageMap,
+    /// The feasibility model (F, J, L; h_f and h_s).
+    pub model: Option<&'a Path>,
+    /// The pair model (D).
+    pub pair_model: Option<&'a Path>,
+    /// The dataset folder.
+    pub data: Option<&'a Path>,
+    /// Table I or `bench shared` JSON files.
+    pub table1: &'a [PathBuf],
+    pub grid: GridSpec,
+}
+
+/// What was drawn: the files, and the figure's key numbers.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Report {
+    pub plot: What,
+    pub files: Vec<PathBuf>,
+    #[serde(flatten)]
+    pub figures: serde_json::Value,
+}
+
+fn need<'a, T: ?Sized>(v: Option<&'a T>, what: What, flag: &str) -> Result<&'a T, PlotError> {
+    v.ok_or_else(|| PlotError::Argument(format!("plot {} needs {flag}", what.stem())))
+}
+
+/// Names the model file in a model's mismatch error.
+fn at(path: &Path) -> impl Fn(PlotError) -> PlotError + '_ {
+    move |e| match e {
+        PlotError::Model(message) => PlotError::Input {
+            path: path.to_path_buf(),
+            message,
+        },
+        e => e,
+    }
+}
+
+/// Makes figure `what` from `inputs` in the folder `out`.
+pub fn make(what: What, inputs: &Inputs, out: &Path) -> Result<Report, PlotError> {
+    let stem = what.stem();
+    let (files, figures) = match what {
+        What::Thresholds | What::Pr => {
+            let loaded = need(inputs.scenario, what, "--scenario FILE")?;
+            let model_path = need(inputs.model, what, "--model F_MODEL (from `train`)")?;
+            let data = need(inputs.data, what, "--data DIR (the model's dataset)")?;
+            let planned = Planned::load(loaded, data)?;
+            let hash = planned.grasps.hash_hex();
+            let model = EnergyModel::load(model_path, Some(&hash))?;
+            let t = model.meta.thresholds;
+            let grasps = &planned.grasps;
+            if what == What::Thresholds {
+                let val = planned.set(loaded, "validation")?;
+                let per = predictors::per_pose(&model, grasps, val).map_err(at(model_path))?;
+                let (joint, _) = predictors::joint_and_conjunction(&model, grasps, val)
+                    .map_err(at(model_path))?;
+                let fig = ThresholdsFigure {
+                    curves: vec![
+                        predictors::threshold_curve(
+                            "h_f",
+                            "h_f: per-pose feasibility, validation poses",
+                            &per,
+                            t.h_f,
+                        ),
+                        predictors::threshold_curve(
+                            "h_s",
+                            "h_s: E_init + E_goal, validation pairs",
+                            &joint,
+                            t.h_s,
+                        ),
+                    ],
+                };
+                let files = render(&fig, out, stem)?;
+                (files, serde_json::json!({ "curves": fig.curves }))
+            } else {
+                let test = planned.set(loaded, "test")?;
+                let d_test = planned.set(loaded, "d_test")?;
+                let per = predictors::per_pose(&model, grasps, test).map_err(at(model_path))?;
+                let (joint, max) = predictors::joint_and_conjunction(&model, grasps, d_test)
+                    .map_err(at(model_path))?;
+                let mut curves = vec![predictors::pr_curve(Predictor::J, &joint, t.h_s)];
+                if let Some(p) = inputs.pair_model {
+                    let d = EnergyModel::load(p, Some(&hash))?;
+                    let scored: Scored = predictors::direct(&d, grasps, d_test).map_err(at(p))?;
+                    curves.push(predictors::pr_curve(
+                        Predictor::D,
+                        &scored,
+                        d.meta.thresholds.h_s,
+                    ));
+                }
+                curves.push(predictors::pr_curve(Predictor::L, &max, t.h_f));
+                curves.push(predictors::pr_curve(Predictor::F, &per, t.h_f));
+                let fig = PrFigure { curves };
+                let files = render(&fig, out, stem)?;
+                (files, serde_json::json!({ "curves": fig.curves }))
+            }
+        }
+        What::Energy => {
+            let loaded = need(inputs.scenario, what, "--scenario FILE")?;
+            let model_path = need(inputs.model, what, "--model F_MODEL (from `train`)")?;
+            let model = EnergyModel::load(model_path, None)?;
+            let grid = energy_grid(loaded, inputs.packages, &model, &inputs.grid)
+                .map_err(at(model_path))?;
+            let files = render(&grid, out, stem)?;
+            let (lo, hi) = grid.range();
+            let feasible = grid.feasible.iter().filter(|&&f| f).count();
+            let predicted = (0..grid.energy.len())
+                .filter(|&i| grid.predicted(i))
+                .count();
+            let json = serde_json::json!({
+                "grasp": grid.grasp,
+                "placement": grid.placement,
+                "yaw_deg": grid.yaw.to_degrees(),
+                "cells": [grid.xs.len(), grid.ys.len()],
+                "cell_m": grid.cell,
+                "h_f": grid.h_f,
+                "energy_range": [lo, hi],
+                "feasible_cells": feasible,
+                "predicted_cells": predicted,
+                "agreement": grid.agreement(),
+            });
+            (files, json)
+        }
+        What::Timing => {
+            if inputs.table1.is_empty() {
+                return Err(PlotError::Argument(
+                    "plot timing needs --table1 FILE (table1.json or `bench shared --json` output), one or more"
+                        .into(),
+                ));
+            }
+            let fig = TimingFigure {
+                series: timing_series(inputs.table1)?,
+            };
+            let files = render(&fig, out, stem)?;
+            (files, serde_json::json!({ "series": fig.series }))
+        }
+    };
+    Ok(Report {
+        plot: what,
+        files: files.to_vec(),
+        figures,
+    })
+}
