@@ -1,0 +1,547 @@
+//! Figures: each kind drawn from hand-made data gives a PNG of its size that is not blank and an
+//! SVG holding its series, the same bytes every time; `sharedgrasp plot` draws them from a small
+//! dataset and models, with the numbers `evaluate` gives, and refuses missing inputs.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use sharedgrasp::learning::evaluate::{self, Predictor};
+use sharedgrasp::learning::fit::{ModelKind, Planned, fit_on};
+use sharedgrasp::learning::model::EnergyModel;
+use sharedgrasp::learning::thresholds::Scores;
+use sharedgrasp::plots::canvas::{Figure, render};
+use sharedgrasp::plots::data::sweep::sweep;
+use sharedgrasp::plots::energy::EnergyGrid;
+use sharedgrasp::plots::pr::{PrCurve, PrFigure};
+use sharedgrasp::plots::thresholds::{ThresholdCurve, ThresholdsFigure};
+use sharedgrasp::plots::timing::{TimingFigure, TimingSeries};
+use sharedgrasp::scenario::LoadedScenario;
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sg-plots-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Decodes a PNG: (width, height, RGB bytes).
+fn decode(path: &Path) -> (u32, u32, Vec<u8>) {
+    let file = std::fs::File::open(path).unwrap();
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+/// Checks the PNG at `path` has `size` and is not blank: a good share of non-white pixels in
+/// several colours.
+fn assert_drawn(path: &Path, size: (u32, u32)) {
+    let (w, h, rgb) = decode(path);
+    assert_eq!((w, h), size, "{}", path.display());
+    let pixels: Vec<&[u8]> = rgb.chunks_exact(3).collect();
+    let inked = pixels.iter().filter(|p| **p != [255, 255, 255]).count();
+    assert!(
+        inked * 50 > pixels.len(),
+        "{}: only {inked} of {} pixels drawn",
+        path.display(),
+        pixels.len()
+    );
+    let mut colours: Vec<&[u8]> = pixels.clone();
+    colours.sort();
+    colours.dedup();
+    assert!(
+        colours.len() > 5,
+        "{}: {} colours",
+        path.display(),
+        colours.len()
+    );
+}
+
+/// Checks the SVG at `path` is one well-formed-looking document holding `texts`.
+fn assert_svg(path: &Path, texts: &[&str]) -> String {
+    let s = std::fs::read_to_string(path).unwrap();
+    assert!(
+        s.trim_start().starts_with("<svg"),
+        "{}",
+        &s[..80.min(s.len())]
+    );
+    assert!(s.trim_end().ends_with("</svg>"));
+    assert_eq!(s.matches('<').count(), s.matches('>').count());
+    for t in texts {
+        assert!(s.contains(t), "{} lacks {t:?}", path.display());
+    }
+    s
+}
+
+/// Renders `fig` twice: checks both outputs and that they are byte for byte the same.
+fn check_figure(fig: &impl Figure, stem: &str, texts: &[&str]) -> String {
+    let dir = temp(stem);
+    let files = render(fig, &dir, stem).unwrap();
+    assert_eq!(
+        files,
+        [
+            dir.join(format!("{stem}.png")),
+            dir.join(format!("{stem}.svg"))
+        ]
+    );
+    assert_drawn(&files[0], fig.size());
+    let svg = assert_svg(&files[1], texts);
+    let png = std::fs::read(&files[0]).unwrap();
+    let again = temp(&format!("{stem}-again"));
+    render(fig, &again, stem).unwrap();
+    assert_eq!(
+        std::fs::read(again.join(format!("{stem}.png"))).unwrap(),
+        png
+    );
+    assert_eq!(
+        std::fs::read_to_string(again.join(format!("{stem}.svg"))).unwrap(),
+        svg
+    );
+    let leftovers = std::fs::read_dir(&dir).unwrap().count();
+    assert_eq!(leftovers, 2, "no temporary file left behind");
+    svg
+}
+
+fn scored(n: usize, shift: f32) -> (Vec<f32>, Vec<bool>) {
+    let e: Vec<f32> = (0..n)
+        .map(|i| ((i * 37 % 101) as f32) / 25.0 - 2.0 + shift)
+        .collect();
+    let l: Vec<bool> = (0..n).map(|i| (i * 37 % 101) < 45 + (i % 9) * 4).collect();
+    (e, l)
+}
+
+#[test]
+fn a_thresholds_figure_draws_both_panels() {
+    let curve = |symbol: &str, shift| {
+        let (e, l) = scored(400, shift);
+        let points = sweep(&e, &l);
+        let (h, s) = sharedgrasp::learning::thresholds::best_f1(&e, &l);
+        ThresholdCurve {
+            symbol: symbol.into(),
+            what: format!("{symbol} on a test mix"),
+            points,
+            chosen: h as f64,
+            at_chosen: s,
+            best: None,
+            samples: e.len(),
+        }
+    };
+    let fig = ThresholdsFigure {
+        curves: vec![curve("h_f", 0.0), curve("h_s", 1.0)],
+    };
+    let svg = check_figure(
+        &fig,
+        "thresholds",
+        &["h_f on a test mix", "precision", "recall"],
+    );
+    assert!(
+        svg.matches("<polyline").count() >= 6,
+        "three curves a panel"
+    );
+}
+
+#[test]
+fn a_pr_figure_draws_every_predictor_with_its_operating_point() {
+    let curves = [Predictor::J, Predictor::D, Predictor::L, Predictor::F]
+        .into_iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let (e, l) = scored(300, 0.3 * k as f32);
+            let s = sweep(&e, &l);
+            PrCurve {
+                predictor: p,
+                points: sharedgrasp::plots::data::sweep::pr_points(&s),
+                auc: sharedgrasp::plots::data::sweep::average_precision(&s),
+                threshold: 0.0,
+                operating: Scores::at(&e, &l, 0.0),
+                samples: e.len(),
+            }
+        })
+        .collect();
+    let svg = check_figure(
+        &PrFigure { curves },
+        "pr",
+        &["J: AUC", "D: AUC", "L: AUC", "F: AUC", "recall"],
+    );
+    assert!(
+        svg.matches("<circle").count() >= 4,
+        "an operating point each"
+    );
+}
+
+#[test]
+fn an_energy_map_draws_energy_and_truth_side_by_side() {
+    let (nx, ny) = (12, 9);
+    let xs: Vec<f64> = (0..nx).map(|i| -0.5 + 0.1 * i as f64).collect();
+    let ys: Vec<f64> = (0..ny).map(|i| 0.1 * i as f64).collect();
+    let mut energy = Vec::new();
+    let mut feasible = Vec::new();
+    for y in &ys {
+        for x in &xs {
+            let r = (x * x + (y - 0.4) * (y - 0.4)).sqrt();
+            energy.push((4.0 * r - 1.0) as f32);
+            feasible.push(r < 0.3);
+        }
+    }
+    let grid = EnergyGrid {
+        grasp: 3,
+        placement: 1,
+        yaw: 0.5,
+        xs,
+        ys,
+        cell: 0.1,
+        energy,
+        feasible,
+        h_f: 0.0,
+        workspace: [-0.3, 0.3, 0.1, 0.6],
+        table: Some([-0.55, 0.65, -0.05, 0.85]),
+    };
+    assert!(grid.agreement() > 0.8);
+    check_figure(&grid, "energy", &["grasp 3, placement 1", "h_f", "x (m)"]);
+}
+
+#[test]
+fn a_timing_figure_draws_each_method() {
+    let fig = TimingFigure {
+        series: vec![
+            TimingSeries {
+                method: "A".into(),
+                points: vec![(57, 3.0), (109, 6.1), (352, 19.5)],
+            },
+            TimingSeries {
+                method: "J^O".into(),
+                points: vec![(57, 0.8), (109, 1.0), (352, 1.9)],
+            },
+        ],
+    };
+    check_figure(&fig, "timing", &["J^O", "grasp candidates", "time (ms)"]);
+}
+
+fn run(args: &[&str], envs: &[(&str, &str)]) -> std::process::Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sharedgrasp"));
+    c.args(args);
+    for (k, v) in envs {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+fn json_of(out: &std::process::Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn plot_timing_reads_table1_and_bench_files_with_or_without_a_font() {
+    let dir = temp("timing-cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let t1 = dir.join("table1.json");
+    std::fs::write(
+        &t1,
+        r#"{"rows": [{"candidates": 57, "method": "R", "t_ms": null},
+            {"candidates": 57, "method": "A", "t_ms": 2.5}, {"candidates": 57, "method": "JO", "t_ms": 0.5},
+            {"candidates": 109, "method": "A", "t_ms": 5.0}, {"candidates": 109, "method": "JO", "t_ms": 0.7}]}"#,
+    )
+    .unwrap();
+    let bench = dir.join("bench.json");
+    std::fs::write(&bench, r#"{"candidates": 352, "a_ms": 16.0, "j_ms": 1.5}"#).unwrap();
+    let (t1s, bs) = (t1.to_str().unwrap(), bench.to_str().unwrap());
+    for (font, sub) in [(None, "font"), (Some("none"), "nofont")] {
+        let out_dir = dir.join(sub);
+        let envs: Vec<(&str, &str)> = font.map(|f| ("SHAREDGRASP_FONT", f)).into_iter().collect();
+        let out = run(
+            &[
+                "plot",
+                "timing",
+                "--out",
+                out_dir.to_str().unwrap(),
+                "--table1",
+                t1s,
+                bs,
+                "--json",
+            ],
+            &envs,
+        );
+        let v = json_of(&out);
+        assert_eq!(v["plot"], "timing");
+        assert_eq!(v["series"][0]["method"], "A");
+        assert_eq!(
+            v["series"][0]["points"],
+            serde_json::json!([[57, 2.5], [109, 5.0], [352, 16.0]])
+        );
+        assert_eq!(v["series"][1]["points"][2], serde_json::json!([352, 1.5]));
+        assert_drawn(&out_dir.join("timing.png"), (760, 540));
+        // the SVG keeps its text either way
+        assert_svg(&out_dir.join("timing.svg"), &["J^O", "grasp candidates"]);
+        if font.is_some() {
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(err.contains("no font found"), "{err}");
+        }
+    }
+
+    // a missing or unreadable input names its file
+    let missing = dir.join("nope.json");
+    let out = run(
+        &[
+            "plot",
+            "timing",
+            "--out",
+            dir.to_str().unwrap(),
+            "--table1",
+            missing.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nope.json"));
+    std::fs::write(&missing, "{\"rows\": 3}").unwrap();
+    let out = run(
+        &[
+            "plot",
+            "timing",
+            "--out",
+            dir.to_str().unwrap(),
+            "--table1",
+            missing.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("nope.json") && err.contains("table1.json"),
+        "{err}"
+    );
+    let out = run(&["plot", "timing", "--out", dir.to_str().unwrap()], &[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--table1"));
+}
+
+/// A tiny bottle-57 dataset with every split, a feasibility and a pair model.
+struct Fixture {
+    loaded: LoadedScenario,
+    scenario: PathBuf,
+    data: PathBuf,
+    model: PathBuf,
+    pair: PathBuf,
+}
+
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let dir = temp("fixture");
+        std::fs::create_dir_all(&dir).unwrap();
+        let edits = [
+            (
+                "dataset: (train: 40000, test: 10000, validation: 6000, d_train: 40000, d_test: 10000, d_validation: 6000, chunk: 100)",
+                "dataset: (train: 2850, test: 1140, validation: 1140, d_train: 1140, d_test: 1140, d_validation: 1140, chunk: 50)",
+            ),
+            (
+                "learning: (hidden: [128, 128, 128], epochs: 60,",
+                "learning: (hidden: [16, 16], epochs: 4, batch: 256,",
+            ),
+        ];
+        let loaded = common::edited_scenario("table2_quick.ron", &edits, "plots_test.ron");
+        // the edits change only the dataset's sizes and the training: the bundled scenario has
+        // the same grasps and placements, so the CLI reads the fixture's data and models with it
+        let scenario = common::repo().join("scenarios/table2_quick.ron");
+        let data = dir.join("data");
+        sharedgrasp::experiment::ensure_dataset(&loaded, &Default::default(), &data, false)
+            .unwrap();
+        let planned = Planned::load(&loaded, &data).unwrap();
+        let fit = |kind, name: &str| {
+            let m = fit_on(&loaded, &planned, kind, 1.0, &loaded.scenario.learning, false).unwrap();
+            let p = dir.join(name);
+            m.save(&p).unwrap();
+            p
+        };
+        let model = fit(ModelKind::Feasibility, "model.safetensors");
+        let pair = fit(ModelKind::Pair, "pair.safetensors");
+        Fixture {
+            loaded,
+            scenario,
+            data,
+            model,
+            pair,
+        }
+    })
+}
+
+fn args<'a>(f: &'a Fixture, what: &'a str, out: &'a Path) -> Vec<&'a str> {
+    vec![
+        "plot",
+        what,
+        "--scenario",
+        f.scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]
+}
+
+fn scores_of(v: &serde_json::Value) -> Scores {
+    serde_json::from_value(v.clone()).unwrap()
+}
+
+#[test]
+fn plot_pr_scores_each_predictor_as_evaluate_does() {
+    let f = fixture();
+    let out = temp("pr-cli");
+    let mut a = args(f, "pr", &out);
+    let (data, model, pair) = (
+        f.data.to_str().unwrap(),
+        f.model.to_str().unwrap(),
+        f.pair.to_str().unwrap(),
+    );
+    a.extend(["--data", data, "--model", model, "--pair-model", pair]);
+    let v = json_of(&run(&a, &[]));
+    let files: Vec<&str> = v["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    assert_eq!(files.len(), 2);
+    assert_drawn(Path::new(files[0]), (720, 620));
+    assert_svg(
+        Path::new(files[1]),
+        &["J: AUC", "D: AUC", "L: AUC", "F: AUC"],
+    );
+
+    let planned = Planned::load(&f.loaded, &f.data).unwrap();
+    let fm = EnergyModel::load(&f.model, None).unwrap();
+    let dm = EnergyModel::load(&f.pair, None).unwrap();
+    let g = &planned.grasps;
+    let (j, l) = evaluate::joint_and_conjunction(&fm, g, &planned.data.sets["d_test"]).unwrap();
+    let d = evaluate::direct(&dm, g, &planned.data.sets["d_test"]).unwrap();
+    let fe = evaluate::feasibility(&fm, g, &planned.data.sets["test"]).unwrap();
+    let curves = v["curves"].as_array().unwrap();
+    let names: Vec<&str> = curves
+        .iter()
+        .map(|c| c["predictor"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["J", "D", "L", "F"]);
+    for (c, want) in curves.iter().zip([j, d, l, fe]) {
+        let got = scores_of(&c["operating"]);
+        assert_eq!(
+            (got.tp, got.fp, got.fn_),
+            (want.tp, want.fp, want.fn_),
+            "{c}"
+        );
+        let auc = c["auc"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&auc), "{c}");
+    }
+    assert_eq!(
+        curves[0]["threshold"].as_f64().unwrap(),
+        fm.meta.thresholds.h_s
+    );
+    assert_eq!(
+        curves[2]["threshold"].as_f64().unwrap(),
+        fm.meta.thresholds.h_f
+    );
+    assert_eq!(
+        curves[1]["threshold"].as_f64().unwrap(),
+        dm.meta.thresholds.h_s
+    );
+
+    // same inputs, same files
+    let png = std::fs::read(files[0]).unwrap();
+    json_of(&run(&a, &[]));
+    assert_eq!(std::fs::read(files[0]).unwrap(), png);
+
+    // what pr cannot start without
+    let bare = args(f, "pr", &out);
+    let o = run(&bare, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("needs --model"));
+    let mut no_data = bare.clone();
+    no_data.extend(["--model", model]);
+    let o = run(&no_data, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("needs --data"));
+    // the pair model where the feasibility model belongs
+    let mut swapped = bare.clone();
+    swapped.extend(["--data", data, "--model", pair]);
+    let o = run(&swapped, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("pair.safetensors") && err.contains("feasibility"),
+        "{err}"
+    );
+}
+
+#[test]
+fn plot_thresholds_marks_the_models_thresholds_near_their_best_f1() {
+    let f = fixture();
+    let out = temp("thresholds-cli");
+    let mut a = args(f, "thresholds", &out);
+    a.extend([
+        "--data",
+        f.data.to_str().unwrap(),
+        "--model",
+        f.model.to_str().unwrap(),
+    ]);
+    let v = json_of(&run(&a, &[]));
+    assert_drawn(&out.join("thresholds.png"), (1120, 480));
+    assert_svg(&out.join("thresholds.svg"), &["h_f = ", "h_s = "]);
+    let fm = EnergyModel::load(&f.model, None).unwrap();
+    let curves = v["curves"].as_array().unwrap();
+    assert_eq!(
+        curves[0]["chosen"].as_f64().unwrap(),
+        fm.meta.thresholds.h_f
+    );
+    assert_eq!(
+        curves[1]["chosen"].as_f64().unwrap(),
+        fm.meta.thresholds.h_s
+    );
+    for c in curves {
+        // the model picked its thresholds by best F1 on these very samples
+        let (at, best) = (scores_of(&c["at_chosen"]), scores_of(&c["best"]["scores"]));
+        assert!(best.f1 >= at.f1 && best.f1 - at.f1 < 0.02, "{c}");
+    }
+}
+
+#[test]
+fn plot_energy_maps_one_grasp_against_its_true_feasibility() {
+    let f = fixture();
+    let out = temp("energy-cli");
+    let mut a = args(f, "energy", &out);
+    a.extend([
+        "--model",
+        f.model.to_str().unwrap(),
+        "--grasp",
+        "50",
+        "--yaw",
+        "-30",
+        "--cells",
+        "10",
+        "--threads",
+        "2",
+    ]);
+    let v = json_of(&run(&a, &[]));
+    assert_drawn(&out.join("energy.png"), (1320, 560));
+    assert_svg(&out.join("energy.svg"), &["grasp 50", "yaw -30.0 deg"]);
+    let cells = v["cells"].as_array().unwrap();
+    let n = cells[0].as_u64().unwrap() * cells[1].as_u64().unwrap();
+    assert_eq!(cells[0].as_u64().unwrap(), 10);
+    assert!(v["feasible_cells"].as_u64().unwrap() <= n);
+    assert!((0.0..=1.0).contains(&v["agreement"].as_f64().unwrap()));
+    assert!((v["yaw_deg"].as_f64().unwrap() + 30.0).abs() < 1e-9);
+
+    let mut bad = args(f, "energy", &out);
+    bad.extend(["--model", f.model.to_str().unwrap(), "--grasp", "57"]);
+    let o = run(&bad, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--grasp 57"));
+}
