@@ -287,9 +287,9 @@ enum Command {
         /// table1.json or `bench shared --json` output files (timing; repeatable).
         #[arg(long, num_args = 1..)]
         table1: Vec<PathBuf>,
-        /// Grasp id mapped by `energy`.
-        #[arg(long, default_value_t = 0)]
-        grasp: usize,
+        /// Grasp id mapped by `energy` (default: the one of lowest mean energy over the workspace).
+        #[arg(long)]
+        grasp: Option<usize>,
         /// Stable placement index mapped by `energy`.
         #[arg(long, default_value_t = 0)]
         placement: usize,

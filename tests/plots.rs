@@ -285,7 +285,7 @@ fn plot_timing_reads_table1_and_bench_files_with_or_without_a_font() {
         assert_svg(&out_dir.join("timing.svg"), &["J^O", "grasp candidates"]);
         if font.is_some() {
             let err = String::from_utf8_lossy(&out.stderr);
-            assert!(err.contains("no font found"), "{err}");
+            assert!(err.contains("drawn without text"), "{err}");
         }
     }
 
@@ -538,6 +538,12 @@ fn plot_energy_maps_one_grasp_against_its_true_feasibility() {
     assert!(v["feasible_cells"].as_u64().unwrap() <= n);
     assert!((0.0..=1.0).contains(&v["agreement"].as_f64().unwrap()));
     assert!((v["yaw_deg"].as_f64().unwrap() + 30.0).abs() < 1e-9);
+
+    // without --grasp: the model's favourite, a valid id
+    let mut a = args(f, "energy", &out);
+    a.extend(["--model", f.model.to_str().unwrap(), "--cells", "6"]);
+    let v = json_of(&run(&a, &[]));
+    assert!(v["grasp"].as_u64().unwrap() < 57, "{v}");
 
     let mut bad = args(f, "energy", &out);
     bad.extend(["--model", f.model.to_str().unwrap(), "--grasp", "57"]);

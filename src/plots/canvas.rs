@@ -37,7 +37,8 @@ const FONT_PATHS: [&str; 8] = [
 pub fn font() -> Option<&'static Path> {
     static FONT: OnceLock<Option<PathBuf>> = OnceLock::new();
     FONT.get_or_init(|| {
-        let candidates: Vec<PathBuf> = match std::env::var_os(FONT_ENV) {
+        let chosen = std::env::var_os(FONT_ENV);
+        let candidates: Vec<PathBuf> = match &chosen {
             Some(v) if v == "none" => Vec::new(),
             Some(v) => vec![PathBuf::from(v)],
             None => FONT_PATHS.iter().map(PathBuf::from).collect(),
@@ -51,9 +52,15 @@ pub fn font() -> Option<&'static Path> {
                 .map(|()| p)
         });
         if found.is_none() {
-            eprintln!(
-                "warning: no font found (set {FONT_ENV} to a .ttf file): PNG figures are drawn without text"
-            );
+            let why = match &chosen {
+                Some(v) if v == "none" => format!("{FONT_ENV}=none"),
+                Some(v) => format!(
+                    "{FONT_ENV}={}: not a readable TrueType font",
+                    v.to_string_lossy()
+                ),
+                None => format!("no system font found (set {FONT_ENV} to a .ttf file)"),
+            };
+            eprintln!("warning: {why}: PNG figures are drawn without text");
         }
         found
     })

@@ -17,8 +17,9 @@ use crate::scenario::LoadedScenario;
 /// Which slice of the pose space to map.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GridSpec {
-    /// Grasp id (its index in the scenario's grasp set).
-    pub grasp: usize,
+    /// Grasp id (its index in the scenario's grasp set); `None`: the grasp of lowest mean
+    /// energy over the workspace, the one the model thinks most often feasible.
+    pub grasp: Option<usize>,
     /// Stable placement index (the model's placement order, most probable first).
     pub placement: usize,
     /// Yaw about the vertical, radians.
@@ -45,6 +46,11 @@ pub fn energy_grid(
             grasps.hash_hex()
         )));
     }
+    if grasps.is_empty() {
+        return Err(PlotError::Argument(
+            "the scenario has no grasp candidates to map".into(),
+        ));
+    }
     let enc = &model.meta.encoding;
     if enc.pair {
         return Err(PlotError::Model(
@@ -59,13 +65,6 @@ pub fn energy_grid(
             placements.len()
         )));
     }
-    let grasp = grasps.grasps.get(spec.grasp).cloned().ok_or_else(|| {
-        PlotError::Argument(format!(
-            "--grasp {}: the scenario has {} grasps",
-            spec.grasp,
-            grasps.len()
-        ))
-    })?;
     let placement = placements.get(spec.placement).ok_or_else(|| {
         PlotError::Argument(format!(
             "--placement {}: the object has {} placements",
@@ -128,6 +127,17 @@ pub fn energy_grid(
         })
         .collect();
 
+    let id = match spec.grasp {
+        Some(g) if g >= grasps.len() => {
+            return Err(PlotError::Argument(format!(
+                "--grasp {g}: the scenario has {} grasps",
+                grasps.len()
+            )));
+        }
+        Some(g) => g,
+        None => favourite(model, &grasps, &poses, &xs, &ys, &workspace)?,
+    };
+    let grasp = grasps.grasps[id].clone();
     let one = GraspSet {
         grasps: vec![grasp.clone()],
     };
@@ -153,7 +163,7 @@ pub fn energy_grid(
         })
         .collect();
     Ok(EnergyGrid {
-        grasp: spec.grasp,
+        grasp: id,
         placement: spec.placement,
         yaw: spec.yaw,
         xs,
@@ -165,4 +175,40 @@ pub fn energy_grid(
         workspace,
         table,
     })
+}
+
+/// Poses the default grasp is chosen on, at most.
+const CHOICE_POSES: usize = 200;
+
+/// The grasp of lowest mean energy over the grid cells inside the workspace (up to
+/// [`CHOICE_POSES`] of them, evenly spread), lowest id on ties.
+fn favourite(
+    model: &EnergyModel,
+    grasps: &GraspSet,
+    poses: &[(crate::math::Iso, usize)],
+    xs: &[f64],
+    ys: &[f64],
+    ws: &[f64; 4],
+) -> Result<usize, PlotError> {
+    let inside: Vec<(crate::math::Iso, usize)> = poses
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| {
+            let (x, y) = (xs[i % xs.len()], ys[i / xs.len()]);
+            x >= ws[0] && x <= ws[1] && y >= ws[2] && y <= ws[3]
+        })
+        .map(|(_, p)| *p)
+        .collect();
+    let pool = if inside.is_empty() { poses } else { &inside };
+    let step = pool.len().div_ceil(CHOICE_POSES).max(1);
+    let chosen: Vec<_> = pool.iter().step_by(step).copied().collect();
+    let scorer = EnergyScorer::new(model.mlp.clone(), model.meta.encoding.clone(), grasps)
+        .map_err(|e| PlotError::Model(e.to_string()))?;
+    let e = scorer.energies(&chosen);
+    let n = grasps.len();
+    // the same poses for every grasp: the total orders as the mean
+    let total = |g: usize| (0..chosen.len()).map(|i| e[i * n + g] as f64).sum::<f64>();
+    Ok((0..n)
+        .min_by(|&a, &b| total(a).total_cmp(&total(b)).then(a.cmp(&b)))
+        .unwrap_or(0))
 }
