@@ -941,7 +941,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                 say(serde_json::to_string(&r)?)
             } else {
                 let files: Vec<String> = r.files.iter().map(|f| f.display().to_string()).collect();
-                say(format!("wrote {}", files.join(", ")))
+                say(format!("{}\nwrote {}", r.summary, files.join(", ")))
             }
         }
         Command::CheckCollision {

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use super::PlotError;
 use super::canvas::render;
 use super::data::grid::{GridSpec, energy_grid};
-use super::data::predictors::{self, Scored};
+use super::data::predictors;
 use super::data::timing::timing_series;
 use super::pr::PrFigure;
 use super::thresholds::ThresholdsFigure;
@@ -65,6 +65,9 @@ pub struct Report {
     pub files: Vec<PathBuf>,
     #[serde(flatten)]
     pub figures: serde_json::Value,
+    /// The key numbers as one line of text.
+    #[serde(skip)]
+    pub summary: String,
 }
 
 fn need<'a, T: ?Sized>(v: Option<&'a T>, what: What, flag: &str) -> Result<&'a T, PlotError> {
@@ -84,106 +87,169 @@ fn at(path: &Path) -> impl Fn(PlotError) -> PlotError + '_ {
 
 /// Makes figure `what` from `inputs` in the folder `out`.
 pub fn make(what: What, inputs: &Inputs, out: &Path) -> Result<Report, PlotError> {
-    let stem = what.stem();
-    let (files, figures) = match what {
-        What::Thresholds | What::Pr => {
-            let loaded = need(inputs.scenario, what, "--scenario FILE")?;
-            let model_path = need(inputs.model, what, "--model F_MODEL (from `train`)")?;
-            let data = need(inputs.data, what, "--data DIR (the model's dataset)")?;
-            let planned = Planned::load(loaded, data)?;
-            let hash = planned.grasps.hash_hex();
-            let model = EnergyModel::load(model_path, Some(&hash))?;
-            let t = model.meta.thresholds;
-            let grasps = &planned.grasps;
-            if what == What::Thresholds {
-                let val = planned.set(loaded, "validation")?;
-                let per = predictors::per_pose(&model, grasps, val).map_err(at(model_path))?;
-                let (joint, _) = predictors::joint_and_conjunction(&model, grasps, val)
-                    .map_err(at(model_path))?;
-                let fig = ThresholdsFigure {
-                    curves: vec![
-                        predictors::threshold_curve(
-                            "h_f",
-                            "h_f: per-pose feasibility, validation poses",
-                            &per,
-                            t.h_f,
-                        ),
-                        predictors::threshold_curve(
-                            "h_s",
-                            "h_s: E_init + E_goal, validation pairs",
-                            &joint,
-                            t.h_s,
-                        ),
-                    ],
-                };
-                let files = render(&fig, out, stem)?;
-                (files, serde_json::json!({ "curves": fig.curves }))
-            } else {
-                let test = planned.set(loaded, "test")?;
-                let d_test = planned.set(loaded, "d_test")?;
-                let per = predictors::per_pose(&model, grasps, test).map_err(at(model_path))?;
-                let (joint, max) = predictors::joint_and_conjunction(&model, grasps, d_test)
-                    .map_err(at(model_path))?;
-                let mut curves = vec![predictors::pr_curve(Predictor::J, &joint, t.h_s)];
-                if let Some(p) = inputs.pair_model {
-                    let d = EnergyModel::load(p, Some(&hash))?;
-                    let scored: Scored = predictors::direct(&d, grasps, d_test).map_err(at(p))?;
-                    curves.push(predictors::pr_curve(
-                        Predictor::D,
-                        &scored,
-                        d.meta.thresholds.h_s,
-                    ));
-                }
-                curves.push(predictors::pr_curve(Predictor::L, &max, t.h_f));
-                curves.push(predictors::pr_curve(Predictor::F, &per, t.h_f));
-                let fig = PrFigure { curves };
-                let files = render(&fig, out, stem)?;
-                (files, serde_json::json!({ "curves": fig.curves }))
-            }
-        }
-        What::Energy => {
-            let loaded = need(inputs.scenario, what, "--scenario FILE")?;
-            let model_path = need(inputs.model, what, "--model F_MODEL (from `train`)")?;
-            let model = EnergyModel::load(model_path, None)?;
-            let grid = energy_grid(loaded, inputs.packages, &model, &inputs.grid)
-                .map_err(at(model_path))?;
-            let files = render(&grid, out, stem)?;
-            let (lo, hi) = grid.range();
-            let feasible = grid.feasible.iter().filter(|&&f| f).count();
-            let predicted = (0..grid.energy.len())
-                .filter(|&i| grid.predicted(i))
-                .count();
-            let json = serde_json::json!({
-                "grasp": grid.grasp,
-                "placement": grid.placement,
-                "yaw_deg": grid.yaw.to_degrees(),
-                "cells": [grid.xs.len(), grid.ys.len()],
-                "cell_m": grid.cell,
-                "h_f": grid.h_f,
-                "energy_range": [lo, hi],
-                "feasible_cells": feasible,
-                "predicted_cells": predicted,
-                "agreement": grid.agreement(),
-            });
-            (files, json)
-        }
-        What::Timing => {
-            if inputs.table1.is_empty() {
-                return Err(PlotError::Argument(
-                    "plot timing needs --table1 FILE (table1.json or `bench shared --json` output), one or more"
-                        .into(),
-                ));
-            }
-            let fig = TimingFigure {
-                series: timing_series(inputs.table1)?,
-            };
-            let files = render(&fig, out, stem)?;
-            (files, serde_json::json!({ "series": fig.series }))
-        }
+    let (files, figures, summary) = match what {
+        What::Thresholds => thresholds(inputs, out)?,
+        What::Pr => pr(inputs, out)?,
+        What::Energy => energy(inputs, out)?,
+        What::Timing => timing(inputs, out)?,
     };
     Ok(Report {
         plot: what,
         files: files.to_vec(),
         figures,
+        summary,
     })
+}
+
+/// The files written and the figure's key numbers, as JSON and as text.
+type Made = ([PathBuf; 2], serde_json::Value, String);
+
+/// The scenario, the feasibility model (checked against the dataset's grasp set) and the
+/// dataset that thresholds and pr need.
+fn model_and_data<'a>(
+    inputs: &Inputs<'a>,
+    what: What,
+) -> Result<(&'a LoadedScenario, &'a Path, EnergyModel, Planned), PlotError> {
+    let loaded = need(inputs.scenario, what, "--scenario FILE")?;
+    let model_path = need(inputs.model, what, "--model F_MODEL (from `train`)")?;
+    let data = need(inputs.data, what, "--data DIR (the model's dataset)")?;
+    let planned = Planned::load(loaded, data)?;
+    let model = EnergyModel::load(model_path, Some(&planned.grasps.hash_hex()))?;
+    Ok((loaded, model_path, model, planned))
+}
+
+fn thresholds(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
+    let (loaded, model_path, model, planned) = model_and_data(inputs, What::Thresholds)?;
+    let t = model.meta.thresholds;
+    let val = planned.set(loaded, "validation")?;
+    let per = predictors::per_pose(&model, &planned.grasps, val).map_err(at(model_path))?;
+    let (joint, _) =
+        predictors::joint_and_conjunction(&model, &planned.grasps, val).map_err(at(model_path))?;
+    let fig = ThresholdsFigure {
+        curves: vec![
+            predictors::threshold_curve(
+                "h_f",
+                "h_f: per-pose feasibility, validation poses",
+                &per,
+                t.h_f,
+            ),
+            predictors::threshold_curve(
+                "h_s",
+                "h_s: E_init + E_goal, validation pairs",
+                &joint,
+                t.h_s,
+            ),
+        ],
+    };
+    let files = render(&fig, out, What::Thresholds.stem())?;
+    let text = fig
+        .curves
+        .iter()
+        .map(|c| format!("{} = {:.3}: F1 {:.3}", c.symbol, c.chosen, c.at_chosen.f1))
+        .collect::<Vec<_>>()
+        .join("; ");
+    Ok((files, serde_json::json!({ "curves": fig.curves }), text))
+}
+
+fn pr(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
+    let (loaded, model_path, model, planned) = model_and_data(inputs, What::Pr)?;
+    let t = model.meta.thresholds;
+    let grasps = &planned.grasps;
+    let test = planned.set(loaded, "test")?;
+    let d_test = planned.set(loaded, "d_test")?;
+    let per = predictors::per_pose(&model, grasps, test).map_err(at(model_path))?;
+    let (joint, max) =
+        predictors::joint_and_conjunction(&model, grasps, d_test).map_err(at(model_path))?;
+    let mut curves = vec![predictors::pr_curve(Predictor::J, &joint, t.h_s)];
+    if let Some(p) = inputs.pair_model {
+        let d = EnergyModel::load(p, Some(&grasps.hash_hex()))?;
+        let scored = predictors::direct(&d, grasps, d_test).map_err(at(p))?;
+        curves.push(predictors::pr_curve(
+            Predictor::D,
+            &scored,
+            d.meta.thresholds.h_s,
+        ));
+    }
+    curves.push(predictors::pr_curve(Predictor::L, &max, t.h_f));
+    curves.push(predictors::pr_curve(Predictor::F, &per, t.h_f));
+    let fig = PrFigure { curves };
+    let files = render(&fig, out, What::Pr.stem())?;
+    let text = fig
+        .curves
+        .iter()
+        .map(|c| {
+            format!(
+                "{:?}: AUC {:.3}, P {:.3} R {:.3} F1 {:.3} at h = {:.3}",
+                c.predictor,
+                c.auc,
+                c.operating.precision,
+                c.operating.recall,
+                c.operating.f1,
+                c.threshold
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    Ok((files, serde_json::json!({ "curves": fig.curves }), text))
+}
+
+fn energy(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
+    let loaded = need(inputs.scenario, What::Energy, "--scenario FILE")?;
+    let model_path = need(inputs.model, What::Energy, "--model F_MODEL (from `train`)")?;
+    let model = EnergyModel::load(model_path, None)?;
+    let grid =
+        energy_grid(loaded, inputs.packages, &model, &inputs.grid).map_err(at(model_path))?;
+    let files = render(&grid, out, What::Energy.stem())?;
+    let (lo, hi) = grid.range();
+    let feasible = grid.feasible.iter().filter(|&&f| f).count();
+    let predicted = (0..grid.energy.len())
+        .filter(|&i| grid.predicted(i))
+        .count();
+    let json = serde_json::json!({
+        "grasp": grid.grasp,
+        "placement": grid.placement,
+        "yaw_deg": grid.yaw.to_degrees(),
+        "cells": [grid.xs.len(), grid.ys.len()],
+        "cell_m": grid.cell,
+        "h_f": grid.h_f,
+        "energy_range": [lo, hi],
+        "feasible_cells": feasible,
+        "predicted_cells": predicted,
+        "agreement": grid.agreement(),
+    });
+    let text = format!(
+        "grasp {}: {feasible} of {} cells feasible, {predicted} predicted (E < h_f = {:.3}), {:.1} % agree",
+        grid.grasp,
+        grid.energy.len(),
+        grid.h_f,
+        100.0 * grid.agreement()
+    );
+    Ok((files, json, text))
+}
+
+fn timing(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
+    if inputs.table1.is_empty() {
+        return Err(PlotError::Argument(
+            "plot timing needs --table1 FILE (table1.json or `bench shared --json` output), one or more"
+                .into(),
+        ));
+    }
+    let fig = TimingFigure {
+        series: timing_series(inputs.table1)?,
+    };
+    let files = render(&fig, out, What::Timing.stem())?;
+    let text = fig
+        .series
+        .iter()
+        .map(|s| {
+            let pts: Vec<String> = s
+                .points
+                .iter()
+                .map(|(n, t)| format!("{n}: {t:.2} ms"))
+                .collect();
+            format!("{} {}", s.method, pts.join(", "))
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    Ok((files, serde_json::json!({ "series": fig.series }), text))
 }
