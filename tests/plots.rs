@@ -537,6 +537,7 @@ fn plot_energy_maps_one_grasp_against_its_true_feasibility() {
     assert_eq!(cells[0].as_u64().unwrap(), 10);
     assert!(v["feasible_cells"].as_u64().unwrap() <= n);
     assert!((0.0..=1.0).contains(&v["agreement"].as_f64().unwrap()));
+    assert!((0.0..=1.0).contains(&v["workspace_agreement"].as_f64().unwrap()));
     assert!((v["yaw_deg"].as_f64().unwrap() + 30.0).abs() < 1e-9);
 
     // without --grasp: the model's favourite, a valid id

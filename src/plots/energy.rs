@@ -38,10 +38,27 @@ impl EnergyGrid {
 
     /// Share of cells where the prediction agrees with the truth.
     pub fn agreement(&self) -> f64 {
-        let same = (0..self.energy.len())
-            .filter(|&i| self.predicted(i) == self.feasible[i])
-            .count();
-        same as f64 / self.energy.len().max(1) as f64
+        self.agreement_of(0..self.energy.len())
+    }
+
+    /// The same, over the cells whose centres lie in the sampling workspace (where the model
+    /// was trained); 0 without such cells.
+    pub fn workspace_agreement(&self) -> f64 {
+        let [x0, x1, y0, y1] = self.workspace;
+        let nx = self.xs.len().max(1);
+        self.agreement_of((0..self.energy.len()).filter(|&i| {
+            let (x, y) = (self.xs[i % nx], self.ys[i / nx]);
+            x >= x0 && x <= x1 && y >= y0 && y <= y1
+        }))
+    }
+
+    fn agreement_of(&self, cells: impl Iterator<Item = usize>) -> f64 {
+        let (mut same, mut all) = (0usize, 0usize);
+        for i in cells {
+            same += (self.predicted(i) == self.feasible[i]) as usize;
+            all += 1;
+        }
+        same as f64 / all.max(1) as f64
     }
 
     /// The energy range drawn: the finite minimum and maximum, widened when they meet.
@@ -124,11 +141,12 @@ impl Figure for EnergyGrid {
 
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let title = format!(
-            "grasp {}, placement {}, yaw {:.1} deg: energy (left, E < h_f inside the red line) and true feasibility (right); {:.1} % of cells agree",
+            "grasp {}, placement {}, yaw {:.1} deg: energy (E < h_f inside the red line) and true feasibility; {:.1} % of cells agree ({:.1} % in the workspace, the inner rectangle)",
             self.grasp,
             self.placement,
             self.yaw.to_degrees(),
-            100.0 * self.agreement()
+            100.0 * self.agreement(),
+            100.0 * self.workspace_agreement()
         );
         let area = area.titled(&title, ("sans-serif", 16)).map_err(err)?;
         let (w, _) = area.dim_in_pixel();
@@ -298,6 +316,12 @@ mod tests {
         let b = g.boundary();
         assert_eq!(b.len(), 3, "{b:?}");
         assert!((g.agreement() - 5.0 / 6.0).abs() < 1e-12);
+        // the workspace holds columns 0 and 1 of row 0
+        let g = EnergyGrid {
+            workspace: [0.0, 0.1, 0.0, 0.05],
+            ..g
+        };
+        assert_eq!(g.workspace_agreement(), 1.0);
         assert_eq!(g.range(), (-2.0, 3.0));
     }
 

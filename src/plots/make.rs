@@ -216,13 +216,15 @@ fn energy(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
         "feasible_cells": feasible,
         "predicted_cells": predicted,
         "agreement": grid.agreement(),
+        "workspace_agreement": grid.workspace_agreement(),
     });
     let text = format!(
-        "grasp {}: {feasible} of {} cells feasible, {predicted} predicted (E < h_f = {:.3}), {:.1} % agree",
+        "grasp {}: {feasible} of {} cells feasible, {predicted} predicted (E < h_f = {:.3}), {:.1} % agree ({:.1} % in the workspace)",
         grid.grasp,
         grid.energy.len(),
         grid.h_f,
-        100.0 * grid.agreement()
+        100.0 * grid.agreement(),
+        100.0 * grid.workspace_agreement()
     );
     Ok((files, json, text))
 }
