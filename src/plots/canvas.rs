@@ -70,9 +70,7 @@ pub fn font() -> Option<&'static Path> {
 /// A figure that can be drawn onto any plotters backend.
 pub trait Figure {
     /// Size in pixels (the SVG's in user units).
-    fn size(&self) -> (u32, u32) {
-        (900, 600)
-    }
+    fn size(&self) -> (u32, u32);
 
     /// Draws the figure onto `area` (already filled white).
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>;

@@ -151,3 +151,40 @@ pub fn pr_curve(predictor: Predictor, scored: &Scored, threshold: f64) -> PrCurv
         samples: scored.labels.len(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learning::thresholds::best_f1;
+
+    fn four() -> Scored {
+        Scored {
+            energies: vec![0.1, 0.2, 0.3, 0.4],
+            labels: vec![true, false, true, false],
+        }
+    }
+
+    #[test]
+    fn a_pr_curve_of_four_scores_has_their_area_and_operating_point() {
+        let c = pr_curve(Predictor::J, &four(), 0.35);
+        assert!((c.auc - 5.0 / 6.0).abs() < 1e-12);
+        assert_eq!(c.points.len(), 4);
+        assert_eq!((c.operating.tp, c.operating.fp, c.operating.fn_), (2, 1, 0));
+        assert_eq!(c.samples, 4);
+    }
+
+    #[test]
+    fn a_threshold_curve_marks_the_chosen_threshold_and_the_best() {
+        let s = four();
+        let (h, best) = best_f1(&s.energies, &s.labels);
+        let c = threshold_curve("h_f", "test", &s, h as f64);
+        assert_eq!(c.at_chosen, best);
+        assert_eq!(c.best.map(|b| b.h), Some(h as f64));
+        assert!(
+            c.points.iter().any(|p| p.h == h as f64),
+            "the best point is drawn"
+        );
+        let off = threshold_curve("h_f", "test", &s, 0.25);
+        assert_eq!(off.at_chosen, Scores::at(&s.energies, &s.labels, 0.25));
+    }
+}
