@@ -552,3 +552,65 @@ fn plot_energy_maps_one_grasp_against_its_true_feasibility() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--grasp 57"));
 }
+
+#[test]
+fn the_energy_maps_truth_is_the_labelling_of_the_same_poses() {
+    use sharedgrasp::geometry::poses::TablePose;
+    use sharedgrasp::plots::data::grid::{GridSpec, energy_grid};
+    let f = fixture();
+    let model = EnergyModel::load(&f.model, None).unwrap();
+    // the grasp feasible most often in the training split
+    let planned = Planned::load(&f.loaded, &f.data).unwrap();
+    let train = &planned.data.sets["train"];
+    let g = (0..57)
+        .max_by_key(|&j| {
+            (0..train.len())
+                .filter(|&i| train.mask(i, 57)[j] == 1)
+                .count()
+        })
+        .unwrap();
+    let spec = GridSpec {
+        grasp: Some(g),
+        placement: 0,
+        yaw: 1.0,
+        cells: 9,
+    };
+    let grid = energy_grid(&f.loaded, &Default::default(), &model, &spec).unwrap();
+    assert_eq!(grid.grasp, g);
+    assert_eq!(grid.energy.len(), grid.xs.len() * grid.ys.len());
+    assert_eq!(grid.feasible.len(), grid.energy.len());
+    let placements = f.loaded.table_placements().unwrap();
+    let poses: Vec<_> = grid
+        .ys
+        .iter()
+        .flat_map(|&y| grid.xs.iter().map(move |&x| (x, y)))
+        .map(|(x, y)| {
+            TablePose {
+                placement: 0,
+                x,
+                y,
+                yaw: 1.0,
+            }
+            .iso(&placements[0].pose)
+        })
+        .collect();
+    let mut search = f.loaded.shared_search(&Default::default()).unwrap();
+    let labels = search.label(&poses);
+    let truth: Vec<bool> = labels.iter().map(|l| l.feasible[g]).collect();
+    assert_eq!(grid.feasible, truth);
+    assert!(
+        truth.contains(&true) && truth.contains(&false),
+        "grasp {g}: a map with both answers"
+    );
+    // and the map's energies are the scorer's at those poses
+    let scorer = sharedgrasp::learning::predict::EnergyScorer::new(
+        model.mlp.clone(),
+        model.meta.encoding.clone(),
+        &planned.grasps,
+    )
+    .unwrap();
+    let e = scorer.energies(&poses.iter().map(|p| (*p, 0)).collect::<Vec<_>>());
+    for (i, v) in grid.energy.iter().enumerate() {
+        assert!((v - e[i * 57 + g]).abs() < 1e-4, "cell {i}");
+    }
+}
