@@ -329,3 +329,31 @@ pub fn legend<DB: DrawingBackend>(
     }
     Ok(())
 }
+
+/// Draws (label, line style) entries side by side, centred, on a strip `area` (below a chart,
+/// where no curve can run under them).
+pub fn legend_row<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, ShapeStyle)],
+) -> Result<(), String> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let style =
+        TextStyle::from(("sans-serif", 14).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let (gap, line) = (18i32, 24i32);
+    let mut widths = Vec::with_capacity(entries.len());
+    for (t, _) in entries {
+        widths.push(area.estimate_text_size(t, &style).map_err(err)?.0 as i32);
+    }
+    let total: i32 =
+        widths.iter().map(|w| line + 6 + w).sum::<i32>() + gap * (entries.len() as i32 - 1).max(0);
+    let (aw, ah) = area.dim_in_pixel();
+    let (mut x, y) = ((aw as i32 - total).max(0) / 2, ah as i32 / 2);
+    for ((t, s), w) in entries.iter().zip(widths) {
+        area.draw(&PathElement::new(vec![(x, y), (x + line, y)], *s))
+            .map_err(err)?;
+        area.draw(&Text::new(t.as_str(), (x + line + 6, y), style.clone()))
+            .map_err(err)?;
+        x += line + 6 + w + gap;
+    }
+    Ok(())
+}

@@ -4,7 +4,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::canvas::{Corner, Figure, PALETTE, TICKS, err, legend};
+use super::canvas::{Figure, PALETTE, TICKS, err, legend_row};
 use super::data::sweep::SweepPoint;
 use crate::learning::thresholds::Scores;
 
@@ -56,7 +56,9 @@ fn draw_panel<DB: DrawingBackend>(
         (a.min(h), b.max(h))
     });
     let pad = ((hi - lo) * 0.02).max(1e-6);
-    let mut chart = ChartBuilder::on(area)
+    let (_, h) = area.dim_in_pixel();
+    let (top, strip) = area.split_vertically(h.saturating_sub(34));
+    let mut chart = ChartBuilder::on(&top)
         .caption(&c.what, ("sans-serif", 17))
         .margin(12)
         .x_label_area_size(40)
@@ -105,9 +107,5 @@ fn draw_panel<DB: DrawingBackend>(
             mark.filled(),
         )))
         .map_err(err)?;
-    legend(
-        &chart.plotting_area().strip_coord_spec(),
-        &entries,
-        Corner::LowerRight,
-    )
+    legend_row(&strip, &entries)
 }
