@@ -121,11 +121,11 @@ fn a_report_over_nothing_is_an_error() {
 fn table4_scenario(edits: &[(&str, &str)]) -> LoadedScenario {
     let mut all = vec![
         (
-            "dataset: (train: 10000, test: 3000, validation: 2000, d_train: 10000, d_test: 3000, d_validation: 2000, chunk: 100)",
+            "dataset: (train: 30000, test: 6000, validation: 4000, d_train: 30000, d_test: 6000, d_validation: 4000, chunk: 100)",
             "dataset: (train: 2000, test: 500, validation: 500, d_train: 2000, d_test: 500, d_validation: 500, chunk: 50)",
         ),
         (
-            "learning: (hidden: [128, 128, 128], epochs: 40, plateau: 3, patience: 6,",
+            "learning: (hidden: [128, 128, 128], epochs: 30, plateau: 3, patience: 6,",
             "learning: (hidden: [32, 32], epochs: 5, batch: 256,",
         ),
         ("count: 180,", "count: 24,"),
