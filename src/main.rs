@@ -397,7 +397,7 @@ fn main() -> ExitCode {
     }
 }
 
-/// Writes a line to stdout, as an error rather than a panic when the reader has gone.
+/// What `bench` measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum BenchWhich {
     /// Method A against J^O on the same pose pairs.
@@ -410,6 +410,7 @@ fn method_a() -> Method {
     Method::A
 }
 
+/// Writes a line to stdout, as an error rather than a panic when the reader has gone.
 fn say(line: impl std::fmt::Display) -> Result<()> {
     writeln!(std::io::stdout().lock(), "{line}")?;
     Ok(())
