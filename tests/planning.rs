@@ -482,3 +482,59 @@ fn swept_edges_meet_their_distance_and_plan_around_the_post() {
     let (again, _) = rrt_connect(&mut v, &opts, &a, &b, 1).unwrap();
     assert_eq!(path, again, "same seed, same path");
 }
+
+#[test]
+fn a_fast_but_continuous_cartesian_step_is_halved_and_a_jump_is_refused() {
+    use sharedgrasp::planning::{Load, Setting, cartesian_line};
+    let f = fixture();
+    let task = &f.tasks[0];
+    let g = &task.shared[0];
+    let setting = Setting {
+        jaw: g.grasp.width,
+        load: Load::Resting(task.init),
+        grasp_clear: true,
+    };
+    let up = nalgebra::Vector3::new(0.0, 0.0, 0.07);
+    let line = |opts: &PlanningOptions| {
+        cartesian_line(
+            &mut setting.validity(&f.world, 0.0),
+            &f.ik,
+            opts,
+            &g.q_init,
+            &up,
+        )
+    };
+    let plain = PlanningOptions::default();
+    let path = line(&plain).unwrap();
+    assert_eq!(path.len(), 5, "4 steps of 2 cm");
+    let widest = path
+        .windows(2)
+        .map(|w| max_step(&w[0], &w[1]))
+        .fold(0.0, f64::max);
+    // a bound a third of the widest step: the steps are halved until each piece fits
+    let tight = PlanningOptions {
+        max_joint_jump: widest / 3.0,
+        ..plain.clone()
+    };
+    let halved = line(&tight).unwrap();
+    assert!(halved.len() > path.len(), "{} points", halved.len());
+    assert!(
+        halved
+            .windows(2)
+            .all(|w| max_step(&w[0], &w[1]) <= tight.max_joint_jump)
+    );
+    let end = |p: &JointPath| f.world.tcp_pose(p.last().unwrap()).translation.vector;
+    assert!(
+        (end(&halved) - end(&path)).norm() < 1e-6,
+        "both end 7 cm up"
+    );
+    // a bound no three halvings can meet is a jump
+    let impossible = PlanningOptions {
+        max_joint_jump: widest / 20.0,
+        ..plain
+    };
+    assert!(matches!(
+        line(&impossible),
+        Err(PlanError::JointJump { .. })
+    ));
+}

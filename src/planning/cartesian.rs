@@ -9,13 +9,19 @@ use super::validity::{Validity, lerp_into};
 use super::{PlanError, PlanningOptions};
 use crate::robot::{IkSolver, Solutions};
 
+/// Halvings of a Cartesian step where its joint motion is too large to accept at once: a
+/// motion that is fast but continuous (near a wrist singularity) shrinks with the step and is
+/// accepted in pieces; a jump to another IK branch does not shrink, and is refused.
+const MAX_HALVINGS: u32 = 3;
+
 /// The configurations that move the TCP from where it is at `q0` by `displacement` (world
 /// frame, metres) with its orientation held, `q0` first.
 ///
 /// IK is solved every `opts.cartesian_step` metres. Between two solves no joint may move more
 /// than `opts.max_joint_jump`, the TCP at the joint-space midpoint may not stray more than
 /// `opts.max_deviation` from the line (a branch flip does), and the joint-space edge must be free
-/// at `opts.resolution` for the scene setting `validity` checks.
+/// at `opts.resolution` for the scene setting `validity` checks. A step that breaks the first two
+/// is halved (up to three times) before it is refused.
 pub fn cartesian_line(
     validity: &mut Validity,
     ik: &IkSolver,
@@ -34,28 +40,75 @@ pub fn cartesian_line(
             blocked,
         });
     }
-    let flange_from_tcp = world.tcp_in_flange().inverse();
-    let tcp0 = world.tcp_pose(q0);
-    let along = |s: f64| Translation3::from(displacement * s) * tcp0;
-    let mut path = vec![q0.to_vec()];
-    let mut sols = Solutions::new(chain.dof());
-    let mut mid = Vec::with_capacity(chain.dof());
+    let mut line = Line {
+        ik,
+        opts,
+        displacement,
+        tcp0: world.tcp_pose(q0),
+        steps,
+        sols: Solutions::new(chain.dof()),
+        path: vec![q0.to_vec()],
+    };
     for step in 1..=steps {
-        let prev = &path[step - 1];
-        let target = along(step as f64 / steps as f64);
-        ik.solve_into(chain, &(target * flange_from_tcp), prev, &mut sols);
-        if sols.is_empty() {
+        let s = |k: usize| k as f64 / steps as f64;
+        line.advance(validity, step, s(step - 1), s(step), 0)?;
+    }
+    Ok(line.path)
+}
+
+/// A Cartesian line being followed.
+struct Line<'a> {
+    ik: &'a IkSolver,
+    opts: &'a PlanningOptions,
+    displacement: &'a Vector3<f64>,
+    tcp0: crate::math::Iso,
+    steps: usize,
+    sols: Solutions,
+    path: JointPath,
+}
+
+impl Line<'_> {
+    /// The TCP at fraction `s` of the line.
+    fn along(&self, s: f64) -> crate::math::Iso {
+        Translation3::from(self.displacement * s) * self.tcp0
+    }
+
+    /// Extends the path from fraction `s0` (its last configuration) to `s1`, within nominal
+    /// step `step`, halving the interval `depth` times so far.
+    fn advance(
+        &mut self,
+        validity: &mut Validity,
+        step: usize,
+        s0: f64,
+        s1: f64,
+        depth: u32,
+    ) -> Result<(), PlanError> {
+        let world = validity.world();
+        let (chain, opts, steps) = (&world.chain, self.opts, self.steps);
+        let prev = self.path.last().expect("the path starts at q0").clone();
+        let target = self.along(s1) * world.tcp_in_flange().inverse();
+        self.ik.solve_into(chain, &target, &prev, &mut self.sols);
+        if self.sols.is_empty() {
             return Err(PlanError::CartesianUnreachable { step, steps });
         }
         // solutions come nearest the seed first
-        let q = sols.get(0);
-        if let Some((j, jump)) = chain
+        let q = self.sols.get(0).to_vec();
+        let jump = chain
             .joints
             .iter()
-            .zip(q.iter().zip(prev))
+            .zip(q.iter().zip(&prev))
             .map(|(j, (a, b))| (j, (a - b).abs()))
-            .find(|(_, d)| *d > opts.max_joint_jump)
-        {
+            .find(|(_, d)| *d > opts.max_joint_jump);
+        let mut mid = Vec::with_capacity(chain.dof());
+        lerp_into(&prev, &q, 0.5, &mut mid);
+        let expected = self.along((s0 + s1) / 2.0).translation.vector;
+        let deviation = (world.tcp_pose(&mid).translation.vector - expected).norm();
+        if (jump.is_some() || deviation > opts.max_deviation) && depth < MAX_HALVINGS {
+            let half = (s0 + s1) / 2.0;
+            self.advance(validity, step, s0, half, depth + 1)?;
+            return self.advance(validity, step, half, s1, depth + 1);
+        }
+        if let Some((j, jump)) = jump {
             return Err(PlanError::JointJump {
                 step,
                 steps,
@@ -64,9 +117,6 @@ pub fn cartesian_line(
                 bound: opts.max_joint_jump,
             });
         }
-        lerp_into(prev, q, 0.5, &mut mid);
-        let expected = along((step as f64 - 0.5) / steps as f64).translation.vector;
-        let deviation = (world.tcp_pose(&mid).translation.vector - expected).norm();
         if deviation > opts.max_deviation {
             return Err(PlanError::Deviation {
                 step,
@@ -75,8 +125,8 @@ pub fn cartesian_line(
             });
         }
         let blocked = validity
-            .blocked(q)
-            .or_else(|| validity.edge_blocked(prev, q, opts.resolution));
+            .blocked(&q)
+            .or_else(|| validity.edge_blocked(&prev, &q, opts.resolution));
         if let Some(blocked) = blocked {
             return Err(PlanError::CartesianBlocked {
                 step,
@@ -84,7 +134,7 @@ pub fn cartesian_line(
                 blocked,
             });
         }
-        path.push(q.to_vec());
+        self.path.push(q);
+        Ok(())
     }
-    Ok(path)
 }

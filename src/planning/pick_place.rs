@@ -336,8 +336,8 @@ enum End {
 /// The grasp at one end of the task and the Cartesian segments that meet it there.
 struct GraspEnd {
     q: Vec<f64>,
-    /// The jaw opening away from the grasp: fully open, or the grasp's clear opening
-    /// ([`crate::geometry::Gripper::clear_jaw`]) when fully open collides.
+    /// The jaw opening away from the grasp: the widest of fully open, half way and the grasp's
+    /// clear opening ([`crate::geometry::Gripper::clear_jaw`]) whose approach line plans.
     open: f64,
     /// From the grasp back along the approach axis (approach reversed at the pick, retreat at the
     /// place).
@@ -410,14 +410,13 @@ fn grasp_end(
             blocked,
         });
     }
+    // openings to back out with, widest first: fully open, half way, and the narrowest the
+    // grasp is known clear of the object at. Fully open fingers can meet the table (a low side
+    // grasp) and the narrowest can scrape a curved surface backing out; the first opening free
+    // at the grasp whose line plans is taken
     let full = world.gripper.as_ref().map_or(width, |g| g.params.jaw_max);
-    // the narrowest opening the grasp is known clear of the object at
     let preset = world.gripper.as_ref().map_or(width, |g| g.clear_jaw(width));
-    let open = if at(full, false).validity(world, p.margin).is_free(&q) {
-        full
-    } else {
-        preset
-    };
+    let wider = [full, (full + preset) / 2.0];
     let tcp = world.tcp_pose(&q);
     let hold = match end {
         End::Pick => tcp.inverse() * object,
@@ -433,15 +432,17 @@ fn grasp_end(
             &back,
         )
     };
-    // fully open fingers can meet the table or the object along the approach; the jaw pre-set
-    // to the grasp's clear opening is the fall-back
-    let (open, approach) = match line(open) {
-        Ok(path) => (open, path),
-        Err(_) if open != preset => (
+    let found = wider
+        .into_iter()
+        .filter(|&open| open > preset + 1e-4)
+        .filter(|&open| at(open, false).validity(world, p.margin).is_free(&q))
+        .find_map(|open| line(open).ok().map(|path| (open, path)));
+    let (open, approach) = match found {
+        Some(f) => f,
+        None => (
             preset,
             line(preset).map_err(|e| e.in_segment(approach_kind))?,
         ),
-        Err(e) => return Err(e.in_segment(approach_kind)),
     };
     let up = Vector3::new(0.0, 0.0, opts.depart_distance);
     let lifting = Setting {
