@@ -69,17 +69,9 @@ pub fn run(
         };
         let f_model = fitted(ModelKind::Feasibility)?;
         let d_model = fitted(ModelKind::Pair)?;
-        let (j, l) = evaluate::joint_and_conjunction(&f_model, grasps, d_test).map_err(bad)?;
-        let d = evaluate::direct(&d_model, grasps, d_test).map_err(bad)?;
-        let f = evaluate::feasibility(&f_model, grasps, test).map_err(bad)?;
-        for (p, s) in [
-            (Predictor::J, j),
-            (Predictor::D, d),
-            (Predictor::L, l),
-            (Predictor::F, f),
-        ] {
+        for (method, s) in evaluate::all(&f_model, &d_model, grasps, test, d_test).map_err(bad)? {
             rows.push(Row {
-                method: p,
+                method,
                 fraction,
                 figures: s.into(),
             });

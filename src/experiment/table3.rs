@@ -95,15 +95,7 @@ pub fn run(
         let d = fit_on(&l, &planned, ModelKind::Pair, 1.0, opts, progress)?;
         f.save(&out.join(format!("model-{n}.safetensors")))?;
         d.save(&out.join(format!("pair-model-{n}.safetensors")))?;
-        let (j, lc) = evaluate::joint_and_conjunction(&f, &eval.grasps, d_test).map_err(bad)?;
-        let dd = evaluate::direct(&d, &eval.grasps, d_test).map_err(bad)?;
-        let ff = evaluate::feasibility(&f, &eval.grasps, test).map_err(bad)?;
-        for (method, s) in [
-            (Predictor::J, j),
-            (Predictor::D, dd),
-            (Predictor::L, lc),
-            (Predictor::F, ff),
-        ] {
+        for (method, s) in evaluate::all(&f, &d, &eval.grasps, test, d_test).map_err(bad)? {
             table.rows.push(Row {
                 method,
                 train_candidates: n,

@@ -143,15 +143,7 @@ pub fn run(
             let (l, p) = (&scenarios[index(name)], &planned[index(name)]);
             let bad = |e: evaluate::EvaluateError| l.invalid_field("learning", e.to_string());
             let (test, d_test) = (p.set(l, "test")?, p.set(l, "d_test")?);
-            let (j, lc) = evaluate::joint_and_conjunction(&f, &p.grasps, d_test).map_err(bad)?;
-            let dd = evaluate::direct(&d, &p.grasps, d_test).map_err(bad)?;
-            let ff = evaluate::feasibility(&f, &p.grasps, test).map_err(bad)?;
-            for (method, s) in [
-                (Predictor::J, j),
-                (Predictor::D, dd),
-                (Predictor::L, lc),
-                (Predictor::F, ff),
-            ] {
+            for (method, s) in evaluate::all(&f, &d, &p.grasps, test, d_test).map_err(bad)? {
                 rows.push(Row {
                     method,
                     train: train.clone(),

@@ -124,6 +124,26 @@ pub fn direct(
     Ok(c.scores())
 }
 
+/// The four predictors of the paper's tables, in its row order: J, D, L over the pairs of
+/// `pairs`, F over the poses of `poses`; `feasibility_model` serves J, L and F, `pair_model` D.
+pub fn all(
+    feasibility_model: &EnergyModel,
+    pair_model: &EnergyModel,
+    grasps: &GraspSet,
+    poses: &PoseSet,
+    pairs: &PoseSet,
+) -> Result<[(Predictor, Scores); 4], EvaluateError> {
+    let (j, l) = joint_and_conjunction(feasibility_model, grasps, pairs)?;
+    let d = direct(pair_model, grasps, pairs)?;
+    let f = feasibility(feasibility_model, grasps, poses)?;
+    Ok([
+        (Predictor::J, j),
+        (Predictor::D, d),
+        (Predictor::L, l),
+        (Predictor::F, f),
+    ])
+}
+
 fn pose_scorer(model: &EnergyModel, grasps: &GraspSet) -> Result<EnergyScorer, EvaluateError> {
     if model.meta.encoding.pair {
         return Err(EvaluateError::Kind("pair"));
