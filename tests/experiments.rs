@@ -198,7 +198,7 @@ fn the_paper_scenario_reads_its_meshes_from_the_folder_given() {
             "experiment",
             "table4",
             "--scenario",
-            "scenarios/paper/table4.ron",
+            "scenarios/paper/paper_table4.ron",
         ])
         .args(["--mesh-dir", "/nonexistent-meshes", "--out"])
         .arg(&out)

@@ -200,7 +200,7 @@ fn our_sampler_covers_the_papers_bottle_grasps() {
 #[ignore = "reads ../shared"]
 fn the_paper_table4_scenario_gets_180_candidates_on_each_paper_mesh() {
     use sharedgrasp::scenario::LoadedScenario;
-    let loaded = LoadedScenario::load(&common::repo().join("scenarios/paper/table4.ron"))
+    let loaded = LoadedScenario::load(&common::repo().join("scenarios/paper/paper_table4.ron"))
         .unwrap()
         .with_mesh_dir(&shared_dir().join("assets/paper_objects"));
     let gripper = loaded.gripper().unwrap();

@@ -200,7 +200,11 @@ pub fn run(
             }
         }
     };
-    let json = json.expect("results serialise");
+    let mut json = json.expect("results serialise");
+    // the scenario file, as given, so that `report` can say how to rerun the table
+    if let Some(o) = json.as_object_mut() {
+        o.insert("scenario".into(), loaded.path.display().to_string().into());
+    }
     write(out, &format!("{name}.json"), &format!("{json:#}\n"))?;
     write(out, &format!("{name}.md"), &markdown)?;
     Ok(Outcome {
