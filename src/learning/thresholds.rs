@@ -49,17 +49,18 @@ impl Scores {
     }
 }
 
-/// The threshold with the best F1 on (`energies`, `labels`), and its scores. Candidates are the
-/// midpoints between consecutive distinct energies (and one past each end), so the threshold
-/// separates samples rather than sitting on one; ties in F1 go to the lower threshold.
-pub fn best_f1(energies: &[f32], labels: &[bool]) -> (f32, Scores) {
+/// Calls `f(h, scores)` for every threshold that changes a prediction "energy < h", in
+/// increasing `h`: one below the lowest energy (nothing predicted positive), the midpoint
+/// between each two consecutive distinct energies, and one past the highest (everything
+/// positive). Thresholds separate samples rather than sit on one. [`best_f1`] and the plots'
+/// sweeps both walk these.
+pub fn for_each_threshold(energies: &[f32], labels: &[bool], mut f: impl FnMut(f32, Scores)) {
     assert_eq!(energies.len(), labels.len());
     let positives = labels.iter().filter(|&&l| l).count();
     let mut order: Vec<usize> = (0..energies.len()).collect();
     order.sort_by(|&a, &b| energies[a].total_cmp(&energies[b]));
     let lowest = order.first().map_or(0.0, |&i| energies[i]);
-    // predicting nothing positive
-    let mut best = (lowest - 1.0, Scores::from_counts(0, 0, positives));
+    f(lowest - 1.0, Scores::from_counts(0, 0, positives));
     let (mut tp, mut fp) = (0usize, 0usize);
     let mut k = 0;
     while k < order.len() {
@@ -74,12 +75,23 @@ pub fn best_f1(energies: &[f32], labels: &[bool]) -> (f32, Scores) {
             k += 1;
         }
         let next = order.get(k).map_or(e + 1.0, |&i| energies[i]);
-        let s = Scores::from_counts(tp, fp, positives - tp);
-        if s.f1 > best.1.f1 {
-            best = ((e + next) / 2.0, s);
-        }
+        f(
+            (e + next) / 2.0,
+            Scores::from_counts(tp, fp, positives - tp),
+        );
     }
-    best
+}
+
+/// The threshold with the best F1 on (`energies`, `labels`), and its scores, among the
+/// thresholds of [`for_each_threshold`]; ties in F1 go to the lower threshold.
+pub fn best_f1(energies: &[f32], labels: &[bool]) -> (f32, Scores) {
+    let mut best: Option<(f32, Scores)> = None;
+    for_each_threshold(energies, labels, |h, s| {
+        if best.is_none_or(|(_, b)| s.f1 > b.f1) {
+            best = Some((h, s));
+        }
+    });
+    best.expect("the first threshold is always visited")
 }
 
 #[cfg(test)]

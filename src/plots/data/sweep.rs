@@ -1,7 +1,7 @@
 //! Threshold sweeps of "energy < h" predictions: precision, recall and F1 at every threshold that
 //! changes a prediction, the precision-recall curve they trace and the area under it.
 
-use crate::learning::thresholds::Scores;
+use crate::learning::thresholds::{Scores, for_each_threshold};
 
 /// The scores of "energy < h" at one threshold `h`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -10,38 +10,18 @@ pub struct SweepPoint {
     pub scores: Scores,
 }
 
-/// Scores at every threshold that changes the prediction, in increasing `h`: one below the lowest
-/// energy (nothing predicted positive), the midpoint between each two consecutive distinct
-/// energies, and one past the highest (everything positive). These are the candidates of
-/// [`crate::learning::thresholds::best_f1`], computed the same way (in f32), so the sweep's
-/// F1 maximum sits at its threshold.
+/// Scores at every threshold that changes the prediction, in increasing `h` (see
+/// [`for_each_threshold`]): the candidates of [`crate::learning::thresholds::best_f1`], so the
+/// sweep's F1 maximum sits at its threshold.
 pub fn sweep(energies: &[f32], labels: &[bool]) -> Vec<SweepPoint> {
     let n = energies.len().min(labels.len());
-    let positives = labels[..n].iter().filter(|&&l| l).count();
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| energies[a].total_cmp(&energies[b]));
-    let lowest = order.first().map_or(0.0, |&i| energies[i]);
-    let mut out = vec![SweepPoint {
-        h: (lowest - 1.0) as f64,
-        scores: Scores::from_counts(0, 0, positives),
-    }];
-    let (mut tp, mut fp, mut k) = (0usize, 0usize, 0);
-    while k < order.len() {
-        let e = energies[order[k]];
-        while k < order.len() && energies[order[k]] == e {
-            if labels[order[k]] {
-                tp += 1;
-            } else {
-                fp += 1;
-            }
-            k += 1;
-        }
-        let next = order.get(k).map_or(e + 1.0, |&i| energies[i]);
+    let mut out = Vec::new();
+    for_each_threshold(&energies[..n], &labels[..n], |h, scores| {
         out.push(SweepPoint {
-            h: ((e + next) / 2.0) as f64,
-            scores: Scores::from_counts(tp, fp, positives - tp),
-        });
-    }
+            h: h as f64,
+            scores,
+        })
+    });
     out
 }
 
