@@ -21,29 +21,6 @@ pub enum Predictor {
     F,
 }
 
-/// Counts of predicted-positive against labelled-positive samples.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-struct Counts {
-    tp: usize,
-    fp: usize,
-    fn_: usize,
-}
-
-impl Counts {
-    fn add(&mut self, predicted: bool, truth: bool) {
-        match (predicted, truth) {
-            (true, true) => self.tp += 1,
-            (true, false) => self.fp += 1,
-            (false, true) => self.fn_ += 1,
-            (false, false) => {}
-        }
-    }
-
-    fn scores(self) -> Scores {
-        Scores::from_counts(self.tp, self.fp, self.fn_)
-    }
-}
-
 /// Why a model cannot be evaluated on a dataset.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EvaluateError {
@@ -53,23 +30,95 @@ pub enum EvaluateError {
     Kind(&'static str),
 }
 
+/// Energies with the labels they are scored against, sample by sample: what a predictor
+/// thresholds ("energy < h"), for its figures at one threshold or its curves over all.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Scored {
+    pub energies: Vec<f32>,
+    pub labels: Vec<bool>,
+}
+
+impl Scored {
+    /// The figures of "energy < h".
+    pub fn at(&self, h: f64) -> Scores {
+        Scores::at(&self.energies, &self.labels, h as f32)
+    }
+}
+
+/// The feasibility model's energy of every grasp at every pose of `set`, against its masks
+/// (what F thresholds).
+pub fn per_pose_energies(
+    model: &EnergyModel,
+    grasps: &GraspSet,
+    set: &PoseSet,
+) -> Result<Scored, EvaluateError> {
+    let scorer = pose_scorer(model, grasps)?;
+    let n = grasps.len();
+    let mut out = Scored::default();
+    for i in 0..set.len() {
+        out.energies
+            .extend(scorer.energies(&[super::fit::pose_of(set, i)]));
+        out.labels.extend(set.mask(i, n).iter().map(|&m| m == 1));
+    }
+    Ok(out)
+}
+
+/// For every pair of `pairs` (poses 2k, 2k + 1) and grasp, against the pair's shared label:
+/// J's joint energy E_init + E_goal, and L's larger energy max(E_init, E_goal) (both below h_f
+/// exactly when the larger is).
+pub fn joint_and_larger_energies(
+    model: &EnergyModel,
+    grasps: &GraspSet,
+    pairs: &PoseSet,
+) -> Result<(Scored, Scored), EvaluateError> {
+    let scorer = pose_scorer(model, grasps)?;
+    let n = grasps.len();
+    let (mut j, mut l) = (Scored::default(), Scored::default());
+    for k in 0..pairs.len() / 2 {
+        let e = scorer.energies(&[
+            super::fit::pose_of(pairs, 2 * k),
+            super::fit::pose_of(pairs, 2 * k + 1),
+        ]);
+        let (a, b) = e.split_at(n);
+        let labels: Vec<bool> = super::fit::shared_labels(pairs, k, n).collect();
+        j.energies.extend(a.iter().zip(b).map(|(x, y)| x + y));
+        l.energies.extend(a.iter().zip(b).map(|(x, y)| x.max(*y)));
+        j.labels.extend(&labels);
+        l.labels.extend(labels);
+    }
+    Ok((j, l))
+}
+
+/// The pair model's energy for every pair of `pairs` and grasp, against the shared labels
+/// (what D thresholds).
+pub fn pair_model_energies(
+    model: &EnergyModel,
+    grasps: &GraspSet,
+    pairs: &PoseSet,
+) -> Result<Scored, EvaluateError> {
+    if !model.meta.encoding.pair {
+        return Err(EvaluateError::Kind("feasibility"));
+    }
+    let scorer = EnergyScorer::new(model.mlp.clone(), model.meta.encoding.clone(), grasps)?;
+    let n = grasps.len();
+    let mut out = Scored::default();
+    for k in 0..pairs.len() / 2 {
+        out.energies.extend(scorer.pair_energies(
+            super::fit::pose_of(pairs, 2 * k),
+            super::fit::pose_of(pairs, 2 * k + 1),
+        ));
+        out.labels.extend(super::fit::shared_labels(pairs, k, n));
+    }
+    Ok(out)
+}
+
 /// F over the poses of `set`.
 pub fn feasibility(
     model: &EnergyModel,
     grasps: &GraspSet,
     set: &PoseSet,
 ) -> Result<Scores, EvaluateError> {
-    let scorer = pose_scorer(model, grasps)?;
-    let h_f = model.meta.thresholds.h_f as f32;
-    let n = grasps.len();
-    let mut c = Counts::default();
-    for i in 0..set.len() {
-        let e = scorer.energies(&[super::fit::pose_of(set, i)]);
-        for (j, &v) in e.iter().enumerate() {
-            c.add(v < h_f, set.mask(i, n)[j] == 1);
-        }
-    }
-    Ok(c.scores())
+    Ok(per_pose_energies(model, grasps, set)?.at(model.meta.thresholds.h_f))
 }
 
 /// J and L over the pairs of `pairs` (poses 2k, 2k + 1).
@@ -78,25 +127,9 @@ pub fn joint_and_conjunction(
     grasps: &GraspSet,
     pairs: &PoseSet,
 ) -> Result<(Scores, Scores), EvaluateError> {
-    let scorer = pose_scorer(model, grasps)?;
-    let (h_f, h_s) = (
-        model.meta.thresholds.h_f as f32,
-        model.meta.thresholds.h_s as f32,
-    );
-    let n = grasps.len();
-    let (mut j, mut l) = (Counts::default(), Counts::default());
-    for k in 0..pairs.len() / 2 {
-        let e = scorer.energies(&[
-            super::fit::pose_of(pairs, 2 * k),
-            super::fit::pose_of(pairs, 2 * k + 1),
-        ]);
-        let (a, b) = e.split_at(n);
-        for (g, truth) in super::fit::shared_labels(pairs, k, n).enumerate() {
-            j.add(a[g] + b[g] < h_s, truth);
-            l.add(a[g] < h_f && b[g] < h_f, truth);
-        }
-    }
-    Ok((j.scores(), l.scores()))
+    let t = &model.meta.thresholds;
+    let (j, l) = joint_and_larger_energies(model, grasps, pairs)?;
+    Ok((j.at(t.h_s), l.at(t.h_f)))
 }
 
 /// D over the pairs of `pairs`.
@@ -105,23 +138,7 @@ pub fn direct(
     grasps: &GraspSet,
     pairs: &PoseSet,
 ) -> Result<Scores, EvaluateError> {
-    if !model.meta.encoding.pair {
-        return Err(EvaluateError::Kind("feasibility"));
-    }
-    let scorer = EnergyScorer::new(model.mlp.clone(), model.meta.encoding.clone(), grasps)?;
-    let h = model.meta.thresholds.h_s as f32;
-    let n = grasps.len();
-    let mut c = Counts::default();
-    for k in 0..pairs.len() / 2 {
-        let e = scorer.pair_energies(
-            super::fit::pose_of(pairs, 2 * k),
-            super::fit::pose_of(pairs, 2 * k + 1),
-        );
-        for (g, truth) in super::fit::shared_labels(pairs, k, n).enumerate() {
-            c.add(e[g] < h, truth);
-        }
-    }
-    Ok(c.scores())
+    Ok(pair_model_energies(model, grasps, pairs)?.at(model.meta.thresholds.h_s))
 }
 
 /// The four predictors of the paper's tables, in its row order: J, D, L over the pairs of
@@ -160,18 +177,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn counts_give_the_scores_they_imply() {
-        let mut c = Counts::default();
-        for (p, t) in [
-            (true, true),
-            (true, true),
-            (true, false),
-            (false, true),
-            (false, false),
-        ] {
-            c.add(p, t);
+    fn thresholded_energies_give_the_scores_they_imply() {
+        // predicted (energy < 0.5) against truth: tp, tp, fp, fn, tn
+        let s = Scored {
+            energies: vec![0.1, 0.2, 0.3, 0.9, 0.8],
+            labels: vec![true, true, false, true, false],
         }
-        let s = c.scores();
+        .at(0.5);
         assert_eq!((s.tp, s.fp, s.fn_), (2, 1, 1));
         assert!((s.precision - 2.0 / 3.0).abs() < 1e-12);
         assert!((s.recall - 2.0 / 3.0).abs() < 1e-12);

@@ -11,11 +11,9 @@
 use super::sweep::{SweepPoint, average_precision, best, pr_points, sweep, thin};
 use crate::dataset::PoseSet;
 use crate::grasps::GraspSet;
-use crate::learning::evaluate::Predictor;
-use crate::learning::fit::{pose_of, shared_labels};
+pub use crate::learning::evaluate::Scored;
+use crate::learning::evaluate::{self, Predictor};
 use crate::learning::model::EnergyModel;
-use crate::learning::predict::EnergyScorer;
-use crate::learning::thresholds::Scores;
 use crate::plots::PlotError;
 use crate::plots::pr::PrCurve;
 use crate::plots::thresholds::ThresholdCurve;
@@ -23,14 +21,8 @@ use crate::plots::thresholds::ThresholdCurve;
 /// Points a drawn curve keeps at most.
 const CURVE_POINTS: usize = 400;
 
-/// Energies with the labels they are scored against, sample by sample.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Scored {
-    pub energies: Vec<f32>,
-    pub labels: Vec<bool>,
-}
-
-fn scorer(model: &EnergyModel, grasps: &GraspSet, pair: bool) -> Result<EnergyScorer, PlotError> {
+/// Refuses a model of the other kind, or one trained on another grasp set than the dataset's.
+fn check(model: &EnergyModel, grasps: &GraspSet, pair: bool) -> Result<(), PlotError> {
     let kind = if pair { "pair (D)" } else { "feasibility" };
     if model.meta.encoding.pair != pair {
         return Err(PlotError::Model(format!("expected a {kind} model")));
@@ -42,8 +34,11 @@ fn scorer(model: &EnergyModel, grasps: &GraspSet, pair: bool) -> Result<EnergySc
             grasps.len()
         )));
     }
-    EnergyScorer::new(model.mlp.clone(), model.meta.encoding.clone(), grasps)
-        .map_err(|e| PlotError::Model(e.to_string()))
+    Ok(())
+}
+
+fn model_error(e: evaluate::EvaluateError) -> PlotError {
+    PlotError::Model(e.to_string())
 }
 
 /// Per-pose energies of every grasp at every pose of `set`, against its feasibility masks.
@@ -52,14 +47,8 @@ pub fn per_pose(
     grasps: &GraspSet,
     set: &PoseSet,
 ) -> Result<Scored, PlotError> {
-    let s = scorer(model, grasps, false)?;
-    let n = grasps.len();
-    let mut out = Scored::default();
-    for i in 0..set.len() {
-        out.energies.extend(s.energies(&[pose_of(set, i)]));
-        out.labels.extend(set.mask(i, n).iter().map(|&m| m == 1));
-    }
-    Ok(out)
+    check(model, grasps, false)?;
+    evaluate::per_pose_energies(model, grasps, set).map_err(model_error)
 }
 
 /// For every pair of `pairs` (poses 2k, 2k + 1) and grasp: J's joint energy and L's larger
@@ -69,19 +58,8 @@ pub fn joint_and_conjunction(
     grasps: &GraspSet,
     pairs: &PoseSet,
 ) -> Result<(Scored, Scored), PlotError> {
-    let s = scorer(model, grasps, false)?;
-    let n = grasps.len();
-    let (mut j, mut l) = (Scored::default(), Scored::default());
-    for k in 0..pairs.len() / 2 {
-        let e = s.energies(&[pose_of(pairs, 2 * k), pose_of(pairs, 2 * k + 1)]);
-        let (a, b) = e.split_at(n);
-        let labels: Vec<bool> = shared_labels(pairs, k, n).collect();
-        j.energies.extend(a.iter().zip(b).map(|(x, y)| x + y));
-        l.energies.extend(a.iter().zip(b).map(|(x, y)| x.max(*y)));
-        j.labels.extend(&labels);
-        l.labels.extend(labels);
-    }
-    Ok((j, l))
+    check(model, grasps, false)?;
+    evaluate::joint_and_larger_energies(model, grasps, pairs).map_err(model_error)
 }
 
 /// The pair model's energy for every pair of `pairs` and grasp, against the shared labels.
@@ -90,15 +68,8 @@ pub fn direct(
     grasps: &GraspSet,
     pairs: &PoseSet,
 ) -> Result<Scored, PlotError> {
-    let s = scorer(model, grasps, true)?;
-    let n = grasps.len();
-    let mut out = Scored::default();
-    for k in 0..pairs.len() / 2 {
-        out.energies
-            .extend(s.pair_energies(pose_of(pairs, 2 * k), pose_of(pairs, 2 * k + 1)));
-        out.labels.extend(shared_labels(pairs, k, n));
-    }
-    Ok(out)
+    check(model, grasps, true)?;
+    evaluate::pair_model_energies(model, grasps, pairs).map_err(model_error)
 }
 
 /// The F1 (with precision and recall) curve of `scored` against h, thinned for drawing, with
@@ -106,7 +77,7 @@ pub fn direct(
 pub fn threshold_curve(symbol: &str, what: &str, scored: &Scored, chosen: f64) -> ThresholdCurve {
     let points = sweep(&scored.energies, &scored.labels);
     let best_point = best(&points);
-    let at_chosen = Scores::at(&scored.energies, &scored.labels, chosen as f32);
+    let at_chosen = scored.at(chosen);
     // the drawn range: the central 98 % of the thresholds, and the chosen one
     let (lo, hi) = central(&points);
     let inside: Vec<SweepPoint> = points
@@ -147,7 +118,7 @@ pub fn pr_curve(predictor: Predictor, scored: &Scored, threshold: f64) -> PrCurv
         auc: average_precision(&points),
         points: thin(&pr_points(&points), CURVE_POINTS, None),
         threshold,
-        operating: Scores::at(&scored.energies, &scored.labels, threshold as f32),
+        operating: scored.at(threshold),
         samples: scored.labels.len(),
     }
 }
@@ -155,7 +126,7 @@ pub fn pr_curve(predictor: Predictor, scored: &Scored, threshold: f64) -> PrCurv
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learning::thresholds::best_f1;
+    use crate::learning::thresholds::{Scores, best_f1};
 
     fn four() -> Scored {
         Scored {
