@@ -26,23 +26,10 @@ fn temp(name: &str) -> PathBuf {
     d
 }
 
-/// Decodes a PNG: (width, height, RGB bytes).
-fn decode(path: &Path) -> (u32, u32, Vec<u8>) {
-    let file = std::fs::File::open(path).unwrap();
-    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
-        .read_info()
-        .unwrap();
-    let mut buf = vec![0; reader.output_buffer_size().expect("a size")];
-    let info = reader.next_frame(&mut buf).unwrap();
-    assert_eq!(info.color_type, png::ColorType::Rgb);
-    buf.truncate(info.buffer_size());
-    (info.width, info.height, buf)
-}
-
 /// Checks the PNG at `path` has `size` and is not blank: a good share of non-white pixels in
 /// several colours.
 fn assert_drawn(path: &Path, size: (u32, u32)) {
-    let (w, h, rgb) = decode(path);
+    let (w, h, rgb) = common::png_rgb(path);
     assert_eq!((w, h), size, "{}", path.display());
     let pixels: Vec<&[u8]> = rgb.chunks_exact(3).collect();
     let inked = pixels.iter().filter(|p| **p != [255, 255, 255]).count();

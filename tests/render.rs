@@ -61,19 +61,6 @@ fn render(what: &str, dir: &Path, extra: &[&str]) -> Value {
     serde_json::from_str(o.stdout.trim()).expect("one JSON line")
 }
 
-/// The decoded PNG: (width, height, RGB bytes).
-fn png_pixels(path: &Path) -> (u32, u32, Vec<u8>) {
-    let d = png::Decoder::new(std::io::BufReader::new(
-        std::fs::File::open(path).expect("the PNG exists"),
-    ));
-    let mut r = d.read_info().expect("a PNG");
-    let mut buf = vec![0; r.output_buffer_size().expect("a size")];
-    let info = r.next_frame(&mut buf).expect("one frame");
-    assert_eq!(info.color_type, png::ColorType::Rgb);
-    buf.truncate(info.buffer_size());
-    (info.width, info.height, buf)
-}
-
 /// Share of pixels that are not white.
 fn drawn_share(rgb: &[u8]) -> f64 {
     let px = rgb.chunks(3);
@@ -155,7 +142,7 @@ fn scene_is_a_gltf_and_a_png_and_the_same_twice() {
         triangles += r.read_indices().unwrap().into_u32().count() / 3;
     }
     assert_eq!(j["triangles"], triangles);
-    let (w, h, rgb) = png_pixels(&png);
+    let (w, h, rgb) = common::png_rgb(&png);
     assert_eq!((w, h), (800, 600));
     assert!(drawn_share(&rgb) > 0.2, "{}", drawn_share(&rgb));
     // same scenario, same bytes
@@ -216,7 +203,7 @@ fn grasps_are_coloured_by_the_analytic_answer() {
         let s = class[&0];
         assert!(s[1] > s[0] && s[1] > s[2], "{s:?}");
     }
-    let (w, h, rgb) = png_pixels(&png);
+    let (w, h, rgb) = common::png_rgb(&png);
     assert_eq!((w, h), (320, 240));
     assert!(drawn_share(&rgb) > 0.2);
 }
@@ -261,7 +248,7 @@ fn trajectory_animates_the_planned_pick_and_place() {
         assert!(t.windows(2).any(|w| w[0] != w[1]), "{name} never moves");
     }
     assert!(!moved.contains_key("table"), "the table stays put");
-    let (w, h, rgb) = png_pixels(&dir.join("trajectory.png"));
+    let (w, h, rgb) = common::png_rgb(&dir.join("trajectory.png"));
     assert_eq!((w, h), (200, 150));
     assert!(drawn_share(&rgb) > 0.2);
     // planned again from the same seed: the same motion, byte for byte

@@ -113,3 +113,16 @@ pub fn check_prf_rows(rows: &[serde_json::Value], floor: f64) {
         assert!(n("f1") >= floor, "at least {floor}: {row}");
     }
 }
+
+/// A PNG file decoded: (width, height, RGB bytes); the pictures are written as RGB.
+pub fn png_rgb(path: &Path) -> (u32, u32, Vec<u8>) {
+    let file = std::fs::File::open(path).expect("the PNG exists");
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .expect("a PNG");
+    let mut buf = vec![0; reader.output_buffer_size().expect("a size")];
+    let info = reader.next_frame(&mut buf).expect("one frame");
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
