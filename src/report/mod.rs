@@ -341,17 +341,24 @@ fn paper_table2() -> String {
     prf_table(&heads, &rows)
 }
 
-/// One line per method: our F1 against the paper's at each column the two share.
-fn f1_lines<'a>(
-    columns: &[String],
-    paper: impl Iterator<Item = (&'a str, Vec<Option<(f64, f64)>>)>,
+/// One line per method of the paper's table (`paper`: per method, one (P, R, F1) per column):
+/// our F1 against the paper's at each column, keyed by `keys` and named by `names`, where
+/// `ours(method, key)` has a figure.
+fn f1_lines<K>(
+    paper: &[(&str, [Prf; 4])],
+    keys: &[K],
+    names: impl Fn(&K) -> String,
+    ours: impl Fn(&str, &K) -> Option<f64>,
 ) -> Vec<String> {
     paper
-        .filter_map(|(m, cells)| {
-            let parts: Vec<String> = cells
+        .iter()
+        .filter_map(|(m, groups)| {
+            let parts: Vec<String> = keys
                 .iter()
-                .zip(columns)
-                .filter_map(|(c, col)| c.map(|(o, t)| format!("{} at {col}", versus(o, t))))
+                .zip(groups)
+                .filter_map(|(k, g)| {
+                    ours(m, k).map(|o| format!("{} at {}", versus(o, g.2), names(k)))
+                })
                 .collect();
             (!parts.is_empty()).then(|| format!("{m} F1: {}.", parts.join(", ")))
         })
@@ -359,25 +366,16 @@ fn f1_lines<'a>(
 }
 
 fn table2_differences(t: &table2::Table2) -> Vec<String> {
-    let columns: Vec<String> = paper::TABLE2_FRACTIONS
-        .iter()
-        .map(|f| format!("{:.0} %", 100.0 * f))
-        .collect();
     f1_lines(
-        &columns,
-        paper::TABLE2.iter().map(|(m, groups)| {
-            let cells = paper::TABLE2_FRACTIONS
+        &paper::TABLE2,
+        &paper::TABLE2_FRACTIONS,
+        |f| format!("{:.0} %", 100.0 * f),
+        |m, f| {
+            t.rows
                 .iter()
-                .zip(groups)
-                .map(|(f, g)| {
-                    t.rows
-                        .iter()
-                        .find(|r| format!("{:?}", r.method) == *m && (r.fraction - f).abs() < 1e-9)
-                        .map(|r| (r.figures.f1, g.2))
-                })
-                .collect();
-            (*m, cells)
-        }),
+                .find(|r| format!("{:?}", r.method) == m && (r.fraction - f).abs() < 1e-9)
+                .map(|r| r.figures.f1)
+        },
     )
 }
 
@@ -388,25 +386,16 @@ fn paper_table3() -> String {
 }
 
 fn table3_differences(t: &table3::Table3) -> Vec<String> {
-    let columns: Vec<String> = paper::TABLE3_SETS
-        .iter()
-        .map(|n| format!("{n} candidates"))
-        .collect();
     let mut out = f1_lines(
-        &columns,
-        paper::TABLE3.iter().map(|(m, groups)| {
-            let cells = paper::TABLE3_SETS
+        &paper::TABLE3,
+        &paper::TABLE3_SETS,
+        |n| format!("{n} candidates"),
+        |m, n| {
+            t.rows
                 .iter()
-                .zip(groups)
-                .map(|(n, g)| {
-                    t.rows
-                        .iter()
-                        .find(|r| format!("{:?}", r.method) == *m && r.train_candidates == *n)
-                        .map(|r| (r.figures.f1, g.2))
-                })
-                .collect();
-            (*m, cells)
-        }),
+                .find(|r| format!("{:?}", r.method) == m && r.train_candidates == *n)
+                .map(|r| r.figures.f1)
+        },
     );
     out.push(format!(
         "Our unseen set is {} candidates drawn with another seed, labelled at {} poses (F) and {} \
