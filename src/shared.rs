@@ -72,17 +72,7 @@ impl SharedSearch {
         let mut world = World::new();
         let mut schedule = Schedule::default();
         crate::systems::install(&mut world, &mut schedule, kinematics, scene);
-        world.spawn_batch(
-            grasps
-                .grasps
-                .iter()
-                .enumerate()
-                .map(|(i, g)| GraspCandidate {
-                    id: i as u32,
-                    pose: g.pose,
-                    jaw: g.width,
-                }),
-        );
+        crate::systems::spawn_grasps(&mut world, grasps);
         Self {
             world,
             schedule,

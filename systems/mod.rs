@@ -85,6 +85,18 @@ pub fn add_systems(schedule: &mut Schedule) {
     ));
 }
 
+/// Spawns one `GraspCandidate` entity per grasp of `grasps`, its id the grasp's index in the
+/// set (the id every answer names).
+pub fn spawn_grasps(world: &mut World, grasps: &crate::grasps::GraspSet) {
+    world.spawn_batch(grasps.grasps.iter().enumerate().map(|(i, g)| {
+        crate::components::GraspCandidate {
+            id: i as u32,
+            pose: g.pose,
+            jaw: g.width,
+        }
+    }));
+}
+
 /// Inserts our resources into a host's world and our systems into its schedule: all an embedding
 /// program needs before it spawns `GraspCandidate`, `ObjectPose` and `PickPlaceTask` entities (or
 /// bare `WorldGrasp` queries) and runs the schedule.

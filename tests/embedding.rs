@@ -9,7 +9,7 @@ use sharedgrasp::components::{Feasibility, IkSolutions, ObjectAt, RobotState, Wo
 use sharedgrasp::math::iso_from_xyz_rpy;
 use sharedgrasp::resources::{Kinematics, Scene};
 use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::systems::{Stage, install};
+use sharedgrasp::systems::{Stage, install, spawn_grasps};
 
 /// The host's own state: how far its conveyor has moved.
 #[derive(Resource, Default)]
@@ -154,9 +154,7 @@ struct Goal;
 
 #[test]
 fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
-    use sharedgrasp::components::{
-        GraspCandidate, Method, ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps,
-    };
+    use sharedgrasp::components::{Method, ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps};
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
     let gripper = loaded.gripper().unwrap();
     let object = loaded.object_model().unwrap();
@@ -167,13 +165,7 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
     let mut schedule = Schedule::default();
     install(&mut world, &mut schedule, kin, scene);
     schedule.add_systems(move_goal.before(Stage::Spawn));
-    for (i, g) in grasps.grasps.iter().enumerate() {
-        world.spawn(GraspCandidate {
-            id: i as u32,
-            pose: g.pose,
-            jaw: g.width,
-        });
-    }
+    spawn_grasps(&mut world, &grasps);
     let init_pose = iso_from_xyz_rpy([0.25, 0.3, 0.0], [0.0, 0.0, 0.4]);
     let goal_start = iso_from_xyz_rpy([-0.2, 0.15, 0.0], [0.0, 0.0, 2.0]);
     let init = world.spawn(ObjectPose(init_pose)).id();
@@ -214,7 +206,7 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
 
 #[test]
 fn pose_requests_become_labelled_object_poses() {
-    use sharedgrasp::components::{GraspCandidate, Labels, ObjectPose, OnTable, PoseRequest};
+    use sharedgrasp::components::{Labels, ObjectPose, OnTable, PoseRequest};
     use sharedgrasp::geometry::placement::PlacementOptions;
     use sharedgrasp::geometry::poses::{SampleMethod, Workspace, sample_poses};
     use sharedgrasp::objects::{kept_placements, placements};
@@ -242,13 +234,7 @@ fn pose_requests_become_labelled_object_poses() {
         workspace: Workspace::default(),
         method: SampleMethod::Uniform,
     });
-    for (i, g) in grasps.grasps.iter().enumerate() {
-        world.spawn(GraspCandidate {
-            id: i as u32,
-            pose: g.pose,
-            jaw: g.width,
-        });
-    }
+    spawn_grasps(&mut world, &grasps);
     world.spawn(PoseRequest { count: 40, seed: 9 });
     schedule.run(&mut world);
     let mut got: Vec<(f64, f64, usize)> = world

@@ -5,13 +5,13 @@ mod common;
 
 use bevy_ecs::prelude::*;
 use sharedgrasp::components::{
-    GraspCandidate, GraspOrder, Method, MotionPlan, ObjectPose, PickPlaceTask, PlanMotion,
-    SelectedGrasp, SharedGrasps,
+    GraspOrder, Method, MotionPlan, ObjectPose, PickPlaceTask, PlanMotion, SelectedGrasp,
+    SharedGrasps,
 };
 use sharedgrasp::math::iso_from_xyz_rpy;
 use sharedgrasp::scenario::LoadedScenario;
 use sharedgrasp::shared::TaskSpec;
-use sharedgrasp::systems::install;
+use sharedgrasp::systems::{install, spawn_grasps};
 
 fn quickstart() -> LoadedScenario {
     LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap()
@@ -48,17 +48,7 @@ fn a_host_world_plans_its_tasks_and_records_attempts() {
     let mut world = World::new();
     let mut schedule = Schedule::default();
     install(&mut world, &mut schedule, kin, scene);
-    world.spawn_batch(
-        grasps
-            .grasps
-            .iter()
-            .enumerate()
-            .map(|(i, g)| GraspCandidate {
-                id: i as u32,
-                pose: g.pose,
-                jaw: g.width,
-            }),
-    );
+    spawn_grasps(&mut world, &grasps);
     let ids: Vec<Entity> = tasks()
         .iter()
         .map(|t| {
