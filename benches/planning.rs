@@ -105,11 +105,13 @@ fn request<'a>(t: &'a Task, start: &'a [f64], seed: u64) -> PickPlaceRequest<'a>
 /// checks per query.
 fn rrt_figures(label: &str, v: &mut Validity, opts: &PlanningOptions, free: &[Vec<f64>]) {
     let (mut times, mut direct, mut failed, mut nodes) = (Vec::new(), 0, 0, Vec::new());
+    let mut per_query = Vec::new();
     let checks0 = v.checks();
     for (i, pair) in free.chunks_exact(2).enumerate() {
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), v.checks());
         let r = rrt_connect(v, opts, &pair[0], &pair[1], i as u64);
         times.push(t.elapsed().as_secs_f64() * 1e3);
+        per_query.push((v.checks() - c) as f64);
         match r {
             Ok((_, s)) if s.iterations == 0 => direct += 1,
             Ok((_, s)) => nodes.push(s.nodes),
@@ -119,12 +121,14 @@ fn rrt_figures(label: &str, v: &mut Validity, opts: &PlanningOptions, free: &[Ve
     let total: f64 = times.iter().sum();
     let checks = v.checks() - checks0;
     let (med, p95) = median_p95(times);
+    let (checks_med, _) = median_p95(per_query);
     nodes.sort_unstable();
     let at = |f: usize| nodes.get(nodes.len() * f / 100).copied().unwrap_or(0);
     eprintln!(
         "{label}: {QUERIES} queries between random free configurations: median {med:.3} ms, \
-         p95 {p95:.3} ms; {direct} straight, {failed} failed; {:.0} checks a query, {:.2} us a \
-         check (with the rest of the query); tree nodes median {}, p95 {}",
+         p95 {p95:.3} ms; {direct} straight, {failed} failed; {:.0} checks a query (median \
+         {checks_med:.0}), {:.2} us a check (with the rest of the query); tree nodes median {}, \
+         p95 {}",
         checks as f64 / QUERIES as f64,
         total * 1e3 / checks as f64,
         at(50),
@@ -146,6 +150,12 @@ fn bench_planning(c: &mut Criterion) {
     let mut v = Validity::new(&world, &Query::robot(&start, JAW));
     eprintln!("joint reach at the open jaw (m): {:.3?}", v.reach());
     rrt_figures("rrt_connect", &mut v, &opts, &free);
+    // edges certified by clearance where it reaches, against the samples above in the same run
+    let certified = PlanningOptions {
+        certified_edges: true,
+        ..opts.clone()
+    };
+    rrt_figures("rrt_connect, certified edges", &mut v, &certified, &free);
     // the Cartesian edge resolution, for comparison in the same run
     let at_shoulder = opts.resolution * v.max_reach();
     for d in [at_shoulder, 0.03] {

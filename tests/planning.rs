@@ -538,3 +538,118 @@ fn a_fast_but_continuous_cartesian_step_is_halved_and_a_jump_is_refused() {
         Err(PlanError::JointJump { .. })
     ));
 }
+
+/// Random configurations with the robot alone, with the bottle on the table, and holding it.
+fn clearance_settings(f: &Fixture) -> Vec<sharedgrasp::collision::Query<'_>> {
+    use sharedgrasp::collision::Query;
+    let held = iso_from_xyz_rpy([0.0, 0.0, 0.06], [0.0, 0.0, 0.4]);
+    vec![
+        Query::robot(&f.start, 0.104),
+        Query {
+            object: Some(f.tasks[0].init),
+            ..Query::robot(&f.start, 0.104)
+        },
+        Query {
+            held: Some(held),
+            ..Query::robot(&f.start, 0.03)
+        },
+    ]
+}
+
+#[test]
+fn clearance_is_a_stretch_of_the_edge_free_of_collision() {
+    use rand::{Rng, SeedableRng};
+    use sharedgrasp::collision::{EdgeRates, Query, Scratch};
+    let f = fixture();
+    let chain = &f.world.chain;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let (mut a, mut b, mut q) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
+    let (mut s, mut rates) = (Scratch::default(), EdgeRates::default());
+    for template in clearance_settings(f) {
+        let reach = f.world.element_reach(template.jaw, template.held.as_ref());
+        let (mut measured, mut blocked, mut sum) = (0, 0, 0.0);
+        for k in 0..600 {
+            chain.random_config(&mut rng, &mut a);
+            if k % 2 == 0 {
+                chain.random_config(&mut rng, &mut b);
+            } else {
+                for (x, y) in b.iter_mut().zip(&a) {
+                    *x = y + rng.random_range(-0.3..0.3);
+                }
+            }
+            rates.set(&reach, &a, &b);
+            let at_a = Query { q: &a, ..template };
+            let c = f.world.clearance_with(&at_a, &mut s, &rates, 1.0);
+            // the clearance walk and the plain check agree on whether `a` is free
+            assert_eq!(c.is_none(), f.world.check(&at_a).is_some());
+            let Some(c) = c else {
+                blocked += 1;
+                continue;
+            };
+            measured += 1;
+            sum += c.min(1.0);
+            for i in 1..=60 {
+                let t = c.min(1.0) * i as f64 / 60.0;
+                for ((o, x), y) in q.iter_mut().zip(&a).zip(&b) {
+                    *o = x + t * (y - x);
+                }
+                let hit = f.world.check(&Query { q: &q, ..template });
+                assert!(
+                    hit.is_none(),
+                    "clearance {c} of the edge, hit at {t}: {hit:?}"
+                );
+            }
+        }
+        assert!(
+            measured > 100 && blocked > 10,
+            "{measured} free, {blocked} blocked"
+        );
+        // not vacuous: on average a configuration clears a visible share of a random edge
+        assert!(
+            sum / measured as f64 > 0.005,
+            "mean clearance {}",
+            sum / measured as f64
+        );
+    }
+}
+
+#[test]
+fn certified_edges_are_free_when_sampled_finely_and_cost_fewer_checks() {
+    use sharedgrasp::collision::Query;
+    use sharedgrasp::planning::segments;
+    let f = fixture();
+    let mut rng = common::rng(5);
+    let mut free = Vec::new();
+    while free.len() < 120 {
+        let q = common::random_q(&f.world.chain, &mut rng);
+        if f.world.check(&Query::robot(&q, 0.104)).is_none() {
+            free.push(q);
+        }
+    }
+    let mut v = Validity::new(&f.world, &Query::robot(&f.start, 0.104));
+    let (mut certified_checks, mut sampled_checks, mut both_free) = (0, 0, 0);
+    for pair in free.chunks_exact(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        let n = segments(a, b, 0.02);
+        let c0 = v.checks();
+        let certified = v.edge_free_certified(a, b, n);
+        let c1 = v.checks();
+        let sampled = v.edge_free(a, b, 0.02);
+        if certified {
+            assert!(
+                v.edge_free(a, b, 0.002),
+                "certified free, blocked at 10x the samples"
+            );
+        }
+        if certified && sampled {
+            both_free += 1;
+            certified_checks += c1 - c0;
+            sampled_checks += n - 1;
+        }
+    }
+    assert!(both_free > 10, "{both_free} edges free both ways");
+    assert!(
+        2 * certified_checks < sampled_checks,
+        "{certified_checks} certified checks against {sampled_checks} samples"
+    );
+}

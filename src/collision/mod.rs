@@ -6,7 +6,9 @@ pub mod world;
 
 pub use acm::{AcmOptions, AllowedCollisions};
 pub use shapes::{MeshMode, ObstacleShape, PlacedShape};
-pub use world::{Body, BodyKind, CollisionWorld, Hit, Obstacle, Query, Scratch, Table};
+pub use world::{
+    Body, BodyKind, CollisionWorld, EdgeRates, ElementReach, Hit, Obstacle, Query, Scratch, Table,
+};
 
 use std::path::PathBuf;
 

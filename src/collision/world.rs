@@ -11,6 +11,9 @@ use crate::geometry::{Gripper, GripperPart};
 use crate::math::{Iso, to_parry};
 use crate::robot::{Chain, UrdfRobot};
 
+mod motion;
+pub use motion::{EdgeRates, ElementReach};
+
 /// What a collision body is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum BodyKind {
@@ -156,6 +159,89 @@ fn segment_distance2(
     (p0 + d1 * s - (q0 + d2 * t)).norm_squared()
 }
 
+/// An element placed in the world for one query: what the pair bounds read.
+struct Placed {
+    pose: parry3d::math::Pose,
+    /// Bounding-sphere centre.
+    centre: Vector3<f64>,
+    /// Bounding-capsule segment.
+    segment: (Vector3<f64>, Vector3<f64>),
+}
+
+impl Placed {
+    fn new(e: &Element, body_pose: &Iso) -> Self {
+        let at = |p: &Vector3<f64>| (body_pose * nalgebra::Point3::from(*p)).coords;
+        Self {
+            pose: to_parry(&(body_pose * e.local)),
+            centre: at(&e.center),
+            segment: (at(&e.segment.0), at(&e.segment.1)),
+        }
+    }
+
+    /// Lower bound of the distance between element `e` placed here and `o` placed at `other`,
+    /// from their bounding spheres.
+    #[inline]
+    fn sphere_gap(&self, e: &Element, other: &Placed, o: &Element) -> f64 {
+        (self.centre - other.centre).norm() - e.radius - o.radius
+    }
+
+    /// As [`Placed::sphere_gap`], from their bounding capsules.
+    #[inline]
+    fn capsule_gap(&self, e: &Element, other: &Placed, o: &Element) -> f64 {
+        let ((a0, a1), (b0, b1)) = (&self.segment, &other.segment);
+        segment_distance2(a0, a1, b0, b1).sqrt() - e.capsule_radius - o.capsule_radius
+    }
+}
+
+/// What moves a checked pair apart or together along a joint-space motion: one moving element
+/// against the still scene, or two moving ones (indices into the moving elements; one past the
+/// last for the held object).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Movers {
+    One(usize),
+    Two(usize, usize),
+}
+
+/// What [`CollisionWorld::walk`] asks of each pair it checks.
+pub(super) trait PairVisitor {
+    /// Whether a pair whose bounding spheres are `bound` apart needs the tighter bound of its
+    /// bounding capsules (a segment distance) before [`PairVisitor::pair`].
+    fn refine(&self, bound: f64, movers: Movers) -> bool;
+
+    /// A pair of shapes (pose, shape) at least `bound` apart (negative when their bounding
+    /// volumes overlap); true stops the walk at this pair.
+    fn pair(
+        &mut self,
+        bound: f64,
+        movers: Movers,
+        a: (&parry3d::math::Pose, &SharedShape),
+        b: (&parry3d::math::Pose, &SharedShape),
+    ) -> bool;
+}
+
+/// The plain check: stop at the first pair that touches.
+struct Touch {
+    margin: f64,
+}
+
+impl PairVisitor for Touch {
+    #[inline]
+    fn refine(&self, bound: f64, _: Movers) -> bool {
+        bound <= self.margin
+    }
+
+    #[inline]
+    fn pair(
+        &mut self,
+        bound: f64,
+        _: Movers,
+        a: (&parry3d::math::Pose, &SharedShape),
+        b: (&parry3d::math::Pose, &SharedShape),
+    ) -> bool {
+        bound <= self.margin && touches(a.0, a.1, b.0, b.1, self.margin)
+    }
+}
+
 /// A fixed part of the scene with its world box, for the early out.
 #[derive(Clone)]
 struct Fixed {
@@ -181,6 +267,17 @@ impl Fixed {
             mins: v(aabb.mins),
             maxs: v(aabb.maxs),
         }
+    }
+
+    /// Distance from the box `lo`..`hi` to the part's world box (0 when they overlap).
+    #[inline]
+    fn gap(&self, lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
+        let mut d2 = 0.0;
+        for i in 0..3 {
+            let e = (self.mins[i] - hi[i]).max(0.0).max(lo[i] - self.maxs[i]);
+            d2 += e * e;
+        }
+        d2.sqrt()
     }
 
     #[inline]
@@ -520,77 +617,6 @@ impl CollisionWorld {
         }
     }
 
-    /// For each joint, a bound on how far any point of what it moves lies from its axis (metres;
-    /// 1 for a prismatic joint, whose points move as far as it does): the links carried by it and
-    /// the joints after it, the gripper at jaw opening `jaw`, and the object held at `held` (its
-    /// pose in the TCP frame), if any. The bound holds at every configuration: the distance from
-    /// the joint's origin along the chain (each later joint's offset, plus the travel of a later
-    /// prismatic joint), plus the offset and radius of each shape's bounding sphere.
-    ///
-    /// So a straight joint-space motion by `dq` moves no point of the robot farther than
-    /// `sum_i reach[i] * |dq[i]|`: each joint's rate moves a point at most its distance from the
-    /// axis times the rate.
-    pub fn joint_reach(&self, jaw: f64, held: Option<&Iso>) -> Vec<f64> {
-        let chain = &self.chain;
-        let n = chain.dof();
-        let Some(last) = n.checked_sub(1) else {
-            return Vec::new();
-        };
-        let extent = |frame: &Iso, e: &Element| {
-            (frame * nalgebra::Point3::from(e.center)).coords.norm() + e.radius
-        };
-        // (joint whose frame carries the shape, farthest point from that frame's origin)
-        let mut shapes: Vec<(usize, f64)> = Vec::with_capacity(self.moving.len() + 1);
-        for (i, e) in self.moving.iter().enumerate() {
-            match self.bodies[e.body].kind {
-                BodyKind::Link(l) => {
-                    if let Some(k) = chain.links[l].parent_joint {
-                        shapes.push((k, extent(&chain.links[l].offset, e)));
-                    }
-                }
-                BodyKind::Gripper(part) if i >= self.first_gripper => {
-                    let g = self
-                        .gripper
-                        .as_ref()
-                        .expect("gripper elements imply a gripper");
-                    let body = chain.tip_offset * g.mount * g.part_pose(part, jaw);
-                    shapes.push((last, extent(&body, e)));
-                }
-                _ => {}
-            }
-        }
-        if let (Some(h), Some(held)) = (&self.held, held) {
-            let tcp = self
-                .gripper
-                .as_ref()
-                .map_or_else(Iso::identity, Gripper::tcp_in_flange);
-            shapes.push((last, extent(&(chain.tip_offset * tcp * held), h)));
-        }
-        // the farthest joint m's origin can lie from joint i's: the offsets and travels between
-        let link = |m: usize| {
-            let j = &chain.joints[m];
-            let travel = match j.kind {
-                crate::robot::JointKind::Prismatic => j.lower.abs().max(j.upper.abs()),
-                _ => 0.0,
-            };
-            j.origin.translation.vector.norm() + travel
-        };
-        (0..n)
-            .map(|i| {
-                if chain.joints[i].kind == crate::robot::JointKind::Prismatic {
-                    return 1.0;
-                }
-                let r = shapes
-                    .iter()
-                    .filter(|(k, _)| *k >= i)
-                    .map(|&(k, d)| d + (i + 1..=k).map(link).sum::<f64>())
-                    .fold(0.0, f64::max);
-                // the shapes' radii are single precision
-                r * (1.0 + 1e-5) + 1e-6
-            })
-            .collect()
-    }
-
     /// TCP pose at `q` (the flange when there is no gripper).
     pub fn tcp_pose(&self, q: &[f64]) -> Iso {
         self.chain.tip_pose(q) * self.tcp_in_flange()
@@ -613,15 +639,42 @@ impl CollisionWorld {
 
     /// As [`CollisionWorld::check`], reusing buffers.
     pub fn check_with(&self, query: &Query, s: &mut Scratch) -> Option<Hit> {
+        self.walk(
+            query,
+            s,
+            &mut Touch {
+                margin: query.margin,
+            },
+        )
+    }
+
+    /// Every pair of bodies `query` checks, in the order [`CollisionWorld::check`] checks them
+    /// (the gripper against the scene first, then the links, the held object, and
+    /// self-collision), each with a lower bound of its distance from bounding volumes; the first
+    /// pair `visitor` stops at is returned.
+    pub(super) fn walk<V: PairVisitor>(
+        &self,
+        query: &Query,
+        s: &mut Scratch,
+        visitor: &mut V,
+    ) -> Option<Hit> {
         self.place(query.q, query.jaw, s);
-        let m = query.margin;
         let object = match (&self.object, query.object) {
-            (Some(e), Some(p)) => Some((e, p)),
+            (Some(e), Some(p)) => Some((e, Placed::new(e, &p))),
             _ => None,
         };
         let held = match (&self.held, query.held) {
-            (Some(e), Some(h)) => Some((e, self.tcp_pose(query.q) * h)),
+            (Some(e), Some(h)) => Some((e, Placed::new(e, &(self.tcp_pose(query.q) * h)))),
             _ => None,
+        };
+        let held_mover = self.moving.len();
+        // the capsule bound costs a segment distance: only when the sphere's does not settle it
+        let tighten = |v: &V, bound: f64, movers: Movers, capsule: &dyn Fn() -> f64| {
+            if v.refine(bound, movers) {
+                bound.max(capsule())
+            } else {
+                bound
+            }
         };
         // gripper first: it is the part most likely to touch the scene
         let order = (self.first_gripper..self.moving.len()).chain(0..self.first_gripper);
@@ -629,38 +682,81 @@ impl CollisionWorld {
             let e = &self.moving[i];
             let skip_object = query.grasp_clear && i >= self.first_gripper;
             let (pose, c) = &s.poses[i];
+            let seg = &s.segments[i];
             let exempt = &self.fixed_allowed[i * self.fixed.len()..(i + 1) * self.fixed.len()];
             for (f, &exempt) in self.fixed.iter().zip(exempt) {
-                if !exempt
-                    && f.sphere_may_touch(c, e.radius + m)
-                    && touches(pose, &e.shape, &f.parry_pose, &f.shape, m)
-                {
+                if exempt {
+                    continue;
+                }
+                let bound = tighten(visitor, f.gap(c, c) - e.radius, Movers::One(i), &|| {
+                    f.gap(&seg.0.inf(&seg.1), &seg.0.sup(&seg.1)) - e.capsule_radius
+                });
+                if visitor.pair(
+                    bound,
+                    Movers::One(i),
+                    (pose, &e.shape),
+                    (&f.parry_pose, &f.shape),
+                ) {
                     return Some(Hit {
                         a: e.body,
                         b: f.body,
                     });
                 }
             }
+            let mine = Placed {
+                pose: *pose,
+                centre: *c,
+                segment: *seg,
+            };
             if let Some((o, op)) = &object
                 && !skip_object
-                && let Some(hit) = self.element_vs(e, pose, c, o, op, m)
             {
-                return Some(hit);
+                let bound = tighten(visitor, mine.sphere_gap(e, op, o), Movers::One(i), &|| {
+                    mine.capsule_gap(e, op, o)
+                });
+                if visitor.pair(
+                    bound,
+                    Movers::One(i),
+                    (pose, &e.shape),
+                    (&op.pose, &o.shape),
+                ) {
+                    return Some(Hit {
+                        a: e.body,
+                        b: o.body,
+                    });
+                }
             }
             if let Some((h, hp)) = &held
                 && !self.allowed(e.body, h.body)
-                && let Some(hit) = self.element_vs(e, pose, c, h, hp, m)
             {
-                return Some(hit);
+                let movers = Movers::Two(i, held_mover);
+                let bound = tighten(visitor, mine.sphere_gap(e, hp, h), movers, &|| {
+                    mine.capsule_gap(e, hp, h)
+                });
+                if visitor.pair(bound, movers, (pose, &e.shape), (&hp.pose, &h.shape)) {
+                    return Some(Hit {
+                        a: e.body,
+                        b: h.body,
+                    });
+                }
             }
         }
         if let Some((h, hp)) = &held {
-            let hpp = to_parry(&(hp * h.local));
-            let hc = hp * nalgebra::Point3::from(h.center);
+            let seg = &hp.segment;
             for f in &self.fixed {
-                if f.sphere_may_touch(&hc.coords, h.radius + m)
-                    && touches(&hpp, &h.shape, &f.parry_pose, &f.shape, m)
-                {
+                let movers = Movers::One(held_mover);
+                let bound = tighten(
+                    visitor,
+                    f.gap(&hp.centre, &hp.centre) - h.radius,
+                    movers,
+                    &|| f.gap(&seg.0.inf(&seg.1), &seg.0.sup(&seg.1)) - h.capsule_radius,
+                );
+                if visitor.pair(
+                    bound,
+                    movers,
+                    (&hp.pose, &h.shape),
+                    (&f.parry_pose, &f.shape),
+                ) {
                     return Some(Hit {
                         a: h.body,
                         b: f.body,
@@ -673,15 +769,12 @@ impl CollisionWorld {
             let (ea, eb) = (&self.moving[i], &self.moving[j]);
             let (pa, ca) = &s.poses[i];
             let (pb, cb) = &s.poses[j];
-            let r = ea.radius + eb.radius + m;
-            if (ca - cb).norm_squared() > r * r {
-                continue;
-            }
-            let ((a0, a1), (b0, b1)) = (&s.segments[i], &s.segments[j]);
-            let r = ea.capsule_radius + eb.capsule_radius + m;
-            if segment_distance2(a0, a1, b0, b1) <= r * r
-                && touches(pa, &ea.shape, pb, &eb.shape, m)
-            {
+            let sphere = (ca - cb).norm() - ea.radius - eb.radius;
+            let bound = tighten(visitor, sphere, Movers::Two(i, j), &|| {
+                let ((a0, a1), (b0, b1)) = (&s.segments[i], &s.segments[j]);
+                segment_distance2(a0, a1, b0, b1).sqrt() - ea.capsule_radius - eb.capsule_radius
+            });
+            if visitor.pair(bound, Movers::Two(i, j), (pa, &ea.shape), (pb, &eb.shape)) {
                 return Some(Hit {
                     a: ea.body,
                     b: eb.body,

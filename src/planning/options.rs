@@ -52,6 +52,14 @@ pub struct PlanningOptions {
     /// checked more finely than at `resolution`. `None` (the default): `resolution`. The
     /// Cartesian segments and the dense re-check keep joint resolutions.
     pub cartesian_resolution: Option<f64>,
+    /// Whether the RRT's own edges may be certified free by clearance (see
+    /// [`crate::planning::Validity::edge_free_certified`]): a stretch of an edge whose end
+    /// configurations are far enough from everything is free as a whole, continuously, and is not
+    /// sampled; near an obstacle the edge is still checked at `resolution` (or
+    /// `cartesian_resolution`). Off by default: on the quickstart scene it halves the checks of
+    /// a median RRT query, but a clearance costs about twice a plain check, so queries take as
+    /// long (see BENCHMARKS.md); on, no certified stretch can hide a collision between samples.
+    pub certified_edges: bool,
     /// The dense re-check of a finished plan uses this finer resolution (rad): by default 5x
     /// finer, since 0.02 rad at the shoulder moves the fingertips by over 1 cm, enough to skim
     /// a finger through the edge of the object.
@@ -96,6 +104,7 @@ impl Default for PlanningOptions {
             step: 0.15,
             resolution: 0.02,
             cartesian_resolution: None,
+            certified_edges: false,
             verify_resolution: 0.004,
             max_iterations: 20_000,
             time_limit: 1.0,

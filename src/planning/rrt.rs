@@ -19,7 +19,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::validity::{Validity, lerp_into};
+use super::validity::{Validity, lerp_into, segments};
 use super::{PlanError, PlanningOptions};
 
 /// A joint-space path: waypoints joined by straight edges, start first.
@@ -55,9 +55,12 @@ pub fn rrt_connect(
     if let Some(b) = validity.blocked(goal) {
         return Err(PlanError::GoalInvalid(b));
     }
-    let edges = match opts.cartesian_resolution {
-        Some(d) => Edges::Swept(d),
-        None => Edges::Joint(opts.resolution),
+    let edges = Edges {
+        spacing: match opts.cartesian_resolution {
+            Some(d) => Spacing::Swept(d),
+            None => Spacing::Joint(opts.resolution),
+        },
+        certified: opts.certified_edges,
     };
     if edges.free(validity, start, goal) {
         return Ok((vec![start.to_vec(), goal.to_vec()], RrtStats::default()));
@@ -83,9 +86,17 @@ pub fn rrt_connect(
     Ok((path, stats))
 }
 
-/// How edges are checked.
+/// How edges are checked: how finely, and whether by clearance.
 #[derive(Debug, Clone, Copy)]
-enum Edges {
+struct Edges {
+    spacing: Spacing,
+    /// See [`Validity::edge_free_certified`].
+    certified: bool,
+}
+
+/// How finely edges are checked.
+#[derive(Debug, Clone, Copy)]
+enum Spacing {
     /// No joint moves more than this (rad) between checks.
     Joint(f64),
     /// No point of the robot moves more than this (m) between checks.
@@ -95,9 +106,14 @@ enum Edges {
 impl Edges {
     #[inline]
     fn free(self, v: &mut Validity, a: &[f64], b: &[f64]) -> bool {
-        match self {
-            Self::Joint(r) => v.edge_free(a, b, r),
-            Self::Swept(d) => v.edge_free_swept(a, b, d),
+        let pieces = match self.spacing {
+            Spacing::Joint(r) => segments(a, b, r),
+            Spacing::Swept(d) => v.swept_segments(a, b, d),
+        };
+        if self.certified {
+            v.edge_free_certified(a, b, pieces)
+        } else {
+            v.scan(a, b, pieces)
         }
     }
 }
@@ -382,7 +398,11 @@ fn point_at(path: &JointPath, lengths: &[f64], t: f64, out: &mut Vec<f64>) -> us
 
 /// Drops each waypoint whose neighbours see each other along an edge free at `resolution` (rad).
 pub fn drop_redundant(v: &mut Validity, resolution: f64, path: &mut JointPath) {
-    drop_redundant_with(v, Edges::Joint(resolution), path);
+    let edges = Edges {
+        spacing: Spacing::Joint(resolution),
+        certified: false,
+    };
+    drop_redundant_with(v, edges, path);
 }
 
 fn drop_redundant_with(v: &mut Validity, edges: Edges, path: &mut JointPath) {

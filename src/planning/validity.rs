@@ -3,7 +3,7 @@
 //! the table or in the gripper). Every planner here checks through it.
 
 use super::Blocked;
-use crate::collision::{BodyKind, CollisionWorld, Hit, Query, Scratch};
+use crate::collision::{BodyKind, CollisionWorld, EdgeRates, ElementReach, Hit, Query, Scratch};
 use crate::math::Iso;
 
 /// A configuration checker for one scene setting, with its buffers.
@@ -21,12 +21,24 @@ pub struct Validity<'w> {
     /// Per joint, the farthest any moving point lies from its axis in this setting (see
     /// [`CollisionWorld::joint_reach`]).
     reach: Vec<f64>,
+    /// The same per moving element, for certified edges.
+    element_reach: ElementReach,
+    /// The rates of the edge being certified.
+    rates: EdgeRates,
+    /// Intervals of the edge being certified, this level's and the next's.
+    level: Vec<Interval>,
+    next: Vec<Interval>,
 }
+
+/// A stretch of an edge between two checked configurations: its ends (in steps of the finest
+/// level) and the clearance of each end.
+type Interval = (u32, u32, f64, f64);
 
 impl<'w> Validity<'w> {
     /// Checks configurations with `template` (its `q` is ignored): the jaw, the object resting at
     /// a world pose or held at a pose in the TCP frame, and the margin.
     pub fn new(world: &'w CollisionWorld, template: &Query) -> Self {
+        let element_reach = world.element_reach(template.jaw, template.held.as_ref());
         Self {
             world,
             template: Query {
@@ -38,6 +50,10 @@ impl<'w> Validity<'w> {
             buf: Vec::with_capacity(world.chain.dof()),
             checks: 0,
             reach: world.joint_reach(template.jaw, template.held.as_ref()),
+            element_reach,
+            rates: EdgeRates::default(),
+            level: Vec::new(),
+            next: Vec::new(),
         }
     }
 
@@ -187,8 +203,67 @@ impl<'w> Validity<'w> {
         self.blocked(&q)
     }
 
-    /// The edge check; on failure `buf` holds the blocked configuration.
-    fn scan(&mut self, a: &[f64], b: &[f64], n: usize) -> bool {
+    /// Whether the straight edge from `a` to `b` is free, checked so that no stretch of it
+    /// longer than a `1 / pieces` share goes unchecked, unless the clearance of its ends
+    /// certifies the whole stretch free (see [`CollisionWorld::clearance_with`]): a pair of
+    /// configurations whose clearances add up to the stretch between them leave no room for a
+    /// collision on it. So where the robot is far from everything an edge is certified in a few
+    /// checks, continuously, not just at samples; near an obstacle it is checked as densely as
+    /// [`Validity::edge_free`] at `pieces`. Interior points are checked coarse to fine, as there;
+    /// the end points are measured, not trusted (either blocked: checked at samples only). A
+    /// short edge (a few pieces) is checked at samples, since measuring its ends would cost more
+    /// than it saves.
+    pub fn edge_free_certified(&mut self, a: &[f64], b: &[f64], pieces: usize) -> bool {
+        const SHORT: usize = 16;
+        if pieces <= SHORT || self.lifting {
+            return self.scan(a, b, pieces);
+        }
+        self.rates.set(&self.element_reach, a, b);
+        let (Some(ca), Some(cb)) = (self.clearance(a, 0.5), self.clearance(b, 0.5)) else {
+            return self.scan(a, b, pieces);
+        };
+        let n = pieces.next_power_of_two();
+        let (mut level, mut next) = (
+            std::mem::take(&mut self.level),
+            std::mem::take(&mut self.next),
+        );
+        let mut q = std::mem::take(&mut self.buf);
+        level.clear();
+        level.push((0, n as u32, ca, cb));
+        let mut free = true;
+        'levels: while !level.is_empty() {
+            next.clear();
+            for &(lo, hi, cl, ch) in &level {
+                if hi - lo == 1 || cl + ch >= (hi - lo) as f64 / n as f64 {
+                    continue;
+                }
+                let mid = lo + (hi - lo) / 2;
+                lerp_into(a, b, mid as f64 / n as f64, &mut q);
+                let Some(cm) = self.clearance(&q, (hi - lo) as f64 / (2 * n) as f64) else {
+                    free = false;
+                    break 'levels;
+                };
+                next.push((lo, mid, cl, cm));
+                next.push((mid, hi, cm, ch));
+            }
+            std::mem::swap(&mut level, &mut next);
+        }
+        (self.level, self.next, self.buf) = (level, next, q);
+        free
+    }
+
+    /// The clearance of `q` along the edge whose rates are set, measured up to `wanted` (see
+    /// [`CollisionWorld::clearance_with`]); `None` when it is not free.
+    fn clearance(&mut self, q: &[f64], wanted: f64) -> Option<f64> {
+        self.checks += 1;
+        let query = Query { q, ..self.template };
+        self.world
+            .clearance_with(&query, &mut self.scratch, &self.rates, wanted)
+    }
+
+    /// The edge check at `pieces` samples (see [`Validity::edge_free`]); on failure `buf` holds the
+    /// blocked configuration.
+    pub(super) fn scan(&mut self, a: &[f64], b: &[f64], n: usize) -> bool {
         let mut q = std::mem::take(&mut self.buf);
         let mut s = n.next_power_of_two();
         let mut free = true;
