@@ -17,6 +17,11 @@ pub struct SharedBench {
     /// Mean time of J^O to a verified answer, milliseconds.
     pub j_ms: f64,
     pub j_over_a: f64,
+    /// Median times and their ratio: a stall of the machine during a few queries (another job
+    /// taking the core) moves the means, not these.
+    pub a_median_ms: f64,
+    pub j_median_ms: f64,
+    pub j_over_a_median: f64,
     /// J^O's first pick truly shared, of the pairs A found a shared grasp for (the paper's S_G).
     pub j_first_shared: f64,
     /// Candidates J^O verified per answer, on average.
@@ -45,7 +50,7 @@ pub fn shared(
     for m in [Method::A, Method::JO] {
         search.query(first, second, m, 0).map_err(bad)?;
     }
-    let (mut a_ms, mut j_ms, mut verified) = (0.0, 0.0, 0u64);
+    let (mut a_ms, mut j_ms, mut verified) = (Vec::new(), Vec::new(), 0u64);
     let (mut a_answered, mut j_answered, mut first_ok) = (0, 0, 0);
     for k in 0..pairs {
         let (init, goal) = (&poses[2 * k].1, &poses[2 * k + 1].1);
@@ -53,8 +58,8 @@ pub fn shared(
         let j = search
             .query(init, goal, Method::JO, k as u64)
             .map_err(bad)?;
-        a_ms += a.time_ms;
-        j_ms += j.time_ms;
+        a_ms.push(a.time_ms);
+        j_ms.push(j.time_ms);
         verified += j.verified as u64;
         j_answered += j.selected.is_some() as usize;
         if !a.shared.is_empty() {
@@ -63,18 +68,33 @@ pub fn shared(
         }
     }
     let n = pairs.max(1) as f64;
+    let (a_mean, j_mean) = (a_ms.iter().sum::<f64>() / n, j_ms.iter().sum::<f64>() / n);
+    let (a_median, j_median) = (median(&mut a_ms), median(&mut j_ms));
     Ok(SharedBench {
         candidates: search.candidates(),
         pairs,
-        a_ms: a_ms / n,
-        j_ms: j_ms / n,
-        j_over_a: j_ms / a_ms.max(1e-12),
+        a_ms: a_mean,
+        j_ms: j_mean,
+        j_over_a: j_mean / a_mean.max(1e-12),
+        a_median_ms: a_median,
+        j_median_ms: j_median,
+        j_over_a_median: j_median / a_median.max(1e-12),
         j_first_shared: first_ok as f64 / a_answered.max(1) as f64,
         j_verified: verified as f64 / n,
         a_answered,
         j_answered,
         threads: rayon::current_num_threads(),
     })
+}
+
+/// The middle value (the mean of the two middle ones for an even count; 0 for none).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+    }
 }
 
 /// Pick-and-place planning success of each method over the same tasks.

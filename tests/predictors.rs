@@ -260,6 +260,12 @@ fn bench_shared_prints_a_and_j_on_the_same_pairs() {
     let (a, j) = (v["a_ms"].as_f64().unwrap(), v["j_ms"].as_f64().unwrap());
     assert!(a > 0.0 && j > 0.0);
     assert!((v["j_over_a"].as_f64().unwrap() - j / a).abs() < 1e-9);
+    let (am, jm) = (
+        v["a_median_ms"].as_f64().unwrap(),
+        v["j_median_ms"].as_f64().unwrap(),
+    );
+    assert!(am > 0.0 && jm > 0.0);
+    assert!((v["j_over_a_median"].as_f64().unwrap() - jm / am).abs() < 1e-9);
 }
 
 #[test]

@@ -265,7 +265,7 @@ pub fn fit_sources(
     let mut sizes = vec![enc.row_len()];
     sizes.extend(&opts.hidden);
     sizes.push(1);
-    let samples_seen = yt.len() * history.len();
+    let samples_seen: usize = history.iter().map(|e| e.rows).sum();
     // a model over several grasp sets binds to none of them: its hash names them all, so
     // loading it against any one set is refused
     let hashes: Vec<String> = sources
@@ -286,6 +286,7 @@ pub fn fit_sources(
                     loss: e.loss as f64,
                     test_f1: e.score,
                     learning_rate: e.learning_rate,
+                    batches: e.batches,
                 })
                 .collect(),
             samples: yt.len(),

@@ -32,6 +32,9 @@ pub struct EpochFigures {
     /// F1 on the test split at its own best threshold (the model kept is the best of these).
     pub test_f1: f64,
     pub learning_rate: f64,
+    /// Batches the epoch trained (absent in models written before it was recorded).
+    #[serde(default)]
+    pub batches: usize,
 }
 
 /// What a model file says about itself.
@@ -206,6 +209,7 @@ mod tests {
                     loss: 1.0,
                     test_f1: 0.5,
                     learning_rate: 1e-3,
+                    batches: 3,
                 }],
                 samples: 100,
                 // a value whose shortest decimal needs exact parsing to come back bit for bit

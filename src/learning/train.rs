@@ -24,6 +24,12 @@ pub struct TrainOptions {
     pub alpha: f64,
     /// Dropout after each hidden layer while training (none at inference).
     pub dropout: f64,
+    /// The fewest batches an epoch trains: a training set smaller than this many batches is
+    /// passed over again (reshuffled) within the epoch. Plateau and patience count epochs, so
+    /// without it a small set (Table II's 5 %: 10 batches) stops after a few hundred steps,
+    /// its learning rate halved on the noise of its first scores. 1 (the default): every pass
+    /// is an epoch, as in the authors' code.
+    pub min_batches: usize,
     /// Epochs without a better score before the learning rate is halved.
     pub plateau: usize,
     /// Epochs without a better score before training stops.
@@ -54,6 +60,7 @@ impl Default for TrainOptions {
             temperature: 0.5,
             alpha: 0.2,
             dropout: 0.1,
+            min_batches: 1,
             plateau: 3,
             patience: 8,
             world_grasp: true,
@@ -180,6 +187,10 @@ pub struct Epoch {
     pub score: f64,
     /// The learning rate the epoch ran at.
     pub learning_rate: f64,
+    /// Batches trained (a pass over the set, or more to reach `min_batches`).
+    pub batches: usize,
+    /// Rows in those batches.
+    pub rows: usize,
 }
 
 /// Trains a network on `rows` input rows of width `d` with feasibility `labels`: the mean loss of
@@ -226,28 +237,35 @@ pub fn train_with(
     let mut lr = opts.learning_rate;
     let (mut best, mut since_best, mut since_cut) = (f64::NEG_INFINITY, 0, 0);
     for _ in 0..opts.epochs {
-        order.shuffle(&mut rng);
-        let mut total = 0.0;
-        let mut batches = 0;
-        for chunk in order.chunks(opts.batch.max(2)) {
-            let has = |v: bool| chunk.iter().any(|&i| labels[i] == v);
-            if !(has(true) && has(false)) {
-                continue;
+        let (mut total, mut batches, mut trained) = (0.0, 0, 0);
+        loop {
+            order.shuffle(&mut rng);
+            let before = batches;
+            for chunk in order.chunks(opts.batch.max(2)) {
+                let has = |v: bool| chunk.iter().any(|&i| labels[i] == v);
+                if !(has(true) && has(false)) {
+                    continue;
+                }
+                let bx: Vec<f32> = chunk
+                    .iter()
+                    .flat_map(|&i| x[i * d..(i + 1) * d].iter().copied())
+                    .collect();
+                let bl: Vec<bool> = chunk.iter().map(|&i| labels[i]).collect();
+                let (loss, gw, gb) = step_grads(&net, &bx, chunk.len(), &bl, opts, &dev);
+                total += loss;
+                batches += 1;
+                trained += chunk.len();
+                adam.update(
+                    &mut net,
+                    gw.into_iter().chain(gb),
+                    lr as f32,
+                    opts.weight_decay as f32,
+                );
             }
-            let bx: Vec<f32> = chunk
-                .iter()
-                .flat_map(|&i| x[i * d..(i + 1) * d].iter().copied())
-                .collect();
-            let bl: Vec<bool> = chunk.iter().map(|&i| labels[i]).collect();
-            let (loss, gw, gb) = step_grads(&net, &bx, chunk.len(), &bl, opts, &dev);
-            total += loss;
-            batches += 1;
-            adam.update(
-                &mut net,
-                gw.into_iter().chain(gb),
-                lr as f32,
-                opts.weight_decay as f32,
-            );
+            // a pass with no batch holding both classes would never reach the minimum
+            if batches >= opts.min_batches || batches == before {
+                break;
+            }
         }
         let snapshot = net.to_mlp();
         let sc = score(&snapshot);
@@ -259,6 +277,8 @@ pub fn train_with(
             },
             score: sc,
             learning_rate: lr,
+            batches,
+            rows: trained,
         });
         if sc >= best {
             if sc > best {
@@ -389,5 +409,27 @@ mod tests {
         let (_, s) = best_f1(&e, &labels);
         // chance (predicting all positive) gives F1 = 2p/(1+p) with p ~ 0.31: about 0.48
         assert!(s.f1 > 0.9, "F1 {}", s.f1);
+    }
+
+    #[test]
+    fn a_small_set_is_passed_over_again_to_reach_the_fewest_batches() {
+        let n = 600;
+        let x: Vec<f32> = (0..n).map(|i| (i as f32 / n as f32) * 2.0 - 1.0).collect();
+        let labels: Vec<bool> = x.iter().map(|&v| v > 0.2).collect();
+        let opts = TrainOptions {
+            hidden: vec![8],
+            batch: 100,
+            epochs: 2,
+            ..Default::default()
+        };
+        let (_, once) = train_with(&x, 1, &labels, &opts, |_| 0.0);
+        assert!(once.iter().all(|e| e.batches == 6), "{once:?}");
+        let more = TrainOptions {
+            min_batches: 15,
+            ..opts
+        };
+        let (_, thrice) = train_with(&x, 1, &labels, &more, |_| 0.0);
+        // whole passes: three of six batches reach fifteen
+        assert!(thrice.iter().all(|e| e.batches == 18), "{thrice:?}");
     }
 }
