@@ -150,18 +150,24 @@ fn check_plan(f: &Fixture, opts: &PlanningOptions, plan: &PickPlacePlan) {
         assert_eq!(w[0].path.last(), w[1].path.first(), "segments join");
         assert_eq!(w[0].t_end, w[1].t_start);
     }
-    // the Cartesian segments: straight, no joint jump above the bound, the TCP on its line
+    // the Cartesian segments: straight, as long as the options say (or shortened as they
+    // allow), no joint jump above the bound, the TCP on its line
     for s in &plan.segments {
-        if matches!(
-            s.kind,
-            SegmentKind::Approach | SegmentKind::Lift | SegmentKind::Lower | SegmentKind::Retreat
-        ) {
-            let a = f.world.tcp_pose(&s.path[0]).translation.vector;
-            let b = f.world.tcp_pose(s.path.last().unwrap()).translation.vector;
-            assert!(((a - b).norm() - 0.07).abs() < 1e-6, "{:?}", s.kind);
-            for w in s.path.windows(2) {
-                assert!(max_step(&w[0], &w[1]) <= opts.max_joint_jump);
-            }
+        let full = match s.kind {
+            SegmentKind::Approach | SegmentKind::Retreat => opts.approach_distance,
+            SegmentKind::Lift | SegmentKind::Lower => opts.depart_distance,
+            _ => continue,
+        };
+        let a = f.world.tcp_pose(&s.path[0]).translation.vector;
+        let b = f.world.tcp_pose(s.path.last().unwrap()).translation.vector;
+        let moved = (a - b).norm();
+        assert!(
+            opts.line_lengths(full).any(|l| (moved - l).abs() < 1e-6),
+            "{:?} of {moved} m",
+            s.kind
+        );
+        for w in s.path.windows(2) {
+            assert!(max_step(&w[0], &w[1]) <= opts.max_joint_jump);
         }
     }
     let v = opts.velocity.per_joint(chain.dof(), "velocity").unwrap();
@@ -652,4 +658,43 @@ fn certified_edges_are_free_when_sampled_finely_and_cost_fewer_checks() {
         2 * certified_checks < sampled_checks,
         "{certified_checks} certified checks against {sampled_checks} samples"
     );
+}
+
+#[test]
+fn a_pre_grasp_beyond_reach_is_tried_closer() {
+    let f = fixture();
+    // a pre-grasp 1.2 m back from any grasp of the bottle lies beyond the arm's reach
+    let far = PlanningOptions {
+        approach_distance: 1.2,
+        min_line_fraction: 1.0,
+        ..Default::default()
+    };
+    let task = &f.tasks[0];
+    let s = &task.shared[0];
+    let request = PickPlaceRequest {
+        start: &f.start,
+        object_init: task.init,
+        object_goal: task.goal,
+        grasp: &s.grasp,
+        grasp_q_init: Some(&s.q_init),
+        grasp_q_goal: Some(&s.q_goal),
+        seed: 1,
+    };
+    let e = plan_pick_place(&planner(f, &far), &request).unwrap_err();
+    assert!(e.to_string().contains("approach"), "{e}");
+    // halving down to 1/16 of it (7.5 cm) finds a line that plans
+    let closer = PlanningOptions {
+        min_line_fraction: 1.0 / 16.0,
+        ..far
+    };
+    let plan = plan_task(f, &closer, task, 1).expect("a shorter approach plans");
+    check_plan(f, &closer, &plan);
+    let approach = plan
+        .segments
+        .iter()
+        .find(|s| s.kind == SegmentKind::Approach)
+        .unwrap();
+    let tcp = |q: &[f64]| f.world.tcp_pose(q).translation.vector;
+    let moved = (tcp(&approach.path[0]) - tcp(approach.path.last().unwrap())).norm();
+    assert!(moved < 1.2 - 1e-6, "approach of {moved} m");
 }

@@ -76,6 +76,11 @@ pub struct PlanningOptions {
     pub approach_distance: f64,
     /// Lift and lower distance along world z (m).
     pub depart_distance: f64,
+    /// A Cartesian segment at a grasp (approach or retreat, lift or lower) that does not plan at
+    /// its full distance is tried again at half of it, and so on down to this fraction of it:
+    /// near the edge of the workspace the pre-grasp 7 cm back can lie beyond reach, or the line
+    /// to it cross a singularity, where a shorter line does not. 1: the paper's fixed lines only.
+    pub min_line_fraction: f64,
     /// Distance between IK solves along a Cartesian segment (m).
     pub cartesian_step: f64,
     /// The largest change of any joint between two IK solves of a Cartesian segment (rad).
@@ -112,6 +117,7 @@ impl Default for PlanningOptions {
             goal_bias: 0.1,
             approach_distance: 0.07,
             depart_distance: 0.07,
+            min_line_fraction: 0.5,
             cartesian_step: 0.02,
             max_joint_jump: 0.35,
             max_deviation: 0.005,
@@ -135,6 +141,13 @@ pub struct OptionsError {
 }
 
 impl PlanningOptions {
+    /// The lengths a Cartesian segment of full length `d` is tried at: `d`, then halves down to
+    /// `min_line_fraction * d`.
+    pub fn line_lengths(&self, d: f64) -> impl Iterator<Item = f64> + use<> {
+        let min = self.min_line_fraction * d * (1.0 - 1e-9);
+        std::iter::successors(Some(d), |l| Some(l / 2.0)).take_while(move |&l| l >= min)
+    }
+
     /// Refuses values that are not finite, not positive where a positive value is needed, or a
     /// goal bias outside [0, 1).
     pub fn validate(&self) -> Result<(), OptionsError> {
@@ -186,6 +199,12 @@ impl PlanningOptions {
                 message: format!("must be >= 0 and finite, got {}", self.jaw_time),
             });
         }
+        if !(self.min_line_fraction > 0.0 && self.min_line_fraction <= 1.0) {
+            return Err(OptionsError {
+                field: "min_line_fraction",
+                message: format!("must lie in (0, 1], got {}", self.min_line_fraction),
+            });
+        }
         if !(0.0..1.0).contains(&self.goal_bias) {
             return Err(OptionsError {
                 field: "goal_bias",
@@ -227,6 +246,28 @@ mod tests {
         assert_eq!(o.velocity.per_joint(2, "velocity").unwrap(), vec![2.0, 2.0]);
         let e = o.acceleration.per_joint(6, "acceleration").unwrap_err();
         assert_eq!(e.field, "acceleration");
+    }
+
+    #[test]
+    fn lines_halve_down_to_their_fraction() {
+        let lengths = |f: f64| -> Vec<f64> {
+            let o = PlanningOptions {
+                min_line_fraction: f,
+                ..Default::default()
+            };
+            o.line_lengths(0.08).collect()
+        };
+        assert_eq!(lengths(1.0), vec![0.08]);
+        assert_eq!(lengths(0.5), vec![0.08, 0.04]);
+        assert_eq!(lengths(0.3), vec![0.08, 0.04]);
+        assert_eq!(lengths(0.25), vec![0.08, 0.04, 0.02]);
+        for bad in [0.0, 1.5, f64::NAN] {
+            let o = PlanningOptions {
+                min_line_fraction: bad,
+                ..Default::default()
+            };
+            assert_eq!(o.validate().unwrap_err().field, "min_line_fraction");
+        }
     }
 
     #[test]

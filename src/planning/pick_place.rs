@@ -385,6 +385,23 @@ fn pick_end(p: &Planner, req: &PickPlaceRequest, end: End) -> Result<GraspEnd, P
     Err(first_error.unwrap_or(PlanError::GraspUnreachable { pose: name }))
 }
 
+/// The first of `lengths` that `plan` plans; else the error of the first (the full length).
+fn first_that_plans<T>(
+    lengths: impl Iterator<Item = f64>,
+    mut plan: impl FnMut(f64) -> Result<T, PlanError>,
+) -> Result<T, PlanError> {
+    let mut first = None;
+    for d in lengths {
+        match plan(d) {
+            Ok(t) => return Ok(t),
+            Err(e) => {
+                first.get_or_insert(e);
+            }
+        }
+    }
+    Err(first.expect("a line is tried at its full length at least"))
+}
+
 /// The Cartesian segments at the grasp configuration `q`.
 fn grasp_end(
     p: &Planner,
@@ -422,8 +439,8 @@ fn grasp_end(
         End::Pick => tcp.inverse() * object,
         End::Place { hold } => hold,
     };
-    let back = tcp.rotation * Vector3::new(0.0, 0.0, -opts.approach_distance);
-    let line = |jaw| {
+    let line = |jaw, d: f64| {
+        let back = tcp.rotation * Vector3::new(0.0, 0.0, -d);
         cartesian_line(
             &mut at(jaw, false).validity(world, p.margin),
             p.ik,
@@ -432,26 +449,35 @@ fn grasp_end(
             &back,
         )
     };
-    let found = wider
+    let openings: Vec<f64> = wider
         .into_iter()
         .filter(|&open| open > preset + 1e-4)
         .filter(|&open| at(open, false).validity(world, p.margin).is_free(&q))
-        .find_map(|open| line(open).ok().map(|path| (open, path)));
-    let (open, approach) = match found {
-        Some(f) => f,
-        None => (
-            preset,
-            line(preset).map_err(|e| e.in_segment(approach_kind))?,
-        ),
-    };
-    let up = Vector3::new(0.0, 0.0, opts.depart_distance);
+        .chain([preset])
+        .collect();
+    // every opening at full length first, then shorter lines; the error told is the full
+    // line's at the narrowest opening
+    let (open, approach) = first_that_plans(opts.line_lengths(opts.approach_distance), |d| {
+        let mut last = None;
+        for &open in &openings {
+            match line(open, d) {
+                Ok(path) => return Ok((open, path)),
+                Err(e) => last = Some(e),
+            }
+        }
+        Err(last.expect("the clear opening is always tried"))
+    })
+    .map_err(|e| e.in_segment(approach_kind))?;
     let lifting = Setting {
         jaw: width,
         load: Load::Lifting(hold),
         grasp_clear: true,
     };
-    let depart = cartesian_line(&mut lifting.validity(world, p.margin), p.ik, opts, &q, &up)
-        .map_err(|e| e.in_segment(depart_kind))?;
+    let depart = first_that_plans(opts.line_lengths(opts.depart_distance), |d| {
+        let up = Vector3::new(0.0, 0.0, d);
+        cartesian_line(&mut lifting.validity(world, p.margin), p.ik, opts, &q, &up)
+    })
+    .map_err(|e| e.in_segment(depart_kind))?;
     Ok(GraspEnd {
         q,
         open,

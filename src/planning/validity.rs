@@ -219,10 +219,17 @@ impl<'w> Validity<'w> {
             return self.scan(a, b, pieces);
         }
         self.rates.set(&self.element_reach, a, b);
-        let (Some(ca), Some(cb)) = (self.clearance(a, 0.5), self.clearance(b, 0.5)) else {
+        let n = pieces.next_power_of_two();
+        // a clearance is measured tightly only up to what certifies a stretch of WANTED pieces:
+        // longer ones are rarely clear, and the tight bounds of every pair cost more than a check
+        const WANTED: f64 = 4.0;
+        let wanted = |span: f64| span.min(WANTED / n as f64);
+        let (Some(ca), Some(cb)) = (
+            self.clearance(a, wanted(0.5)),
+            self.clearance(b, wanted(0.5)),
+        ) else {
             return self.scan(a, b, pieces);
         };
-        let n = pieces.next_power_of_two();
         let (mut level, mut next) = (
             std::mem::take(&mut self.level),
             std::mem::take(&mut self.next),
@@ -239,7 +246,7 @@ impl<'w> Validity<'w> {
                 }
                 let mid = lo + (hi - lo) / 2;
                 lerp_into(a, b, mid as f64 / n as f64, &mut q);
-                let Some(cm) = self.clearance(&q, (hi - lo) as f64 / (2 * n) as f64) else {
+                let Some(cm) = self.clearance(&q, wanted((hi - lo) as f64 / (2 * n) as f64)) else {
                     free = false;
                     break 'levels;
                 };
