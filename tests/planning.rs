@@ -419,9 +419,30 @@ fn largest_displacement(
     worst
 }
 
+/// A random edge from `a` to `b`: between two random configurations when `long`, else to within
+/// `spread` of `a` on every joint.
+fn random_edge(
+    chain: &sharedgrasp::robot::Chain,
+    rng: &mut rand_chacha::ChaCha8Rng,
+    long: bool,
+    spread: f64,
+    a: &mut [f64],
+    b: &mut [f64],
+) {
+    use rand::Rng;
+    chain.random_config(rng, a);
+    if long {
+        chain.random_config(rng, b);
+    } else {
+        for (x, y) in b.iter_mut().zip(a.iter()) {
+            *x = y + rng.random_range(-spread..spread);
+        }
+    }
+}
+
 #[test]
 fn joint_reach_bounds_every_points_displacement() {
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     let f = fixture();
     let chain = &f.world.chain;
     let held = iso_from_xyz_rpy([0.01, -0.02, 0.04], [0.3, -0.2, 0.5]);
@@ -444,15 +465,8 @@ fn joint_reach_bounds_every_points_displacement() {
         );
         let mut tightest = 0.0f64;
         for k in 0..2000 {
-            chain.random_config(&mut rng, &mut a);
-            if k % 2 == 0 {
-                // long edges, and short ones where the first-order bound is tight
-                chain.random_config(&mut rng, &mut b);
-            } else {
-                for (x, y) in b.iter_mut().zip(&a) {
-                    *x = y + rng.random_range(-0.05..0.05);
-                }
-            }
+            // long edges, and short ones where the first-order bound is tight
+            random_edge(chain, &mut rng, k % 2 == 0, 0.05, &mut a, &mut b);
             let moved = largest_displacement(
                 &f.world,
                 &sharedgrasp::collision::Query { q: &a, ..template },
@@ -564,7 +578,7 @@ fn clearance_settings(f: &Fixture) -> Vec<sharedgrasp::collision::Query<'_>> {
 
 #[test]
 fn clearance_is_a_stretch_of_the_edge_free_of_collision() {
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     use sharedgrasp::collision::{EdgeRates, Query, Scratch};
     let f = fixture();
     let chain = &f.world.chain;
@@ -575,14 +589,7 @@ fn clearance_is_a_stretch_of_the_edge_free_of_collision() {
         let reach = f.world.element_reach(template.jaw, template.held.as_ref());
         let (mut measured, mut blocked, mut sum) = (0, 0, 0.0);
         for k in 0..600 {
-            chain.random_config(&mut rng, &mut a);
-            if k % 2 == 0 {
-                chain.random_config(&mut rng, &mut b);
-            } else {
-                for (x, y) in b.iter_mut().zip(&a) {
-                    *x = y + rng.random_range(-0.3..0.3);
-                }
-            }
+            random_edge(chain, &mut rng, k % 2 == 0, 0.3, &mut a, &mut b);
             rates.set(&reach, &a, &b);
             let at_a = Query { q: &a, ..template };
             let c = f.world.clearance_with(&at_a, &mut s, &rates, 1.0);
