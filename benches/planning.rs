@@ -150,12 +150,12 @@ fn bench_planning(c: &mut Criterion) {
     let mut v = Validity::new(&world, &Query::robot(&start, JAW));
     eprintln!("joint reach at the open jaw (m): {:.3?}", v.reach());
     rrt_figures("rrt_connect", &mut v, &opts, &free);
-    // edges certified by clearance where it reaches, against the samples above in the same run
-    let certified = PlanningOptions {
-        certified_edges: true,
+    // the baseline in the same run: every edge checked at samples, none certified by clearance
+    let sampled = PlanningOptions {
+        certified_edges: false,
         ..opts.clone()
     };
-    rrt_figures("rrt_connect, certified edges", &mut v, &certified, &free);
+    rrt_figures("rrt_connect, sampled edges", &mut v, &sampled, &free);
     // the Cartesian edge resolution, for comparison in the same run
     let at_shoulder = opts.resolution * v.max_reach();
     for d in [at_shoulder, 0.03] {

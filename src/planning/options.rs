@@ -56,9 +56,10 @@ pub struct PlanningOptions {
     /// [`crate::planning::Validity::edge_free_certified`]): a stretch of an edge whose end
     /// configurations are far enough from everything is free as a whole, continuously, and is not
     /// sampled; near an obstacle the edge is still checked at `resolution` (or
-    /// `cartesian_resolution`). Off by default: on the quickstart scene it halves the checks of
-    /// a median RRT query, but a clearance costs about twice a plain check, so queries take as
-    /// long (see BENCHMARKS.md); on, no certified stretch can hide a collision between samples.
+    /// `cartesian_resolution`). On by default: on the quickstart scene it takes a median RRT
+    /// query from 1,792 checks to about 1,000 and 0.87-0.91 of the time (a clearance costs about
+    /// twice a plain check; see BENCHMARKS.md), and no certified stretch can hide a collision
+    /// between samples. Off: every edge at samples only.
     pub certified_edges: bool,
     /// The dense re-check of a finished plan uses this finer resolution (rad): by default 5x
     /// finer, since 0.02 rad at the shoulder moves the fingertips by over 1 cm, enough to skim
@@ -109,7 +110,7 @@ impl Default for PlanningOptions {
             step: 0.15,
             resolution: 0.02,
             cartesian_resolution: None,
-            certified_edges: false,
+            certified_edges: true,
             verify_resolution: 0.004,
             max_iterations: 20_000,
             time_limit: 1.0,
