@@ -2,11 +2,12 @@
 //! one from the goal, each extension followed by a greedy connect of the other tree; then random
 //! shortcutting and a pass that drops redundant waypoints.
 //!
-//! Distances are Euclidean over the joint values (radians); edges are checked by
-//! [`Validity::edge_free`] at the options' joint resolution, or, when the options give a
-//! Cartesian resolution, by [`Validity::edge_free_swept`] so that no point of the robot moves
-//! farther than it between checks. A seed fixes every random draw, so one
-//! seed gives one path (unless the time limit cuts a query short).
+//! Distances are Euclidean over the joint values (radians); edges are checked at the options'
+//! joint resolution, or, when the options give a Cartesian resolution, so that no point of the
+//! robot moves farther than it between checks; with `certified_edges` (the default) a stretch
+//! that the clearance of its ends covers is certified free as a whole instead of sampled
+//! ([`Validity::edge_free_certified`]). A seed fixes every random draw, so one seed gives one
+//! path (unless the time limit cuts a query short).
 //!
 //! The trees grow lazily: a new node is checked, the short edge to it is not. Most tree edges
 //! never reach the answer (smoothing replaces them by a few long ones), so their checks would be
