@@ -269,25 +269,34 @@ impl Fixed {
         }
     }
 
-    /// Distance from the box `lo`..`hi` to the part's world box (0 when they overlap).
+    /// Squared distance from the box `lo`..`hi` to the part's world box (0 when they overlap).
     #[inline]
-    fn gap(&self, lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
+    fn gap2(&self, lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
         let mut d2 = 0.0;
         for i in 0..3 {
             let e = (self.mins[i] - hi[i]).max(0.0).max(lo[i] - self.maxs[i]);
             d2 += e * e;
         }
-        d2.sqrt()
+        d2
+    }
+
+    /// Lower bound of the distance from the sphere at `c` of radius `r` to the part.
+    #[inline]
+    fn sphere_gap(&self, c: &Vector3<f64>, r: f64) -> f64 {
+        self.gap2(c, c).sqrt() - r
+    }
+
+    /// Lower bound of the distance from the capsule round `segment` of radius `r` to the part:
+    /// the segment's box against the part's.
+    #[inline]
+    fn capsule_gap(&self, segment: &(Vector3<f64>, Vector3<f64>), r: f64) -> f64 {
+        let (a, b) = segment;
+        self.gap2(&a.inf(b), &a.sup(b)).sqrt() - r
     }
 
     #[inline]
     fn sphere_may_touch(&self, c: &Vector3<f64>, r: f64) -> bool {
-        let mut d2 = 0.0;
-        for i in 0..3 {
-            let e = (self.mins[i] - c[i]).max(0.0).max(c[i] - self.maxs[i]);
-            d2 += e * e;
-        }
-        d2 <= r * r
+        self.gap2(c, c) <= r * r
     }
 }
 
@@ -688,8 +697,8 @@ impl CollisionWorld {
                 if exempt {
                     continue;
                 }
-                let bound = tighten(visitor, f.gap(c, c) - e.radius, Movers::One(i), &|| {
-                    f.gap(&seg.0.inf(&seg.1), &seg.0.sup(&seg.1)) - e.capsule_radius
+                let bound = tighten(visitor, f.sphere_gap(c, e.radius), Movers::One(i), &|| {
+                    f.capsule_gap(seg, e.capsule_radius)
                 });
                 if visitor.pair(
                     bound,
@@ -742,15 +751,11 @@ impl CollisionWorld {
             }
         }
         if let Some((h, hp)) = &held {
-            let seg = &hp.segment;
             for f in &self.fixed {
                 let movers = Movers::One(held_mover);
-                let bound = tighten(
-                    visitor,
-                    f.gap(&hp.centre, &hp.centre) - h.radius,
-                    movers,
-                    &|| f.gap(&seg.0.inf(&seg.1), &seg.0.sup(&seg.1)) - h.capsule_radius,
-                );
+                let bound = tighten(visitor, f.sphere_gap(&hp.centre, h.radius), movers, &|| {
+                    f.capsule_gap(&hp.segment, h.capsule_radius)
+                });
                 if visitor.pair(
                     bound,
                     movers,
