@@ -49,7 +49,7 @@ impl<'w> Validity<'w> {
             scratch: Scratch::default(),
             buf: Vec::with_capacity(world.chain.dof()),
             checks: 0,
-            reach: world.joint_reach(template.jaw, template.held.as_ref()),
+            reach: element_reach.joint_reach(),
             element_reach,
             rates: EdgeRates::default(),
             level: Vec::new(),

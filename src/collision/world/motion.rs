@@ -29,17 +29,21 @@ pub struct ElementReach {
     rows: Vec<f64>,
     /// The last joint that carries each row's element (`None`: the base, which never moves).
     carrier: Vec<Option<usize>>,
+    /// Which joints are prismatic.
+    prismatic: Vec<bool>,
 }
 
 impl ElementReach {
-    /// For each joint, the largest reach of any element it carries: a straight joint-space
-    /// motion by `dq` moves no point farther than `sum_i joint_reach[i] * |dq[i]|`.
+    /// For each joint, the largest reach of any element it carries (1 for a prismatic joint):
+    /// a straight joint-space motion by `dq` moves no point farther than
+    /// `sum_i joint_reach[i] * |dq[i]|`.
     pub fn joint_reach(&self) -> Vec<f64> {
         (0..self.dof)
-            .map(|i| {
-                (self.rows.chunks_exact(self.dof))
+            .map(|i| match self.prismatic[i] {
+                true => 1.0,
+                false => (self.rows.chunks_exact(self.dof))
                     .map(|r| r[i])
-                    .fold(1e-6, f64::max)
+                    .fold(1e-6, f64::max),
             })
             .collect()
     }
@@ -158,13 +162,7 @@ impl CollisionWorld {
     /// For each joint, a bound on how far any point of what it moves lies from its axis (metres;
     /// 1 for a prismatic joint): see [`ElementReach::joint_reach`].
     pub fn joint_reach(&self, jaw: f64, held: Option<&Iso>) -> Vec<f64> {
-        let mut r = self.element_reach(jaw, held).joint_reach();
-        for (r, j) in r.iter_mut().zip(&self.chain.joints) {
-            if j.kind == JointKind::Prismatic {
-                *r = 1.0;
-            }
-        }
-        r
+        self.element_reach(jaw, held).joint_reach()
     }
 
     /// Per moving element, with the gripper at jaw opening `jaw` and the object held at `held`
@@ -181,6 +179,9 @@ impl CollisionWorld {
             dof: n,
             rows: vec![0.0; rows * n],
             carrier: vec![None; rows],
+            prismatic: (chain.joints.iter())
+                .map(|j| j.kind == JointKind::Prismatic)
+                .collect(),
         };
         let Some(last) = n.checked_sub(1) else {
             return out;
