@@ -370,36 +370,27 @@ fn pick_end(p: &Planner, req: &PickPlaceRequest, end: End) -> Result<GraspEnd, P
             candidates.push(q.to_vec());
         }
     }
-    if candidates.is_empty() {
-        return Err(PlanError::GraspUnreachable { pose: name });
-    }
-    let mut first_error = None;
-    for q in candidates {
-        match grasp_end(p, req, end, object, q) {
-            Ok(g) => return Ok(g),
-            Err(e) => {
-                first_error.get_or_insert(e);
-            }
-        }
-    }
-    Err(first_error.unwrap_or(PlanError::GraspUnreachable { pose: name }))
+    // no IK solution at all: unreachable
+    first_that_plans(candidates, |q| grasp_end(p, req, end, object, q))
+        .unwrap_or(Err(PlanError::GraspUnreachable { pose: name }))
 }
 
-/// The first of `lengths` that `plan` plans; else the error of the first (the full length).
-fn first_that_plans<T>(
-    lengths: impl Iterator<Item = f64>,
-    mut plan: impl FnMut(f64) -> Result<T, PlanError>,
-) -> Result<T, PlanError> {
+/// The first of `tries` that `plan` plans; else the error of the first try. `None` when there
+/// is nothing to try.
+fn first_that_plans<I, T>(
+    tries: impl IntoIterator<Item = I>,
+    mut plan: impl FnMut(I) -> Result<T, PlanError>,
+) -> Option<Result<T, PlanError>> {
     let mut first = None;
-    for d in lengths {
-        match plan(d) {
-            Ok(t) => return Ok(t),
+    for t in tries {
+        match plan(t) {
+            Ok(t) => return Some(Ok(t)),
             Err(e) => {
                 first.get_or_insert(e);
             }
         }
     }
-    Err(first.expect("a line is tried at its full length at least"))
+    first.map(Err)
 }
 
 /// The Cartesian segments at the grasp configuration `q`.
@@ -467,6 +458,7 @@ fn grasp_end(
         }
         Err(last.expect("the clear opening is always tried"))
     })
+    .expect("a line is tried at its full length at least")
     .map_err(|e| e.in_segment(approach_kind))?;
     let lifting = Setting {
         jaw: width,
@@ -477,6 +469,7 @@ fn grasp_end(
         let up = Vector3::new(0.0, 0.0, d);
         cartesian_line(&mut lifting.validity(world, p.margin), p.ik, opts, &q, &up)
     })
+    .expect("a line is tried at its full length at least")
     .map_err(|e| e.in_segment(depart_kind))?;
     Ok(GraspEnd {
         q,
