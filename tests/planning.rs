@@ -90,23 +90,23 @@ fn planner<'a>(f: &'a Fixture, opts: &'a PlanningOptions) -> Planner<'a> {
     }
 }
 
+/// The request to move `task`'s object with its shared grasp `s`, from the start configuration.
+fn request<'a>(f: &'a Fixture, task: &Task, s: &'a SharedGrasp, seed: u64) -> PickPlaceRequest<'a> {
+    PickPlaceRequest {
+        start: &f.start,
+        object_init: task.init,
+        object_goal: task.goal,
+        grasp: &s.grasp,
+        grasp_q_init: Some(&s.q_init),
+        grasp_q_goal: Some(&s.q_goal),
+        seed,
+    }
+}
+
 /// The first shared grasp of `task` that plans, trying at most `opts.max_attempts`.
 fn plan_task(f: &Fixture, opts: &PlanningOptions, task: &Task, seed: u64) -> Option<PickPlacePlan> {
-    task.shared.iter().take(opts.max_attempts).find_map(|s| {
-        plan_pick_place(
-            &planner(f, opts),
-            &PickPlaceRequest {
-                start: &f.start,
-                object_init: task.init,
-                object_goal: task.goal,
-                grasp: &s.grasp,
-                grasp_q_init: Some(&s.q_init),
-                grasp_q_goal: Some(&s.q_goal),
-                seed,
-            },
-        )
-        .ok()
-    })
+    (task.shared.iter().take(opts.max_attempts))
+        .find_map(|s| plan_pick_place(&planner(f, opts), &request(f, task, s, seed)).ok())
 }
 
 /// The segments whose time window holds both `t0` and `t1`.
@@ -232,13 +232,9 @@ fn grasp_configurations_are_found_by_ik_when_not_given() {
             plan_pick_place(
                 &planner(f, &opts),
                 &PickPlaceRequest {
-                    start: &f.start,
-                    object_init: task.init,
-                    object_goal: task.goal,
-                    grasp: &s.grasp,
                     grasp_q_init: None,
                     grasp_q_goal: None,
-                    seed: 5,
+                    ..request(f, task, s, 5)
                 },
             )
             .ok()
@@ -265,13 +261,9 @@ fn goal_inside_the_post_fails_with_a_reason() {
     let e = plan_pick_place(
         &planner(f, &opts),
         &PickPlaceRequest {
-            start: &f.start,
-            object_init: task.init,
             object_goal: iso_from_xyz_rpy([-0.35, 0.45, 0.0], [0.0; 3]),
-            grasp: &s.grasp,
-            grasp_q_init: Some(&s.q_init),
             grasp_q_goal: None,
-            seed: 0,
+            ..request(f, task, s, 0)
         },
     )
     .unwrap_err();
@@ -677,17 +669,7 @@ fn a_pre_grasp_beyond_reach_is_tried_closer() {
         ..Default::default()
     };
     let task = &f.tasks[0];
-    let s = &task.shared[0];
-    let request = PickPlaceRequest {
-        start: &f.start,
-        object_init: task.init,
-        object_goal: task.goal,
-        grasp: &s.grasp,
-        grasp_q_init: Some(&s.q_init),
-        grasp_q_goal: Some(&s.q_goal),
-        seed: 1,
-    };
-    let e = plan_pick_place(&planner(f, &far), &request).unwrap_err();
+    let e = plan_pick_place(&planner(f, &far), &request(f, task, &task.shared[0], 1)).unwrap_err();
     assert!(e.to_string().contains("approach"), "{e}");
     // halving down to 1/16 of it (7.5 cm) finds a line that plans
     let closer = PlanningOptions {
