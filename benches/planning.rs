@@ -3,9 +3,10 @@
 //!
 //! Run: `cargo bench --bench planning`. Besides criterion's timings, this prints (outside the timed
 //! loops) the median and p95 of 500 RRT queries, how many needed no tree at all (the straight edge
-//! was free), the checks per query and the tree sizes, the same for variants of the options (a
-//! Cartesian edge resolution at the shoulder's equivalent and at 3 cm, a 0.3 rad step) on the
-//! same pairs, and the median and p95 of 200 whole plans. Query times are heavy-tailed (most take
+//! was free), the checks per query, the tree sizes and the path length, the same on the same
+//! pairs for each default turned back (certified edges, the plain joint resolution, every
+//! shortcut draw checked, the 0.15 rad step, no shortcuts, all of them at once) and for
+//! Cartesian edge resolutions, and the median and p95 of 200 whole plans. Query times are heavy-tailed (most take
 //! a few milliseconds, a few hard ones a hundred), so criterion's mean-based estimate for the RRT
 //! mix is no median: read the printed figures.
 
@@ -101,11 +102,24 @@ fn request<'a>(t: &'a Task, start: &'a [f64], seed: u64) -> PickPlaceRequest<'a>
     }
 }
 
-/// Prints the median and p95 time of one RRT query per pair in `free`, the tree sizes and the
-/// checks per query.
+/// Joint-space length of a path (rad).
+fn path_length(p: &[Vec<f64>]) -> f64 {
+    p.windows(2)
+        .map(|w| {
+            w[0].iter()
+                .zip(&w[1])
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .sum()
+}
+
+/// Prints the median and p95 time of one RRT query per pair in `free`, the tree sizes, the
+/// checks per query and the median path length.
 fn rrt_figures(label: &str, v: &mut Validity, opts: &PlanningOptions, free: &[Vec<f64>]) {
     let (mut times, mut direct, mut failed, mut nodes) = (Vec::new(), 0, 0, Vec::new());
-    let mut per_query = Vec::new();
+    let (mut per_query, mut lengths) = (Vec::new(), Vec::new());
     let checks0 = v.checks();
     for (i, pair) in free.chunks_exact(2).enumerate() {
         let (t, c) = (Instant::now(), v.checks());
@@ -113,8 +127,14 @@ fn rrt_figures(label: &str, v: &mut Validity, opts: &PlanningOptions, free: &[Ve
         times.push(t.elapsed().as_secs_f64() * 1e3);
         per_query.push((v.checks() - c) as f64);
         match r {
-            Ok((_, s)) if s.iterations == 0 => direct += 1,
-            Ok((_, s)) => nodes.push(s.nodes),
+            Ok((p, s)) => {
+                lengths.push(path_length(&p));
+                if s.iterations == 0 {
+                    direct += 1;
+                } else {
+                    nodes.push(s.nodes);
+                }
+            }
             Err(_) => failed += 1,
         }
     }
@@ -122,13 +142,14 @@ fn rrt_figures(label: &str, v: &mut Validity, opts: &PlanningOptions, free: &[Ve
     let checks = v.checks() - checks0;
     let (med, p95) = median_p95(times);
     let (checks_med, _) = median_p95(per_query);
+    let (length_med, _) = median_p95(lengths);
     nodes.sort_unstable();
     let at = |f: usize| nodes.get(nodes.len() * f / 100).copied().unwrap_or(0);
     eprintln!(
         "{label}: {QUERIES} queries between random free configurations: median {med:.3} ms, \
          p95 {p95:.3} ms; {direct} straight, {failed} failed; {:.0} checks a query (median \
          {checks_med:.0}), {:.2} us a check (with the rest of the query); tree nodes median {}, \
-         p95 {}",
+         p95 {}; path length median {length_med:.2} rad",
         checks as f64 / QUERIES as f64,
         total * 1e3 / checks as f64,
         at(50),
@@ -150,13 +171,58 @@ fn bench_planning(c: &mut Criterion) {
     let mut v = Validity::new(&world, &Query::robot(&start, JAW));
     eprintln!("joint reach at the open jaw (m): {:.3?}", v.reach());
     rrt_figures("rrt_connect", &mut v, &opts, &free);
-    // the baseline in the same run: every edge checked at samples, none certified by clearance
-    let sampled = PlanningOptions {
-        certified_edges: false,
-        ..opts.clone()
-    };
-    rrt_figures("rrt_connect, sampled edges", &mut v, &sampled, &free);
-    // the Cartesian edge resolution, for comparison in the same run
+    // each default against the alternative, in the same run
+    let variants = [
+        (
+            "edges certified by clearance where clear",
+            PlanningOptions {
+                certified_edges: true,
+                ..opts.clone()
+            },
+        ),
+        (
+            "every joint at the shoulder's resolution",
+            PlanningOptions {
+                reach_scaled_resolution: false,
+                ..opts.clone()
+            },
+        ),
+        (
+            "every shortcut draw checked",
+            PlanningOptions {
+                shortcut_min_gain: 0.0,
+                ..opts.clone()
+            },
+        ),
+        (
+            "step 0.15",
+            PlanningOptions {
+                step: 0.15,
+                ..opts.clone()
+            },
+        ),
+        (
+            "no shortcuts",
+            PlanningOptions {
+                shortcut_iterations: 0,
+                ..opts.clone()
+            },
+        ),
+        (
+            "the session-4 defaults (step 0.15, certified, plain resolution, every draw)",
+            PlanningOptions {
+                step: 0.15,
+                certified_edges: true,
+                reach_scaled_resolution: false,
+                shortcut_min_gain: 0.0,
+                ..opts.clone()
+            },
+        ),
+    ];
+    for (label, o) in &variants {
+        rrt_figures(&format!("rrt_connect, {label}"), &mut v, o, &free);
+    }
+    // the Cartesian edge resolution (sum of every joint's share of the motion)
     let at_shoulder = opts.resolution * v.max_reach();
     for d in [at_shoulder, 0.03] {
         let swept = PlanningOptions {
@@ -164,26 +230,6 @@ fn bench_planning(c: &mut Criterion) {
             ..opts.clone()
         };
         rrt_figures(&format!("rrt_connect, {d:.4} m"), &mut v, &swept, &free);
-    }
-    // a longer extension step than the paper's 0.1-0.2 rad: fewer nodes (the edges are checked
-    // at the resolution all the same)
-    let long_step = PlanningOptions {
-        step: 0.3,
-        ..opts.clone()
-    };
-    rrt_figures("rrt_connect, step 0.3", &mut v, &long_step, &free);
-    // fewer random shortcuts: most of a median query's checks come after the trees meet
-    for k in [5, 0] {
-        let fewer = PlanningOptions {
-            shortcut_iterations: k,
-            ..opts.clone()
-        };
-        rrt_figures(
-            &format!("rrt_connect, {k} shortcuts"),
-            &mut v,
-            &fewer,
-            &free,
-        );
     }
 
     let planner = Planner {

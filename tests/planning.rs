@@ -11,7 +11,7 @@ use sharedgrasp::grasps::Grasp;
 use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
 use sharedgrasp::planning::{
     Blocked, JointPath, PickPlacePlan, PickPlaceRequest, PlanError, Planner, PlanningOptions,
-    Segment, SegmentKind, Trajectory, Validity, plan_pick_place, rrt_connect,
+    Segment, SegmentKind, Trajectory, Validity, plan_pick_place, rrt_connect, segments,
 };
 use sharedgrasp::robot::{IkSolver, PackageMap};
 use sharedgrasp::scenario::LoadedScenario;
@@ -471,6 +471,66 @@ fn joint_reach_bounds_every_points_displacement() {
         // and the bound is not vacuous
         assert!(tightest > 0.3, "largest moved/bound {tightest}");
     }
+}
+
+#[test]
+fn reach_scaled_edges_move_no_point_farther_per_joint_than_the_shoulder_step() {
+    use rand::SeedableRng;
+    let f = fixture();
+    let chain = &f.world.chain;
+    let v = Validity::new(
+        &f.world,
+        &sharedgrasp::collision::Query::robot(&f.start, 0.104),
+    );
+    let (r, top) = (0.02, v.max_reach());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let (mut a, mut b) = (vec![0.0; chain.dof()], vec![0.0; chain.dof()]);
+    for k in 0..500 {
+        random_edge(chain, &mut rng, k % 2 == 0, 0.3, &mut a, &mut b);
+        let n = v.reach_scaled_segments(&a, &b, r);
+        let share = |n: usize| {
+            a.iter()
+                .zip(&b)
+                .zip(v.reach())
+                .map(|((x, y), reach)| reach * (x - y).abs() / n as f64)
+                .fold(0.0, f64::max)
+        };
+        // every joint's share of a piece's motion is within the shoulder's step, and one piece
+        // fewer would not be
+        assert!(share(n) <= r * top * (1.0 + 1e-9), "edge {k}: {n} pieces");
+        assert!(
+            n == 1 || share(n - 1) > r * top,
+            "edge {k}: {n} pieces, too many"
+        );
+        // never more pieces than the plain joint rule
+        assert!(n <= segments(&a, &b, r), "edge {k}");
+    }
+    // one joint at a time: the shoulder is checked as by the plain rule, the last wrist joint in
+    // steps longer by the reach ratio, and no point moves farther in one of them than that
+    for j in [0, chain.dof() - 1] {
+        let mut b = f.start.clone();
+        b[j] += 0.5;
+        let n = v.reach_scaled_segments(&f.start, &b, r);
+        assert_eq!(
+            n,
+            (0.5 * v.reach()[j] / (r * top)).ceil() as usize,
+            "joint {j}"
+        );
+        let mut step = f.start.clone();
+        step[j] += 0.5 / n as f64;
+        let moved = largest_displacement(
+            &f.world,
+            &sharedgrasp::collision::Query::robot(&f.start, 0.104),
+            &sharedgrasp::collision::Query::robot(&step, 0.104),
+        );
+        assert!(
+            moved <= r * top + 1e-5,
+            "joint {j}: a piece moves a point {moved} m"
+        );
+    }
+    let mut wrist = f.start.clone();
+    wrist[chain.dof() - 1] += 0.5;
+    assert!(v.reach_scaled_segments(&f.start, &wrist, r) * 3 < segments(&f.start, &wrist, r));
 }
 
 #[test]

@@ -12,8 +12,13 @@
 //!   as position and 6-D rotation: 9 numbers. It is a fixed function of (T, g), so the model is
 //!   still E(T, g, w); but reachability and table contact depend on the TCP's world pose, which
 //!   the network would otherwise have to learn to compose from T and g.
+//! - With `world_approach` too (our addition, on by default): the TCP's third axis in the world,
+//!   the approach direction, 3 more numbers. The 6-D block gives it only as the cross product of
+//!   its two columns; with it, the wrist centre (the TCP moved back along the approach) and the
+//!   height of every gripper point above the table are linear in the row, and those decide
+//!   most of what IK and the table allow.
 //!
-//! Row layout: pose, [world grasp], grasp, width. The D model (the appendix's direct prediction)
+//! Row layout: pose, [world grasp [, approach]], grasp, width. The D model (the appendix's direct prediction)
 //! conditions on a pose pair: initial pose, goal pose, [world grasp at each], grasp, width.
 
 use crate::math::Iso;
@@ -39,6 +44,13 @@ pub fn pose_9d(p: &Iso) -> [f64; 9] {
     [t.x, t.y, t.z, r[0], r[1], r[2], r[3], r[4], r[5]]
 }
 
+/// The third column of the rotation: a TCP's approach axis.
+pub fn approach(p: &Iso) -> [f64; 3] {
+    let m = p.rotation.to_rotation_matrix();
+    let m = m.matrix();
+    [m[(0, 2)], m[(1, 2)], m[(2, 2)]]
+}
+
 /// Sizes and scale of an encoding.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -57,6 +69,10 @@ pub struct Encoding {
     /// world-grasp block, which then stands for it).
     #[serde(default = "yes")]
     pub object_grasp: bool,
+    /// The world block also holds the TCP's approach axis (the rotation's third column). Off in
+    /// models written before it existed.
+    #[serde(default)]
+    pub world_approach: bool,
 }
 
 fn yes() -> bool {
@@ -72,6 +88,7 @@ impl Encoding {
             pair: false,
             world_grasp: false,
             object_grasp: true,
+            world_approach: false,
         }
     }
 
@@ -87,7 +104,7 @@ impl Encoding {
 
     /// Length of the world-grasp block of one pose (0 without it).
     pub fn world_len(&self) -> usize {
-        9 * self.world_grasp as usize
+        self.world_grasp as usize * (9 + 3 * self.world_approach as usize)
     }
 
     /// Column where the grasp block starts.
@@ -130,7 +147,11 @@ impl Encoding {
         }
         if self.world_grasp {
             for (p, _) in poses {
-                out.extend(pose_9d(&(p * grasp)).map(|v| v as f32));
+                let w = p * grasp;
+                out.extend(pose_9d(&w).map(|v| v as f32));
+                if self.world_approach {
+                    out.extend(approach(&w).map(|v| v as f32));
+                }
             }
         }
         self.push_grasp(out, grasp, width);
@@ -215,6 +236,15 @@ mod tests {
         );
         assert_eq!(&row[21..24], &[0.05, 0.0, 0.03]);
         assert_eq!(*row.last().unwrap(), 0.5);
+        // with the approach axis: the TCP's z in the world follows the world block's 9 numbers
+        e.world_approach = true;
+        let mut longer = Vec::new();
+        e.push_row(&mut longer, &[(pose, 1)], &grasp, 0.05);
+        assert_eq!(longer.len(), e.row_len());
+        assert_eq!(longer.len(), row.len() + 3);
+        assert_eq!(&longer[..21], &row[..21]);
+        assert_eq!(&longer[21..24], &[0.0, 0.0, 1.0]);
+        assert_eq!(&longer[24..], &row[21..]);
     }
 
     #[test]

@@ -88,6 +88,7 @@ impl Planned {
             pair: kind == ModelKind::Pair,
             world_grasp: opts.world_grasp,
             object_grasp: opts.object_grasp,
+            world_approach: opts.world_grasp && opts.world_approach,
             ..Encoding::pose(placements, self.jaw_max)
         }
     }

@@ -4,7 +4,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::encoding::{Encoding, pose_9d};
+use super::encoding::{Encoding, approach, pose_9d};
 use super::mlp::{Mlp, matmul_t};
 use crate::grasps::GraspSet;
 use crate::math::Iso;
@@ -15,8 +15,9 @@ use crate::math::Iso;
 ///
 /// The world block of T g is linear in the grasp once T is fixed: for W = [W_p | W_c1 | W_c2]
 /// over (position, rotation columns), W (T g) = (W_p R) p_g + (W_c1 R) c1_g + (W_c2 R) c2_g +
-/// W_p t. So each query turns W by its pose's rotation (a 9 x h product) and applies it to every
-/// grasp in one n x 9 by 9 x h product, instead of re-encoding n rows.
+/// W_p t, and likewise for the approach column c3 when the block has it. So each query turns W
+/// by its pose's rotation (a 9 x h or 12 x h product) and applies it to every grasp in one
+/// n x 9 (12) by 9 (12) x h product, instead of re-encoding n rows.
 #[derive(Debug, Clone)]
 pub struct EnergyScorer {
     pub mlp: Mlp,
@@ -24,8 +25,9 @@ pub struct EnergyScorer {
     grasps: usize,
     /// n x h.
     grasp_part: Vec<f32>,
-    /// n x 9: each grasp's position and first two rotation columns, object frame.
-    grasp_9: Vec<f32>,
+    /// n x w (w = the encoding's world block length): each grasp's position and rotation
+    /// columns, object frame, in the order of the world block.
+    grasp_world: Vec<f32>,
 }
 
 /// Why a network cannot score a grasp set.
@@ -55,10 +57,15 @@ impl EnergyScorer {
         let (h, off) = (l.outputs, encoding.grasp_offset());
         let gk = l.inputs - off;
         let mut rows = Vec::with_capacity(n * gk);
-        let mut grasp_9 = Vec::with_capacity(n * 9);
+        let mut grasp_world = Vec::with_capacity(n * encoding.world_len());
         for g in &grasps.grasps {
             encoding.push_grasp(&mut rows, &g.pose, g.width);
-            grasp_9.extend(pose_9d(&g.pose).map(|v| v as f32));
+            if encoding.world_grasp {
+                grasp_world.extend(pose_9d(&g.pose).map(|v| v as f32));
+                if encoding.world_approach {
+                    grasp_world.extend(approach(&g.pose).map(|v| v as f32));
+                }
+            }
         }
         let wg = columns(&l.weight, l.inputs, off..l.inputs);
         let mut grasp_part = vec![0.0; n * h];
@@ -71,7 +78,7 @@ impl EnergyScorer {
             encoding,
             grasps: n,
             grasp_part,
-            grasp_9,
+            grasp_world,
         })
     }
 
@@ -92,17 +99,18 @@ impl EnergyScorer {
                 *v += w.iter().zip(&enc).map(|(a, b)| a * b).sum::<f32>();
             }
             if e.world_grasp {
-                let col = e.slots() * e.pose_len() + s * 9;
+                let wl = e.world_len();
+                let col = e.slots() * e.pose_len() + s * wl;
                 let r = pose.rotation.to_rotation_matrix();
                 let r = r.matrix();
                 let t = pose.translation.vector;
-                // M (h x 9) = W's world block with each 3-column group turned by R
-                let mut m = vec![0.0f32; h * 9];
+                // M (h x wl) = W's world block with each 3-column group turned by R
+                let mut m = vec![0.0f32; h * wl];
                 for o in 0..h {
-                    let w = &l.weight[o * k + col..o * k + col + 9];
-                    for blk in 0..3 {
+                    let w = &l.weight[o * k + col..o * k + col + wl];
+                    for blk in 0..wl / 3 {
                         for j in 0..3 {
-                            m[o * 9 + 3 * blk + j] = (0..3)
+                            m[o * wl + 3 * blk + j] = (0..3)
                                 .map(|i| w[3 * blk + i] as f64 * r[(i, j)])
                                 .sum::<f64>()
                                 as f32;
@@ -111,7 +119,7 @@ impl EnergyScorer {
                     shift[o] += (0..3).map(|i| w[i] as f64 * t[i]).sum::<f64>() as f32;
                 }
                 let mut world = vec![0.0f32; self.grasps * h];
-                matmul_t(&self.grasp_9, self.grasps, 9, &m, h, &mut world);
+                matmul_t(&self.grasp_world, self.grasps, wl, &m, h, &mut world);
                 out.iter_mut().zip(&world).for_each(|(v, w)| *v += w);
             }
         }
@@ -228,13 +236,20 @@ mod tests {
     #[test]
     fn batched_joint_energy_equals_pair_by_pair_scoring() {
         // 300 candidates: 600 rows, more than one parallel block; the paper's encoding, with
-        // the world block, and with the world block standing for the object-frame grasp
-        for (world, object) in [(false, true), (true, true), (true, false)] {
+        // the world block (with and without its approach axis), and with the world block
+        // standing for the object-frame grasp
+        for (world, object, approach) in [
+            (false, true, false),
+            (true, true, false),
+            (true, true, true),
+            (true, false, true),
+        ] {
             let s = scorer_with(
                 300,
                 Encoding {
                     world_grasp: world,
                     object_grasp: object,
+                    world_approach: approach,
                     ..Encoding::pose(3, 0.104)
                 },
             );
@@ -249,7 +264,8 @@ mod tests {
                 let want = row(init) + row(goal);
                 assert!(
                     (joint[j] - want).abs() < 1e-4 * want.abs().max(1.0),
-                    "grasp {j} (world block {world}, object block {object}): {} vs {want}",
+                    "grasp {j} (world block {world}, object block {object}, approach {approach}): \
+                     {} vs {want}",
                     joint[j]
                 );
             }

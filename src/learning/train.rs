@@ -46,6 +46,9 @@ pub struct TrainOptions {
     /// gripper in the world, which is what IK and collision depend on; that carries over to
     /// grasps it was not trained on (Table III).
     pub object_grasp: bool,
+    /// With `world_grasp`, encode the TCP's approach axis in the world as well (see
+    /// `encoding`).
+    pub world_approach: bool,
     pub seed: u64,
 }
 
@@ -66,6 +69,7 @@ impl Default for TrainOptions {
             world_grasp: true,
             placement_onehot: true,
             object_grasp: true,
+            world_approach: true,
             seed: 0,
         }
     }

@@ -36,7 +36,8 @@ impl JointLimit {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlanningOptions {
-    /// RRT extension step: the longest tree edge, Euclidean joint-space distance (rad).
+    /// RRT extension step: the longest tree edge, Euclidean joint-space distance (rad). The
+    /// authors used 0.1-0.2; 0.2 (the default) grows a quarter fewer nodes than 0.15.
     pub step: f64,
     /// Edge-check resolution: the largest change of any joint between two checked configurations
     /// (rad), so that no thin part is tunnelled through.
@@ -52,14 +53,25 @@ pub struct PlanningOptions {
     /// checked more finely than at `resolution`. `None` (the default): `resolution`. The
     /// Cartesian segments and the dense re-check keep joint resolutions.
     pub cartesian_resolution: Option<f64>,
+    /// Without `cartesian_resolution`, check the RRT's own edges with each joint's step scaled
+    /// by its reach: `resolution` for the joint that reaches farthest (the shoulder), and for
+    /// each other joint `resolution` times the ratio of that reach to its own (at the Nova2's
+    /// open jaw the wrist joints step 0.046, 0.065 and 0.093 rad). So no single joint moves any
+    /// point farther between two checks than the shoulder moves its points at `resolution`
+    /// (1.9 cm), the guarantee the plain rule gives the shoulder, which checks the wrist up to
+    /// 4.7x more finely than that. On by default; off: every joint at `resolution`. The
+    /// Cartesian segments and the dense re-check keep joint resolutions.
+    pub reach_scaled_resolution: bool,
     /// Whether the RRT's own edges may be certified free by clearance (see
     /// [`crate::planning::Validity::edge_free_certified`]): a stretch of an edge whose end
     /// configurations are far enough from everything is free as a whole, continuously, and is not
     /// sampled; near an obstacle the edge is still checked at `resolution` (or
-    /// `cartesian_resolution`). On by default: on the quickstart scene it takes a median RRT
-    /// query from 1,792 checks to about 1,000 and 0.87-0.91 of the time (a clearance costs about
-    /// twice a plain check; see BENCHMARKS.md), and no certified stretch can hide a collision
-    /// between samples. Off: every edge at samples only.
+    /// `cartesian_resolution`); no certified stretch can hide a collision between samples. Off
+    /// by default: with every joint at `resolution` it took a median quickstart query from
+    /// 1,792 checks to about 1,000 and 0.87-0.91 of the time, but the reach-scaled resolution
+    /// samples the wrist so much more sparsely that a clearance (about twice the cost of a
+    /// check) rarely pays for itself: 5-15 % slower there with a quarter fewer checks (see
+    /// BENCHMARKS.md). Off: every edge at samples only.
     pub certified_edges: bool,
     /// The dense re-check of a finished plan uses this finer resolution (rad): by default 5x
     /// finer, since 0.02 rad at the shoulder moves the fingertips by over 1 cm, enough to skim
@@ -71,6 +83,12 @@ pub struct PlanningOptions {
     pub time_limit: f64,
     /// Random shortcut attempts on each RRT path.
     pub shortcut_iterations: usize,
+    /// A random shortcut is checked only when it would shorten the path by at least this share
+    /// of its length. Most draws fall on two edges that meet at a shallow angle, where checking
+    /// a long edge saves a sliver; on the quickstart scene 0.02 takes a median RRT query's
+    /// checks from 1,082 to 763 and leaves its path 0.6 % longer (see BENCHMARKS.md). 0: every
+    /// draw is checked.
+    pub shortcut_min_gain: f64,
     /// Probability of sampling the other tree's root instead of a random configuration, in [0, 1).
     pub goal_bias: f64,
     /// Pre-grasp and retreat distance back along the gripper's approach axis (m).
@@ -107,14 +125,16 @@ pub struct PlanningOptions {
 impl Default for PlanningOptions {
     fn default() -> Self {
         Self {
-            step: 0.15,
+            step: 0.2,
             resolution: 0.02,
             cartesian_resolution: None,
-            certified_edges: true,
+            reach_scaled_resolution: true,
+            certified_edges: false,
             verify_resolution: 0.004,
             max_iterations: 20_000,
             time_limit: 1.0,
             shortcut_iterations: 15,
+            shortcut_min_gain: 0.02,
             goal_bias: 0.1,
             approach_distance: 0.07,
             depart_distance: 0.07,
@@ -206,6 +226,12 @@ impl PlanningOptions {
                 message: format!("must lie in (0, 1], got {}", self.min_line_fraction),
             });
         }
+        if !(0.0..1.0).contains(&self.shortcut_min_gain) {
+            return Err(OptionsError {
+                field: "shortcut_min_gain",
+                message: format!("must lie in [0, 1), got {}", self.shortcut_min_gain),
+            });
+        }
         if !(0.0..1.0).contains(&self.goal_bias) {
             return Err(OptionsError {
                 field: "goal_bias",
@@ -238,6 +264,17 @@ mod tests {
         let back: PlanningOptions =
             serde_json::from_str(&serde_json::to_string(&o).unwrap()).unwrap();
         assert_eq!(back, o);
+    }
+
+    #[test]
+    fn shares_outside_their_range_are_refused() {
+        for bad in [-0.1, 1.0, f64::NAN] {
+            let o = PlanningOptions {
+                shortcut_min_gain: bad,
+                ..Default::default()
+            };
+            assert_eq!(o.validate().unwrap_err().field, "shortcut_min_gain");
+        }
     }
 
     #[test]

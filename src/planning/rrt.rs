@@ -59,6 +59,7 @@ pub fn rrt_connect(
     let edges = Edges {
         spacing: match opts.cartesian_resolution {
             Some(d) => Spacing::Swept(d),
+            None if opts.reach_scaled_resolution => Spacing::Scaled(opts.resolution),
             None => Spacing::Joint(opts.resolution),
         },
         certified: opts.certified_edges,
@@ -102,6 +103,9 @@ enum Spacing {
     Joint(f64),
     /// No point of the robot moves more than this (m) between checks.
     Swept(f64),
+    /// The farthest-reaching joint moves no more than this (rad) between checks, the others
+    /// correspondingly more ([`Validity::reach_scaled_segments`]).
+    Scaled(f64),
 }
 
 impl Edges {
@@ -110,6 +114,7 @@ impl Edges {
         let pieces = match self.spacing {
             Spacing::Joint(r) => segments(a, b, r),
             Spacing::Swept(d) => v.swept_segments(a, b, d),
+            Spacing::Scaled(r) => v.reach_scaled_segments(a, b, r),
         };
         if self.certified {
             v.edge_free_certified(a, b, pieces)
@@ -343,7 +348,8 @@ fn reduce(v: &mut Validity, edges: Edges, path: &mut JointPath) -> bool {
 }
 
 /// Random shortcuts: two points drawn uniformly along the path's length, joined by a straight
-/// edge when it is free.
+/// edge when it is free and would shorten the path by at least `opts.shortcut_min_gain` of its
+/// length.
 fn shortcut(
     v: &mut Validity,
     opts: &PlanningOptions,
@@ -369,8 +375,15 @@ fn shortcut(
         }
         let i = point_at(path, &lengths, t1, &mut p1);
         let j = point_at(path, &lengths, t2, &mut p2);
-        // within one edge there is nothing to gain
-        if j <= i || !v.is_free(&p1) || !v.is_free(&p2) || !edges.free(v, &p1, &p2) {
+        // within one edge there is nothing to gain; across two that meet at a shallow angle,
+        // too little to pay for checking the edge
+        let gain = (t2 - t1) - dist2(&p1, &p2).sqrt();
+        if j <= i
+            || gain < opts.shortcut_min_gain * total
+            || !v.is_free(&p1)
+            || !v.is_free(&p2)
+            || !edges.free(v, &p1, &p2)
+        {
             continue;
         }
         let tail = path.split_off(j + 1);

@@ -193,6 +193,28 @@ impl<'w> Validity<'w> {
         }
     }
 
+    /// How many pieces the edge from `a` to `b` splits into so that no joint moves any point
+    /// farther within one piece than the farthest-reaching joint (the shoulder, for an arm)
+    /// moves its points in `resolution` (rad): each joint steps by `resolution` times the
+    /// largest reach over its own (see [`Validity::reach`]). A joint that moves nothing does
+    /// not count; without any reach the plain joint rule applies.
+    #[inline]
+    pub fn reach_scaled_segments(&self, a: &[f64], b: &[f64], resolution: f64) -> usize {
+        let top = self.max_reach();
+        let d = a
+            .iter()
+            .zip(b)
+            .zip(&self.reach)
+            .map(|((x, y), r)| r * (x - y).abs())
+            .fold(0.0, f64::max)
+            / (resolution * top);
+        if d.is_finite() {
+            (d.ceil() as usize).max(1)
+        } else {
+            segments(a, b, resolution)
+        }
+    }
+
     /// As [`Validity::edge_free`], with the reason the first blocked configuration found is
     /// unusable.
     pub fn edge_blocked(&mut self, a: &[f64], b: &[f64], resolution: f64) -> Option<Blocked> {
