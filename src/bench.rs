@@ -22,6 +22,9 @@ pub struct SharedBench {
     pub a_median_ms: f64,
     pub j_median_ms: f64,
     pub j_over_a_median: f64,
+    /// Median time of the energy pass inside J^O's (the one batched forward pass of 2N rows;
+    /// the rest is the ECS schedule, the pick and its verification), milliseconds.
+    pub j_pass_median_ms: f64,
     /// J^O's first pick truly shared, of the pairs A found a shared grasp for (the paper's S_G).
     pub j_first_shared: f64,
     /// Candidates J^O verified per answer, on average.
@@ -51,13 +54,17 @@ pub fn shared(
         search.query(first, second, m, 0).map_err(bad)?;
     }
     let (mut a_ms, mut j_ms, mut verified) = (Vec::new(), Vec::new(), 0u64);
+    let mut pass_ms = Vec::new();
     let (mut a_answered, mut j_answered, mut first_ok) = (0, 0, 0);
     for k in 0..pairs {
         let (init, goal) = (&poses[2 * k].1, &poses[2 * k + 1].1);
         let a = search.query(init, goal, Method::A, k as u64).map_err(bad)?;
+        search.reset_stage_times();
         let j = search
             .query(init, goal, Method::JO, k as u64)
             .map_err(bad)?;
+        let pass = search.stage_times().0.get("energy").copied();
+        pass_ms.push(pass.unwrap_or_default().as_secs_f64() * 1e3);
         a_ms.push(a.time_ms);
         j_ms.push(j.time_ms);
         verified += j.verified as u64;
@@ -79,6 +86,7 @@ pub fn shared(
         a_median_ms: a_median,
         j_median_ms: j_median,
         j_over_a_median: j_median / a_median.max(1e-12),
+        j_pass_median_ms: median(&mut pass_ms),
         j_first_shared: first_ok as f64 / a_answered.max(1) as f64,
         j_verified: verified as f64 / n,
         a_answered,

@@ -884,7 +884,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                         return say(serde_json::to_string(&b)?);
                     }
                     say(format!(
-                        "{} candidates, {} pairs, {} threads: A {:.3} ms, J^O {:.3} ms to a verified answer ({:.2}x A's time; medians {:.3} and {:.3} ms, {:.2}x), {:.2} candidates verified; J^O's first pick shared in {:.1} % of the pairs A answered",
+                        "{} candidates, {} pairs, {} threads: A {:.3} ms, J^O {:.3} ms to a verified answer ({:.2}x A's time; medians {:.3} and {:.3} ms, {:.2}x; J's energy pass {:.3} ms of it), {:.2} candidates verified; J^O's first pick shared in {:.1} % of the pairs A answered",
                         b.candidates,
                         b.pairs,
                         b.threads,
@@ -894,6 +894,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                         b.a_median_ms,
                         b.j_median_ms,
                         b.j_over_a_median,
+                        b.j_pass_median_ms,
                         b.j_verified,
                         100.0 * b.j_first_shared
                     ))

@@ -266,6 +266,9 @@ fn bench_shared_prints_a_and_j_on_the_same_pairs() {
     );
     assert!(am > 0.0 && jm > 0.0);
     assert!((v["j_over_a_median"].as_f64().unwrap() - jm / am).abs() < 1e-9);
+    // the energy pass is timed inside J^O's answer
+    let pass = v["j_pass_median_ms"].as_f64().unwrap();
+    assert!(pass > 0.0 && pass < jm, "pass {pass} ms, J^O {jm} ms");
 }
 
 #[test]

@@ -21,22 +21,56 @@ pub fn selu(x: f32) -> f32 {
     if x > 0.0 { SELU_LAMBDA * x } else { neg }
 }
 
-/// SELU over a buffer, in place; on x86-64 CPUs with AVX2 through a copy of the same code
-/// compiled for it (the same operations in the same order, so the same bits, twice the lanes).
+/// SELU over a buffer, in place (see [`bias_selu_in_place`]).
 pub fn selu_in_place(v: &mut [f32]) {
+    bias_selu_in_place(v, &[], true);
+}
+
+/// Adds `bias` to every row of `v` (rows of `bias.len()` values; an empty bias adds nothing)
+/// and, when `activate`, applies SELU: one pass over the buffer. On x86-64 CPUs with AVX-512 or
+/// AVX2 (detected at run time) it runs a copy of the same code compiled for them: the same
+/// operations in the same order, so the same bits, with 16 or 8 lanes.
+pub fn bias_selu_in_place(v: &mut [f32], bias: &[f32], activate: bool) {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2, the one feature `selu_avx2` is compiled for.
-        unsafe { selu_avx2(v) };
-        return;
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F, the one feature `bias_selu_avx512` is compiled for.
+            unsafe { bias_selu_avx512(v, bias, activate) };
+            return;
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, the one feature `bias_selu_avx2` is compiled for.
+            unsafe { bias_selu_avx2(v, bias, activate) };
+            return;
+        }
     }
-    v.iter_mut().for_each(|x| *x = selu(*x));
+    bias_selu(v, bias, activate);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn bias_selu_avx512(v: &mut [f32], bias: &[f32], activate: bool) {
+    bias_selu(v, bias, activate);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn selu_avx2(v: &mut [f32]) {
-    v.iter_mut().for_each(|x| *x = selu(*x));
+fn bias_selu_avx2(v: &mut [f32], bias: &[f32], activate: bool) {
+    bias_selu(v, bias, activate);
+}
+
+#[inline(always)]
+fn bias_selu(v: &mut [f32], bias: &[f32], activate: bool) {
+    match (bias.is_empty(), activate) {
+        (true, true) => v.iter_mut().for_each(|x| *x = selu(*x)),
+        (true, false) => {}
+        (false, true) => v
+            .chunks_exact_mut(bias.len())
+            .for_each(|r| r.iter_mut().zip(bias).for_each(|(x, b)| *x = selu(*x + b))),
+        (false, false) => v
+            .chunks_exact_mut(bias.len())
+            .for_each(|r| r.iter_mut().zip(bias).for_each(|(x, b)| *x += b)),
+    }
 }
 
 /// e^x for x in [-87, 88] (clamped outside), within 2 ulp: x = k ln 2 + r with |r| <= ln 2 / 2,
@@ -146,16 +180,19 @@ impl Mlp {
     }
 
     /// Layer `i` on `rows` rows, with bias and (when `activate`) SELU fused after the product.
+    /// A one-output layer (the energy) is a dot product per row: a matrix product's packing
+    /// would cost more than its arithmetic.
     fn layer(&self, i: usize, x: &[f32], rows: usize, activate: bool) -> Vec<f32> {
         let l = &self.layers[i];
         let mut out = vec![0.0; rows * l.outputs];
-        matmul_t(x, rows, l.inputs, &l.weight, l.outputs, &mut out);
-        for r in out.chunks_exact_mut(l.outputs) {
-            r.iter_mut().zip(&l.bias).for_each(|(v, b)| *v += b);
+        if l.outputs == 1 {
+            for (o, r) in out.iter_mut().zip(x.chunks_exact(l.inputs)) {
+                *o = dot(r, &l.weight);
+            }
+        } else {
+            matmul_t(x, rows, l.inputs, &l.weight, l.outputs, &mut out);
         }
-        if activate {
-            selu_in_place(&mut out);
-        }
+        bias_selu_in_place(&mut out, &l.bias, activate);
         out
     }
 
@@ -172,24 +209,45 @@ impl Mlp {
         }
         let h = self.layers[0].outputs;
         assert_eq!(first.len(), rows * h);
-        let run = |x: &[f32]| {
+        let run = |x: &mut [f32]| {
             let r = x.len() / h;
-            let mut cur = x.to_vec();
-            selu_in_place(&mut cur);
-            for i in 1..n {
+            selu_in_place(x);
+            let mut cur = self.layer(1, x, r, n > 2);
+            for i in 2..n {
                 cur = self.layer(i, &cur, r, i + 1 < n);
             }
             cur
         };
+        let mut first = first;
         if rows <= BLOCK {
-            return run(&first);
+            return run(&mut first);
         }
         first
-            .par_chunks(BLOCK * h)
+            .par_chunks_mut(BLOCK * h)
             .map(run)
             .collect::<Vec<_>>()
             .concat()
     }
+}
+
+/// Sum of the products of `a` and `b`, in eight running sums (so that it vectorises; the order
+/// is fixed, so is the result).
+#[inline]
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc.iter().sum::<f32>() + tail
 }
 
 /// A normal sampler by Box-Muller (keeps the dependency list short and the stream stable).
@@ -284,6 +342,18 @@ mod tests {
         selu_in_place(&mut y);
         for (a, b) in x.iter().zip(&y) {
             assert_eq!(selu(*a).to_bits(), b.to_bits(), "at {a}");
+        }
+        // with a bias per column, fused: rows of 17, and without the activation
+        let bias: Vec<f32> = (0..17).map(|i| i as f32 * 0.11 - 0.8).collect();
+        let x = &x[..17 * 59];
+        for activate in [true, false] {
+            let mut y = x.to_vec();
+            bias_selu_in_place(&mut y, &bias, activate);
+            for (i, (a, b)) in x.iter().zip(&y).enumerate() {
+                let z = a + bias[i % 17];
+                let want = if activate { selu(z) } else { z };
+                assert_eq!(want.to_bits(), b.to_bits(), "at {i}");
+            }
         }
     }
 
