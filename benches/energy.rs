@@ -44,6 +44,7 @@ fn bench_energy(c: &mut Criterion) {
     for hidden in shapes {
         let enc = Encoding {
             world_grasp: true,
+            world_approach: true,
             ..Encoding::pose(3, 0.104)
         };
         let mut sizes = vec![enc.row_len()];

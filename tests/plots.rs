@@ -334,7 +334,7 @@ fn fixture() -> &'static Fixture {
                 "dataset: (train: 2850, test: 1140, validation: 1140, d_train: 1140, d_test: 1140, d_validation: 1140, chunk: 50)",
             ),
             (
-                "learning: (hidden: [128, 128, 128], epochs: 60,",
+                "learning: (hidden: [128, 64, 64], epochs: 60,",
                 "learning: (hidden: [16, 16], epochs: 4, batch: 256,",
             ),
         ];

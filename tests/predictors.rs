@@ -23,7 +23,7 @@ fn scenario() -> LoadedScenario {
                 "dataset: (train: 11400, test: 2850, validation: 2850, d_train: 11400, d_test: 2850, d_validation: 2850, chunk: 50)",
             ),
             (
-                "learning: (hidden: [128, 128, 128], epochs: 60,",
+                "learning: (hidden: [128, 64, 64], epochs: 60,",
                 "learning: (hidden: [64, 64], epochs: 20, batch: 256,",
             ),
             ("fractions: [1.0, 0.5, 0.15, 0.05]", "fractions: [1.0, 0.5]"),

@@ -14,6 +14,10 @@ use super::mlp::{Dense, Mlp, SELU_ALPHA, SELU_LAMBDA};
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrainOptions {
+    /// Hidden layer widths. The default, 128, 64, 64, is the smallest network we found that
+    /// meets Table II's F1 targets at the paper's size (F >= 98, J >= 96; 64 x 3 misses both), at
+    /// two fifths of 128 x 3's arithmetic, which J's speed target against method A needs (see
+    /// EXPERIMENTS.md and BENCHMARKS.md).
     pub hidden: Vec<usize>,
     pub learning_rate: f64,
     pub weight_decay: f64,
@@ -55,7 +59,7 @@ pub struct TrainOptions {
 impl Default for TrainOptions {
     fn default() -> Self {
         Self {
-            hidden: vec![128, 128, 128],
+            hidden: vec![128, 64, 64],
             learning_rate: 1e-3,
             weight_decay: 1e-4,
             batch: 1024,

@@ -115,8 +115,11 @@ pub struct PlanningOptions {
     /// Grasp candidates a task may try before it counts as failed.
     pub max_attempts: usize,
     /// For J^R and J^O: once the predicted shared grasps are used up, go on through the other
-    /// candidates by joint energy, lowest first (still within `max_attempts`). Off: the paper's
-    /// J, which tries only the predicted set.
+    /// candidates by joint energy, lowest first (still within `max_attempts`). On by default: a
+    /// task whose predicted grasps all fail still has the rest of the candidates, best first,
+    /// which over 1,000 bottle tasks takes J^O's S_M from 90.7 to 97.0 % of the tasks that can
+    /// succeed (EXPERIMENTS.md). Off: the paper's J, which tries only the predicted set (the
+    /// Table I scenarios, to compare with the paper).
     pub energy_fallback: bool,
     /// Seed of the random sampling.
     pub seed: u64,
@@ -147,7 +150,7 @@ impl Default for PlanningOptions {
             acceleration: JointLimit::All(6.0),
             jaw_time: 0.5,
             max_attempts: 50,
-            energy_fallback: false,
+            energy_fallback: true,
             seed: 0,
         }
     }
