@@ -6,9 +6,9 @@
 //! was free), the checks per query, the tree sizes and the path length, the same on the same
 //! pairs for each default turned back (certified edges, the plain joint resolution, every
 //! shortcut draw checked, the 0.15 rad step, no shortcuts, all of them at once) and for
-//! Cartesian edge resolutions, and the median and p95 of 200 whole plans. Query times are heavy-tailed (most take
-//! a few milliseconds, a few hard ones a hundred), so criterion's mean-based estimate for the RRT
-//! mix is no median: read the printed figures.
+//! Cartesian edge resolutions, and the median and p95 of 200 whole plans. Query times are
+//! heavy-tailed (most take a millisecond or two, a few hard ones a hundred), so criterion's
+//! mean-based estimate for the RRT mix is no median: read the printed figures.
 
 use std::hint::black_box;
 use std::path::PathBuf;

@@ -18,8 +18,9 @@
 //!   height of every gripper point above the table are linear in the row, and those decide
 //!   most of what IK and the table allow.
 //!
-//! Row layout: pose, [world grasp [, approach]], grasp, width. The D model (the appendix's direct prediction)
-//! conditions on a pose pair: initial pose, goal pose, [world grasp at each], grasp, width.
+//! Row layout: pose, [world grasp [, approach]], grasp, width. The D model (the appendix's
+//! direct prediction) conditions on a pose pair: initial pose, goal pose, [world grasp at each],
+//! grasp, width.
 
 use crate::math::Iso;
 
@@ -130,6 +131,16 @@ impl Encoding {
         out.extend((0..self.placements).map(|k| (k == placement) as u8 as f32));
     }
 
+    /// Appends the world block's numbers for the TCP pose `tcp`: position and 6-D rotation, then
+    /// the approach axis when the encoding has it. Rows take it at T g; the scorer takes it at g
+    /// (object frame) and turns it by T (see `predict`).
+    pub fn push_world_block(&self, out: &mut Vec<f32>, tcp: &Iso) {
+        out.extend(pose_9d(tcp).map(|v| v as f32));
+        if self.world_approach {
+            out.extend(approach(tcp).map(|v| v as f32));
+        }
+    }
+
     /// Appends the grasp and width part of a row.
     pub fn push_grasp(&self, out: &mut Vec<f32>, grasp: &Iso, width: f64) {
         if self.object_grasp {
@@ -147,11 +158,7 @@ impl Encoding {
         }
         if self.world_grasp {
             for (p, _) in poses {
-                let w = p * grasp;
-                out.extend(pose_9d(&w).map(|v| v as f32));
-                if self.world_approach {
-                    out.extend(approach(&w).map(|v| v as f32));
-                }
+                self.push_world_block(out, &(p * grasp));
             }
         }
         self.push_grasp(out, grasp, width);

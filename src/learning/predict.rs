@@ -4,7 +4,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::encoding::{Encoding, approach, pose_9d};
+use super::encoding::Encoding;
 use super::mlp::{Mlp, matmul_t};
 use crate::grasps::GraspSet;
 use crate::math::Iso;
@@ -61,10 +61,7 @@ impl EnergyScorer {
         for g in &grasps.grasps {
             encoding.push_grasp(&mut rows, &g.pose, g.width);
             if encoding.world_grasp {
-                grasp_world.extend(pose_9d(&g.pose).map(|v| v as f32));
-                if encoding.world_approach {
-                    grasp_world.extend(approach(&g.pose).map(|v| v as f32));
-                }
+                encoding.push_world_block(&mut grasp_world, &g.pose);
             }
         }
         let wg = columns(&l.weight, l.inputs, off..l.inputs);

@@ -3,10 +3,11 @@
 //! shortcutting and a pass that drops redundant waypoints.
 //!
 //! Distances are Euclidean over the joint values (radians); edges are checked at the options'
-//! joint resolution, or, when the options give a Cartesian resolution, so that no point of the
-//! robot moves farther than it between checks; with `certified_edges` (the default) a stretch
-//! that the clearance of its ends covers is certified free as a whole instead of sampled
-//! ([`Validity::edge_free_certified`]). A seed fixes every random draw, so one seed gives one
+//! joint resolution (by default scaled per joint by its reach,
+//! [`Validity::reach_scaled_segments`]), or, when the options give a Cartesian resolution, so
+//! that no point of the robot moves farther than it between checks; with `certified_edges` a
+//! stretch that the clearance of its ends covers is certified free as a whole instead of
+//! sampled ([`Validity::edge_free_certified`]). A seed fixes every random draw, so one seed gives one
 //! path (unless the time limit cuts a query short).
 //!
 //! The trees grow lazily: a new node is checked, the short edge to it is not. Most tree edges

@@ -98,11 +98,17 @@ impl<'w> Validity<'w> {
     /// edge from `a` to `b` (metres).
     #[inline]
     pub fn sweep(&self, a: &[f64], b: &[f64]) -> f64 {
+        self.joint_moves(a, b).sum()
+    }
+
+    /// Per joint, a bound on how far its share of the edge from `a` to `b` moves any point
+    /// (its reach times its change).
+    #[inline]
+    fn joint_moves<'a>(&'a self, a: &'a [f64], b: &'a [f64]) -> impl Iterator<Item = f64> + 'a {
         a.iter()
             .zip(b)
             .zip(&self.reach)
             .map(|((x, y), r)| r * (x - y).abs())
-            .sum()
     }
 
     /// Configurations checked since this checker was made.
@@ -185,12 +191,7 @@ impl<'w> Validity<'w> {
     /// How many pieces the edge from `a` to `b` splits into for [`Validity::edge_free_swept`].
     #[inline]
     pub fn swept_segments(&self, a: &[f64], b: &[f64], distance: f64) -> usize {
-        let d = self.sweep(a, b) / distance;
-        if d.is_finite() {
-            (d.ceil() as usize).max(1)
-        } else {
-            segments(a, b, distance)
-        }
+        pieces_or_joint_rule(self.sweep(a, b) / distance, a, b, distance)
     }
 
     /// How many pieces the edge from `a` to `b` splits into so that no joint moves any point
@@ -200,19 +201,9 @@ impl<'w> Validity<'w> {
     /// not count; without any reach the plain joint rule applies.
     #[inline]
     pub fn reach_scaled_segments(&self, a: &[f64], b: &[f64], resolution: f64) -> usize {
-        let top = self.max_reach();
-        let d = a
-            .iter()
-            .zip(b)
-            .zip(&self.reach)
-            .map(|((x, y), r)| r * (x - y).abs())
-            .fold(0.0, f64::max)
-            / (resolution * top);
-        if d.is_finite() {
-            (d.ceil() as usize).max(1)
-        } else {
-            segments(a, b, resolution)
-        }
+        let largest = self.joint_moves(a, b).fold(0.0, f64::max);
+        let d = largest / (resolution * self.max_reach());
+        pieces_or_joint_rule(d, a, b, resolution)
     }
 
     /// As [`Validity::edge_free`], with the reason the first blocked configuration found is
@@ -311,6 +302,17 @@ impl<'w> Validity<'w> {
         }
         self.buf = q;
         free
+    }
+}
+
+/// `d` pieces rounded up (at least one), or, when `d` is not finite (an unbounded or zero
+/// reach), the plain joint rule at `resolution`.
+#[inline]
+fn pieces_or_joint_rule(d: f64, a: &[f64], b: &[f64], resolution: f64) -> usize {
+    if d.is_finite() {
+        (d.ceil() as usize).max(1)
+    } else {
+        segments(a, b, resolution)
     }
 }
 
