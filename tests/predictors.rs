@@ -94,6 +94,40 @@ fn the_pair_model_learns_shared_grasps_better_than_chance() {
 }
 
 #[test]
+fn h_s_is_the_best_f1_threshold_over_every_pair_of_validation_poses() {
+    use sharedgrasp::learning::evaluate::per_pose_energies;
+    use sharedgrasp::learning::thresholds::best_f1;
+    let f = fixture();
+    let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let m = EnergyModel::load(&f.model, None).unwrap();
+    let val = per_pose_energies(&m, &planned.grasps, &planned.data.sets["validation"]).unwrap();
+    let n = planned.grasps.len();
+    let poses = val.energies.len() / n;
+    let (mut joint, mut shared) = (Vec::new(), Vec::new());
+    for a in 0..poses {
+        for b in a + 1..poses {
+            for g in 0..n {
+                joint.push(val.energies[a * n + g] + val.energies[b * n + g]);
+                shared.push(val.labels[a * n + g] && val.labels[b * n + g]);
+            }
+        }
+    }
+    let (h, best) = best_f1(&joint, &shared);
+    let t = &m.meta.thresholds;
+    // the scorer's energies and training's forward pass round alike to within a few ulps, so
+    // the picked threshold can differ only inside a gap between two joint energies
+    let at = sharedgrasp::learning::thresholds::Scores::at(&joint, &shared, t.h_s as f32);
+    assert!(
+        (at.f1 - best.f1).abs() < 1e-4,
+        "h_s {} gives F1 {} over all {} pairs; the best, at {h}, is {}",
+        t.h_s,
+        at.f1,
+        poses * (poses - 1) / 2,
+        best.f1
+    );
+}
+
+#[test]
 fn j_methods_answer_with_verified_shared_grasps() {
     let f = fixture();
     let mut search = f
@@ -197,8 +231,26 @@ fn table2_reports_every_predictor_with_scores_that_match_their_counts() {
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 8, "J, D, L, F at two fractions");
     common::check_prf_rows(rows, 20.0);
+    // the synthesised-pair comparison: J, D and L at each fraction, on the same pairs (so the
+    // same positives), many more of them than d_test plans
+    let synth = v["synthesised"].as_array().unwrap();
+    assert_eq!(synth.len(), 6, "J, D, L at two fractions");
+    common::check_prf_rows(synth, 20.0);
+    let positives = |r: &serde_json::Value| r["tp"].as_u64().unwrap() + r["fn"].as_u64().unwrap();
+    assert!(synth.iter().all(|r| positives(r) == positives(&synth[0])));
+    let data = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let planned = data.data.sets["d_test"].len() / 2;
+    let pairs = v["synthesised_pairs"].as_u64().unwrap() as usize;
+    assert!(
+        pairs > 10 * planned,
+        "{pairs} pairs against {planned} planned"
+    );
     let md = std::fs::read_to_string(out.join("table2.md")).unwrap();
     assert!(md.contains("| J |") && md.contains("50% P"), "{md}");
+    assert!(
+        md.contains("pairs synthesised from the d_test poses"),
+        "{md}"
+    );
 }
 
 #[test]

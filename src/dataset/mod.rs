@@ -3,9 +3,9 @@
 //!
 //! A dataset is a folder of *pose sets*: `train`, `test` and `validation` for the feasibility
 //! models (J, L, F), and `d_train`, `d_test`, `d_validation` for D, whose rows pair up (rows 2k and
-//! 2k+1 are one (initial, goal) pair; its shared mask is the AND of the two rows). The validation
-//! set's consecutive rows likewise give the ground-truth shared sets used to pick h_s. For each set
-//! `S` the folder holds
+//! 2k+1 are one (initial, goal) pair; its shared mask is the AND of the two rows). Any two rows of
+//! the validation set likewise give a ground-truth shared set; h_s is picked on all such pairs.
+//! For each set `S` the folder holds
 //!
 //! | file | dtype, shape | content |
 //! | --- | --- | --- |
@@ -74,7 +74,8 @@ pub const SETS: [&str; 6] = [
 impl DatasetSpec {
     /// Poses in each set for a grasp set of `n` candidates: a set of (pose, grasp) samples needs
     /// samples / n poses; a D set of (pair, grasp) samples twice as many (validation is rounded up
-    /// to whole pairs, since h_s is picked on its pairs).
+    /// to an even count, as it was when h_s was picked on its consecutive pairs, so that
+    /// datasets keep their sizes).
     pub fn poses(&self, n: usize) -> BTreeMap<String, usize> {
         let per = |samples: usize| samples.div_ceil(n.max(1));
         let mut m = BTreeMap::new();

@@ -29,10 +29,22 @@ pub struct Training {
     pub samples_per_second: f64,
 }
 
+/// The most (pair, grasp) rows of the synthesised-pair comparison: 35k pairs of Table II's 1,754
+/// d_test poses, 40 times its 877 planned pairs.
+const SYNTHESISED_ROWS: usize = 2_000_000;
+
 /// The table and how it was made.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Table2 {
+    /// The paper's protocol: J, D and L over the planned pairs of `d_test`, F over `test`.
     pub rows: Vec<Row>,
+    /// J, D and L again, on the same models, over pairs synthesised from the `d_test` poses
+    /// (see [`crate::learning::pairs`]): the planned pairs resolve F1 to about +-0.35 points
+    /// (a bootstrap over pairs), too coarse to order J and L, which differ by tenths.
+    #[serde(default)]
+    pub synthesised: Vec<Row>,
+    #[serde(default)]
+    pub synthesised_pairs: usize,
     pub grasps: usize,
     pub hidden: Vec<usize>,
     pub training: Vec<Training>,
@@ -52,6 +64,7 @@ pub fn run(
     let bad = |e: evaluate::EvaluateError| loaded.invalid_field("learning", e.to_string());
     let (test, d_test) = (planned.set(loaded, "test")?, planned.set(loaded, "d_test")?);
     let mut rows = Vec::new();
+    let (mut synthesised, mut synthesised_pairs) = (Vec::new(), 0);
     let mut training = Vec::new();
     for &fraction in &loaded.scenario.experiment.fractions {
         let mut fitted = |kind| -> Result<_, ScenarioError> {
@@ -76,9 +89,22 @@ pub fn run(
                 figures: s.into(),
             });
         }
+        let (scores, pairs) =
+            evaluate::on_synthesised_pairs(&f_model, &d_model, grasps, d_test, SYNTHESISED_ROWS)
+                .map_err(bad)?;
+        synthesised_pairs = pairs;
+        for (method, s) in scores {
+            synthesised.push(Row {
+                method,
+                fraction,
+                figures: s.into(),
+            });
+        }
     }
     Ok(Table2 {
         rows,
+        synthesised,
+        synthesised_pairs,
         grasps: grasps.len(),
         hidden: opts.hidden.clone(),
         training,
@@ -88,26 +114,45 @@ pub fn run(
 
 impl Table2 {
     /// The table as Markdown, laid out like the paper's: one row per predictor, P / R / F1 per
-    /// training share.
+    /// training share; then the synthesised-pair comparison, when the table has one.
     pub fn markdown(&self) -> String {
-        let fractions = super::distinct(self.rows.iter().map(|r| r.fraction));
-        let mut s = String::from("| |");
-        for f in &fractions {
-            s += &format!(" {:.0}% P | R | F1 |", 100.0 * f);
-        }
-        s += "\n|---|";
-        s += &"---|---|---|".repeat(fractions.len());
-        s += "\n";
-        for p in [Predictor::J, Predictor::D, Predictor::L, Predictor::F] {
-            s += &format!("| {p:?} |");
-            for f in &fractions {
-                match self.rows.iter().find(|r| r.method == p && r.fraction == *f) {
-                    Some(r) => s += &r.figures.cells(),
-                    None => s += " | | |",
-                }
-            }
-            s += "\n";
+        let mut s = grid(
+            &self.rows,
+            &[Predictor::J, Predictor::D, Predictor::L, Predictor::F],
+        );
+        if !self.synthesised.is_empty() {
+            s += &format!(
+                "\nJ, D and L on the same models over {} pairs synthesised from the d_test poses:\n\n",
+                self.synthesised_pairs
+            );
+            s += &grid(
+                &self.synthesised,
+                &[Predictor::J, Predictor::D, Predictor::L],
+            );
         }
         s
     }
+}
+
+/// `rows` as a Markdown table: one line per predictor of `order`, P / R / F1 per share.
+fn grid(rows: &[Row], order: &[Predictor]) -> String {
+    let fractions = super::distinct(rows.iter().map(|r| r.fraction));
+    let mut s = String::from("| |");
+    for f in &fractions {
+        s += &format!(" {:.0}% P | R | F1 |", 100.0 * f);
+    }
+    s += "\n|---|";
+    s += &"---|---|---|".repeat(fractions.len());
+    s += "\n";
+    for p in order {
+        s += &format!("| {p:?} |");
+        for f in &fractions {
+            match rows.iter().find(|r| r.method == *p && r.fraction == *f) {
+                Some(r) => s += &r.figures.cells(),
+                None => s += " | | |",
+            }
+        }
+        s += "\n";
+    }
+    s
 }

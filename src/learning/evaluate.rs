@@ -89,6 +89,20 @@ pub fn joint_and_larger_energies(
     Ok((j, l))
 }
 
+/// J's joint energies and shared labels over the pairs synthesised from the per-pose energies
+/// of one grasp set of `n` candidates (`per_pose_energies` of a split): what h_s is picked on
+/// (see [`super::pairs`]).
+pub fn synthesised_joint(per_pose: &Scored, n: usize) -> Scored {
+    let poses = per_pose.labels.len() / n.max(1);
+    let (energies, labels) = super::pairs::joint_of_pairs(
+        &per_pose.energies,
+        &per_pose.labels,
+        &[(0, poses, n)],
+        super::pairs::THRESHOLD_ROWS,
+    );
+    Scored { energies, labels }
+}
+
 /// The pair model's energy for every pair of `pairs` and grasp, against the shared labels
 /// (what D thresholds).
 pub fn pair_model_energies(
@@ -159,6 +173,59 @@ pub fn all(
         (Predictor::L, l),
         (Predictor::F, f),
     ])
+}
+
+/// J, D and L over pose pairs synthesised from the poses of `set` (see [`super::pairs`]), every
+/// predictor on the same pairs within `cap` (pair, grasp) rows, with the number of pairs: a
+/// comparison of the predictors many times finer than a planned pair set of the same poses
+/// gives (P (P - 1) / 2 pairs against P / 2). In pair (a, b), a is the initial pose.
+pub fn on_synthesised_pairs(
+    feasibility_model: &EnergyModel,
+    pair_model: &EnergyModel,
+    grasps: &GraspSet,
+    set: &PoseSet,
+    cap: usize,
+) -> Result<([(Predictor, Scores); 3], usize), EvaluateError> {
+    use rayon::prelude::*;
+    if !pair_model.meta.encoding.pair {
+        return Err(EvaluateError::Kind("feasibility"));
+    }
+    let poses = per_pose_energies(feasibility_model, grasps, set)?;
+    let d = EnergyScorer::new(
+        pair_model.mlp.clone(),
+        pair_model.meta.encoding.clone(),
+        grasps,
+    )?;
+    let n = grasps.len();
+    let pairs = super::pairs::pose_pairs(set.len(), n, cap);
+    let (mut j, mut l) = (Scored::default(), Scored::default());
+    for &(a, b) in &pairs {
+        for g in 0..n {
+            let (ea, eb) = (poses.energies[a * n + g], poses.energies[b * n + g]);
+            let shared = poses.labels[a * n + g] && poses.labels[b * n + g];
+            j.energies.push(ea + eb);
+            l.energies.push(ea.max(eb));
+            j.labels.push(shared);
+        }
+    }
+    l.labels.clone_from(&j.labels);
+    let pose = |i| super::fit::pose_of(set, i);
+    let direct = Scored {
+        energies: pairs
+            .par_iter()
+            .flat_map_iter(|&(a, b)| d.pair_energies(pose(a), pose(b)))
+            .collect(),
+        labels: j.labels.clone(),
+    };
+    let t = &feasibility_model.meta.thresholds;
+    Ok((
+        [
+            (Predictor::J, j.at(t.h_s)),
+            (Predictor::D, direct.at(pair_model.meta.thresholds.h_s)),
+            (Predictor::L, l.at(t.h_f)),
+        ],
+        pairs.len(),
+    ))
 }
 
 fn pose_scorer(model: &EnergyModel, grasps: &GraspSet) -> Result<EnergyScorer, EvaluateError> {

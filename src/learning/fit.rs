@@ -3,7 +3,8 @@
 //!
 //! - The feasibility model (F, L and J use it) trains on `train` (first `fraction` of the poses),
 //!   scores epochs on `test`, and picks h_f on the `validation` poses and h_s on the joint
-//!   energies of their consecutive pairs (the paper's synthesised shared-grasp validation set).
+//!   energies of pairs of them (the paper's synthesised shared-grasp validation set, with every
+//!   pair of poses rather than consecutive ones: see [`super::pairs`]).
 //! - The pair model (D) trains on the shared labels of `d_train`'s pairs, scores epochs on
 //!   `d_test`, and picks h_s' on `d_validation`.
 
@@ -12,7 +13,7 @@ use std::time::Instant;
 
 use super::encoding::{Encoding, encode_pairs, encode_set};
 use super::model::{EnergyModel, EpochFigures, MODEL_FORMAT, ModelMeta, Thresholds};
-use super::predict::EnergyScorer;
+use super::pairs::{THRESHOLD_ROWS, joint_of_pairs};
 use super::thresholds::best_f1;
 use super::train::{TrainOptions, train_with};
 use crate::dataset::{Dataset, PoseSet};
@@ -211,9 +212,12 @@ pub fn fit_sources(
     // train, test and validation rows and labels
     let (mut xt, mut xs, mut xv) = (Vec::<f32>::new(), Vec::new(), Vec::new());
     let (mut yt, mut ys, mut yv) = (Vec::<bool>::new(), Vec::new(), Vec::new());
+    // each source's validation rows: (first row, poses, grasps), for the pairs that pick h_s
+    let mut val_blocks = Vec::new();
     for s in sources {
         let [train, test, val] = s.splits(kind)?;
         let grasps = &s.planned.grasps;
+        val_blocks.push((yv.len(), units(val), grasps.len()));
         let m = ((units(train) as f64 * fraction).ceil() as usize).clamp(1, units(train));
         for ((x, y), (set, n)) in [(&mut xt, &mut yt), (&mut xs, &mut ys), (&mut xv, &mut yv)]
             .into_iter()
@@ -239,24 +243,15 @@ pub fn fit_sources(
     bar.finish_and_clear();
     let seconds = t0.elapsed().as_secs_f64();
 
-    let (h_v, _) = best_f1(&mlp.forward(&xv, yv.len()), &yv);
+    let ev = mlp.forward(&xv, yv.len());
+    let (h_v, _) = best_f1(&ev, &yv);
     let thresholds = match kind {
         ModelKind::Pair => Thresholds {
             h_f: h_v as f64,
             h_s: h_v as f64,
         },
         ModelKind::Feasibility => {
-            let (mut joint, mut shared) = (Vec::new(), Vec::new());
-            for s in sources {
-                let [.., val] = s.splits(kind)?;
-                let grasps = &s.planned.grasps;
-                let scorer = EnergyScorer::new(mlp.clone(), enc.clone(), grasps)
-                    .map_err(|e| s.loaded.invalid_field("learning", e.to_string()))?;
-                for k in 0..val.len() / 2 {
-                    joint.extend(scorer.joint(pose_of(val, 2 * k), pose_of(val, 2 * k + 1)));
-                    shared.extend(shared_labels(val, k, grasps.len()));
-                }
-            }
+            let (joint, shared) = joint_of_pairs(&ev, &yv, &val_blocks, THRESHOLD_ROWS);
             Thresholds {
                 h_f: h_v as f64,
                 h_s: best_f1(&joint, &shared).0 as f64,

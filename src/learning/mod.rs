@@ -7,6 +7,7 @@ pub mod fit;
 pub mod loss;
 pub mod mlp;
 pub mod model;
+pub mod pairs;
 pub mod predict;
 pub mod thresholds;
 pub mod train;

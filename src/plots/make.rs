@@ -123,8 +123,7 @@ fn thresholds(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
     let t = model.meta.thresholds;
     let val = planned.set(loaded, "validation")?;
     let per = predictors::per_pose(&model, &planned.grasps, val).map_err(at(model_path))?;
-    let (joint, _) =
-        predictors::joint_and_conjunction(&model, &planned.grasps, val).map_err(at(model_path))?;
+    let joint = crate::learning::evaluate::synthesised_joint(&per, planned.grasps.len());
     let fig = ThresholdsFigure {
         curves: vec![
             predictors::threshold_curve(
@@ -135,7 +134,7 @@ fn thresholds(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
             ),
             predictors::threshold_curve(
                 "h_s",
-                "h_s: E_init + E_goal, validation pairs",
+                "h_s: E_init + E_goal, pairs of validation poses",
                 &joint,
                 t.h_s,
             ),

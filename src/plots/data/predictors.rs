@@ -2,7 +2,8 @@
 //! dataset: the energies each predictor thresholds, with the labels they are scored against.
 //!
 //! - h_f: per-pose energies on the `validation` poses against their feasibility masks;
-//! - h_s: joint energies E_init + E_goal on the `validation` pairs against their shared labels;
+//! - h_s: joint energies E_init + E_goal on the pairs of `validation` poses against their shared
+//!   labels (every pair, as fitting picks h_s on);
 //! - F: per-pose energies on the `test` poses (operating point h_f);
 //! - J: E_init + E_goal on the `d_test` pairs' shared labels (operating point h_s);
 //! - L: max(E_init, E_goal) on the same pairs, shared when both are below h_f (operating point h_f);
