@@ -29,8 +29,8 @@ pub struct Training {
     pub samples_per_second: f64,
 }
 
-/// The most (pair, grasp) rows of the synthesised-pair comparison: 35k pairs of Table II's 1,754
-/// d_test poses, 40 times its 877 planned pairs.
+/// The most (pair, grasp) rows of the synthesised-pair comparison: 33,364 pairs of Table II's
+/// 1,756 d_test poses, 38 times its 878 planned pairs.
 const SYNTHESISED_ROWS: usize = 2_000_000;
 
 /// The table and how it was made.
@@ -39,8 +39,9 @@ pub struct Table2 {
     /// The paper's protocol: J, D and L over the planned pairs of `d_test`, F over `test`.
     pub rows: Vec<Row>,
     /// J, D and L again, on the same models, over pairs synthesised from the `d_test` poses
-    /// (see [`crate::learning::pairs`]): the planned pairs resolve F1 to about +-0.35 points
-    /// (a bootstrap over pairs), too coarse to order J and L, which differ by tenths.
+    /// (see [`crate::learning::pairs`]): at Table II's size the planned pairs resolve F1(J) - F1(L)
+    /// to about +-0.33 points (a bootstrap over pairs), too coarse to order J and L, which
+    /// differ by tenths.
     #[serde(default)]
     pub synthesised: Vec<Row>,
     #[serde(default)]

@@ -7,7 +7,7 @@
 //! figures scored on them, vary far less.
 
 /// The most (pair, grasp) rows of the validation split's synthesised pairs that pick h_s: all
-/// 139k pairs of Table II's 526 validation poses fit.
+/// 139k pairs of Table II's 528 validation poses fit.
 pub const THRESHOLD_ROWS: usize = 8_000_000;
 
 /// Pose pairs among `poses` independent poses: all of them when their `n` grasps each make at
