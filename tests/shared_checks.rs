@@ -5,10 +5,9 @@
 mod common;
 
 use common::{nova2, official_nova2, random_q, rng};
-use sharedgrasp::collision::{MeshMode, shapes};
-use sharedgrasp::geometry::TriMesh;
-use sharedgrasp::math::{pose_error, to_parry};
-use sharedgrasp::robot::{GeometrySpec, IkKind, IkSolver, NumericOptions};
+use sharedgrasp::collision::{MeshMode, enclose, shapes};
+use sharedgrasp::math::pose_error;
+use sharedgrasp::robot::{IkKind, IkSolver, NumericOptions};
 
 fn shared_dir() -> std::path::PathBuf {
     common::shared().unwrap_or_else(|| common::repo().join("../shared"))
@@ -66,51 +65,85 @@ fn our_fk_equals_the_official_fk() {
 #[ignore = "reads ../shared"]
 fn our_primitives_enclose_the_official_meshes() {
     let ours = nova2();
-    let official = official_nova2(&shared_dir());
-    let mut report = Vec::new();
-    for oc in &official.collision {
-        let name = &official.chain.links[oc.link].name;
-        let mine = ours
-            .collision
-            .iter()
-            .find(|c| &ours.chain.links[c.link].name == name)
-            .unwrap_or_else(|| panic!("our URDF has no collision geometry for {name}"));
-        let prims: Vec<_> = mine
-            .elements
-            .iter()
-            .map(|(origin, spec)| {
-                let p = shapes::from_spec(spec, MeshMode::ConvexHull).unwrap();
-                (to_parry(&(origin * p.local)), p.shape)
-            })
-            .collect();
-        let mut worst: f64 = 0.0;
-        for (origin, spec) in &oc.elements {
-            let GeometrySpec::Mesh { path, scale } = spec else {
-                panic!("official geometry is meshes")
-            };
-            let mesh = TriMesh::load(path, *scale).unwrap();
-            for v in &mesh.vertices {
-                let v = origin * v;
-                let pt =
-                    sharedgrasp::parry3d::math::Vector::new(v.x as f32, v.y as f32, v.z as f32);
-                let d = prims
-                    .iter()
-                    .map(|(pose, s)| s.distance_to_point(pose, pt, true) as f64)
-                    .fold(f64::INFINITY, f64::min);
-                worst = worst.max(d);
-            }
-        }
-        report.push(format!(
-            "{name}: worst vertex {:.1} mm outside",
-            worst * 1e3
-        ));
+    let mut official = official_nova2(&shared_dir());
+    let meshes = official.clone();
+    // measured as a user's mesh URDF with our primitives as its collision model, kept as given
+    let report = enclose::substitute(&mut official, &ours, false).unwrap();
+    assert_eq!(report.len(), 7, "every official link has a mesh");
+    for r in &report {
+        eprintln!(
+            "{}: worst vertex {:.4} mm outside",
+            r.link,
+            r.excursion_m * 1e3
+        );
         assert!(
-            worst <= 0.005,
-            "{name}: an official vertex lies {:.1} mm outside our shapes",
-            worst * 1e3
+            r.excursion_m <= 1e-9,
+            "{}: an official vertex lies {:.3} mm outside our shapes",
+            r.link,
+            r.excursion_m * 1e3
         );
     }
-    eprintln!("{}", report.join("\n"));
+    // and every triangle, not only every vertex
+    for (lc, m) in official.collision.iter().zip(&meshes.collision) {
+        let mesh = enclose::link_mesh(&m.elements).unwrap().unwrap();
+        assert!(
+            enclose::covers(&lc.elements, &mesh, 1e-9),
+            "{}: a triangle leaves our shapes",
+            official.chain.links[lc.link].name
+        );
+    }
+}
+
+#[test]
+#[ignore = "reads ../shared"]
+fn our_nova2_never_says_free_where_the_official_meshes_touch() {
+    use sharedgrasp::collision::{AcmOptions, CollisionWorld, Obstacle, Table};
+    use sharedgrasp::geometry::{Gripper, GripperPreset};
+    use sharedgrasp::math::Iso;
+    let table = Table {
+        size: [1.6, 1.2, 0.05],
+        center: [0.0, 0.3],
+    };
+    let post = || Obstacle {
+        name: "post".into(),
+        pose: Iso::translation(-0.35, 0.45, 0.2),
+        shape: shapes::cylinder_z(0.04, 0.4),
+    };
+    let acm = AcmOptions {
+        cache: false,
+        ..Default::default()
+    };
+    let build = |robot: &sharedgrasp::robot::UrdfRobot, mode, acm: &AcmOptions| {
+        let g = Gripper::new(GripperPreset::Wrs.params(), Iso::identity()).unwrap();
+        CollisionWorld::new(robot, mode, Some(g), Some(&table), vec![post()], None, acm).unwrap()
+    };
+    let ours = build(&nova2(), MeshMode::ConvexHull, &acm);
+    // the exact world takes our matrix: no sampling of its own
+    let none = AcmOptions {
+        samples: 0,
+        ..acm.clone()
+    };
+    let mut exact = build(&official_nova2(&shared_dir()), MeshMode::Exact, &none);
+    exact.set_acm(ours.acm().clone());
+    let r = common::enclosure::cross_check(&exact, &ours, [-0.35, 0.45, 0.2], 5_200, &mut rng(78));
+    eprintln!(
+        "official meshes against our Nova2: {} configurations ({} bisected to contact), exact \
+         touching {}, false free {}, conservative {} ({:.1} %), intersection test contradicted \
+         by the distance query {}",
+        r.configurations,
+        r.bisected,
+        r.exact_touching,
+        r.false_free.len(),
+        r.conservative,
+        100.0 * r.conservative as f64 / r.configurations as f64,
+        r.intersection_test_wrong
+    );
+    assert!(r.configurations >= 5_000 && r.exact_touching >= 1_000);
+    assert!(
+        r.false_free.is_empty(),
+        "free on our primitives, touching on the official meshes: {:?}",
+        &r.false_free[..r.false_free.len().min(5)]
+    );
 }
 
 #[test]

@@ -1,10 +1,12 @@
 //! The allowed-collision matrix: robot body pairs that need no checking.
 //!
 //! As MoveIt's setup assistant does, a pair is exempt when the bodies are adjacent (carried by the
-//! same joint frame, or by frames one joint apart), when they touch in every one of a large
-//! random sample of configurations (they are built into each other), or when they never come
-//! closer than a clearance in that sample. The clearance guards against pairs that collide only
-//! in a sliver of the joint space the sample missed.
+//! same joint frame, or by frames one joint apart), or when they touch in every one of a large
+//! random sample of configurations (they are built into each other). Unlike the setup assistant,
+//! a pair is exempt as never touching only when it is proven so: the sample picks the candidates
+//! (never closer than a clearance), and a branch-and-bound over the joints between the two bodies
+//! ([`CollisionWorld::proven_apart`]) must show that their enclosing shapes cannot touch anywhere
+//! within the joint limits, at any jaw opening. A sample alone can miss a sliver of joint space.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -17,8 +19,13 @@ use super::world::{CollisionWorld, Query, touches};
 pub struct AcmOptions {
     /// Random configurations to sample.
     pub samples: usize,
-    /// A pair that never comes closer than this (metres) over the sample is exempt.
+    /// A pair that never comes closer than this (metres) over the sample is a candidate for the
+    /// never-touching exemption, which it gets only when proven (>= 0; 0 tries every pair that
+    /// never touched).
     pub clearance: f64,
+    /// Boxes of joint space the proof of a never-touching pair may split before the pair is
+    /// checked after all (0: no pair is exempt as never touching).
+    pub proof_budget: usize,
     /// Seed of the sampler.
     pub seed: u64,
     /// Keep the result in the user's cache folder, keyed by the geometry and these options, so the
@@ -31,6 +38,7 @@ impl Default for AcmOptions {
         Self {
             samples: 10_000,
             clearance: 0.01,
+            proof_budget: 20_000,
             seed: 7,
             cache: true,
         }
@@ -42,6 +50,7 @@ impl Default for AcmOptions {
 pub enum Reason {
     Adjacent,
     Always,
+    /// Proven never to touch (see [`CollisionWorld::proven_apart`]).
     Never,
 }
 
@@ -200,7 +209,7 @@ impl AllowedCollisions {
         for (k, &(a, b)) in candidates.iter().enumerate() {
             if touching[k] == opts.samples {
                 acm.set(a, b, Reason::Always);
-            } else if touching[k] == 0 && !near[k] {
+            } else if touching[k] == 0 && !near[k] && world.proven_apart(a, b, opts.proof_budget) {
                 acm.set(a, b, Reason::Never);
             }
         }
@@ -224,10 +233,10 @@ fn cache_dir() -> Option<std::path::PathBuf> {
 /// its local box and mass properties, which change with any dimension) and the options.
 fn cache_key(world: &CollisionWorld, opts: &AcmOptions) -> u64 {
     let mut text = format!(
-        "v1 {:?} {:?} {:?}",
+        "v2 {:?} {:?} {:?}",
         world.chain,
         world.gripper,
-        (opts.samples, opts.clearance, opts.seed)
+        (opts.samples, opts.clearance, opts.proof_budget, opts.seed)
     );
     for (body, local, shape) in world.robot_shapes() {
         let aabb = shape.compute_local_aabb();

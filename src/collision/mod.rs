@@ -1,6 +1,7 @@
 //! Collision checking with parry3d: robot links, gripper, table, obstacles and the object.
 
 pub mod acm;
+pub mod enclose;
 pub mod shapes;
 pub mod world;
 

@@ -19,6 +19,10 @@ pub enum MeshMode {
     ConvexHull,
     /// The exact triangle mesh (slower; surface only, so a shape wholly inside is not a hit).
     Exact,
+    /// Boxes and cylinders fitted to each mesh so that they hold its every triangle
+    /// ([`super::enclose::fit`]): as fast as hand-written primitives and as safe as the hull.
+    /// For a robot's links only; other meshes take the convex hull.
+    Primitives,
 }
 
 #[derive(Clone)]
@@ -74,12 +78,11 @@ pub fn mesh_to_shape(
 ) -> Result<PlacedShape, CollisionError> {
     let vertices = mesh.parry_vertices();
     let shape = match mode {
-        MeshMode::ConvexHull => {
-            SharedShape::convex_hull(&vertices).ok_or_else(|| CollisionError::Degenerate {
+        MeshMode::ConvexHull | MeshMode::Primitives => SharedShape::convex_hull(&vertices)
+            .ok_or_else(|| CollisionError::Degenerate {
                 path: path.to_path_buf(),
                 what: "its convex hull is flat or empty".into(),
-            })?
-        }
+            })?,
         MeshMode::Exact => SharedShape::trimesh(vertices, mesh.triangles.clone()).map_err(|e| {
             CollisionError::Degenerate {
                 path: path.to_path_buf(),

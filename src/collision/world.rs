@@ -11,7 +11,9 @@ use crate::geometry::{Gripper, GripperPart};
 use crate::math::{Iso, to_parry};
 use crate::robot::{Chain, UrdfRobot};
 
+mod apart;
 mod motion;
+use motion::GAP_SLACK;
 pub use motion::{EdgeRates, ElementReach};
 
 /// What a collision body is.
@@ -417,12 +419,16 @@ impl CollisionWorld {
                 name: chain.links[lc.link].name.clone(),
                 kind: BodyKind::Link(lc.link),
             });
-            for (origin, spec) in &lc.elements {
-                let placed =
-                    shapes::from_spec(spec, mesh_mode).map_err(|e| CollisionError::InLink {
-                        link: chain.links[lc.link].name.clone(),
-                        source: Box::new(e),
-                    })?;
+            let in_link = |e| CollisionError::InLink {
+                link: chain.links[lc.link].name.clone(),
+                source: Box::new(e),
+            };
+            let elements = match mesh_mode {
+                MeshMode::Primitives => super::enclose::fitted(&lc.elements).map_err(in_link)?,
+                _ => lc.elements.clone(),
+            };
+            for (origin, spec) in &elements {
+                let placed = shapes::from_spec(spec, mesh_mode).map_err(in_link)?;
                 moving.push(Element::new(body, placed, *origin));
             }
         }
@@ -532,6 +538,13 @@ impl CollisionWorld {
     /// The allowed-collision matrix in use.
     pub fn acm(&self) -> &AllowedCollisions {
         &self.acm
+    }
+
+    /// Replaces the allowed-collision matrix: for comparing two worlds of the same robot bodies
+    /// (say, exact meshes against their enclosing primitives) on the same pairs.
+    pub fn set_acm(&mut self, acm: AllowedCollisions) {
+        self.acm = acm;
+        self.rebuild_pairs();
     }
 
     /// Robot bodies (links with geometry, then the gripper parts): the ones the matrix covers.

@@ -126,3 +126,4 @@ pub fn png_rgb(path: &Path) -> (u32, u32, Vec<u8>) {
     buf.truncate(info.buffer_size());
     (info.width, info.height, buf)
 }
+pub mod enclosure;

@@ -1,81 +1,82 @@
 <?xml version="1.0"?>
 <!-- Dobot Nova2, written for sharedgrasp from the published kinematic numbers (joint origins and
-     limits as in Dobot's own description). Collision geometry: primitive cylinders and boxes sized
-     to enclose each link of the real arm (checked against the official meshes: every vertex lies
-     inside, or within 5 mm). Velocity and effort limits are nominal: the published file gives 0. -->
+     limits as in Dobot's own description). Collision geometry: primitive cylinders and boxes that
+     enclose each link of the real arm: grown by sharedgrasp's covering rule (collision/enclose.rs)
+     until every triangle of Dobot's official meshes lies inside them, with 0.01 mm to spare.
+     Velocity and effort limits are nominal: the published file gives 0. -->
 <robot name="nova2">
   <link name="base_link">
     <collision>
-      <origin xyz="0 0 0.0675" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.061" length="0.135"/></geometry>
+      <origin xyz="0.000000 0.000000 0.067495" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06456" length="0.13502"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 0.01" rpy="0 0 0"/>
-      <geometry><box size="0.12 0.12 0.02"/></geometry>
+      <origin xyz="0.000000 0.000000 0.011956" rpy="0 0 0"/>
+      <geometry><box size="0.12000 0.12000 0.02393"/></geometry>
     </collision>
   </link>
   <link name="Link1">
     <collision>
-      <origin xyz="0 -0.016 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.0455" length="0.124"/></geometry>
+      <origin xyz="0.000000 -0.016000 0.000000" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.04581" length="0.12400"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 -0.044" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0455" length="0.09"/></geometry>
+      <origin xyz="0.000000 0.000000 -0.044000" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05060" length="0.09000"/></geometry>
     </collision>
   </link>
   <link name="Link2">
     <collision>
-      <origin xyz="0 0 0.1075" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.046" length="0.094"/></geometry>
+      <origin xyz="0.000000 0.000000 0.107500" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04920" length="0.09400"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.28 0 0.0895" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.043" length="0.129"/></geometry>
+      <origin xyz="-0.280000 0.000000 0.089245" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04487" length="0.12951"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.14 0 0.117" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.045" length="0.28"/></geometry>
+      <origin xyz="-0.140000 0.000000 0.117000" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.05277" length="0.28001"/></geometry>
     </collision>
   </link>
   <link name="Link3">
     <collision>
-      <origin xyz="0 0 -0.002" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.042" length="0.084"/></geometry>
+      <origin xyz="0.000000 0.000000 -0.002000" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04336" length="0.08400"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.1125 0 -0.0135" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.039" length="0.225"/></geometry>
+      <origin xyz="-0.112500 0.000000 -0.013500" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.04732" length="0.22500"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.225 0 0.0165" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.038" length="0.116"/></geometry>
+      <origin xyz="-0.225000 0.000000 0.016505" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.03800" length="0.11602"/></geometry>
     </collision>
   </link>
   <link name="Link4">
     <collision>
-      <origin xyz="0 0 -0.018" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0365" length="0.107"/></geometry>
+      <origin xyz="0.000000 0.000000 -0.018000" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04154" length="0.10700"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 -0.0385 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.0365" length="0.077"/></geometry>
+      <origin xyz="0.000000 -0.038500 0.000000" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.03866" length="0.07700"/></geometry>
     </collision>
   </link>
   <link name="Link5">
     <collision>
-      <origin xyz="0 0 -0.0105" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0365" length="0.0916"/></geometry>
+      <origin xyz="0.000000 0.000000 -0.010500" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04391" length="0.09160"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0.0015 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.0365" length="0.127"/></geometry>
+      <origin xyz="0.000000 0.001500 0.000000" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.03785" length="0.12700"/></geometry>
     </collision>
   </link>
   <link name="Link6">
     <collision>
-      <origin xyz="0 0 -0.018" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0355" length="0.0364"/></geometry>
+      <origin xyz="0.000000 0.000000 -0.018000" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.03550" length="0.03640"/></geometry>
     </collision>
   </link>
   <joint name="joint1" type="revolute">

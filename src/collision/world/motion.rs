@@ -17,7 +17,7 @@ use parry3d::shape::SharedShape;
 
 /// Distance bounds are single precision (parry3d's shapes, GJK's tolerance): a pair's gap is
 /// trusted only up to this much less (metres).
-const GAP_SLACK: f64 = 1e-4;
+pub(super) const GAP_SLACK: f64 = 1e-4;
 
 /// Per moving element and joint, a bound on the distance of the element's points from the
 /// joint's axis, valid at every configuration (metres; 1 for a prismatic joint, whose points move
@@ -34,6 +34,11 @@ pub struct ElementReach {
 }
 
 impl ElementReach {
+    /// Row `e`: the reach of moving element `e` from each joint's axis.
+    pub(super) fn row(&self, e: usize) -> &[f64] {
+        &self.rows[e * self.dof..(e + 1) * self.dof]
+    }
+
     /// For each joint, the largest reach of any element it carries (1 for a prismatic joint):
     /// a straight joint-space motion by `dq` moves no point farther than
     /// `sum_i joint_reach[i] * |dq[i]|`.
