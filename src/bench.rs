@@ -35,6 +35,12 @@ pub struct SharedBench {
     pub threads: usize,
 }
 
+/// The poses `pairs` pairs need; a count past `usize` asks for more than any draw gives, which
+/// [`crate::dataset::draw`] refuses with its limit.
+fn pose_count(pairs: usize) -> usize {
+    pairs.saturating_mul(2)
+}
+
 /// Draws `pairs` pose pairs of `loaded` (stream `bench/shared`) and times A and J^O on each, J^O
 /// with the feasibility model in `model`.
 pub fn shared(
@@ -46,7 +52,7 @@ pub fn shared(
     let mut search = loaded.shared_search_with_model(packages, model)?;
     let placements = loaded.table_placements()?;
     let world = &search.scene().world;
-    let poses = crate::dataset::draw(loaded, world, &placements, "bench/shared", 2 * pairs)?;
+    let poses = crate::dataset::draw(loaded, world, &placements, "bench/shared", pose_count(pairs))?;
     let bad = |e: crate::shared::SearchError| loaded.invalid_field("bench", e.to_string());
     let (first, second) = (&poses[0].1, &poses[1.min(poses.len() - 1)].1);
     // warm both paths (allocations, caches) before timing
@@ -163,7 +169,7 @@ pub fn plan(
     let start = search.seed_config().to_vec();
     let placements = loaded.table_placements()?;
     let world = &search.scene().world;
-    let poses = crate::dataset::draw(loaded, world, &placements, "bench/plan", 2 * tasks)?;
+    let poses = crate::dataset::draw(loaded, world, &placements, "bench/plan", pose_count(tasks))?;
     let seed = crate::scenario::stage_seed(loaded.scenario.seed, "bench/plan");
     let specs = |method| -> Vec<TaskSpec> {
         (0..tasks)

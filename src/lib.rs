@@ -34,3 +34,4 @@ pub mod resources;
 pub mod run;
 pub mod shared;
 pub mod tasks;
+pub mod validate;

@@ -1,7 +1,7 @@
 //! The `sharedgrasp` command line. It alone decides exit codes: 0 on success, 2 for bad input
 //! (a file that cannot be read or parsed, a malformed input line), with one line on stderr.
 
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -406,6 +406,10 @@ enum BenchWhich {
     Plan,
 }
 
+/// The fields of a `shared` or `plan` line.
+const TASK_FIELDS: &str =
+    "{\"init\": [7 numbers], \"goal\": [7 numbers], \"method\": \"A\"|\"R\"|\"JR\"|\"JO\"}";
+
 fn method_a() -> Method {
     Method::A
 }
@@ -429,20 +433,73 @@ fn set_threads(threads: Option<usize>) -> Result<()> {
     Ok(())
 }
 
+/// The longest stdin line read, in bytes (a task line is well under a kilobyte).
+const MAX_LINE: u64 = 1 << 20;
+
+/// Stdin's lines with their 1-based numbers, without the line end. Each line is decoded on its
+/// own, so bytes that are not UTF-8, or a line past [`MAX_LINE`], are refused naming their line.
+fn stdin_lines() -> impl Iterator<Item = Result<(usize, String)>> {
+    let mut stdin = std::io::stdin().lock();
+    let mut n = 0;
+    std::iter::from_fn(move || {
+        let mut buf = Vec::new();
+        match stdin.by_ref().take(MAX_LINE + 1).read_until(b'\n', &mut buf) {
+            Ok(0) => None,
+            Err(e) => Some(Err(anyhow!(e).context("cannot read stdin"))),
+            Ok(len) => {
+                n += 1;
+                if len as u64 > MAX_LINE {
+                    return Some(Err(anyhow!("<stdin>:{n}: longer than {MAX_LINE} bytes")));
+                }
+                if buf.last() == Some(&b'\n') {
+                    buf.pop();
+                    if buf.last() == Some(&b'\r') {
+                        buf.pop();
+                    }
+                }
+                Some(String::from_utf8(buf).map(|s| (n, s)).map_err(|e| {
+                    anyhow!(
+                        "<stdin>:{n}: not UTF-8 (byte {})",
+                        e.utf8_error().valid_up_to() + 1
+                    )
+                }))
+            }
+        }
+    })
+}
+
 /// Calls `f` on every non-empty stdin line (1-based line number), writing what it returns.
 fn each_line(mut f: impl FnMut(usize, &str) -> Result<String>) -> Result<()> {
-    let stdin = std::io::stdin();
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-    for (i, line) in stdin.lock().lines().enumerate() {
-        let line = line.context("cannot read stdin")?;
+    for line in stdin_lines() {
+        let (n, line) = line?;
         if line.trim().is_empty() {
             continue;
         }
-        let s = f(i + 1, &line).with_context(|| format!("<stdin>:{}", i + 1))?;
+        let s = f(n, &line).with_context(|| format!("<stdin>:{n}"))?;
         writeln!(out, "{s}")?;
     }
     out.flush()?;
     Ok(())
+}
+
+/// Refuses a line that is not a JSON object: serde reads a struct from an array of its fields
+/// too, which would take `[[..], [..]]` for `{"init": [..], "goal": [..]}`.
+fn expect_object(line: &str, expected: &str) -> Result<()> {
+    if line.trim_start().starts_with('{') {
+        Ok(())
+    } else {
+        bail!("expected a JSON object {expected}")
+    }
+}
+
+/// A factor from file units to metres, given as `flag`.
+fn check_scale(flag: &str, scale: f64) -> Result<()> {
+    if scale.is_finite() && scale > 0.0 {
+        Ok(())
+    } else {
+        bail!("{flag} must be positive and finite, got {scale}")
+    }
 }
 
 fn parse_numbers(line: &str) -> Result<Vec<f64>> {
@@ -564,6 +621,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             scenario,
             json,
         } => {
+            check_scale("--scale", scale)?;
             let loaded = scenario.as_deref().map(LoadedScenario::load).transpose()?;
             let spec = loaded.as_ref().and_then(|l| l.scenario.object.clone());
             let (opts, drop, density) = match &spec {
@@ -606,6 +664,10 @@ fn dispatch(cmd: Command) -> Result<()> {
             out,
             json,
         } => {
+            check_scale("--scale", scale)?;
+            if count == Some(0) {
+                bail!("--count must be at least 1");
+            }
             let loaded = scenario.as_deref().map(LoadedScenario::load).transpose()?;
             let mut opts = match loaded.as_ref().and_then(|l| l.scenario.grasps.clone()) {
                 Some(GraspSource::Sample(o)) => o,
@@ -677,9 +739,9 @@ fn dispatch(cmd: Command) -> Result<()> {
                     #[serde(default = "method_a")]
                     method: Method,
                 }
-                let p: Pair = serde_json::from_str(line).context(
-                    "expected {\"init\": [7 numbers], \"goal\": [7 numbers], \"method\": \"A\"|\"R\"|\"JR\"|\"JO\"}",
-                )?;
+                expect_object(line, TASK_FIELDS)?;
+                let p: Pair =
+                    serde_json::from_str(line).with_context(|| format!("expected {TASK_FIELDS}"))?;
                 let init = iso_from_array(&p.init).context("init")?;
                 let goal = iso_from_array(&p.goal).context("goal")?;
                 let a = search.query(&init, &goal, p.method, seed ^ n as u64)?;
@@ -797,7 +859,6 @@ fn dispatch(cmd: Command) -> Result<()> {
                 None => loaded.shared_search(&packages.map())?,
             };
             let seed = sharedgrasp::scenario::stage_seed(loaded.scenario.seed, "plan");
-            let stdin = std::io::stdin();
             let mut out = std::io::BufWriter::new(std::io::stdout().lock());
             let mut pending: Vec<(usize, sharedgrasp::shared::TaskSpec)> = Vec::new();
             let mut flush = |pending: &mut Vec<(usize, sharedgrasp::shared::TaskSpec)>,
@@ -841,17 +902,20 @@ fn dispatch(cmd: Command) -> Result<()> {
                 }
                 Ok(())
             };
-            for (i, line) in stdin.lock().lines().enumerate() {
-                let line = line.context("cannot read stdin")?;
+            for line in stdin_lines() {
+                let (n, line) = line?;
                 if line.trim().is_empty() {
                     continue;
                 }
-                let spec = sharedgrasp::tasks::parse(&line, seed ^ i as u64)
-                    .map_err(|e| anyhow!("<stdin>:{}: {e}", i + 1))?;
+                // the task seed stays the 0-based line index it always was
+                let spec = expect_object(&line, TASK_FIELDS)
+                    .map_err(|e| e.to_string())
+                    .and_then(|()| sharedgrasp::tasks::parse(&line, seed ^ (n - 1) as u64))
+                    .map_err(|e| anyhow!("<stdin>:{n}: {e}"))?;
                 if spec.method.predicts() && model.is_none() {
-                    bail!("<stdin>:{}: method {:?} needs --model", i + 1, spec.method);
+                    bail!("<stdin>:{n}: method {:?} needs --model", spec.method);
                 }
-                pending.push((i + 1, spec));
+                pending.push((n, spec));
                 if pending.len() == batch {
                     flush(&mut pending, &mut out)?;
                 }
@@ -872,8 +936,9 @@ fn dispatch(cmd: Command) -> Result<()> {
         } => {
             set_threads(threads)?;
             let loaded = LoadedScenario::load(&scenario)?;
-            if pairs == 0 {
-                bail!("--pairs must be at least 1");
+            let most = sharedgrasp::geometry::poses::MAX_POSES / 2;
+            if !(1..=most).contains(&pairs) {
+                bail!("--pairs must lie in [1, {most}], got {pairs}");
             }
             match which {
                 BenchWhich::Shared => {
@@ -1146,7 +1211,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             let loaded = LoadedScenario::load(&scenario)?;
             let robot = loaded.robot(&packages.map())?;
             let gripper = loaded.gripper()?;
-            let default_jaw = gripper.params.jaw_max;
+            let params = gripper.params.clone();
             let world = loaded.collision_world(&robot, Some(gripper))?;
             let margin = loaded.scenario.collision.margin;
             let object = loaded.object_pose();
@@ -1160,14 +1225,12 @@ fn dispatch(cmd: Command) -> Result<()> {
                 let (q, jaw) = if line.trim_start().starts_with('{') {
                     let i: Input =
                         serde_json::from_str(line).context("expected {\"q\": [..], \"jaw\": w}")?;
-                    (i.q, i.jaw.unwrap_or(default_jaw))
+                    (i.q, i.jaw.unwrap_or(params.jaw_max))
                 } else {
-                    (parse_numbers(line)?, default_jaw)
+                    (parse_numbers(line)?, params.jaw_max)
                 };
                 robot.chain.check_config(&q)?;
-                if !jaw.is_finite() {
-                    bail!("jaw is not finite");
-                }
+                sharedgrasp::scenario::check_jaw(&params, jaw).map_err(|m| anyhow!(m))?;
                 let hit = world.check(&Query {
                     margin,
                     object,

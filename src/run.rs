@@ -267,9 +267,6 @@ pub fn run(
                     return Err(loaded.invalid_field("object", "no placement passed the drop test"));
                 }
                 let sp = &s.sampling;
-                sp.workspace
-                    .check()
-                    .map_err(|m| loaded.invalid_field("sampling.workspace", m))?;
                 let drawn = sample_poses(
                     kept.len(),
                     &sp.workspace,

@@ -8,11 +8,13 @@ use std::path::{Path, PathBuf};
 use crate::collision::{
     AcmOptions, CollisionError, CollisionWorld, MeshMode, Obstacle, ObstacleShape, Table,
 };
+use crate::geometry::poses::MAX_POSES;
 use crate::geometry::{Gripper, GripperParams, GripperPreset};
 use crate::math::{Iso, iso_from_xyz_rpy};
 use crate::robot::{
     ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, RobotError, UrdfRobot,
 };
+use crate::validate::{self, FieldError};
 
 /// A whole run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -74,8 +76,8 @@ pub struct RobotSpec {
     pub ik: IkKind,
     #[serde(default)]
     pub numeric: NumericOptions,
-    /// Accuracy of closed-form solutions, (metres, radians): unpolished solutions are returned
-    /// when the URDF's rounding error is within it (default: polish to 1e-10).
+    /// Accuracy of closed-form solutions, (metres, radians), each >= 0: unpolished solutions are
+    /// returned when the URDF's rounding error is within it (default: polish to 1e-10).
     #[serde(default)]
     pub analytic_tolerance: Option<(f64, f64)>,
     /// The configuration IK solutions are sorted against (and numeric IK starts from).
@@ -210,10 +212,21 @@ fn water() -> f64 {
 pub struct PoseSampling {
     pub workspace: crate::geometry::poses::Workspace,
     pub method: crate::geometry::poses::SampleMethod,
-    /// Poses the `poses` stage draws (before those that overlap an obstacle are dropped).
+    /// Poses the `poses` stage draws (before those that overlap an obstacle are dropped), 0 to
+    /// [`MAX_POSES`].
     pub count: usize,
-    /// (initial, goal) pairs the `shared` stage answers, taken in order from the kept poses.
+    /// (initial, goal) pairs the `shared` stage answers, taken in order from the kept poses, 0 to
+    /// [`MAX_POSES`] / 2.
     pub pairs: usize,
+}
+
+impl PoseSampling {
+    /// The workspace's ranges and the counts' limits.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        self.workspace.validate().map_err(|e| e.within("workspace"))?;
+        validate::count("count", self.count, 0, MAX_POSES)?;
+        validate::count("pairs", self.pairs, 0, MAX_POSES / 2)
+    }
 }
 
 /// The stages a run can do.
@@ -280,9 +293,21 @@ pub struct TargetSpec {
     #[serde(default)]
     pub name: Option<String>,
     pub pose: PoseSpec,
-    /// Jaw opening, metres; default: fully open.
+    /// Jaw opening, metres, within the gripper's `[jaw_min, jaw_max]`; default: fully open.
     #[serde(default)]
     pub jaw: Option<f64>,
+}
+
+/// Refuses a jaw opening outside the gripper's range `[jaw_min, jaw_max]` (or NaN).
+pub fn check_jaw(params: &GripperParams, w: f64) -> Result<(), String> {
+    if (params.jaw_min..=params.jaw_max).contains(&w) {
+        Ok(())
+    } else {
+        Err(format!(
+            "jaw {w} m is outside the gripper's range [{}, {}]",
+            params.jaw_min, params.jaw_max
+        ))
+    }
 }
 
 /// Why a scenario could not be used.
@@ -390,9 +415,14 @@ impl LoadedScenario {
                 return Err(self.invalid(&format!("scene.obstacles[{i}].pose"), "not finite"));
             }
         }
+        let gripper = self.gripper()?;
         for (i, t) in s.targets.iter().enumerate() {
-            if !t.pose.finite() || t.jaw.is_some_and(|w| !w.is_finite()) {
-                return Err(self.invalid(&format!("targets[{i}]"), "not finite"));
+            if !t.pose.finite() {
+                return Err(self.invalid(&format!("targets[{i}].pose"), "not finite"));
+            }
+            if let Some(w) = t.jaw {
+                check_jaw(&gripper.params, w)
+                    .map_err(|m| self.invalid(&format!("targets[{i}].jaw"), m))?;
             }
         }
         if let Some(o) = &s.object {
@@ -410,13 +440,39 @@ impl LoadedScenario {
                     format!("must be positive, got {}", o.density),
                 ));
             }
+            self.options("object.placements", o.placements.validate())?;
+            self.options("object.physics", o.physics.validate())?;
         }
-        if let Some(q) = &s.robot.seed_config
+        self.validate_robot()?;
+        self.options("collision.acm", s.collision.acm.validate())?;
+        self.options("sampling", s.sampling.validate())?;
+        self.options("dataset", s.dataset.validate())?;
+        self.validate_learning()
+    }
+
+    /// An options struct's [`FieldError`], placed at `prefix` in this file.
+    fn options(&self, prefix: &str, r: Result<(), FieldError>) -> Result<(), ScenarioError> {
+        r.map_err(|e| self.invalid(&format!("{prefix}.{}", e.field), e.message))
+    }
+
+    /// What can be checked of the robot without loading it (its length is checked against the
+    /// chain in [`LoadedScenario::robot`]).
+    fn validate_robot(&self) -> Result<(), ScenarioError> {
+        let r = &self.scenario.robot;
+        if let Some(q) = &r.seed_config
             && q.iter().any(|v| !v.is_finite())
         {
             return Err(self.invalid("robot.seed_config", "not finite"));
         }
-        self.validate_learning()
+        if let Some((p, o)) = r.analytic_tolerance
+            && !(p.is_finite() && p >= 0.0 && o.is_finite() && o >= 0.0)
+        {
+            return Err(self.invalid(
+                "robot.analytic_tolerance",
+                format!("(metres, radians) must both be >= 0 and finite, got ({p}, {o})"),
+            ));
+        }
+        self.options("robot.numeric", r.numeric.validate())
     }
 
     fn validate_learning(&self) -> Result<(), ScenarioError> {
@@ -526,11 +582,10 @@ impl LoadedScenario {
             base: r.base.clone(),
             tip: r.tip.clone(),
         };
-        Ok(UrdfRobot::from_file(
-            &self.resolve(&r.urdf),
-            &packages,
-            &spec,
-        )?)
+        let robot = UrdfRobot::from_file(&self.resolve(&r.urdf), &packages, &spec)?;
+        // every command that uses the robot loads it here: the seed's length is checked once
+        self.seed_config(&robot)?;
+        Ok(robot)
     }
 
     /// The mounted gripper.
@@ -552,8 +607,12 @@ impl LoadedScenario {
         let r = &self.scenario.robot;
         let mut numeric = r.numeric.clone();
         numeric.seed ^= self.scenario.seed;
-        IkSolver::new(&robot.chain, r.ik, numeric)
-            .map_err(|e| self.invalid("robot.ik", e.to_string()))
+        let mut solver = IkSolver::new(&robot.chain, r.ik, numeric)
+            .map_err(|e| self.invalid("robot.ik", e.to_string()))?;
+        if let (IkSolver::Analytic(g), Some((p, o))) = (&mut solver, r.analytic_tolerance) {
+            g.set_tolerance(p, o);
+        }
+        Ok(solver)
     }
 
     /// The seed configuration, checked against the chain.

@@ -10,14 +10,15 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::world::{CollisionWorld, Query, touches};
+use crate::validate::{FieldError, count, non_negative};
 
 /// How the matrix is sampled.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AcmOptions {
-    /// Random configurations to sample.
+    /// Random configurations to sample, 1 to [`MAX_ACM_SAMPLES`].
     pub samples: usize,
-    /// A pair that never comes closer than this (metres) over the sample is exempt.
+    /// A pair that never comes closer than this (metres, >= 0) over the sample is exempt.
     pub clearance: f64,
     /// Seed of the sampler.
     pub seed: u64,
@@ -34,6 +35,17 @@ impl Default for AcmOptions {
             seed: 7,
             cache: true,
         }
+    }
+}
+
+/// The most configurations the matrix may sample (a minute or so of collision checks).
+pub const MAX_ACM_SAMPLES: usize = 1_000_000;
+
+impl AcmOptions {
+    /// The ranges of the fields' doc comments.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        count("samples", self.samples, 1, MAX_ACM_SAMPLES)?;
+        non_negative("clearance", self.clearance)
     }
 }
 

@@ -5,11 +5,12 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::{DatasetError, DatasetSpec, FORMAT, Header, SETS, read_npy, write_npy};
-use crate::geometry::poses::{TablePose, sample_poses};
+use crate::geometry::poses::{MAX_POSES, TablePose, sample_poses};
 use crate::math::{Iso, iso_to_array};
 use crate::objects::{kept_placements, placements};
 use crate::robot::PackageMap;
 use crate::scenario::{LoadedScenario, ScenarioError, stage_seed};
+use crate::validate::FieldError;
 
 /// One of N shards of a generation job: it labels the chunks whose global index is `index`
 /// modulo `count`.
@@ -76,9 +77,9 @@ fn fnv(bytes: impl IntoIterator<Item = u8>) -> u64 {
     })
 }
 
-/// Draws `m` poses for stream `set` that stand on the table clear of obstacles: deterministic for
-/// the scenario seed and the stream's name (a larger draw is made, from the same seed, until
-/// enough are kept).
+/// Draws `m` poses (at most [`MAX_POSES`]) for stream `set` that stand on the table clear of
+/// obstacles: deterministic for the scenario seed and the stream's name (a larger draw is made,
+/// from the same seed, until enough are kept).
 pub fn draw(
     loaded: &LoadedScenario,
     world: &crate::collision::CollisionWorld,
@@ -87,6 +88,15 @@ pub fn draw(
     m: usize,
 ) -> Result<Vec<(TablePose, Iso)>, ScenarioError> {
     let s = &loaded.scenario;
+    if m > MAX_POSES {
+        return Err(loaded.invalid_field(
+            "sampling",
+            format!("{set} asks for {m} poses, more than the limit of {MAX_POSES}"),
+        ));
+    }
+    if placements.is_empty() {
+        return Err(loaded.invalid_field("object", "no placement passed the drop test"));
+    }
     let seed = stage_seed(s.seed, &format!("dataset/{set}"));
     let mut factor = 1;
     loop {
@@ -133,9 +143,8 @@ pub fn generate(
 ) -> Result<GenerateReport, ScenarioError> {
     let s = &loaded.scenario;
     let ds_err = |e: DatasetError| loaded.invalid_field("dataset", e.to_string());
-    if spec.chunk == 0 {
-        return Err(loaded.invalid_field("dataset.chunk", "must be positive"));
-    }
+    let size_err = |e: FieldError| loaded.invalid_field(&format!("dataset.{}", e.field), e.message);
+    spec.validate().map_err(size_err)?;
     let object = loaded
         .object_model()?
         .ok_or_else(|| loaded.invalid_field("object", "a dataset needs an object"))?;
@@ -151,6 +160,7 @@ pub fn generate(
     let gripper = loaded.gripper()?;
     let (grasps, _) = loaded.grasp_set(Some(&object), &gripper)?;
     let n = grasps.len();
+    spec.check_sizes(n).map_err(size_err)?;
     let robot = loaded.robot(packages)?;
     let world = loaded.collision_world(&robot, Some(gripper))?;
     let sizes = spec.poses(n);

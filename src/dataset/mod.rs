@@ -27,20 +27,27 @@ use std::path::{Path, PathBuf};
 
 use npyz::WriterBuilder;
 
+use crate::geometry::poses::MAX_POSES;
+use crate::validate::{FieldError, count};
+
 /// The sizes of a dataset, as a scenario asks for them.
+///
+/// Limits: each split at most [`MAX_SAMPLES`] samples, and (checked once the grasp set is known,
+/// [`DatasetSpec::check_sizes`]) at most [`MAX_POSES`] poses, whose feasible mask (poses x
+/// grasps bytes) is at most [`MAX_MASK_BYTES`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DatasetSpec {
-    /// Feasibility samples, (pose, grasp) pairs, per split; each split holds
-    /// ceil(samples / grasps) poses. The paper: 50k / 15k / 10k (or 200k / 50k / 30k).
+    /// Feasibility samples, (pose, grasp) pairs, per split, 0 to [`MAX_SAMPLES`]; each split
+    /// holds ceil(samples / grasps) poses. The paper: 50k / 15k / 10k (or 200k / 50k / 30k).
     pub train: usize,
     pub test: usize,
     pub validation: usize,
-    /// Shared-grasp samples, (pair, grasp), per split for D.
+    /// Shared-grasp samples, (pair, grasp), per split for D, 0 to [`MAX_SAMPLES`].
     pub d_train: usize,
     pub d_test: usize,
     pub d_validation: usize,
-    /// Poses labelled per chunk file: the unit of resuming and sharding.
+    /// Poses labelled per chunk file, 1 to [`MAX_POSES`]: the unit of resuming and sharding.
     pub chunk: usize,
     /// Output folder, relative to the scenario (`--out` overrides).
     pub out: Option<PathBuf>,
@@ -71,7 +78,63 @@ pub const SETS: [&str; 6] = [
     "d_validation",
 ];
 
+/// The most samples one split may ask for.
+pub const MAX_SAMPLES: usize = 100_000_000;
+
+/// The most bytes one split's feasible mask (poses x grasps, one byte each) may take.
+pub const MAX_MASK_BYTES: usize = 1 << 30;
+
 impl DatasetSpec {
+    fn splits(&self) -> [(&'static str, usize); 6] {
+        [
+            ("train", self.train),
+            ("test", self.test),
+            ("validation", self.validation),
+            ("d_train", self.d_train),
+            ("d_test", self.d_test),
+            ("d_validation", self.d_validation),
+        ]
+    }
+
+    /// The ranges that do not depend on the grasp set: each split 0 to [`MAX_SAMPLES`] samples,
+    /// `chunk` 1 to [`MAX_POSES`].
+    pub fn validate(&self) -> Result<(), FieldError> {
+        for (name, samples) in self.splits() {
+            count(name, samples, 0, MAX_SAMPLES)?;
+        }
+        count("chunk", self.chunk, 1, MAX_POSES)
+    }
+
+    /// What the splits need for a grasp set of `n` candidates, refused before anything is drawn
+    /// or allocated: each split at most [`MAX_POSES`] poses and [`MAX_MASK_BYTES`] of mask.
+    pub fn check_sizes(&self, n: usize) -> Result<(), FieldError> {
+        self.validate()?;
+        let poses = self.poses(n);
+        for (name, samples) in self.splits() {
+            let m = poses[name];
+            if m > MAX_POSES {
+                return Err(FieldError::new(
+                    name,
+                    format!(
+                        "{samples} samples over {n} grasps need {m} poses, more than the limit of \
+                         {MAX_POSES}"
+                    ),
+                ));
+            }
+            let bytes = m.saturating_mul(n);
+            if bytes > MAX_MASK_BYTES {
+                return Err(FieldError::new(
+                    name,
+                    format!(
+                        "{m} poses x {n} grasps need a {bytes}-byte feasible mask, more than the \
+                         limit of {MAX_MASK_BYTES} bytes"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Poses in each set for a grasp set of `n` candidates: a set of (pose, grasp) samples needs
     /// samples / n poses; a D set of (pair, grasp) samples twice as many (validation is rounded up
     /// to an even count, as it was when h_s was picked on its consecutive pairs, so that

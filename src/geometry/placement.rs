@@ -36,17 +36,19 @@ use serde::{Deserialize, Serialize};
 
 use super::mesh::TriMesh;
 use crate::math::Iso;
+use crate::validate::{FieldError, non_negative, within};
 
 /// Options of [`stable_placements`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlacementOptions {
-    /// Hull triangles whose normals are within this angle (radians) and that lie on one plane are
-    /// one facet (default `pi / 64`).
+    /// Hull triangles whose normals are within this angle (radians, 0 to pi/2) and that lie on
+    /// one plane are one facet (default `pi / 64`).
     pub merge_angle: f64,
-    /// Placements whose margin (see [`Placement::margin`]) is below this are dropped (default 0).
+    /// Placements whose margin (see [`Placement::margin`]) is below this are dropped (>= 0,
+    /// default 0).
     pub min_margin: f64,
-    /// Placements less likely than this are dropped (default 0).
+    /// Placements less likely than this are dropped (0 to 1, default 0).
     pub min_probability: f64,
     /// Merge placements that are rolls of one another about a horizontal axis (the sides of a
     /// faceted cylinder lying down), see [`stable_placements`] (default false).
@@ -61,6 +63,15 @@ impl Default for PlacementOptions {
             min_probability: 0.0,
             merge_rolls: false,
         }
+    }
+}
+
+impl PlacementOptions {
+    /// The ranges of the fields' doc comments.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        within("merge_angle", self.merge_angle, 0.0, PI / 2.0)?;
+        non_negative("min_margin", self.min_margin)?;
+        within("min_probability", self.min_probability, 0.0, 1.0)
     }
 }
 

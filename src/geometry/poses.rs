@@ -6,18 +6,22 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::math::Iso;
+use crate::validate::{FieldError, non_negative};
 
 /// Where object poses are drawn: ranges of x, y (metres, world frame) and yaw (radians), and
-/// the grid they are rounded to. Defaults are the paper's.
+/// the grid they are rounded to. Defaults are the paper's. Ranges: see [`Workspace::validate`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Workspace {
+    /// `[min, max]`, metres: finite, min <= max.
     pub x: [f64; 2],
+    /// `[min, max]`, metres: finite, min <= max.
     pub y: [f64; 2],
+    /// `[min, max]`, radians: finite, min <= max.
     pub yaw: [f64; 2],
-    /// Position grid, metres (the paper: 1 mm).
+    /// Position grid, metres, >= 0 (the paper: 1 mm; 0: no grid).
     pub position_resolution: f64,
-    /// Yaw grid, radians (the paper: 0.01).
+    /// Yaw grid, radians, >= 0 (the paper: 0.01; 0: no grid).
     pub yaw_resolution: f64,
 }
 
@@ -33,21 +37,28 @@ impl Default for Workspace {
     }
 }
 
+/// The most poses one draw may ask for (`sampling.count`, a dataset split, a benchmark's
+/// pairs): beyond it the poses alone take gigabytes, and labelling them would take weeks.
+pub const MAX_POSES: usize = 1_000_000;
+
 impl Workspace {
-    /// Why the workspace cannot be sampled, if it cannot.
-    pub fn check(&self) -> Result<(), String> {
+    /// Each range `[min, max]` must be finite with `min <= max`; the resolutions finite and >= 0
+    /// (0: no grid).
+    pub fn validate(&self) -> Result<(), FieldError> {
         for (name, r) in [("x", self.x), ("y", self.y), ("yaw", self.yaw)] {
-            if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1]) {
-                return Err(format!(
-                    "workspace.{name} [{}, {}] is not a finite, ordered range",
-                    r[0], r[1]
+            if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1] && (r[1] - r[0]).is_finite())
+            {
+                return Err(FieldError::new(
+                    name,
+                    format!(
+                        "[{}, {}] must be a finite range [min, max] with min <= max",
+                        r[0], r[1]
+                    ),
                 ));
             }
         }
-        if !(self.position_resolution >= 0.0 && self.yaw_resolution >= 0.0) {
-            return Err("workspace resolutions must be >= 0".into());
-        }
-        Ok(())
+        non_negative("position_resolution", self.position_resolution)?;
+        non_negative("yaw_resolution", self.yaw_resolution)
     }
 
     fn snap(v: f64, step: f64, range: [f64; 2]) -> f64 {

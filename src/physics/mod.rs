@@ -25,6 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::placement::Placement;
 use crate::geometry::{MassProperties, TriMesh};
 use crate::math::{Iso, to_parry};
+use crate::validate::{FieldError, non_negative, positive_at_most, within};
 
 /// Corners kept of a face for its feet (see [`feet`]): a 96-gon's support becomes the inscribed
 /// 24-gon, 0.9% narrower.
@@ -55,14 +56,14 @@ pub enum ColliderKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DropOptions {
-    /// Coulomb friction coefficient of the object and of the table (default 0.5).
+    /// Coulomb friction coefficient of the object and of the table, >= 0 (default 0.5).
     pub friction: f64,
-    /// How far above its placement pose the object starts, metres (default 0.003).
+    /// How far above its placement pose the object starts, metres, 0 to 1 (default 0.003).
     pub drop_height: f64,
     /// Largest tilt from the predicted orientation that still counts as the same placement,
-    /// degrees (default 2).
+    /// degrees, 0 to 180 (default 2).
     pub tolerance_deg: f64,
-    /// Simulated seconds before giving up on the object coming to rest (default 2).
+    /// Simulated seconds before giving up on the object coming to rest, in (0, 60] (default 2).
     pub max_time: f64,
     /// Collision shape of the object (default the convex hull).
     pub collider: ColliderKind,
@@ -77,6 +78,16 @@ impl Default for DropOptions {
             max_time: 2.0,
             collider: ColliderKind::Hull,
         }
+    }
+}
+
+impl DropOptions {
+    /// The ranges of the fields' doc comments.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        non_negative("friction", self.friction)?;
+        within("drop_height", self.drop_height, 0.0, 1.0)?;
+        within("tolerance_deg", self.tolerance_deg, 0.0, 180.0)?;
+        positive_at_most("max_time", self.max_time, 60.0)
     }
 }
 

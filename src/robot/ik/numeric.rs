@@ -7,20 +7,21 @@ use rand_chacha::ChaCha8Rng;
 use super::Solutions;
 use crate::math::Iso;
 use crate::robot::Chain;
+use crate::validate::{FieldError, count, positive_at_most};
 
 /// Settings of the numeric solver.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NumericOptions {
-    /// Position tolerance, metres.
+    /// Position tolerance, metres, in (0, 1].
     pub position_tolerance: f64,
-    /// Orientation tolerance, radians.
+    /// Orientation tolerance, radians, in (0, pi].
     pub orientation_tolerance: f64,
-    /// Iterations per attempt.
+    /// Iterations per attempt, 1 to [`MAX_IK_ITERATIONS`].
     pub max_iterations: usize,
-    /// Random restarts after the attempt from the seed.
+    /// Random restarts after the attempt from the seed, 0 to [`MAX_IK_RESTARTS`].
     pub restarts: usize,
-    /// Stop after this many distinct solutions.
+    /// Stop after this many distinct solutions, 1 to [`MAX_IK_RESTARTS`] + 1 (one per attempt).
     pub max_solutions: usize,
     /// Seed of the restart sampler; mixed with the target so each pose has its own stream.
     pub seed: u64,
@@ -36,6 +37,28 @@ impl Default for NumericOptions {
             max_solutions: 1,
             seed: 0,
         }
+    }
+}
+
+/// The most iterations one attempt may take: with [`MAX_IK_RESTARTS`], a solve that finds nothing
+/// stays within about a million steps (a second or so).
+pub const MAX_IK_ITERATIONS: usize = 1000;
+
+/// The most random restarts one solve may make.
+pub const MAX_IK_RESTARTS: usize = 1000;
+
+impl NumericOptions {
+    /// The ranges of the fields' doc comments.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        positive_at_most("position_tolerance", self.position_tolerance, 1.0)?;
+        positive_at_most(
+            "orientation_tolerance",
+            self.orientation_tolerance,
+            std::f64::consts::PI,
+        )?;
+        count("max_iterations", self.max_iterations, 1, MAX_IK_ITERATIONS)?;
+        count("restarts", self.restarts, 0, MAX_IK_RESTARTS)?;
+        count("max_solutions", self.max_solutions, 1, MAX_IK_RESTARTS + 1)
     }
 }
 
