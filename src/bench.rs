@@ -52,7 +52,13 @@ pub fn shared(
     let mut search = loaded.shared_search_with_model(packages, model)?;
     let placements = loaded.table_placements()?;
     let world = &search.scene().world;
-    let poses = crate::dataset::draw(loaded, world, &placements, "bench/shared", pose_count(pairs))?;
+    let poses = crate::dataset::draw(
+        loaded,
+        world,
+        &placements,
+        "bench/shared",
+        pose_count(pairs),
+    )?;
     let bad = |e: crate::shared::SearchError| loaded.invalid_field("bench", e.to_string());
     let (first, second) = (&poses[0].1, &poses[1.min(poses.len() - 1)].1);
     // warm both paths (allocations, caches) before timing

@@ -114,8 +114,8 @@ enum Command {
     Placements {
         #[arg(long)]
         mesh: PathBuf,
-        /// Factor from file units to metres.
-        #[arg(long, default_value_t = 1.0)]
+        /// Factor from file units to metres (positive).
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         scale: f64,
         /// Take placement and physics settings from this scenario's `object`.
         #[arg(long)]
@@ -127,12 +127,13 @@ enum Command {
     Grasps {
         #[arg(long)]
         mesh: PathBuf,
-        #[arg(long, default_value_t = 1.0)]
+        /// Factor from file units to metres (positive).
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         scale: f64,
         /// Gripper preset (default: the scenario's, else wrs).
         #[arg(long)]
         gripper: Option<GripperPreset>,
-        /// Exact number of candidates.
+        /// Exact number of candidates (at least 1).
         #[arg(long)]
         count: Option<usize>,
         #[arg(long)]
@@ -443,7 +444,11 @@ fn stdin_lines() -> impl Iterator<Item = Result<(usize, String)>> {
     let mut n = 0;
     std::iter::from_fn(move || {
         let mut buf = Vec::new();
-        match stdin.by_ref().take(MAX_LINE + 1).read_until(b'\n', &mut buf) {
+        match stdin
+            .by_ref()
+            .take(MAX_LINE + 1)
+            .read_until(b'\n', &mut buf)
+        {
             Ok(0) => None,
             Err(e) => Some(Err(anyhow!(e).context("cannot read stdin"))),
             Ok(len) => {
@@ -740,8 +745,8 @@ fn dispatch(cmd: Command) -> Result<()> {
                     method: Method,
                 }
                 expect_object(line, TASK_FIELDS)?;
-                let p: Pair =
-                    serde_json::from_str(line).with_context(|| format!("expected {TASK_FIELDS}"))?;
+                let p: Pair = serde_json::from_str(line)
+                    .with_context(|| format!("expected {TASK_FIELDS}"))?;
                 let init = iso_from_array(&p.init).context("init")?;
                 let goal = iso_from_array(&p.goal).context("goal")?;
                 let a = search.query(&init, &goal, p.method, seed ^ n as u64)?;

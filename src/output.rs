@@ -25,15 +25,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
     remove_stale_once(dir);
-    let name = path
-        .file_name()
+    let tmp = temp_path(path, std::process::id())
         .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "no file name"))?;
-    let tmp = dir.join(format!(
-        ".{}{TEMP_TAG}{}-{}",
-        name.to_string_lossy(),
-        host(),
-        std::process::id()
-    ));
     {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -42,6 +35,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::rename(&tmp, path).inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
     })
+}
+
+/// The temporary file process `pid` of this machine writes `path` through:
+/// `.NAME.tmp-HOST-PID` beside it. `None` when `path` has no file name.
+pub fn temp_path(path: &Path, pid: u32) -> Option<PathBuf> {
+    let name = path.file_name()?.to_string_lossy();
+    Some(path.with_file_name(format!(".{name}{TEMP_TAG}{}-{pid}", host())))
 }
 
 /// This machine's name, as temporary file names carry it: shards of one dataset may write into
@@ -85,7 +85,10 @@ fn pid_alive(pid: u32) -> Option<bool> {
 /// those of earlier versions, named `.NAME.tmp-PID`). Never one of this process: another thread
 /// may be writing it.
 pub fn is_stale(file_name: &str, age: Option<Duration>) -> bool {
-    let Some(at) = file_name.rfind(TEMP_TAG).filter(|_| file_name.starts_with('.')) else {
+    let Some(at) = file_name
+        .rfind(TEMP_TAG)
+        .filter(|_| file_name.starts_with('.'))
+    else {
         return false;
     };
     let tail = &file_name[at + TEMP_TAG.len()..];
@@ -174,10 +177,19 @@ mod tests {
         let dead = dead_pid();
         assert!(is_stale(&format!(".a.npy.tmp-{h}-{dead}"), None));
         assert!(!is_stale(&format!(".a.npy.tmp-{h}-{me}"), old), "our own");
-        assert!(!is_stale(".a.npy.tmp-elsewhere-1", Some(Duration::from_secs(5))));
+        assert!(!is_stale(
+            ".a.npy.tmp-elsewhere-1",
+            Some(Duration::from_secs(5))
+        ));
         assert!(is_stale(".a.npy.tmp-elsewhere-1", old));
-        assert!(is_stale(&format!(".a.npy.tmp-{dead}"), old), "the old naming");
-        assert!(!is_stale(&format!("a.npy.tmp-{h}-{dead}"), old), "not hidden");
+        assert!(
+            is_stale(&format!(".a.npy.tmp-{dead}"), old),
+            "the old naming"
+        );
+        assert!(
+            !is_stale(&format!("a.npy.tmp-{h}-{dead}"), old),
+            "not hidden"
+        );
         assert!(!is_stale(&format!(".a.npy.tmp-{h}-x"), old));
         assert!(!is_stale(".a.npy", old));
     }
@@ -185,10 +197,9 @@ mod tests {
     #[test]
     fn the_first_write_into_a_folder_removes_stale_temporary_files() {
         let dir = tmp("stale");
-        let h = host();
-        let stale = dir.join(format!(".b.json.tmp-{h}-{}", dead_pid()));
+        let stale = temp_path(&dir.join("b.json"), dead_pid()).unwrap();
         let foreign = dir.join(".b.json.tmp-elsewhere-1");
-        let mine = dir.join(format!(".c.json.tmp-{h}-{}", std::process::id()));
+        let mine = temp_path(&dir.join("c.json"), std::process::id()).unwrap();
         for f in [&stale, &foreign, &mine] {
             std::fs::write(f, b"x").unwrap();
         }

@@ -223,7 +223,9 @@ pub struct PoseSampling {
 impl PoseSampling {
     /// The workspace's ranges and the counts' limits.
     pub fn validate(&self) -> Result<(), FieldError> {
-        self.workspace.validate().map_err(|e| e.within("workspace"))?;
+        self.workspace
+            .validate()
+            .map_err(|e| e.within("workspace"))?;
         validate::count("count", self.count, 0, MAX_POSES)?;
         validate::count("pairs", self.pairs, 0, MAX_POSES / 2)
     }
@@ -863,6 +865,197 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("analytic") && e.contains("numeric"), "{e}");
+    }
+
+    /// Each out-of-range value is refused at load, naming the file and the field's full path.
+    #[test]
+    fn every_option_is_checked_at_load_naming_its_field() {
+        let robot = |extra: &str| format!(r#"(robot: (urdf: "a.urdf", {extra}))"#);
+        let top = |extra: &str| format!(r#"(robot: (urdf: "a.urdf"), {extra})"#);
+        let object = |extra: &str| top(&format!(r#"object: (mesh: "b.obj", {extra})"#));
+        let cases = [
+            (
+                top("sampling: (workspace: (x: (0.5, -0.5)))"),
+                "sampling.workspace.x",
+            ),
+            (
+                top("sampling: (workspace: (y: (NaN, 1.0)))"),
+                "sampling.workspace.y",
+            ),
+            (
+                top("sampling: (workspace: (yaw: (0.0, inf)))"),
+                "sampling.workspace.yaw",
+            ),
+            (
+                top("sampling: (workspace: (position_resolution: -1.0))"),
+                "sampling.workspace.position_resolution",
+            ),
+            (
+                top("sampling: (workspace: (yaw_resolution: NaN))"),
+                "sampling.workspace.yaw_resolution",
+            ),
+            (top("sampling: (count: 1000000000000)"), "sampling.count"),
+            (
+                top("sampling: (pairs: 18446744073709551615)"),
+                "sampling.pairs",
+            ),
+            (
+                top("dataset: (train: 1000000000000000000)"),
+                "dataset.train",
+            ),
+            (
+                top("dataset: (d_validation: 100000001)"),
+                "dataset.d_validation",
+            ),
+            (top("dataset: (chunk: 0)"), "dataset.chunk"),
+            (
+                robot("numeric: (max_iterations: 1000000000000)"),
+                "robot.numeric.max_iterations",
+            ),
+            (
+                robot("numeric: (restarts: 1000000000000)"),
+                "robot.numeric.restarts",
+            ),
+            (
+                robot("numeric: (max_solutions: 0)"),
+                "robot.numeric.max_solutions",
+            ),
+            (
+                robot("numeric: (position_tolerance: 0.0)"),
+                "robot.numeric.position_tolerance",
+            ),
+            (
+                robot("numeric: (orientation_tolerance: NaN)"),
+                "robot.numeric.orientation_tolerance",
+            ),
+            (
+                robot("analytic_tolerance: (-1.0, 0.0)"),
+                "robot.analytic_tolerance",
+            ),
+            (
+                robot("analytic_tolerance: (0.0, NaN)"),
+                "robot.analytic_tolerance",
+            ),
+            (robot("seed_config: [0.0, inf]"), "robot.seed_config"),
+            (
+                top("collision: (acm: (samples: 100000000000))"),
+                "collision.acm.samples",
+            ),
+            (
+                top("collision: (acm: (samples: 0))"),
+                "collision.acm.samples",
+            ),
+            (
+                top("collision: (acm: (clearance: -0.01))"),
+                "collision.acm.clearance",
+            ),
+            (
+                top("collision: (acm: (clearance: NaN))"),
+                "collision.acm.clearance",
+            ),
+            (
+                object("placements: (min_margin: -1.0)"),
+                "object.placements.min_margin",
+            ),
+            (
+                object("placements: (min_probability: NaN)"),
+                "object.placements.min_probability",
+            ),
+            (
+                object("placements: (merge_angle: 4.0)"),
+                "object.placements.merge_angle",
+            ),
+            (
+                object("physics: (friction: NaN)"),
+                "object.physics.friction",
+            ),
+            (
+                object("physics: (friction: -0.5)"),
+                "object.physics.friction",
+            ),
+            (
+                object("physics: (drop_height: -1.0)"),
+                "object.physics.drop_height",
+            ),
+            (
+                object("physics: (tolerance_deg: NaN)"),
+                "object.physics.tolerance_deg",
+            ),
+            (
+                object("physics: (max_time: 1e12)"),
+                "object.physics.max_time",
+            ),
+            (
+                object("physics: (max_time: 0.0)"),
+                "object.physics.max_time",
+            ),
+            (
+                top("targets: [(pose: ()), (pose: (), jaw: -1.0)]"),
+                "targets[1].jaw",
+            ),
+            (top("targets: [(pose: (), jaw: 5.0)]"), "targets[0].jaw"),
+            (top("targets: [(pose: (), jaw: NaN)]"), "targets[0].jaw"),
+            (
+                top("targets: [(pose: (xyz: (NaN, 0.0, 0.0)))]"),
+                "targets[0].pose",
+            ),
+        ];
+        for (text, field) in cases {
+            let e = LoadedScenario::parse(&text, Path::new("/x/s.ron"))
+                .map(|_| ())
+                .expect_err(&text)
+                .to_string();
+            assert!(
+                e.starts_with(&format!("/x/s.ron: {field}: ")),
+                "{text}: {e}"
+            );
+        }
+    }
+
+    /// The limits themselves are accepted, and so are the jaw range's ends.
+    #[test]
+    fn values_at_the_limits_load() {
+        let text = r#"(
+            robot: (urdf: "a.urdf", numeric: (max_iterations: 1000, restarts: 1000,
+                position_tolerance: 1.0), analytic_tolerance: (0.0, 0.0)),
+            collision: (acm: (samples: 1000000, clearance: 0.0)),
+            sampling: (count: 1000000, pairs: 500000, workspace: (x: (0.2, 0.2))),
+            dataset: (train: 100000000, chunk: 1000000),
+            targets: [(pose: (), jaw: 0.0), (pose: (), jaw: 0.104)],
+        )"#;
+        LoadedScenario::parse(text, Path::new("s.ron")).unwrap();
+    }
+
+    /// A dataset's pose count depends on the grasp set: checked once it is known.
+    #[test]
+    fn dataset_sizes_are_checked_against_the_grasp_count() {
+        let spec = crate::dataset::DatasetSpec {
+            train: crate::dataset::MAX_SAMPLES,
+            ..Default::default()
+        };
+        let e = spec.check_sizes(10).unwrap_err();
+        assert_eq!(e.field, "train");
+        assert!(
+            e.message.contains("10000000 poses") && e.message.contains("1000000"),
+            "{e}"
+        );
+        spec.check_sizes(100).unwrap();
+    }
+
+    #[test]
+    fn every_bundled_scenario_loads() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let mut n = 0;
+        for dir in [root.clone(), root.join("paper")] {
+            for e in std::fs::read_dir(&dir).unwrap() {
+                let p = e.unwrap().path();
+                if p.extension().is_some_and(|x| x == "ron") {
+                    LoadedScenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
+                    n += 1;
+                }
+            }
+        }
+        assert!(n >= 10, "{n} scenarios");
     }
 
     #[test]

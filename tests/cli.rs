@@ -914,3 +914,256 @@ fn plan_refuses_bad_lines_and_j_without_a_model() {
     );
     bad_input(&nan, &["--start"]);
 }
+
+/// Runs `sharedgrasp ARGS` with raw bytes on stdin (for input that is not UTF-8).
+fn sg_bytes(args: &[&str], stdin: &[u8]) -> Out {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sharedgrasp"))
+        .args(args)
+        .current_dir(repo())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    let mut pipe = child.stdin.take().expect("stdin is piped");
+    let input = stdin.to_vec();
+    let writer = std::thread::spawn(move || {
+        let _ = pipe.write_all(&input);
+    });
+    let out = child.wait_with_output().expect("the binary runs");
+    writer.join().expect("stdin writer");
+    Out {
+        code: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// Every command that reads a scenario refuses a bad value in it the same way, at load: exit
+/// code 2, one line naming the file and the field.
+#[test]
+fn every_scenario_command_refuses_a_bad_option_at_load() {
+    for (name, option, field) in [
+        (
+            "reversed-workspace",
+            "sampling: (workspace: (x: (0.45, -0.45))),",
+            "sampling.workspace.x",
+        ),
+        (
+            "nan-workspace",
+            "sampling: (workspace: (yaw: (NaN, 1.0))),",
+            "sampling.workspace.yaw",
+        ),
+        (
+            "huge-train",
+            "dataset: (train: 1000000000000000000),",
+            "dataset.train",
+        ),
+        (
+            "huge-iterations",
+            "robot: (urdf: \"arm.urdf\", numeric: (max_iterations: 1000000000000, restarts: 1000000000000)),",
+            "robot.numeric.max_iterations",
+        ),
+        (
+            "huge-acm",
+            "collision: (acm: (samples: 100000000000)),",
+            "collision.acm.samples",
+        ),
+        (
+            "nan-friction",
+            "object: (mesh: \"b.obj\", physics: (friction: NaN)),",
+            "object.physics.friction",
+        ),
+    ] {
+        let robot = if option.starts_with("robot:") {
+            ""
+        } else {
+            "robot: (urdf: \"arm.urdf\"),"
+        };
+        let p = scenario_file(name, &format!("({robot} {option})"));
+        let dir = p.parent().unwrap();
+        let (out, glb, model) = (dir.join("out"), dir.join("x.glb"), dir.join("m.st"));
+        let commands: Vec<Vec<&str>> = vec![
+            vec!["run", s(&p)],
+            vec!["dataset", "--scenario", s(&p), "--out", s(&out)],
+            vec![
+                "render",
+                "--scenario",
+                s(&p),
+                "--what",
+                "scene",
+                "--out",
+                s(&glb),
+            ],
+            vec!["bench", "plan", "--scenario", s(&p), "--methods", "A"],
+            vec!["shared", "--scenario", s(&p)],
+            vec!["plan", "--scenario", s(&p)],
+            vec!["check-collision", "--scenario", s(&p)],
+            vec![
+                "train",
+                "--scenario",
+                s(&p),
+                "--data",
+                s(&out),
+                "--out",
+                s(&model),
+            ],
+            vec![
+                "experiment",
+                "table1",
+                "--scenario",
+                s(&p),
+                "--out",
+                s(&out),
+            ],
+        ];
+        for args in commands {
+            let o = sg(&args, "");
+            let line = bad_input(&o, &[s(&p), field]);
+            assert!(
+                line.contains(&format!("{}: {field}: ", s(&p))),
+                "{args:?}: {line}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_target_jaw_outside_the_gripper_is_refused() {
+    for jaw in ["-1.0", "5.0"] {
+        let p = scenario_file(
+            &format!("target-jaw{jaw}"),
+            &format!(
+                "(robot: (urdf: \"arm.urdf\"), targets: [(pose: (xyz: (0.0, 0.35, 0.12))), (pose: (xyz: (0.0, 0.35, 0.12)), jaw: {jaw})])"
+            ),
+        );
+        let line = bad_input(
+            &sg(&["run", s(&p), "--json"], ""),
+            &[s(&p), "targets[1].jaw"],
+        );
+        assert!(line.contains("0.104"), "names the range: {line}");
+    }
+}
+
+#[test]
+fn check_collision_refuses_a_jaw_outside_the_gripper() {
+    let home = json_array(&HOME);
+    for jaw in ["-1", "100", "0.105"] {
+        let input = format!("{home}\n{{\"q\": {home}, \"jaw\": {jaw}}}\n");
+        let out = sg(
+            &["check-collision", "--scenario", s(&quickstart()), "--json"],
+            &input,
+        );
+        bad_input(&out, &["<stdin>:2", "jaw", "[0, 0.104]"]);
+        assert_eq!(out.stdout.lines().count(), 1, "line 1 is answered");
+    }
+    // the range's ends are fine
+    let input = format!("{{\"q\": {home}, \"jaw\": 0}}\n{{\"q\": {home}, \"jaw\": 0.104}}\n");
+    let lines = check_collision(&input);
+    assert_eq!(lines.len(), 2);
+}
+
+#[test]
+fn a_seed_config_of_the_wrong_length_is_refused_by_every_robot_command() {
+    let p = scenario_file(
+        "seed-length",
+        "(robot: (urdf: \"arm.urdf\", seed_config: [0.0, 0.1, 0.2]))",
+    );
+    for args in [
+        vec!["run", s(&p)],
+        vec!["check-collision", "--scenario", s(&p)],
+        vec!["plan", "--scenario", s(&p)],
+    ] {
+        bad_input(&sg(&args, ""), &[s(&p), "robot.seed_config", "3 values"]);
+    }
+}
+
+#[test]
+fn shared_and_plan_refuse_a_line_that_is_not_an_object() {
+    let pose = "[0.2, 0.35, 0, 0, 0, 0, 1]";
+    for cmd in ["shared", "plan"] {
+        for line in [
+            format!("[{pose}, {pose}]"),
+            format!("[{pose}, {pose}, \"A\"]"),
+        ] {
+            let out = sg(
+                &[cmd, "--scenario", s(&quickstart()), "--json"],
+                &format!("{line}\n"),
+            );
+            bad_input(&out, &["<stdin>:1", "JSON object"]);
+            assert!(
+                out.stdout.is_empty(),
+                "{cmd} answered {line}: {}",
+                out.stdout
+            );
+        }
+    }
+}
+
+#[test]
+fn stdin_that_is_not_utf8_names_its_line() {
+    let mut input = b"[0, 0, 0, 0, 0, 0]\n".to_vec();
+    input.extend_from_slice(b"[0, 0, \xff\xfe, 0, 0, 0]\n");
+    let out = sg_bytes(&["fk", "--robot", s(&urdf_path()), "--json"], &input);
+    bad_input(&out, &["<stdin>:2", "UTF-8", "byte 8"]);
+    assert_eq!(out.stdout.lines().count(), 1, "line 1 is answered");
+    let out = sg_bytes(
+        &["check-collision", "--scenario", s(&quickstart())],
+        b"\xc3\n",
+    );
+    bad_input(&out, &["<stdin>:1", "UTF-8"]);
+}
+
+/// The PID of a process that has ended.
+fn dead_pid() -> u32 {
+    let mut c = Command::new("true").spawn().expect("true runs");
+    c.wait().expect("true ends");
+    c.id()
+}
+
+#[test]
+fn a_run_removes_the_temporary_files_a_killed_run_left() {
+    let p = scenario_file("stale-tmp", "(robot: (urdf: \"arm.urdf\"))");
+    let out = p.parent().unwrap().join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let stale = sharedgrasp::output::temp_path(&out.join("report.json"), dead_pid()).unwrap();
+    std::fs::write(&stale, b"half a report").unwrap();
+    let unrelated = out.join(".notes.txt");
+    std::fs::write(&unrelated, b"ours to keep").unwrap();
+    ok(sg(&["run", s(&p), "--out", s(&out), "--json"], ""));
+    assert!(!stale.exists(), "{} is left", stale.display());
+    assert!(unrelated.exists(), "a file not of ours is kept");
+    assert!(out.join("report.json").exists());
+}
+
+#[test]
+fn grasps_and_placements_refuse_bad_count_and_scale_flags() {
+    let mesh = repo().join("assets/objects/bottle.obj");
+    let m = s(&mesh);
+    bad_input(
+        &sg(&["grasps", "--mesh", m, "--count", "0", "--json"], ""),
+        &["--count"],
+    );
+    for scale in ["-1", "0", "nan", "inf", "-inf"] {
+        for cmd in ["grasps", "placements"] {
+            let out = sg(&[cmd, "--mesh", m, "--scale", scale, "--json"], "");
+            bad_input(&out, &["--scale"]);
+        }
+    }
+}
+
+#[test]
+fn bench_refuses_more_pairs_than_a_draw_may_hold() {
+    let out = sg(
+        &[
+            "bench",
+            "plan",
+            "--scenario",
+            s(&quickstart()),
+            "--pairs",
+            "1000000000000000000",
+        ],
+        "",
+    );
+    bad_input(&out, &["--pairs", "500000"]);
+}

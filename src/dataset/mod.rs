@@ -32,9 +32,8 @@ use crate::validate::{FieldError, count};
 
 /// The sizes of a dataset, as a scenario asks for them.
 ///
-/// Limits: each split at most [`MAX_SAMPLES`] samples, and (checked once the grasp set is known,
-/// [`DatasetSpec::check_sizes`]) at most [`MAX_POSES`] poses, whose feasible mask (poses x
-/// grasps bytes) is at most [`MAX_MASK_BYTES`].
+/// Limits: each split at most [`MAX_SAMPLES`] samples and (checked once the grasp set is known,
+/// [`DatasetSpec::check_sizes`]) at most [`MAX_POSES`] poses.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DatasetSpec {
@@ -78,11 +77,9 @@ pub const SETS: [&str; 6] = [
     "d_validation",
 ];
 
-/// The most samples one split may ask for.
+/// The most samples one split may ask for: its feasible mask takes about a byte a sample (two
+/// for a D split), so this keeps a split's mask under 200 MB.
 pub const MAX_SAMPLES: usize = 100_000_000;
-
-/// The most bytes one split's feasible mask (poses x grasps, one byte each) may take.
-pub const MAX_MASK_BYTES: usize = 1 << 30;
 
 impl DatasetSpec {
     fn splits(&self) -> [(&'static str, usize); 6] {
@@ -106,7 +103,8 @@ impl DatasetSpec {
     }
 
     /// What the splits need for a grasp set of `n` candidates, refused before anything is drawn
-    /// or allocated: each split at most [`MAX_POSES`] poses and [`MAX_MASK_BYTES`] of mask.
+    /// or allocated: each split at most [`MAX_POSES`] poses. (The feasible mask, poses x grasps
+    /// bytes, is about the split's samples, twice that for a D split: [`MAX_SAMPLES`] bounds it.)
     pub fn check_sizes(&self, n: usize) -> Result<(), FieldError> {
         self.validate()?;
         let poses = self.poses(n);
@@ -118,16 +116,6 @@ impl DatasetSpec {
                     format!(
                         "{samples} samples over {n} grasps need {m} poses, more than the limit of \
                          {MAX_POSES}"
-                    ),
-                ));
-            }
-            let bytes = m.saturating_mul(n);
-            if bytes > MAX_MASK_BYTES {
-                return Err(FieldError::new(
-                    name,
-                    format!(
-                        "{m} poses x {n} grasps need a {bytes}-byte feasible mask, more than the \
-                         limit of {MAX_MASK_BYTES} bytes"
                     ),
                 ));
             }
