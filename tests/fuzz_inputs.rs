@@ -565,7 +565,7 @@ fn invalid_anywhere(rng: &mut ChaCha8Rng, base: &str) -> Option<Vec<u8>> {
             b.insert(i, *[0xff, 0xc3, 0x80, 0xfe].choose(rng).expect("4"));
             b
         }
-        2 => base[..base.len() - 1].as_bytes().to_vec(),
+        2 => base.as_bytes()[..base.len() - 1].to_vec(),
         3 => format!("{base} {base}").into_bytes(),
         4 => b"null".to_vec(),
         _ => return None,
