@@ -498,12 +498,12 @@ fn expect_object(line: &str, expected: &str) -> Result<()> {
     }
 }
 
-/// A factor from file units to metres, given as `flag`.
-fn check_scale(flag: &str, scale: f64) -> Result<()> {
+/// `--scale`, the factor from file units to metres.
+fn check_scale(scale: f64) -> Result<()> {
     if scale.is_finite() && scale > 0.0 {
         Ok(())
     } else {
-        bail!("{flag} must be positive and finite, got {scale}")
+        bail!("--scale must be positive and finite, got {scale}")
     }
 }
 
@@ -626,7 +626,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             scenario,
             json,
         } => {
-            check_scale("--scale", scale)?;
+            check_scale(scale)?;
             let loaded = scenario.as_deref().map(LoadedScenario::load).transpose()?;
             let spec = loaded.as_ref().and_then(|l| l.scenario.object.clone());
             let (opts, drop, density) = match &spec {
@@ -669,7 +669,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             out,
             json,
         } => {
-            check_scale("--scale", scale)?;
+            check_scale(scale)?;
             if count == Some(0) {
                 bail!("--count must be at least 1");
             }

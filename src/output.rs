@@ -4,7 +4,7 @@
 //! A process killed between the two leaves its temporary file behind, so the first write of a
 //! process into a folder removes the stale ones there (see [`is_stale`]).
 
-use std::collections::HashSet;
+use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
@@ -129,11 +129,10 @@ pub fn remove_stale(dir: &Path) {
 
 /// [`remove_stale`], the first time this process writes into `dir`.
 fn remove_stale_once(dir: &Path) {
-    static CLEANED: Mutex<Option<HashSet<PathBuf>>> = Mutex::new(None);
+    static CLEANED: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
     let first = CLEANED
         .lock()
         .unwrap_or_else(|p| p.into_inner())
-        .get_or_insert_with(HashSet::new)
         .insert(dir.to_path_buf());
     if first {
         remove_stale(dir);

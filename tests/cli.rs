@@ -1112,6 +1112,11 @@ fn stdin_that_is_not_utf8_names_its_line() {
         b"\xc3\n",
     );
     bad_input(&out, &["<stdin>:1", "UTF-8"]);
+    // a line without end is not read into memory whole
+    let mut long = b"[0, 0, 0, 0, 0, 0]\n[".to_vec();
+    long.resize(3 << 20, b' ');
+    let out = sg_bytes(&["fk", "--robot", s(&urdf_path()), "--json"], &long);
+    bad_input(&out, &["<stdin>:2", "longer than 1048576 bytes"]);
 }
 
 /// The PID of a process that has ended.
