@@ -1172,3 +1172,20 @@ fn bench_refuses_more_pairs_than_a_draw_may_hold() {
     );
     bad_input(&out, &["--pairs", "500000"]);
 }
+
+/// A dataset's pose count is known once the grasp set is: refused then, before any pose is drawn.
+#[test]
+fn dataset_refuses_more_poses_than_its_limit_before_drawing() {
+    let mesh = repo().join("assets/objects/bottle.obj");
+    let p = scenario_file(
+        "dataset-size",
+        &format!(
+            "(robot: (urdf: \"arm.urdf\"), object: (mesh: {:?}), grasps: Sample((count: 5)), dataset: (train: 100000000))",
+            s(&mesh)
+        ),
+    );
+    let out = p.parent().unwrap().join("data");
+    let o = sg(&["dataset", "--scenario", s(&p), "--out", s(&out)], "");
+    bad_input(&o, &[s(&p), "dataset.train", "20000000 poses", "1000000"]);
+    assert!(!out.join("chunks").exists(), "nothing was written");
+}
