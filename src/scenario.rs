@@ -8,11 +8,13 @@ use std::path::{Path, PathBuf};
 use crate::collision::{
     AcmOptions, CollisionError, CollisionWorld, MeshMode, Obstacle, ObstacleShape, Table,
 };
+use crate::geometry::poses::MAX_POSES;
 use crate::geometry::{Gripper, GripperParams, GripperPreset};
 use crate::math::{Iso, iso_from_xyz_rpy};
 use crate::robot::{
     ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, RobotError, UrdfRobot,
 };
+use crate::validate::{self, FieldError};
 
 /// A whole run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -74,8 +76,8 @@ pub struct RobotSpec {
     pub ik: IkKind,
     #[serde(default)]
     pub numeric: NumericOptions,
-    /// Accuracy of closed-form solutions, (metres, radians): unpolished solutions are returned
-    /// when the URDF's rounding error is within it (default: polish to 1e-10).
+    /// Accuracy of closed-form solutions, (metres, radians), each >= 0: unpolished solutions are
+    /// returned when the URDF's rounding error is within it (default: polish to 1e-10).
     #[serde(default)]
     pub analytic_tolerance: Option<(f64, f64)>,
     /// The configuration IK solutions are sorted against (and numeric IK starts from).
@@ -210,10 +212,23 @@ fn water() -> f64 {
 pub struct PoseSampling {
     pub workspace: crate::geometry::poses::Workspace,
     pub method: crate::geometry::poses::SampleMethod,
-    /// Poses the `poses` stage draws (before those that overlap an obstacle are dropped).
+    /// Poses the `poses` stage draws (before those that overlap an obstacle are dropped), 0 to
+    /// [`MAX_POSES`].
     pub count: usize,
-    /// (initial, goal) pairs the `shared` stage answers, taken in order from the kept poses.
+    /// (initial, goal) pairs the `shared` stage answers, taken in order from the kept poses, 0 to
+    /// [`MAX_POSES`] / 2.
     pub pairs: usize,
+}
+
+impl PoseSampling {
+    /// The workspace's ranges and the counts' limits.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        self.workspace
+            .validate()
+            .map_err(|e| e.within("workspace"))?;
+        validate::count("count", self.count, 0, MAX_POSES)?;
+        validate::count("pairs", self.pairs, 0, MAX_POSES / 2)
+    }
 }
 
 /// The stages a run can do.
@@ -280,9 +295,21 @@ pub struct TargetSpec {
     #[serde(default)]
     pub name: Option<String>,
     pub pose: PoseSpec,
-    /// Jaw opening, metres; default: fully open.
+    /// Jaw opening, metres, within the gripper's `[jaw_min, jaw_max]`; default: fully open.
     #[serde(default)]
     pub jaw: Option<f64>,
+}
+
+/// Refuses a jaw opening outside the gripper's range `[jaw_min, jaw_max]` (or NaN).
+pub fn check_jaw(params: &GripperParams, w: f64) -> Result<(), String> {
+    if (params.jaw_min..=params.jaw_max).contains(&w) {
+        Ok(())
+    } else {
+        Err(format!(
+            "jaw {w} m is outside the gripper's range [{}, {}]",
+            params.jaw_min, params.jaw_max
+        ))
+    }
 }
 
 /// Why a scenario could not be used.
@@ -390,9 +417,14 @@ impl LoadedScenario {
                 return Err(self.invalid(&format!("scene.obstacles[{i}].pose"), "not finite"));
             }
         }
+        let gripper = self.gripper()?;
         for (i, t) in s.targets.iter().enumerate() {
-            if !t.pose.finite() || t.jaw.is_some_and(|w| !w.is_finite()) {
-                return Err(self.invalid(&format!("targets[{i}]"), "not finite"));
+            if !t.pose.finite() {
+                return Err(self.invalid(&format!("targets[{i}].pose"), "not finite"));
+            }
+            if let Some(w) = t.jaw {
+                check_jaw(&gripper.params, w)
+                    .map_err(|m| self.invalid(&format!("targets[{i}].jaw"), m))?;
             }
         }
         if let Some(o) = &s.object {
@@ -410,13 +442,39 @@ impl LoadedScenario {
                     format!("must be positive, got {}", o.density),
                 ));
             }
+            self.options("object.placements", o.placements.validate())?;
+            self.options("object.physics", o.physics.validate())?;
         }
-        if let Some(q) = &s.robot.seed_config
+        self.validate_robot()?;
+        self.options("collision.acm", s.collision.acm.validate())?;
+        self.options("sampling", s.sampling.validate())?;
+        self.options("dataset", s.dataset.validate())?;
+        self.validate_learning()
+    }
+
+    /// An options struct's [`FieldError`], placed at `prefix` in this file.
+    fn options(&self, prefix: &str, r: Result<(), FieldError>) -> Result<(), ScenarioError> {
+        r.map_err(|e| self.invalid(&format!("{prefix}.{}", e.field), e.message))
+    }
+
+    /// What can be checked of the robot without loading it (its length is checked against the
+    /// chain in [`LoadedScenario::robot`]).
+    fn validate_robot(&self) -> Result<(), ScenarioError> {
+        let r = &self.scenario.robot;
+        if let Some(q) = &r.seed_config
             && q.iter().any(|v| !v.is_finite())
         {
             return Err(self.invalid("robot.seed_config", "not finite"));
         }
-        self.validate_learning()
+        if let Some((p, o)) = r.analytic_tolerance
+            && !(p.is_finite() && p >= 0.0 && o.is_finite() && o >= 0.0)
+        {
+            return Err(self.invalid(
+                "robot.analytic_tolerance",
+                format!("(metres, radians) must both be >= 0 and finite, got ({p}, {o})"),
+            ));
+        }
+        self.options("robot.numeric", r.numeric.validate())
     }
 
     fn validate_learning(&self) -> Result<(), ScenarioError> {
@@ -526,11 +584,10 @@ impl LoadedScenario {
             base: r.base.clone(),
             tip: r.tip.clone(),
         };
-        Ok(UrdfRobot::from_file(
-            &self.resolve(&r.urdf),
-            &packages,
-            &spec,
-        )?)
+        let robot = UrdfRobot::from_file(&self.resolve(&r.urdf), &packages, &spec)?;
+        // every command that uses the robot loads it here: the seed's length is checked once
+        self.seed_config(&robot)?;
+        Ok(robot)
     }
 
     /// The mounted gripper.
@@ -552,8 +609,12 @@ impl LoadedScenario {
         let r = &self.scenario.robot;
         let mut numeric = r.numeric.clone();
         numeric.seed ^= self.scenario.seed;
-        IkSolver::new(&robot.chain, r.ik, numeric)
-            .map_err(|e| self.invalid("robot.ik", e.to_string()))
+        let mut solver = IkSolver::new(&robot.chain, r.ik, numeric)
+            .map_err(|e| self.invalid("robot.ik", e.to_string()))?;
+        if let (IkSolver::Analytic(g), Some((p, o))) = (&mut solver, r.analytic_tolerance) {
+            g.set_tolerance(p, o);
+        }
+        Ok(solver)
     }
 
     /// The seed configuration, checked against the chain.
@@ -804,6 +865,193 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("analytic") && e.contains("numeric"), "{e}");
+    }
+
+    /// Each out-of-range value is refused at load, naming the file and the field's full path.
+    #[test]
+    fn every_option_is_checked_at_load_naming_its_field() {
+        let robot = |extra: &str| format!(r#"(robot: (urdf: "a.urdf", {extra}))"#);
+        let top = |extra: &str| format!(r#"(robot: (urdf: "a.urdf"), {extra})"#);
+        let object = |extra: &str| top(&format!(r#"object: (mesh: "b.obj", {extra})"#));
+        let cases = [
+            (
+                top("sampling: (workspace: (x: (0.5, -0.5)))"),
+                "sampling.workspace.x",
+            ),
+            (
+                top("sampling: (workspace: (y: (NaN, 1.0)))"),
+                "sampling.workspace.y",
+            ),
+            (
+                top("sampling: (workspace: (yaw: (0.0, inf)))"),
+                "sampling.workspace.yaw",
+            ),
+            (
+                top("sampling: (workspace: (position_resolution: -1.0))"),
+                "sampling.workspace.position_resolution",
+            ),
+            (
+                top("sampling: (workspace: (yaw_resolution: NaN))"),
+                "sampling.workspace.yaw_resolution",
+            ),
+            (top("sampling: (count: 1000000000000)"), "sampling.count"),
+            (
+                top("sampling: (pairs: 18446744073709551615)"),
+                "sampling.pairs",
+            ),
+            (
+                top("dataset: (train: 1000000000000000000)"),
+                "dataset.train",
+            ),
+            (
+                top("dataset: (d_validation: 100000001)"),
+                "dataset.d_validation",
+            ),
+            (top("dataset: (chunk: 0)"), "dataset.chunk"),
+            (
+                robot("numeric: (max_iterations: 1000000000000)"),
+                "robot.numeric.max_iterations",
+            ),
+            (
+                robot("numeric: (restarts: 1000000000000)"),
+                "robot.numeric.restarts",
+            ),
+            (
+                robot("numeric: (max_solutions: 0)"),
+                "robot.numeric.max_solutions",
+            ),
+            (
+                robot("numeric: (position_tolerance: 0.0)"),
+                "robot.numeric.position_tolerance",
+            ),
+            (
+                robot("numeric: (orientation_tolerance: NaN)"),
+                "robot.numeric.orientation_tolerance",
+            ),
+            (
+                robot("analytic_tolerance: (-1.0, 0.0)"),
+                "robot.analytic_tolerance",
+            ),
+            (
+                robot("analytic_tolerance: (0.0, NaN)"),
+                "robot.analytic_tolerance",
+            ),
+            (robot("seed_config: [0.0, inf]"), "robot.seed_config"),
+            (
+                top("collision: (acm: (samples: 100000000000))"),
+                "collision.acm.samples",
+            ),
+            (
+                top("collision: (acm: (clearance: -0.01))"),
+                "collision.acm.clearance",
+            ),
+            (
+                top("collision: (acm: (clearance: NaN))"),
+                "collision.acm.clearance",
+            ),
+            (
+                object("placements: (min_margin: -1.0)"),
+                "object.placements.min_margin",
+            ),
+            (
+                object("placements: (min_probability: NaN)"),
+                "object.placements.min_probability",
+            ),
+            (
+                object("placements: (merge_angle: 4.0)"),
+                "object.placements.merge_angle",
+            ),
+            (
+                object("physics: (friction: NaN)"),
+                "object.physics.friction",
+            ),
+            (
+                object("physics: (friction: -0.5)"),
+                "object.physics.friction",
+            ),
+            (
+                object("physics: (drop_height: -1.0)"),
+                "object.physics.drop_height",
+            ),
+            (
+                object("physics: (tolerance_deg: NaN)"),
+                "object.physics.tolerance_deg",
+            ),
+            (
+                object("physics: (max_time: 1e12)"),
+                "object.physics.max_time",
+            ),
+            (
+                object("physics: (max_time: 0.0)"),
+                "object.physics.max_time",
+            ),
+            (
+                top("targets: [(pose: ()), (pose: (), jaw: -1.0)]"),
+                "targets[1].jaw",
+            ),
+            (top("targets: [(pose: (), jaw: 5.0)]"), "targets[0].jaw"),
+            (top("targets: [(pose: (), jaw: NaN)]"), "targets[0].jaw"),
+            (
+                top("targets: [(pose: (xyz: (NaN, 0.0, 0.0)))]"),
+                "targets[0].pose",
+            ),
+        ];
+        for (text, field) in cases {
+            let e = LoadedScenario::parse(&text, Path::new("/x/s.ron"))
+                .map(|_| ())
+                .expect_err(&text)
+                .to_string();
+            assert!(
+                e.starts_with(&format!("/x/s.ron: {field}: ")),
+                "{text}: {e}"
+            );
+        }
+    }
+
+    /// The limits themselves are accepted, and so are the jaw range's ends.
+    #[test]
+    fn values_at_the_limits_load() {
+        let text = r#"(
+            robot: (urdf: "a.urdf", numeric: (max_iterations: 1000, restarts: 1000,
+                position_tolerance: 1.0), analytic_tolerance: (0.0, 0.0)),
+            collision: (acm: (samples: 1000000, clearance: 0.0)),
+            sampling: (count: 1000000, pairs: 500000, workspace: (x: (0.2, 0.2))),
+            dataset: (train: 100000000, chunk: 1000000),
+            targets: [(pose: (), jaw: 0.0), (pose: (), jaw: 0.104)],
+        )"#;
+        LoadedScenario::parse(text, Path::new("s.ron")).unwrap();
+    }
+
+    /// A dataset's pose count depends on the grasp set: checked once it is known.
+    #[test]
+    fn dataset_sizes_are_checked_against_the_grasp_count() {
+        let spec = crate::dataset::DatasetSpec {
+            train: crate::dataset::MAX_SAMPLES,
+            ..Default::default()
+        };
+        let e = spec.check_sizes(10).unwrap_err();
+        assert_eq!(e.field, "train");
+        assert!(
+            e.message.contains("10000000 poses") && e.message.contains("1000000"),
+            "{e}"
+        );
+        spec.check_sizes(100).unwrap();
+    }
+
+    #[test]
+    fn every_bundled_scenario_loads() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let mut n = 0;
+        for dir in [root.clone(), root.join("paper")] {
+            for e in std::fs::read_dir(&dir).unwrap() {
+                let p = e.unwrap().path();
+                if p.extension().is_some_and(|x| x == "ron") {
+                    LoadedScenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
+                    n += 1;
+                }
+            }
+        }
+        assert!(n >= 10, "{n} scenarios");
     }
 
     #[test]

@@ -12,15 +12,17 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::world::{CollisionWorld, Query, touches};
+use crate::validate::{FieldError, count, non_negative};
 
 /// How the matrix is sampled.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AcmOptions {
-    /// Random configurations to sample.
+    /// Random configurations to sample, 0 to [`MAX_ACM_SAMPLES`] (0: none, so only adjacent
+    /// pairs are exempt and every other pair is checked).
     pub samples: usize,
-    /// A pair that never comes closer than this (metres) over the sample is a candidate for the
-    /// never-touching exemption, which it gets only when proven (>= 0; 0 tries every pair that
+    /// A pair that never comes closer than this (metres, >= 0) over the sample is a candidate for
+    /// the never-touching exemption, which it gets only when proven (0 tries every pair that
     /// never touched).
     pub clearance: f64,
     /// Boxes of joint space the proof of a never-touching pair may split before the pair is
@@ -42,6 +44,17 @@ impl Default for AcmOptions {
             seed: 7,
             cache: true,
         }
+    }
+}
+
+/// The most configurations the matrix may sample (a minute or so of collision checks).
+pub const MAX_ACM_SAMPLES: usize = 1_000_000;
+
+impl AcmOptions {
+    /// The ranges of the fields' doc comments.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        count("samples", self.samples, 0, MAX_ACM_SAMPLES)?;
+        non_negative("clearance", self.clearance)
     }
 }
 
