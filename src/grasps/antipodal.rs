@@ -15,6 +15,8 @@ use crate::geometry::{Gripper, GripperPart, TriMesh};
 use crate::math::{Iso, rotation_from_columns, to_parry};
 
 /// The friction cone: a coefficient, or the half-angle itself.
+///
+/// Ranges: a coefficient finite and >= 0, a half-angle in [0, 90) degrees.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ConeSpec {
     /// Coulomb friction coefficient mu; the half-angle is atan(mu).
@@ -32,28 +34,110 @@ impl ConeSpec {
     }
 }
 
-/// Settings of the sampler.
+/// The most surface points one sampling pass draws, whether asked for in
+/// [`AntipodalOptions::surface_samples`] or reached by densifying towards a `count`.
+pub const MAX_SURFACE_SAMPLES: usize = 100_000;
+
+/// The finest sweep step about the contact axis (degrees): 3600 poses per contact pair.
+pub const MIN_ROTATION_STEP_DEG: f64 = 0.1;
+
+/// Settings of the sampler. [`AntipodalOptions::validate`] checks the ranges stated here.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AntipodalOptions {
-    /// Surface points to sample (the authors used up to 260).
+    /// Surface points to sample, 1 to [`MAX_SURFACE_SAMPLES`] (100,000; the authors used up to
+    /// 260).
     pub surface_samples: usize,
-    /// No two surface points closer than this (metres).
+    /// No two surface points closer than this (metres, finite, >= 0).
     pub min_spacing: f64,
     /// The friction cone both contact normals must lie in (the authors: normals at least 160
-    /// degrees apart, i.e. a 20 degree cone).
+    /// degrees apart, i.e. a 20 degree cone); see [`ConeSpec`] for its ranges.
     pub cone: ConeSpec,
-    /// Jaw width = contact distance + this margin (metres; the paper's files: 2 mm).
+    /// Jaw width = contact distance + this margin (metres, finite, >= 0; the paper's files: 2 mm).
     pub width_margin: f64,
-    /// Sweep step about the contact axis (degrees; the authors: 60).
+    /// Sweep step about the contact axis (degrees, in [0.1, 360]; the authors: 60).
     pub rotation_step_deg: f64,
-    /// Grasps closer than this in position (metres) and `dedup_angle_deg` in rotation merge.
+    /// Grasps closer than this in position (metres, finite, >= 0) and `dedup_angle_deg` in
+    /// rotation (degrees, in [0, 180]) merge.
     pub dedup_distance: f64,
     pub dedup_angle_deg: f64,
-    /// Exact size of the set: the most spread-out subset of this many (farthest-point order), with
-    /// the surface sampling made denser until enough candidates exist. `None`: keep them all.
+    /// Exact size of the set, at least 1: the most spread-out subset of this many
+    /// (farthest-point order), with the surface sampling made denser (doubling, up to 64 times
+    /// `surface_samples` and at most [`MAX_SURFACE_SAMPLES`]) until enough candidates exist.
+    /// `None`: keep them all.
     pub count: Option<usize>,
     pub seed: u64,
+}
+
+/// A sampler option out of its range: the field (as named in [`AntipodalOptions`]) and what is
+/// wrong with it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("grasp sampler option '{field}' {message}")]
+pub struct AntipodalOptionsError {
+    pub field: &'static str,
+    pub message: String,
+}
+
+impl AntipodalOptions {
+    /// Refuses any option outside the range its doc comment states, naming the field.
+    pub fn validate(&self) -> Result<(), AntipodalOptionsError> {
+        let err = |field, message: String| Err(AntipodalOptionsError { field, message });
+        if !(1..=MAX_SURFACE_SAMPLES).contains(&self.surface_samples) {
+            return err(
+                "surface_samples",
+                format!(
+                    "must be in 1..={MAX_SURFACE_SAMPLES}, got {}",
+                    self.surface_samples
+                ),
+            );
+        }
+        for (field, v) in [
+            ("min_spacing", self.min_spacing),
+            ("width_margin", self.width_margin),
+            ("dedup_distance", self.dedup_distance),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return err(field, format!("must be >= 0 and finite (metres), got {v}"));
+            }
+        }
+        match self.cone {
+            ConeSpec::Friction(mu) if !(mu.is_finite() && mu >= 0.0) => {
+                return err(
+                    "cone",
+                    format!("Friction must be >= 0 and finite, got {mu}"),
+                );
+            }
+            ConeSpec::HalfAngleDeg(d) if !(0.0..90.0).contains(&d) => {
+                return err(
+                    "cone",
+                    format!("HalfAngleDeg must be in [0, 90) degrees, got {d}"),
+                );
+            }
+            _ => {}
+        }
+        if !(MIN_ROTATION_STEP_DEG..=360.0).contains(&self.rotation_step_deg) {
+            return err(
+                "rotation_step_deg",
+                format!(
+                    "must be in [{MIN_ROTATION_STEP_DEG}, 360] degrees, got {}",
+                    self.rotation_step_deg
+                ),
+            );
+        }
+        if !(0.0..=180.0).contains(&self.dedup_angle_deg) {
+            return err(
+                "dedup_angle_deg",
+                format!("must be in [0, 180] degrees, got {}", self.dedup_angle_deg),
+            );
+        }
+        if self.count == Some(0) {
+            return err(
+                "count",
+                "must be at least 1 (leave it out to keep every candidate), got 0".into(),
+            );
+        }
+        Ok(())
+    }
 }
 
 impl Default for AntipodalOptions {
@@ -78,6 +162,10 @@ pub struct AntipodalStats {
     pub surface_points: usize,
     pub antipodal_pairs: usize,
     pub poses_tried: usize,
+    /// Contact pairs that fit the jaw but that the fingers, closing from the TCP, would not meet
+    /// as the pair says (another surface first, or one outside the friction cone); each would
+    /// have given one sweep of poses.
+    pub bad_contacts: usize,
     pub in_collision: usize,
     pub merged: usize,
     pub kept: usize,
@@ -90,8 +178,8 @@ pub enum SampleError {
     Mesh(String),
     #[error("only {found} candidates exist even at the densest sampling, {wanted} were asked for")]
     TooFew { found: usize, wanted: usize },
-    #[error("bad sampler settings: {0}")]
-    Options(String),
+    #[error(transparent)]
+    Options(#[from] AntipodalOptionsError),
 }
 
 /// A contact pair: position and outward normal at both contacts.
@@ -196,6 +284,42 @@ impl Surface {
     }
 }
 
+impl Surface {
+    /// Whether both fingers, closing along the contact axis, meet the object as `pair` says: from
+    /// the TCP (the pair's midpoint) along each jaw direction, the first surface within `reach`
+    /// (the open finger's half-width) has its normal inside the friction cone about the axis.
+    ///
+    /// [`Surface::opposites`] looks along the ray from `p` only at where it leaves the material,
+    /// so on an open or concave mesh (a bottle's pushed-in bottom, a groove) another surface can
+    /// lie between the TCP and a contact, slanted far outside the cone: that surface, not the
+    /// contact, is what the finger meets. On an open mesh "inside" means nothing, so the cast is
+    /// hollow (`solid = false`) and the normal taken is the face's side towards the TCP.
+    fn fingers_meet_contacts(&self, pair: &Pair, reach: f64, cos_cone: f64) -> bool {
+        let axis = (pair.q - pair.p).normalize();
+        let tcp = Point3::from((pair.p.coords + pair.q.coords) / 2.0);
+        [axis, -axis].iter().all(|dir| {
+            let ray = Ray::new(
+                parry3d::math::Vector::new(tcp.x as f32, tcp.y as f32, tcp.z as f32),
+                parry3d::math::Vector::new(dir.x as f32, dir.y as f32, dir.z as f32),
+            );
+            // the cast is in f32: a contact exactly at `reach` (no width margin) must count
+            let limit = (reach + 1e-5) as f32;
+            let hit = self.shape.cast_ray_and_get_normal(
+                &parry3d::math::Pose::IDENTITY,
+                &ray,
+                limit,
+                false,
+            );
+            hit.and_then(|h| self.normals.get(h.subshape as usize))
+                .is_some_and(|n| {
+                    let towards_tcp = if n.dot(dir) > 0.0 { -n } else { *n };
+                    // the sampler's own cone test admits q at exactly cos_cone
+                    towards_tcp.dot(&-dir) >= cos_cone - 1e-9
+                })
+        })
+    }
+}
+
 /// The TCP pose for a contact pair, swept by `angle` about the contact axis.
 fn grasp_pose(pair: &Pair, angle: f64) -> Iso {
     let y = (pair.q - pair.p).normalize();
@@ -245,18 +369,9 @@ pub fn sample(
     gripper: &Gripper,
     opts: &AntipodalOptions,
 ) -> Result<(GraspSet, AntipodalStats), SampleError> {
-    if !(opts.rotation_step_deg > 0.0 && opts.rotation_step_deg <= 360.0) {
-        return Err(SampleError::Options(format!(
-            "rotation_step_deg {} must be in (0, 360]",
-            opts.rotation_step_deg
-        )));
-    }
-    if opts.surface_samples == 0 {
-        return Err(SampleError::Options(
-            "surface_samples must be positive".into(),
-        ));
-    }
+    opts.validate()?;
     let surface = Surface::new(mesh)?;
+    let densest = (64 * opts.surface_samples).min(MAX_SURFACE_SAMPLES);
     let mut samples = opts.surface_samples;
     loop {
         let (set, stats) = sample_once(&surface, gripper, opts, samples);
@@ -265,15 +380,23 @@ pub fn sample(
             Some(n) if set.len() >= n => {
                 return Ok((farthest_subset(set, n), AntipodalStats { kept: n, ..stats }));
             }
-            Some(n) if samples >= 64 * opts.surface_samples => {
+            Some(n) if samples >= densest => {
                 return Err(SampleError::TooFew {
                     found: set.len(),
                     wanted: n,
                 });
             }
-            Some(_) => samples *= 2,
+            Some(_) => samples = (2 * samples).min(densest),
         }
     }
+}
+
+/// What one surface point gave: whether it had an antipodal partner, how many fitting pairs the
+/// fingers would not meet, and each swept pose with whether the gripper touches the object there.
+struct PointResult {
+    antipodal: bool,
+    bad_contacts: usize,
+    tried: Vec<(Grasp, bool)>,
 }
 
 fn sample_once(
@@ -322,16 +445,23 @@ fn sample_once(
     let cos_cone = opts.cone.half_angle().cos();
     let (jmin, jmax) = (gripper.params.jaw_min, gripper.params.jaw_max);
     let steps = (360.0 / opts.rotation_step_deg).floor().max(1.0) as usize;
-    let per_point: Vec<(bool, Vec<(Grasp, bool)>)> = points
+    let per_point: Vec<PointResult> = points
         .par_iter()
         .map(|&(p, tri, phase)| {
             let pairs = surface.opposites(&p, tri, cos_cone, jmax);
-            let tried: Vec<(Grasp, bool)> = pairs
+            let fitting: Vec<(&Pair, f64)> = pairs
                 .iter()
                 .filter_map(|pair| {
                     let width = (pair.q - pair.p).norm() + opts.width_margin;
                     (jmin..=jmax).contains(&width).then_some((pair, width))
                 })
+                .collect();
+            let (good, bad): (Vec<_>, Vec<_>) = fitting.into_iter().partition(|(pair, width)| {
+                let reach = gripper.clear_jaw(*width) / 2.0;
+                surface.fingers_meet_contacts(pair, reach, cos_cone)
+            });
+            let tried = good
+                .into_iter()
                 .flat_map(|(pair, width)| {
                     let open = gripper.clear_jaw(width);
                     (0..steps).map(move |k| {
@@ -344,7 +474,11 @@ fn sample_once(
                     })
                 })
                 .collect();
-            (!pairs.is_empty(), tried)
+            PointResult {
+                antipodal: !pairs.is_empty(),
+                bad_contacts: bad.len(),
+                tried,
+            }
         })
         .collect();
     let mut stats = AntipodalStats {
@@ -353,9 +487,10 @@ fn sample_once(
     };
     let mut set = GraspSet::default();
     let max_angle = opts.dedup_angle_deg.to_radians();
-    for (antipodal, tried) in per_point {
-        stats.antipodal_pairs += antipodal as usize;
-        for (g, hit) in tried {
+    for point in per_point {
+        stats.antipodal_pairs += point.antipodal as usize;
+        stats.bad_contacts += point.bad_contacts;
+        for (g, hit) in point.tried {
             stats.poses_tried += 1;
             if hit {
                 stats.in_collision += 1;

@@ -4,7 +4,7 @@
 pub mod antipodal;
 mod files;
 
-pub use antipodal::{AntipodalOptions, ConeSpec};
+pub use antipodal::{AntipodalOptions, AntipodalOptionsError, ConeSpec};
 pub use files::GraspFileError;
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
