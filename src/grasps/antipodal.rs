@@ -282,9 +282,7 @@ impl Surface {
         }
         pairs
     }
-}
 
-impl Surface {
     /// Whether both fingers, closing along the contact axis, meet the object as `pair` says: from
     /// the TCP (the pair's midpoint) along each jaw direction, the first surface within `reach`
     /// (the open finger's half-width) has its normal inside the friction cone about the axis.
