@@ -276,149 +276,62 @@ fn refusal(opts: AntipodalOptions) -> (String, String) {
     (err.field.to_string(), err.to_string())
 }
 
+/// A change to the default options.
+type Edit = fn(&mut AntipodalOptions);
+
+fn with(edit: Edit) -> AntipodalOptions {
+    let mut o = AntipodalOptions::default();
+    edit(&mut o);
+    o
+}
+
 #[test]
 fn options_out_of_range_are_refused_naming_the_field_and_range() {
-    let d = AntipodalOptions::default;
-    let cases = [
+    let cases: [(Edit, &str, &str); 17] = [
+        (|o| o.count = Some(0), "count", "at least 1"),
+        (|o| o.surface_samples = 0, "surface_samples", "1..=100000"),
         (
-            AntipodalOptions {
-                count: Some(0),
-                ..d()
-            },
-            "count",
-            "at least 1",
-        ),
-        (
-            AntipodalOptions {
-                surface_samples: 0,
-                ..d()
-            },
+            |o| o.surface_samples = 1_000_000_000_000,
             "surface_samples",
             "1..=100000",
         ),
         (
-            AntipodalOptions {
-                surface_samples: 1_000_000_000_000,
-                ..d()
-            },
-            "surface_samples",
-            "1..=100000",
-        ),
-        (
-            AntipodalOptions {
-                rotation_step_deg: 1e-12,
-                ..d()
-            },
+            |o| o.rotation_step_deg = 1e-12,
             "rotation_step_deg",
             "[0.1, 360]",
         ),
         (
-            AntipodalOptions {
-                rotation_step_deg: 361.0,
-                ..d()
-            },
+            |o| o.rotation_step_deg = 361.0,
             "rotation_step_deg",
             "[0.1, 360]",
         ),
         (
-            AntipodalOptions {
-                rotation_step_deg: f64::NAN,
-                ..d()
-            },
+            |o| o.rotation_step_deg = f64::NAN,
             "rotation_step_deg",
             "[0.1, 360]",
         ),
+        (|o| o.min_spacing = f64::NAN, "min_spacing", ">= 0"),
+        (|o| o.min_spacing = -0.001, "min_spacing", ">= 0"),
+        (|o| o.width_margin = f64::INFINITY, "width_margin", ">= 0"),
+        (|o| o.dedup_distance = -1.0, "dedup_distance", ">= 0"),
+        (|o| o.dedup_angle_deg = 181.0, "dedup_angle_deg", "[0, 180]"),
+        (|o| o.cone = ConeSpec::HalfAngleDeg(90.0), "cone", "[0, 90)"),
+        (|o| o.cone = ConeSpec::HalfAngleDeg(-5.0), "cone", "[0, 90)"),
         (
-            AntipodalOptions {
-                min_spacing: f64::NAN,
-                ..d()
-            },
-            "min_spacing",
-            ">= 0",
-        ),
-        (
-            AntipodalOptions {
-                min_spacing: -0.001,
-                ..d()
-            },
-            "min_spacing",
-            ">= 0",
-        ),
-        (
-            AntipodalOptions {
-                width_margin: f64::INFINITY,
-                ..d()
-            },
-            "width_margin",
-            ">= 0",
-        ),
-        (
-            AntipodalOptions {
-                dedup_distance: -1.0,
-                ..d()
-            },
-            "dedup_distance",
-            ">= 0",
-        ),
-        (
-            AntipodalOptions {
-                dedup_angle_deg: 181.0,
-                ..d()
-            },
-            "dedup_angle_deg",
-            "[0, 180]",
-        ),
-        (
-            AntipodalOptions {
-                cone: ConeSpec::HalfAngleDeg(90.0),
-                ..d()
-            },
+            |o| o.cone = ConeSpec::HalfAngleDeg(f64::NAN),
             "cone",
             "[0, 90)",
         ),
+        (|o| o.cone = ConeSpec::Friction(-0.3), "cone", ">= 0"),
+        (|o| o.cone = ConeSpec::Friction(f64::NAN), "cone", ">= 0"),
         (
-            AntipodalOptions {
-                cone: ConeSpec::HalfAngleDeg(-5.0),
-                ..d()
-            },
-            "cone",
-            "[0, 90)",
-        ),
-        (
-            AntipodalOptions {
-                cone: ConeSpec::HalfAngleDeg(f64::NAN),
-                ..d()
-            },
-            "cone",
-            "[0, 90)",
-        ),
-        (
-            AntipodalOptions {
-                cone: ConeSpec::Friction(-0.3),
-                ..d()
-            },
-            "cone",
-            ">= 0",
-        ),
-        (
-            AntipodalOptions {
-                cone: ConeSpec::Friction(f64::NAN),
-                ..d()
-            },
-            "cone",
-            ">= 0",
-        ),
-        (
-            AntipodalOptions {
-                cone: ConeSpec::Friction(f64::INFINITY),
-                ..d()
-            },
+            |o| o.cone = ConeSpec::Friction(f64::INFINITY),
             "cone",
             ">= 0",
         ),
     ];
-    for (opts, field, range) in cases {
-        let (f, text) = refusal(opts);
+    for (edit, field, range) in cases {
+        let (f, text) = refusal(with(edit));
         assert_eq!(f, field, "{text}");
         assert!(text.contains(field) && text.contains(range), "{text}");
     }
@@ -426,49 +339,23 @@ fn options_out_of_range_are_refused_naming_the_field_and_range() {
 
 #[test]
 fn options_at_the_ends_of_their_ranges_are_accepted() {
-    let d = AntipodalOptions::default;
-    for opts in [
-        d(),
-        AntipodalOptions {
-            count: Some(1),
-            ..d()
+    let edits: [Edit; 10] = [
+        |_| {},
+        |o| o.count = Some(1),
+        |o| o.surface_samples = 100_000,
+        |o| o.surface_samples = 1,
+        |o| o.rotation_step_deg = 0.1,
+        |o| o.rotation_step_deg = 360.0,
+        |o| {
+            (o.min_spacing, o.width_margin, o.dedup_distance) = (0.0, 0.0, 0.0);
+            o.dedup_angle_deg = 180.0;
         },
-        AntipodalOptions {
-            surface_samples: 100_000,
-            ..d()
-        },
-        AntipodalOptions {
-            surface_samples: 1,
-            ..d()
-        },
-        AntipodalOptions {
-            rotation_step_deg: 0.1,
-            ..d()
-        },
-        AntipodalOptions {
-            rotation_step_deg: 360.0,
-            ..d()
-        },
-        AntipodalOptions {
-            min_spacing: 0.0,
-            width_margin: 0.0,
-            dedup_distance: 0.0,
-            dedup_angle_deg: 180.0,
-            ..d()
-        },
-        AntipodalOptions {
-            cone: ConeSpec::HalfAngleDeg(0.0),
-            ..d()
-        },
-        AntipodalOptions {
-            cone: ConeSpec::HalfAngleDeg(89.9),
-            ..d()
-        },
-        AntipodalOptions {
-            cone: ConeSpec::Friction(0.0),
-            ..d()
-        },
-    ] {
+        |o| o.cone = ConeSpec::HalfAngleDeg(0.0),
+        |o| o.cone = ConeSpec::HalfAngleDeg(89.9),
+        |o| o.cone = ConeSpec::Friction(0.0),
+    ];
+    for edit in edits {
+        let opts = with(edit);
         assert_eq!(opts.validate(), Ok(()), "{opts:?}");
     }
 }
