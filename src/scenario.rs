@@ -83,9 +83,23 @@ pub struct RobotSpec {
     /// The configuration IK solutions are sorted against (and numeric IK starts from).
     #[serde(default)]
     pub seed_config: Option<Vec<f64>>,
-    /// How URDF collision meshes become shapes.
+    /// How URDF collision meshes become shapes (`primitives`: boxes and cylinders fitted to hold
+    /// every triangle of each link's mesh).
     #[serde(default)]
     pub mesh_mode: MeshMode,
+    /// A URDF of primitives for the same links (say, ours for an official mesh description),
+    /// relative to the scenario: checks run on its primitives, measured at load against the
+    /// main URDF's collision meshes.
+    #[serde(default)]
+    pub collision_urdf: Option<PathBuf>,
+    /// Grow `collision_urdf`'s primitives until they hold every triangle of the meshes (default);
+    /// `false` keeps them as given, and only reports how far the meshes stick out.
+    #[serde(default = "yes")]
+    pub grow_primitives: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// The gripper: a preset, or explicit parameters, and its mount on the flange.
@@ -446,6 +460,13 @@ impl LoadedScenario {
             self.options("object.physics", o.physics.validate())?;
         }
         self.validate_robot()?;
+        if let Some(GraspSource::Sample(o)) = &s.grasps {
+            self.options(
+                "grasps",
+                o.validate()
+                    .map_err(|e| FieldError::new(e.field, e.message)),
+            )?;
+        }
         self.options("collision.acm", s.collision.acm.validate())?;
         self.options("sampling", s.sampling.validate())?;
         self.options("dataset", s.dataset.validate())?;
@@ -584,9 +605,32 @@ impl LoadedScenario {
             base: r.base.clone(),
             tip: r.tip.clone(),
         };
-        let robot = UrdfRobot::from_file(&self.resolve(&r.urdf), &packages, &spec)?;
+        let mut robot = UrdfRobot::from_file(&self.resolve(&r.urdf), &packages, &spec)?;
         // every command that uses the robot loads it here: the seed's length is checked once
         self.seed_config(&robot)?;
+        if let Some(file) = &r.collision_urdf {
+            let given = UrdfRobot::from_file(&self.resolve(file), &packages, &spec)?;
+            let report =
+                crate::collision::enclose::substitute(&mut robot, &given, r.grow_primitives)
+                    .map_err(|source| ScenarioError::Collision {
+                        path: self.path.clone(),
+                        source,
+                    })?;
+            for l in report.iter().filter(|l| l.excursion_m > 0.0) {
+                eprintln!(
+                    "warning: {}: robot.collision_urdf: link '{}' has mesh vertices up to \
+                     {:.2} mm outside its primitives; {}",
+                    self.path.display(),
+                    l.link,
+                    l.excursion_m * 1e3,
+                    if l.grown {
+                        "grown to cover them (robot.grow_primitives: false keeps them as given)"
+                    } else {
+                        "kept as given (robot.grow_primitives: false): checks may miss contacts"
+                    }
+                );
+            }
+        }
         Ok(robot)
     }
 
