@@ -189,17 +189,103 @@ pub fn write_npy<T: npyz::AutoSerialize + Copy>(
     crate::output::write_atomic(path, &buf).map_err(io(path))
 }
 
-/// Reads a NumPy array, checking its shape.
+/// The most stable placements a dataset header may claim: each is a column of every input row,
+/// so an absurd count would exhaust memory in training rather than fail here.
+pub const MAX_PLACEMENTS: usize = 10_000;
+
+/// The shape an `.npy` header claims, read from its text without building it: a shape whose
+/// element count overflows `u64` is refused before the reader multiplies it out. `None` when the
+/// header is not one this can read; the reader then reports it.
+fn claimed_shape(bytes: &[u8]) -> Option<Vec<u64>> {
+    let text = std::str::from_utf8(bytes.get(10..bytes.len().min(10 + 4096))?).ok()?;
+    let after = &text[text.find("'shape'")? + 7..];
+    let tuple = &after[after.find('(')? + 1..];
+    let tuple = &tuple[..tuple.find(')')?];
+    tuple
+        .split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse().ok())
+        .collect()
+}
+
+/// Reads a NumPy array, checking its shape and that the file holds exactly the data it claims
+/// before decoding any. A Fortran-order (column-major) 2-D array is transposed to our row-major.
 pub fn read_npy<T: npyz::Deserialize>(path: &Path, shape: &[u64]) -> Result<Vec<T>, DatasetError> {
     let bytes = std::fs::read(path).map_err(io(path))?;
+    let bad = |message: String| DatasetError::Bad {
+        path: path.to_path_buf(),
+        message,
+    };
+    if let Some(claimed) = claimed_shape(&bytes)
+        && claimed
+            .iter()
+            .try_fold(1u64, |a, &d| a.checked_mul(d))
+            .is_none()
+    {
+        return Err(bad(format!(
+            "shape {claimed:?} has more elements than fit in 64 bits"
+        )));
+    }
     let npy = npyz::NpyFile::new(&bytes[..]).map_err(io(path))?;
     if npy.shape() != shape {
+        return Err(bad(format!(
+            "shape {:?}, the header says {shape:?}",
+            npy.shape()
+        )));
+    }
+    let header = npy.header().clone();
+    let data = npy.into_inner();
+    let want = header
+        .dtype()
+        .num_bytes()
+        .and_then(|b| (b as u64).checked_mul(header.len()));
+    if want != Some(data.len() as u64) {
+        return Err(bad(format!(
+            "holds {} data bytes; shape {shape:?} of {} needs {}",
+            data.len(),
+            header.dtype().descr(),
+            want.map_or("more than 2^64".into(), |w| w.to_string())
+        )));
+    }
+    let order = header.order();
+    let v = npyz::NpyFile::with_header(header, data)
+        .into_vec::<T>()
+        .map_err(io(path))?;
+    Ok(match (order, shape) {
+        (npyz::Order::Fortran, &[rows, cols]) => transpose(v, rows as usize, cols as usize),
+        _ => v,
+    })
+}
+
+/// A column-major `rows x cols` matrix as row-major.
+fn transpose<T>(v: Vec<T>, rows: usize, cols: usize) -> Vec<T> {
+    let mut cells: Vec<Option<T>> = v.into_iter().map(Some).collect();
+    let mut out = Vec::with_capacity(cells.len());
+    for i in 0..rows {
+        for j in 0..cols {
+            out.extend(cells[j * rows + i].take());
+        }
+    }
+    out
+}
+
+/// Refuses a pose that is not finite or whose quaternion is not a unit one (within 1e-3), and a
+/// table pose that is not finite, naming the file and the row.
+fn check_poses(set: &PoseSet, poses: &Path, table: &Path) -> Result<(), DatasetError> {
+    for (i, row) in set.poses.chunks_exact(7).enumerate() {
+        crate::math::iso_from_array(row).map_err(|e| DatasetError::Bad {
+            path: poses.to_path_buf(),
+            message: format!("row {i}: {e}"),
+        })?;
+    }
+    if let Some(i) = set.table.iter().position(|v| !v.is_finite()) {
         return Err(DatasetError::Bad {
-            path: path.to_path_buf(),
-            message: format!("shape {:?}, the header says {shape:?}", npy.shape()),
+            path: table.to_path_buf(),
+            message: format!("row {}: not a finite number", i / 3),
         });
     }
-    npy.into_vec::<T>().map_err(io(path))
+    Ok(())
 }
 
 /// A dataset read back, checked against its header.
@@ -236,6 +322,15 @@ impl Dataset {
                 header.grasp_hash
             )));
         }
+        if header.placements == 0 || header.placements > MAX_PLACEMENTS {
+            return Err(bad(format!(
+                "placements: {}, must be 1..={MAX_PLACEMENTS}",
+                header.placements
+            )));
+        }
+        if header.grasps == 0 {
+            return Err(bad("grasps: 0, a dataset needs at least one".into()));
+        }
         let n = header.grasps as u64;
         let mut sets = BTreeMap::new();
         for (name, &m) in &header.sets {
@@ -269,6 +364,7 @@ impl Dataset {
                 placement: read_npy(&f("placement"), &[m])?,
                 feasible: read_npy(&f("feasible"), &[m, n])?,
             };
+            check_poses(&set, &f("poses"), &f("table"))?;
             if let Some(p) = set
                 .placement
                 .iter()

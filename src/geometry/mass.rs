@@ -27,7 +27,8 @@ impl MassProperties {
         {
             return Some(m);
         }
-        let (v, t) = parry3d::transformation::convex_hull(&mesh.parry_vertices());
+        // the checked hull: the panicking one aborts on flat or coincident points
+        let (v, t) = parry3d::transformation::try_convex_hull(&mesh.parry_vertices()).ok()?;
         from_parts(&v, &t, density, true)
     }
 }

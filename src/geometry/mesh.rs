@@ -47,6 +47,16 @@ impl MeshReport {
     }
 }
 
+/// The smallest extent (metres) a loaded mesh may have along its longest axis: below it, the
+/// `f32` geometry that collision and mass properties are computed in has no usable hull.
+pub const MIN_EXTENT: f64 = 1e-5;
+
+/// The largest distance (metres) of a loaded vertex from the origin.
+pub const MAX_COORDINATE: f64 = 1e6;
+
+/// The thinnest a mesh may be, as a share of its extent: flatter, and it has no 3-D hull.
+pub const MIN_THICKNESS: f64 = 1e-4;
+
 /// Why a mesh file was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
@@ -67,6 +77,10 @@ pub enum MeshError {
     NonFinite { path: PathBuf, index: usize },
     #[error("{path}: the mesh has no triangles")]
     Empty { path: PathBuf },
+    #[error("{path}: scale {scale:?} must be finite and positive on every axis")]
+    Scale { path: PathBuf, scale: [f64; 3] },
+    #[error("{path}: the mesh has no 3-D extent: {message}")]
+    Degenerate { path: PathBuf, message: String },
     #[error("{path}: triangle {index} refers to vertex {vertex}, but there are {count}")]
     BadIndex {
         path: PathBuf,
@@ -77,7 +91,8 @@ pub enum MeshError {
 }
 
 impl TriMesh {
-    /// Reads an STL or OBJ file (chosen by extension), multiplying coordinates by `scale`.
+    /// Reads an STL or OBJ file (chosen by extension), multiplying coordinates by `scale` (each
+    /// axis finite and > 0; a negative one would mirror the mesh inside out).
     pub fn load(path: &Path, scale: [f64; 3]) -> Result<Self, MeshError> {
         let ext = path
             .extension()
@@ -98,6 +113,12 @@ impl TriMesh {
         path: &Path,
         scale: [f64; 3],
     ) -> Result<Self, MeshError> {
+        if !scale.iter().all(|s| s.is_finite() && *s > 0.0) {
+            return Err(MeshError::Scale {
+                path: path.to_path_buf(),
+                scale,
+            });
+        }
         let mut mesh = match ext {
             "stl" => read_stl(bytes, path)?,
             "obj" => read_obj(bytes, path)?,
@@ -115,7 +136,63 @@ impl TriMesh {
             v.z *= scale[2];
         }
         mesh.validate(path)?;
+        mesh.check_solid(path)?;
         Ok(mesh)
+    }
+
+    /// Refuses a mesh with no 3-D hull: vertices all (nearly) coincident, on a line or in a plane,
+    /// an extent under [`MIN_EXTENT`], or a vertex farther than [`MAX_COORDINATE`] from the origin
+    /// (which `f32` geometry cannot hold to a usable precision). Needs at least one vertex.
+    pub fn check_solid(&self, path: &Path) -> Result<(), MeshError> {
+        let bad = |message: String| MeshError::Degenerate {
+            path: path.to_path_buf(),
+            message,
+        };
+        if let Some((i, v)) = self
+            .vertices
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.coords.amax() > MAX_COORDINATE)
+        {
+            return Err(bad(format!(
+                "vertex {i} at {:?} is beyond {MAX_COORDINATE} m of the origin (check the scale)",
+                [v.x, v.y, v.z]
+            )));
+        }
+        let Some(&a) = self.vertices.first() else {
+            return Err(bad("no vertices".into()));
+        };
+        // a, then the vertex farthest from it, from their line, and from their plane: the four
+        // corners of a simplex as large as the mesh allows, found in three linear passes
+        let farthest = |f: &dyn Fn(&Point3<f64>) -> f64| {
+            self.vertices
+                .iter()
+                .map(|v| (f(v), *v))
+                .fold((0.0, a), |best, x| if x.0 > best.0 { x } else { best })
+        };
+        let (extent, b) = farthest(&|v| (v - a).norm());
+        if !(extent >= MIN_EXTENT) {
+            return Err(bad(format!(
+                "its vertices lie within {extent:e} m of each other, under the {MIN_EXTENT:e} m \
+                 minimum (check the scale)"
+            )));
+        }
+        let u = (b - a) / extent;
+        let (width, c) = farthest(&|v| (v - a - u * u.dot(&(v - a))).norm());
+        if !(width >= MIN_THICKNESS * extent) {
+            return Err(bad(format!(
+                "its vertices lie on a line (within {width:e} m over {extent:e} m)"
+            )));
+        }
+        let normal = u.cross(&(c - a)).normalize();
+        let (thickness, _) = farthest(&|v| normal.dot(&(v - a)).abs());
+        if !(thickness >= MIN_THICKNESS * extent) {
+            return Err(bad(format!(
+                "its vertices lie in a plane (within {thickness:e} m over {extent:e} m; \
+                 a solid needs {MIN_THICKNESS:e} of its extent)"
+            )));
+        }
+        Ok(())
     }
 
     /// Refuses non-finite vertices, out-of-range indices and empty meshes.
@@ -373,12 +450,13 @@ mod tests {
         p
     }
 
-    const ASCII: &str = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+    /// Two facets of a tetrahedron: open, but with a 3-D hull.
+    const ASCII: &str = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nfacet normal 0 -1 0\nouter loop\nvertex 0 0 0\nvertex 0 0 1\nvertex 1 0 0\nendloop\nendfacet\nendsolid t\n";
 
     #[test]
     fn reads_ascii_stl_and_scales() {
         let m = TriMesh::load(&tmp("a.stl", ASCII.as_bytes()), [0.001; 3]).unwrap();
-        assert_eq!(m.triangles.len(), 1);
+        assert_eq!(m.triangles.len(), 2);
         assert!(m.vertices.iter().any(|v| (v.x - 0.001).abs() < 1e-12));
     }
 
@@ -450,6 +528,46 @@ mod tests {
             })
             .collect();
         assert_eq!(parsed, vec![v[0], v[1], v[2], v[3], 0.0, 1.0]);
+    }
+
+    #[test]
+    fn scales_that_are_not_finite_and_positive_are_refused() {
+        let p = tmp("s.stl", ASCII.as_bytes());
+        for s in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = TriMesh::load(&p, [1.0, s, 1.0]).unwrap_err().to_string();
+            assert!(
+                e.contains("s.stl") && e.contains("finite and positive"),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn meshes_without_a_3d_hull_are_refused() {
+        let tetra = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
+        let cases = [
+            // all vertices at one point
+            ("v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n", [1.0; 3], "within"),
+            (
+                "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n",
+                [1.0; 3],
+                "on a line",
+            ),
+            (
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n",
+                [1.0; 3],
+                "in a plane",
+            ),
+            (tetra, [1e-30; 3], "minimum"),
+            (tetra, [1e300; 3], "beyond"),
+        ];
+        for (obj, scale, want) in cases {
+            let e = TriMesh::load(&tmp("d.obj", obj.as_bytes()), scale)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("d.obj") && e.contains(want), "{e}");
+        }
+        assert!(TriMesh::load(&tmp("ok.obj", tetra.as_bytes()), [1e-3; 3]).is_ok());
     }
 
     #[test]

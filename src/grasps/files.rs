@@ -31,6 +31,8 @@ pub enum GraspFileError {
         stored: String,
         actual: String,
     },
+    #[error("{path}: the file holds no grasps")]
+    Empty { path: PathBuf },
     #[error("{path}: unknown grasp file type (use .ron or .csv)")]
     Extension { path: PathBuf },
 }
@@ -145,6 +147,11 @@ impl GraspSet {
                 })?,
             );
         }
+        if set.is_empty() {
+            return Err(GraspFileError::Empty {
+                path: path.to_path_buf(),
+            });
+        }
         if set.hash_hex() != file.hash {
             return Err(GraspFileError::Hash {
                 path: path.to_path_buf(),
@@ -225,6 +232,11 @@ impl GraspSet {
             set.grasps
                 .push(grasp([v[2], v[3], v[4]], &r, v[1]).map_err(|m| bad(n, m))?);
         }
+        if set.is_empty() {
+            return Err(GraspFileError::Empty {
+                path: path.to_path_buf(),
+            });
+        }
         Ok(set)
     }
 }
@@ -263,6 +275,38 @@ mod tests {
     }
 
     #[test]
+    fn an_empty_ron_set_is_refused() {
+        let empty = GraspSet::default().to_ron();
+        let e = GraspSet::from_ron(&empty, Path::new("e.ron"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "e.ron: the file holds no grasps");
+    }
+
+    #[test]
+    fn bad_numbers_in_a_grasp_are_refused() {
+        let row = |w: &str, r00: &str| {
+            format!(
+                "id,jaw_width,px,py,pz,r00,r01,r02,r10,r11,r12,r20,r21,r22\n0,{w},0,0,0,{r00},0,0,0,1,0,0,0,1\n"
+            )
+        };
+        for (w, r00) in [
+            ("-0.01", "1"),
+            ("nan", "1"),
+            ("inf", "1"),
+            ("0.05", "nan"),
+            ("0.05", "1.5"),
+            ("0.05", "-1"),
+        ] {
+            let e = GraspSet::from_csv(&row(w, r00), Path::new("b.csv"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("b.csv:2:"), "{w} {r00}: {e}");
+        }
+        assert!(GraspSet::from_csv(&row("0.05", "1"), Path::new("b.csv")).is_ok());
+    }
+
+    #[test]
     fn tampered_ron_fails_its_hash() {
         let text = sample().to_ron().replacen("width: 0.05", "width: 0.06", 1);
         assert!(matches!(
@@ -279,6 +323,11 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("g.csv:4:"), "{e}");
+        let header_only = "id,jaw_width,px,py,pz,r00,r01,r02,r10,r11,r12,r20,r21,r22\n";
+        let e = GraspSet::from_csv(header_only, Path::new("h.csv"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "h.csv: the file holds no grasps");
         let not_rot = "id,jaw_width,px,py,pz,r00,r01,r02,r10,r11,r12,r20,r21,r22\n0,0.05,0,0,0,1,0,0,0,2,0,0,0,1\n";
         assert!(GraspSet::from_csv(not_rot, Path::new("g.csv")).is_err());
     }

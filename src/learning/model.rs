@@ -54,6 +54,91 @@ pub struct ModelMeta {
     pub samples_per_second: f64,
 }
 
+/// The largest magnitude an input number is assumed to reach when bounding a network's output:
+/// positions are in metres (a robot's workspace is a few), rotation entries, one-hots and
+/// widths over the jaw's maximum are within 1 or 2.
+pub const INPUT_BOUND: f64 = 100.0;
+
+/// The largest output bound (and hidden-layer bound) a model may have over inputs within
+/// [`INPUT_BOUND`]: far below `f32::MAX`, so that no energy can overflow to infinity.
+pub const MAX_ACTIVATION: f64 = 1e30;
+
+impl ModelMeta {
+    /// Checks the fields the weights do not: at least one layer, no layer of width 0, one
+    /// output, a positive finite `jaw_max`, finite thresholds and a non-empty grasp set.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.sizes.len() < 2 {
+            return Err(format!(
+                "sizes {:?}: a network needs an input and an output width",
+                self.sizes
+            ));
+        }
+        if let Some(k) = self.sizes.iter().position(|&w| w == 0) {
+            return Err(format!("sizes {:?}: layer {k} has width 0", self.sizes));
+        }
+        if self.sizes.last() != Some(&1) {
+            return Err(format!(
+                "sizes {:?}: an energy model has 1 output",
+                self.sizes
+            ));
+        }
+        let jaw = self.encoding.jaw_max;
+        if !(jaw.is_finite() && jaw > 0.0) {
+            return Err(format!(
+                "encoding.jaw_max is {jaw}, must be finite and > 0 (metres)"
+            ));
+        }
+        for (name, h) in [("h_f", self.thresholds.h_f), ("h_s", self.thresholds.h_s)] {
+            if !h.is_finite() {
+                return Err(format!("thresholds.{name} is {h}, must be finite"));
+            }
+        }
+        if self.grasps == 0 {
+            return Err("grasps is 0; a model scores a non-empty grasp set".into());
+        }
+        Ok(())
+    }
+}
+
+/// Refuses a network whose activations could leave [`MAX_ACTIVATION`] for inputs within
+/// [`INPUT_BOUND`] (interval bounds, layer by layer, in f64), naming the layer's weight tensor:
+/// finite but huge weights would otherwise give infinite energies that compare as never shared.
+fn check_output_bound(mlp: &Mlp) -> Result<(), String> {
+    use super::mlp::{SELU_ALPHA, SELU_LAMBDA};
+    let mut bound = vec![INPUT_BOUND; mlp.inputs()];
+    for (k, l) in mlp.layers.iter().enumerate() {
+        let last = k + 1 == mlp.layers.len();
+        let out: Vec<f64> = l
+            .weight
+            .chunks_exact(l.inputs)
+            .zip(&l.bias)
+            .map(|(row, b)| {
+                let pre = row
+                    .iter()
+                    .zip(&bound)
+                    .map(|(w, x)| (*w as f64).abs() * x)
+                    .sum::<f64>()
+                    + (*b as f64).abs();
+                // SELU is at most lambda x above zero and saturates at -lambda alpha below
+                if last {
+                    pre
+                } else {
+                    (SELU_LAMBDA as f64 * pre).max((SELU_LAMBDA * SELU_ALPHA) as f64)
+                }
+            })
+            .collect();
+        let worst = out.iter().copied().fold(0.0, f64::max);
+        if !(worst <= MAX_ACTIVATION) {
+            return Err(format!(
+                "layers.{k}.weight: with inputs within +-{INPUT_BOUND} its outputs could reach \
+                 {worst:.3e}, beyond the {MAX_ACTIVATION:e} an f32 energy model may reach"
+            ));
+        }
+        bound = out;
+    }
+    Ok(())
+}
+
 /// Why a model file was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
@@ -147,6 +232,7 @@ impl EnergyModel {
                 meta.grasp_hash, meta.grasps
             )));
         }
+        meta.validate().map_err(bad)?;
         let mut layers = Vec::new();
         for (k, w) in meta.sizes.windows(2).enumerate() {
             let read = |name: String, shape: Vec<usize>| -> Result<Vec<f32>, ModelError> {
@@ -183,6 +269,7 @@ impl EnergyModel {
                 meta.encoding.row_len()
             )));
         }
+        check_output_bound(&mlp).map_err(bad)?;
         Ok(Self { meta, mlp })
     }
 }
@@ -240,5 +327,60 @@ mod tests {
         );
         std::fs::write(&p, b"garbage").unwrap();
         assert!(EnergyModel::load(&p, None).is_err());
+    }
+
+    /// Saves `m` and returns the load error.
+    fn refused(m: &EnergyModel, name: &str) -> String {
+        let dir = std::env::temp_dir().join(format!("sg-model-bad-{}", std::process::id()));
+        let p = dir.join(name);
+        m.save(&p).unwrap();
+        let e = EnergyModel::load(&p, None).unwrap_err().to_string();
+        assert!(e.contains(name), "{e}");
+        e
+    }
+
+    #[test]
+    fn absurd_metadata_is_refused() {
+        let mut m = model();
+        m.meta.encoding.jaw_max = 0.0;
+        assert!(refused(&m, "jaw0.safetensors").contains("jaw_max"));
+        m.meta.encoding.jaw_max = -0.1;
+        assert!(refused(&m, "jawneg.safetensors").contains("jaw_max"));
+        let mut m = model();
+        m.meta.thresholds.h_s = 1e308 * 10.0;
+        // JSON has no infinity: it is written as null and refused as metadata
+        assert!(refused(&m, "hs.safetensors").contains("metadata"));
+        let mut m = model();
+        m.meta.grasps = 0;
+        assert!(refused(&m, "g0.safetensors").contains("grasps"));
+        let mut m = model();
+        m.meta.sizes[2] = 9;
+        assert!(refused(&m, "sizes.safetensors").contains("layers.1.weight"));
+    }
+
+    #[test]
+    fn a_hidden_layer_of_width_zero_is_refused() {
+        let encoding = Encoding::pose(3, 0.104);
+        let mut m = model();
+        m.mlp = Mlp::random(&[encoding.row_len(), 0, 8, 1], 5);
+        m.meta.sizes = vec![encoding.row_len(), 0, 8, 1];
+        assert!(refused(&m, "w0.safetensors").contains("layer 1 has width 0"));
+    }
+
+    #[test]
+    fn weights_that_could_overflow_the_energy_are_refused() {
+        let mut m = model();
+        m.mlp.layers[1].weight[3] = 1e30;
+        let e = refused(&m, "huge.safetensors");
+        assert!(
+            e.contains("layers.1.weight") && e.contains("could reach"),
+            "{e}"
+        );
+        // large but harmless weights load
+        let mut m = model();
+        m.mlp.layers[1].weight[3] = 1e3;
+        let dir = std::env::temp_dir().join(format!("sg-model-ok-{}", std::process::id()));
+        m.save(&dir.join("ok.safetensors")).unwrap();
+        assert!(EnergyModel::load(&dir.join("ok.safetensors"), None).is_ok());
     }
 }

@@ -37,6 +37,8 @@ pub enum ScorerError {
     Width { got: usize, want: usize },
     #[error("the network's last layer has {0} outputs, an energy model has 1")]
     Outputs(usize),
+    #[error("the network's layer {0} has width 0")]
+    EmptyLayer(usize),
 }
 
 impl EnergyScorer {
@@ -47,6 +49,13 @@ impl EnergyScorer {
                 got: mlp.inputs(),
                 want: encoding.row_len(),
             });
+        }
+        if let Some(k) = mlp
+            .layers
+            .iter()
+            .position(|l| l.inputs == 0 || l.outputs == 0)
+        {
+            return Err(ScorerError::EmptyLayer(k));
         }
         let out = mlp.layers.last().map_or(0, |l| l.outputs);
         if out != 1 {

@@ -12,6 +12,26 @@ pub enum RobotError {
     },
     #[error("{path}: not a valid URDF: {message}")]
     Parse { path: PathBuf, message: String },
+    #[error(
+        "{path}: elements nest deeper than {limit} levels at line {line}; a URDF nests about 5"
+    )]
+    TooDeep {
+        path: PathBuf,
+        limit: usize,
+        line: usize,
+    },
+    #[error("{path}: not a URDF: the root element is <{root}>, not <robot>")]
+    NotRobot { path: PathBuf, root: String },
+    #[error("{path}: not a URDF: the file has no elements")]
+    NoElements { path: PathBuf },
+    #[error("{path}: the robot has no links")]
+    NoLinks { path: PathBuf },
+    #[error("{path}: two {what}s are named '{name}'; names must be unique")]
+    Duplicate {
+        path: PathBuf,
+        what: &'static str,
+        name: String,
+    },
     #[error("{path}: joint '{joint}' names {role} link '{link}', which the file does not define")]
     MissingLink {
         path: PathBuf,

@@ -3,6 +3,7 @@
 mod chain;
 mod errors;
 pub mod ik;
+mod outline;
 mod packages;
 mod urdf;
 

@@ -1,12 +1,13 @@
 //! Reading a serial chain and its collision geometry from a URDF file (urdf-rs).
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Unit, Vector3};
 
 use super::RobotError;
 use super::chain::{Chain, ChainLink, Joint, JointKind};
+use super::outline::{MAX_DEPTH, TooDeep, outline};
 use super::packages::{PackageMap, ResolveError};
 use crate::math::{Iso, iso_from_xyz_rpy};
 
@@ -83,10 +84,38 @@ impl UrdfRobot {
         packages: &PackageMap,
         spec: &ChainSpec,
     ) -> Result<Self, RobotError> {
+        let p = || path.to_path_buf();
+        // checked before parsing: the parser recurses per level, and reads any root as a robot
+        let outline = outline(text).map_err(|TooDeep { line }| RobotError::TooDeep {
+            path: p(),
+            limit: MAX_DEPTH,
+            line,
+        })?;
+        match outline.root.as_deref() {
+            None => return Err(RobotError::NoElements { path: p() }),
+            Some("robot") => {}
+            Some(root) => {
+                return Err(RobotError::NotRobot {
+                    path: p(),
+                    root: root.to_string(),
+                });
+            }
+        }
         let parsed = urdf_rs::read_from_string(text).map_err(|e| RobotError::Parse {
-            path: path.to_path_buf(),
+            path: p(),
             message: e.to_string(),
         })?;
+        if parsed.joints.len() != outline.joint_has_limit.len() {
+            return Err(RobotError::Parse {
+                path: p(),
+                message: format!(
+                    "the parser read {} joints where the text has {} <joint> elements",
+                    parsed.joints.len(),
+                    outline.joint_has_limit.len()
+                ),
+            });
+        }
+        check_names_and_limits(&parsed, &outline.joint_has_limit, path)?;
         build(&parsed, path, packages, spec)
     }
 }
@@ -95,20 +124,67 @@ fn xyz_rpy(p: &urdf_rs::Pose) -> Iso {
     iso_from_xyz_rpy(p.xyz.0, p.rpy.0)
 }
 
-fn build(
+/// Refuses an empty robot, repeated link or joint names, and movable joints whose `<limit>` is
+/// missing (revolute, prismatic) or has a negative or NaN effort or velocity.
+fn check_names_and_limits(
     robot: &urdf_rs::Robot,
+    has_limit: &[bool],
     path: &Path,
-    packages: &PackageMap,
-    spec: &ChainSpec,
-) -> Result<UrdfRobot, RobotError> {
+) -> Result<(), RobotError> {
     let p = || path.to_path_buf();
-    let link_of: HashMap<&str, usize> = robot
-        .links
-        .iter()
-        .enumerate()
-        .map(|(i, l)| (l.name.as_str(), i))
-        .collect();
-    // parent joint of each link
+    if robot.links.is_empty() {
+        return Err(RobotError::NoLinks { path: p() });
+    }
+    for (what, names) in [
+        (
+            "link",
+            robot.links.iter().map(|l| &l.name).collect::<Vec<_>>(),
+        ),
+        ("joint", robot.joints.iter().map(|j| &j.name).collect()),
+    ] {
+        let mut seen = HashSet::with_capacity(names.len());
+        if let Some(name) = names.into_iter().find(|n| !seen.insert(n.as_str())) {
+            return Err(RobotError::Duplicate {
+                path: p(),
+                what,
+                name: name.clone(),
+            });
+        }
+    }
+    for (j, &limit) in robot.joints.iter().zip(has_limit) {
+        let bad = |message: String| RobotError::BadJoint {
+            path: p(),
+            joint: j.name.clone(),
+            message,
+        };
+        use urdf_rs::JointType::{Continuous, Prismatic, Revolute};
+        match j.joint_type {
+            Revolute | Prismatic if !limit => {
+                return Err(bad(format!(
+                    "a {} joint needs a <limit> (lower, upper, effort, velocity)",
+                    format!("{:?}", j.joint_type).to_lowercase()
+                )));
+            }
+            Revolute | Prismatic | Continuous if limit => {
+                for (attr, v) in [("velocity", j.limit.velocity), ("effort", j.limit.effort)] {
+                    if !(v >= 0.0) {
+                        return Err(bad(format!("<limit {attr}> must be >= 0, got {v}")));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// Per link: the joint whose child it is.
+fn parent_joints(
+    robot: &urdf_rs::Robot,
+    link_of: &HashMap<&str, usize>,
+    path: &Path,
+) -> Result<Vec<Option<usize>>, RobotError> {
+    let p = || path.to_path_buf();
     let mut parent: Vec<Option<usize>> = vec![None; robot.links.len()];
     for (ji, j) in robot.joints.iter().enumerate() {
         if !j
@@ -146,24 +222,50 @@ fn build(
         }
         parent[c] = Some(ji);
     }
-    let parent_link = |l: usize| parent[l].map(|j| link_of[robot.joints[j].parent.link.as_str()]);
-    let roots: Vec<usize> = (0..robot.links.len())
-        .filter(|&l| parent[l].is_none())
-        .collect();
-    if roots.is_empty() {
-        return Err(RobotError::Cycle { path: p() });
+    Ok(parent)
+}
+
+/// The links reachable from `start` through child links, parents before children (breadth
+/// first): one pass over the tree, however long its chains.
+fn descendants(start: &[usize], children: &[Vec<usize>]) -> Vec<usize> {
+    let mut order = start.to_vec();
+    let mut k = 0;
+    while k < order.len() {
+        order.extend_from_slice(&children[order[k]]);
+        k += 1;
     }
-    // a cycle elsewhere shows as a link whose ancestry never reaches a root
-    for l in 0..robot.links.len() {
-        let mut cur = l;
-        let mut steps = 0;
-        while let Some(up) = parent_link(cur) {
-            cur = up;
-            steps += 1;
-            if steps > robot.links.len() {
-                return Err(RobotError::Cycle { path: p() });
-            }
+    order
+}
+
+fn build(
+    robot: &urdf_rs::Robot,
+    path: &Path,
+    packages: &PackageMap,
+    spec: &ChainSpec,
+) -> Result<UrdfRobot, RobotError> {
+    let p = || path.to_path_buf();
+    let n = robot.links.len();
+    let link_of: HashMap<&str, usize> = robot
+        .links
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.name.as_str(), i))
+        .collect();
+    let parent = parent_joints(robot, &link_of, path)?;
+    let parent_link: Vec<Option<usize>> = parent
+        .iter()
+        .map(|j| j.map(|j| link_of[robot.joints[j].parent.link.as_str()]))
+        .collect();
+    let mut children = vec![Vec::new(); n];
+    for (l, up) in parent_link.iter().enumerate() {
+        if let Some(up) = *up {
+            children[up].push(l);
         }
+    }
+    let roots: Vec<usize> = (0..n).filter(|&l| parent[l].is_none()).collect();
+    // a link on a cycle (or below one) is never reached from a root
+    if roots.is_empty() || descendants(&roots, &children).len() < n {
+        return Err(RobotError::Cycle { path: p() });
     }
     if roots.len() > 1 {
         return Err(RobotError::ManyRoots {
@@ -190,50 +292,52 @@ fn build(
         Some(b) => find(b, "base")?,
         None => roots[0],
     };
-    // ancestry path from a link up to (excluding) `base`; None when `base` is not an ancestor
-    let path_to_base = |l: usize| -> Option<Vec<usize>> {
-        let mut out = Vec::new();
-        let mut cur = l;
-        while cur != base {
-            let j = parent[cur]?;
-            out.push(j);
-            cur = link_of[robot.joints[j].parent.link.as_str()];
-        }
-        out.reverse();
-        Some(out)
-    };
+    let below_base = descendants(&[base], &children);
+    // (movable, all) joints between the base and each of its descendants
+    let mut depth: Vec<Option<(usize, usize)>> = vec![None; n];
+    depth[base] = Some((0, 0));
+    for &l in &below_base[1..] {
+        let j = &robot.joints[parent[l].expect("a descendant has a parent joint")];
+        let (m, a) =
+            depth[parent_link[l].expect("a descendant has a parent")].expect("parents come first");
+        let movable = (j.joint_type != urdf_rs::JointType::Fixed) as usize;
+        depth[l] = Some((m + movable, a + 1));
+    }
     let tip = match &spec.tip {
         Some(t) => find(t, "tip")?,
+        // the deepest descendant of the base, counted in movable joints, then in all joints;
+        // ties go to the link that comes first in the file
         None => {
-            // the deepest descendant of the base, counted in movable joints, then in all joints;
-            // ties go to the link that comes first in the file
-            let mut best = (base, 0usize, 0usize);
-            for l in 0..robot.links.len() {
-                if let Some(js) = path_to_base(l) {
-                    let movable = js
-                        .iter()
-                        .filter(|&&j| robot.joints[j].joint_type != urdf_rs::JointType::Fixed)
-                        .count();
-                    if (movable, js.len()) > (best.1, best.2) {
-                        best = (l, movable, js.len());
-                    }
-                }
-            }
-            best.0
+            (0..n)
+                .filter_map(|l| depth[l].map(|d| (l, d)))
+                .fold(
+                    (base, (0, 0)),
+                    |best, (l, d)| if d > best.1 { (l, d) } else { best },
+                )
+                .0
         }
     };
-    let chain_joints = path_to_base(tip).ok_or_else(|| RobotError::NoChain {
-        path: p(),
-        base: robot.links[base].name.clone(),
-        tip: robot.links[tip].name.clone(),
-    })?;
+    if depth[tip].is_none() {
+        return Err(RobotError::NoChain {
+            path: p(),
+            base: robot.links[base].name.clone(),
+            tip: robot.links[tip].name.clone(),
+        });
+    }
+    let mut chain_joints = Vec::new();
+    let mut cur = tip;
+    while cur != base {
+        chain_joints.push(parent[cur].expect("the tip descends from the base"));
+        cur = parent_link[cur].expect("the tip descends from the base");
+    }
+    chain_joints.reverse();
 
     // Walk the chain, folding fixed joints into the next movable joint's origin.
     let mut joints = Vec::new();
     let mut pending = Iso::identity();
-    // for each URDF link on the chain: (movable joint index carrying it, offset)
-    let mut carrier: HashMap<usize, (Option<usize>, Iso)> = HashMap::new();
-    carrier.insert(base, (None, Iso::identity()));
+    // for each URDF link: (movable joint index carrying it, offset from that joint's frame)
+    let mut carrier: Vec<Option<(Option<usize>, Iso)>> = vec![None; n];
+    carrier[base] = Some((None, Iso::identity()));
     for &ji in &chain_joints {
         let j = &robot.joints[ji];
         let origin = xyz_rpy(&j.origin);
@@ -242,7 +346,7 @@ fn build(
             urdf_rs::JointType::Fixed => {
                 pending *= origin;
                 let carried_by = joints.len().checked_sub(1);
-                carrier.insert(child, (carried_by, pending));
+                carrier[child] = Some((carried_by, pending));
                 continue;
             }
             urdf_rs::JointType::Revolute => JointKind::Revolute,
@@ -292,38 +396,38 @@ fn build(
             },
         });
         pending = Iso::identity();
-        carrier.insert(child, (Some(joints.len() - 1), Iso::identity()));
+        carrier[child] = Some((Some(joints.len() - 1), Iso::identity()));
     }
     let tip_offset = pending;
 
-    // Every other descendant of the base rides on its nearest chain ancestor; movable joints off the
-    // chain are held at zero.
+    // Every other descendant of the base rides on its nearest chain ancestor (parents come
+    // first in `below_base`); movable joints off the chain are held at zero.
+    for &l in &below_base[1..] {
+        if carrier[l].is_none() {
+            let j = &robot.joints[parent[l].expect("a descendant has a parent joint")];
+            let (carried_by, off) = carrier[parent_link[l].expect("a descendant has a parent")]
+                .expect("parents come first");
+            carrier[l] = Some((carried_by, off * xyz_rpy(&j.origin)));
+        }
+    }
     let mut links = Vec::new();
-    let mut index_of_urdf = HashMap::new();
-    for l in 0..robot.links.len() {
-        let Some(_) = path_to_base(l) else { continue };
-        let mut offset = Iso::identity();
-        let mut cur = l;
-        let (carried_by, base_off) = loop {
-            if let Some(&c) = carrier.get(&cur) {
-                break c;
-            }
-            let j = &robot.joints[parent[cur].expect("descendant of base has a parent")];
-            offset = xyz_rpy(&j.origin) * offset;
-            cur = link_of[j.parent.link.as_str()];
+    let mut index_of_urdf = vec![None; n];
+    for l in 0..n {
+        let Some((carried_by, offset)) = carrier[l] else {
+            continue;
         };
-        index_of_urdf.insert(l, links.len());
+        index_of_urdf[l] = Some(links.len());
         links.push(ChainLink {
             name: robot.links[l].name.clone(),
             parent_joint: carried_by,
-            offset: base_off * offset,
+            offset,
         });
     }
 
     let urdf_dir = path.parent().unwrap_or(Path::new("."));
     let mut collision = Vec::new();
     for (l, link) in robot.links.iter().enumerate() {
-        let Some(&ci) = index_of_urdf.get(&l) else {
+        let Some(ci) = index_of_urdf[l] else {
             continue;
         };
         let mut elements = Vec::new();
@@ -523,6 +627,111 @@ mod tests {
             r#"<mesh filename="package://p/a.stl"/>"#,
         );
         assert!(matches!(load(&bad), Err(RobotError::UnknownPackage { .. })));
+    }
+
+    #[test]
+    fn revolute_and_prismatic_joints_need_a_limit() {
+        for (joint, kind) in [("j1", "revolute"), ("j2", "prismatic")] {
+            let limit_start = TWO_LINK.find(&format!(r#"name="{joint}""#)).unwrap();
+            let at = limit_start + TWO_LINK[limit_start..].find("<limit").unwrap();
+            let end = at + TWO_LINK[at..].find("/>").unwrap() + 2;
+            let bad = format!("{}{}", &TWO_LINK[..at], &TWO_LINK[end..]);
+            let e = load(&bad).unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("joint '{joint}'"))
+                    && e.contains(kind)
+                    && e.contains("<limit>"),
+                "{e}"
+            );
+        }
+        // a continuous joint needs none
+        let t = TWO_LINK.replace(
+            r#"type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+        <limit lower="-1" upper="1" effort="1" velocity="2"/>"#,
+            r#"type="continuous"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>"#,
+        );
+        assert_ne!(t, TWO_LINK);
+        assert!(load(&t).is_ok());
+    }
+
+    #[test]
+    fn negative_velocity_or_effort_names_the_joint_and_attribute() {
+        for (from, attr) in [
+            (r#"velocity="2""#, "velocity"),
+            (r#"effort="1" velocity="2""#, "effort"),
+        ] {
+            let to = from.replacen("=\"", "=\"-", 1);
+            let e = load(&TWO_LINK.replace(from, &to)).unwrap_err().to_string();
+            assert!(
+                e.contains("joint 'j1'") && e.contains(&format!("<limit {attr}>")),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn duplicate_names_are_refused() {
+        let e =
+            load(&TWO_LINK.replace(r#"<link name="b"/>"#, r#"<link name="b"/><link name="b"/>"#))
+                .unwrap_err()
+                .to_string();
+        assert!(e.contains("two links are named 'b'"), "{e}");
+        let e = load(&TWO_LINK.replace(r#"name="j2""#, r#"name="j1""#))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("two joints are named 'j1'"), "{e}");
+    }
+
+    #[test]
+    fn empty_robots_and_other_documents_get_their_own_message() {
+        let e = load(r#"<robot name="x"/>"#).unwrap_err().to_string();
+        assert_eq!(e, "t.urdf: the robot has no links");
+        let e = load("<!DOCTYPE html><html><body><p>hi</p></body></html>")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "t.urdf: not a URDF: the root element is <html>, not <robot>"
+        );
+        let e = load("just text").unwrap_err().to_string();
+        assert_eq!(e, "t.urdf: not a URDF: the file has no elements");
+    }
+
+    #[test]
+    fn deep_nesting_is_refused_before_parsing() {
+        let t = format!(
+            "<robot name=\"x\">\n<link name=\"a\">{}",
+            "<visual>".repeat(20_000)
+        );
+        let e = load(&t).unwrap_err().to_string();
+        assert!(
+            e.contains("t.urdf") && e.contains("deeper than 100") && e.contains("line 2"),
+            "{e}"
+        );
+    }
+
+    /// A serial chain of `n` revolute joints, each 1 cm above the last.
+    fn long_chain(n: usize) -> String {
+        let mut s = String::from("<robot name=\"c\">\n<link name=\"l0\"/>\n");
+        for i in 1..=n {
+            s += &format!(
+                "<link name=\"l{i}\"/><joint name=\"j{i}\" type=\"revolute\"><parent link=\"l{}\"/>\
+                 <child link=\"l{i}\"/><origin xyz=\"0 0 0.01\"/><axis xyz=\"0 0 1\"/>\
+                 <limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n",
+                i - 1
+            );
+        }
+        s + "</robot>\n"
+    }
+
+    #[test]
+    fn a_20k_joint_chain_loads_in_one_pass() {
+        // was quadratic: every link walked to the root, three times (tens of seconds at 20k)
+        let r = load(&long_chain(20_000)).unwrap();
+        assert_eq!(r.chain.dof(), 20_000);
+        assert_eq!(r.chain.tip_link, "l20000");
+        let p = r.chain.tip_pose(&vec![0.0; 20_000]);
+        assert!((p.translation.vector.z - 200.0).abs() < 1e-6);
     }
 
     #[test]
