@@ -114,3 +114,35 @@ fn nan_in_a_joint_origin_is_refused_with_the_joint_name() {
     let e = urdf(&t).unwrap_err().to_string();
     assert!(e.contains("joint3") && e.contains("non-finite"), "{e}");
 }
+
+#[test]
+fn objects_with_a_bad_scale_or_no_volume_are_errors_naming_the_file() {
+    use sharedgrasp::objects::ObjectModel;
+    let dir = std::env::temp_dir().join(format!("sg-malformed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let stl = dir.join("tetra.stl");
+    std::fs::write(&stl, tetra_stl()).unwrap();
+    for scale in [0.0, 1e-30, -1.0, f64::NAN] {
+        let e = ObjectModel::load(&stl, scale, None, 1000.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("tetra.stl"), "{scale}: {e}");
+    }
+    // every vertex at one point: parry's hull used to panic on it
+    let obj = dir.join("point.obj");
+    std::fs::write(&obj, "v 1 2 3\nv 1 2 3\nv 1 2 3\nf 1 2 3\n").unwrap();
+    let e = ObjectModel::load(&obj, 1.0, None, 1000.0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("point.obj") && e.contains("no 3-D extent"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_urdf_nested_20000_deep_is_an_error_not_a_stack_overflow() {
+    let t = format!("<robot name=\"x\">{}", "<link>".repeat(20_000));
+    let e = urdf(&t).unwrap_err().to_string();
+    assert!(e.contains("mut.urdf") && e.contains("nest deeper"), "{e}");
+}

@@ -240,6 +240,16 @@ mod tests {
     }
 
     #[test]
+    fn a_layer_of_width_zero_is_an_error_not_a_panic() {
+        let encoding = Encoding::pose(3, 0.104);
+        let mlp = Mlp::random(&[encoding.row_len(), 0, 1], 9);
+        assert_eq!(
+            EnergyScorer::new(mlp, encoding, &set(4)).unwrap_err(),
+            ScorerError::EmptyLayer(0)
+        );
+    }
+
+    #[test]
     fn batched_joint_energy_equals_pair_by_pair_scoring() {
         // 300 candidates: 600 rows, more than one parallel block; the paper's encoding, with
         // the world block (with and without its approach axis), and with the world block
