@@ -9,8 +9,10 @@
 //! name the file, and an input that is invalid by construction (a NaN where a number must be
 //! finite, a truncated binary file, a missing required element) must be an error.
 //!
-//! Cases per test come from `SHAREDGRASP_FUZZ_CASES` (default 300: the file runs in well under a
-//! minute on 2 cores in release). A deeper run is opt in:
+//! Cases per property test come from `SHAREDGRASP_FUZZ_CASES` (default 2000, for every reader:
+//! the whole file took 15 s in release on 2 shared cores); the finite sets of defects (every
+//! coordinate of an STL, every cell of a grasp CSV, every field of a dataset header) are tried
+//! in full by plain tests. A deeper run is opt in:
 //!
 //! ```text
 //! SHAREDGRASP_FUZZ_CASES=20000 cargo test --release --test fuzz_readers
@@ -40,7 +42,7 @@ fn cases() -> u32 {
     std::env::var("SHAREDGRASP_FUZZ_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(300)
+        .unwrap_or(2000)
 }
 
 fn config() -> ProptestConfig {

@@ -197,7 +197,8 @@ pub const MAX_PLACEMENTS: usize = 10_000;
 /// element count overflows `u64` is refused before the reader multiplies it out. `None` when the
 /// header is not one this can read; the reader then reports it.
 fn claimed_shape(bytes: &[u8]) -> Option<Vec<u64>> {
-    let text = std::str::from_utf8(bytes.get(10..bytes.len().min(10 + 4096))?).ok()?;
+    // the header dict follows a 10- or 12-byte preamble; numpy keeps it short
+    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
     let after = &text[text.find("'shape'")? + 7..];
     let tuple = &after[after.find('(')? + 1..];
     let tuple = &tuple[..tuple.find(')')?];
@@ -380,5 +381,57 @@ impl Dataset {
             sets.insert(name.clone(), set);
         }
         Ok(Self { header, sets })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An `.npy` file with a hand-written header dict and `data`.
+    fn npy(dict: &str, data: &[u8]) -> Vec<u8> {
+        let mut h = dict.to_string();
+        while !(10 + h.len() + 1).is_multiple_of(16) {
+            h.push(' ');
+        }
+        h.push('\n');
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        b.extend_from_slice(&(h.len() as u16).to_le_bytes());
+        b.extend_from_slice(h.as_bytes());
+        b.extend_from_slice(data);
+        b
+    }
+
+    #[test]
+    fn claimed_sizes_are_checked_before_reading() {
+        let dir = std::env::temp_dir().join(format!("sg-npy-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("big.npy");
+        let huge = u64::MAX;
+        let dict = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({huge}, 7), }}");
+        std::fs::write(&p, npy(&dict, &[0; 16])).unwrap();
+        let e = read_npy::<f64>(&p, &[huge, 7]).unwrap_err().to_string();
+        assert!(e.contains("big.npy") && e.contains("64 bits"), "{e}");
+        // a shape that fits, but more data than the file holds
+        let dict = "{'descr': '<f8', 'fortran_order': False, 'shape': (10000000, 7), }";
+        std::fs::write(&p, npy(dict, &[0; 16])).unwrap();
+        let e = read_npy::<f64>(&p, &[10_000_000, 7])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("big.npy") && e.contains("holds 16 data bytes"),
+            "{e}"
+        );
+        // column-major data comes back row-major
+        let dict = "{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }";
+        let data: Vec<u8> = [1.0f64, 4.0, 2.0, 5.0, 3.0, 6.0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        std::fs::write(&p, npy(dict, &data)).unwrap();
+        assert_eq!(
+            read_npy::<f64>(&p, &[2, 3]).unwrap(),
+            vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+        );
     }
 }

@@ -142,7 +142,7 @@ impl TriMesh {
 
     /// Refuses a mesh with no 3-D hull: vertices all (nearly) coincident, on a line or in a plane,
     /// an extent under [`MIN_EXTENT`], or a vertex farther than [`MAX_COORDINATE`] from the origin
-    /// (which `f32` geometry cannot hold to a usable precision). Needs at least one vertex.
+    /// (which `f32` geometry cannot hold to a usable precision) or not finite.
     pub fn check_solid(&self, path: &Path) -> Result<(), MeshError> {
         let bad = |message: String| MeshError::Degenerate {
             path: path.to_path_buf(),
@@ -152,7 +152,8 @@ impl TriMesh {
             .vertices
             .iter()
             .enumerate()
-            .find(|(_, v)| v.coords.amax() > MAX_COORDINATE)
+            // written so that a NaN is refused too
+            .find(|(_, v)| !v.coords.iter().all(|c| c.abs() <= MAX_COORDINATE))
         {
             return Err(bad(format!(
                 "vertex {i} at {:?} is beyond {MAX_COORDINATE} m of the origin (check the scale)",
@@ -171,7 +172,7 @@ impl TriMesh {
                 .fold((0.0, a), |best, x| if x.0 > best.0 { x } else { best })
         };
         let (extent, b) = farthest(&|v| (v - a).norm());
-        if !(extent >= MIN_EXTENT) {
+        if extent < MIN_EXTENT {
             return Err(bad(format!(
                 "its vertices lie within {extent:e} m of each other, under the {MIN_EXTENT:e} m \
                  minimum (check the scale)"
@@ -179,14 +180,14 @@ impl TriMesh {
         }
         let u = (b - a) / extent;
         let (width, c) = farthest(&|v| (v - a - u * u.dot(&(v - a))).norm());
-        if !(width >= MIN_THICKNESS * extent) {
+        if width < MIN_THICKNESS * extent {
             return Err(bad(format!(
                 "its vertices lie on a line (within {width:e} m over {extent:e} m)"
             )));
         }
         let normal = u.cross(&(c - a)).normalize();
         let (thickness, _) = farthest(&|v| normal.dot(&(v - a)).abs());
-        if !(thickness >= MIN_THICKNESS * extent) {
+        if thickness < MIN_THICKNESS * extent {
             return Err(bad(format!(
                 "its vertices lie in a plane (within {thickness:e} m over {extent:e} m; \
                  a solid needs {MIN_THICKNESS:e} of its extent)"

@@ -10,6 +10,7 @@ use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
 use super::encoding::Encoding;
 use super::mlp::{Dense, Mlp};
+use crate::dataset::MAX_PLACEMENTS;
 
 /// Format tag of the metadata.
 pub const MODEL_FORMAT: &str = "sharedgrasp-energy-1";
@@ -65,7 +66,8 @@ pub const MAX_ACTIVATION: f64 = 1e30;
 
 impl ModelMeta {
     /// Checks the fields the weights do not: at least one layer, no layer of width 0, one
-    /// output, a positive finite `jaw_max`, finite thresholds and a non-empty grasp set.
+    /// output, at most [`MAX_PLACEMENTS`] placements, a positive finite `jaw_max`, finite
+    /// thresholds and a non-empty grasp set.
     pub fn validate(&self) -> Result<(), String> {
         if self.sizes.len() < 2 {
             return Err(format!(
@@ -80,6 +82,12 @@ impl ModelMeta {
             return Err(format!(
                 "sizes {:?}: an energy model has 1 output",
                 self.sizes
+            ));
+        }
+        let placements = self.encoding.placements;
+        if placements > MAX_PLACEMENTS {
+            return Err(format!(
+                "encoding.placements is {placements}, must be at most {MAX_PLACEMENTS}"
             ));
         }
         let jaw = self.encoding.jaw_max;
@@ -128,7 +136,7 @@ fn check_output_bound(mlp: &Mlp) -> Result<(), String> {
             })
             .collect();
         let worst = out.iter().copied().fold(0.0, f64::max);
-        if !(worst <= MAX_ACTIVATION) {
+        if !worst.is_finite() || worst > MAX_ACTIVATION {
             return Err(format!(
                 "layers.{k}.weight: with inputs within +-{INPUT_BOUND} its outputs could reach \
                  {worst:.3e}, beyond the {MAX_ACTIVATION:e} an f32 energy model may reach"
@@ -350,6 +358,9 @@ mod tests {
         m.meta.thresholds.h_s = 1e308 * 10.0;
         // JSON has no infinity: it is written as null and refused as metadata
         assert!(refused(&m, "hs.safetensors").contains("metadata"));
+        let mut m = model();
+        m.meta.encoding.placements = usize::MAX;
+        assert!(refused(&m, "p.safetensors").contains("placements"));
         let mut m = model();
         m.meta.grasps = 0;
         assert!(refused(&m, "g0.safetensors").contains("grasps"));

@@ -167,7 +167,7 @@ fn check_names_and_limits(
             }
             Revolute | Prismatic | Continuous if limit => {
                 for (attr, v) in [("velocity", j.limit.velocity), ("effort", j.limit.effort)] {
-                    if !(v >= 0.0) {
+                    if v.is_nan() || v < 0.0 {
                         return Err(bad(format!("<limit {attr}> must be >= 0, got {v}")));
                     }
                 }
