@@ -15,8 +15,10 @@
 //! in full by plain tests. A deeper run is opt in:
 //!
 //! ```text
-//! SHAREDGRASP_FUZZ_CASES=20000 cargo test --release --test fuzz_readers
+//! SHAREDGRASP_FUZZ_CASES=20000 SHAREDGRASP_FUZZ_SEED=7 cargo test --release --test fuzz_readers
 //! ```
+//!
+//! The seed is fixed (15, or `SHAREDGRASP_FUZZ_SEED`), so a run is repeatable.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -25,6 +27,7 @@ use std::time::Duration;
 
 use proptest::prelude::*;
 use proptest::sample::Index;
+use proptest::test_runner::RngSeed;
 use sharedgrasp::dataset::{Dataset, FORMAT, Header, write_npy};
 use sharedgrasp::geometry::TriMesh;
 use sharedgrasp::grasps::{Grasp, GraspSet};
@@ -45,9 +48,20 @@ fn cases() -> u32 {
         .unwrap_or(2000)
 }
 
+/// A fixed seed, so that a run is repeatable; `SHAREDGRASP_FUZZ_SEED` picks another.
+fn seed() -> u64 {
+    std::env::var("SHAREDGRASP_FUZZ_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(15)
+}
+
 fn config() -> ProptestConfig {
     ProptestConfig {
         cases: cases(),
+        rng_seed: RngSeed::Fixed(seed()),
+        // the seed reproduces a failure; no regression files are written into tests/
+        failure_persistence: None,
         // a failing case is reported as found: shrinking a hang would take LIMIT per step
         max_shrink_iters: 64,
         ..ProptestConfig::default()
@@ -857,12 +871,14 @@ proptest! {
         if truncated {
             prop_assert!(r.is_err(), "a truncated array loaded");
         }
+        // (a header whose `sets` lost its line loads with no sets: it claims none)
         if let Ok(d) = r {
-            let set = &d.sets["train"];
-            prop_assert_eq!(set.poses.len(), 7 * set.len());
-            prop_assert_eq!(set.feasible.len(), d.header.grasps * set.len());
-            for i in 0..set.len() {
-                let _ = sharedgrasp::learning::fit::pose_of(set, i);
+            for set in d.sets.values() {
+                prop_assert_eq!(set.poses.len(), 7 * set.len());
+                prop_assert_eq!(set.feasible.len(), d.header.grasps * set.len());
+                for i in 0..set.len() {
+                    let _ = sharedgrasp::learning::fit::pose_of(set, i);
+                }
             }
         }
     }
