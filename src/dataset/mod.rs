@@ -240,17 +240,104 @@ pub fn write_npy<T: npyz::AutoSerialize + Copy>(
     crate::output::write_atomic(path, &buf).map_err(io(path))
 }
 
-/// Reads a NumPy array, checking its shape.
+/// The most stable placements a dataset header may claim: each is a column of every input row,
+/// so an absurd count would exhaust memory in training rather than fail here.
+pub const MAX_PLACEMENTS: usize = 10_000;
+
+/// The shape an `.npy` header claims, read from its text without building it: a shape whose
+/// element count overflows `u64` is refused before the reader multiplies it out. `None` when the
+/// header is not one this can read; the reader then reports it.
+fn claimed_shape(bytes: &[u8]) -> Option<Vec<u64>> {
+    // the header dict follows a 10- or 12-byte preamble; numpy keeps it short
+    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
+    let after = &text[text.find("'shape'")? + 7..];
+    let tuple = &after[after.find('(')? + 1..];
+    let tuple = &tuple[..tuple.find(')')?];
+    tuple
+        .split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse().ok())
+        .collect()
+}
+
+/// Reads a NumPy array, checking its shape and that the file holds exactly the data it claims
+/// before decoding any. A Fortran-order (column-major) 2-D array is transposed to our row-major.
 pub fn read_npy<T: npyz::Deserialize>(path: &Path, shape: &[u64]) -> Result<Vec<T>, DatasetError> {
     let bytes = std::fs::read(path).map_err(io(path))?;
+    let bad = |message: String| DatasetError::Bad {
+        path: path.to_path_buf(),
+        message,
+    };
+    if let Some(claimed) = claimed_shape(&bytes)
+        && claimed
+            .iter()
+            .try_fold(1u64, |a, &d| a.checked_mul(d))
+            .is_none()
+    {
+        return Err(bad(format!(
+            "shape {claimed:?} has more elements than fit in 64 bits"
+        )));
+    }
     let npy = npyz::NpyFile::new(&bytes[..]).map_err(io(path))?;
     if npy.shape() != shape {
+        return Err(bad(format!(
+            "shape {:?}, the header says {shape:?}",
+            npy.shape()
+        )));
+    }
+    let header = npy.header().clone();
+    let data = npy.into_inner();
+    let want = header
+        .dtype()
+        .num_bytes()
+        .and_then(|b| (b as u64).checked_mul(header.len()));
+    if want != Some(data.len() as u64) {
+        return Err(bad(format!(
+            "holds {} data bytes; shape {shape:?} of {} needs {}",
+            data.len(),
+            header.dtype().descr(),
+            want.map_or("more than 2^64".into(), |w| w.to_string())
+        )));
+    }
+    let order = header.order();
+    let v = npyz::NpyFile::with_header(header, data)
+        .into_vec::<T>()
+        .map_err(io(path))?;
+    Ok(match (order, shape) {
+        (npyz::Order::Fortran, &[rows, cols]) => transpose(v, rows as usize, cols as usize),
+        _ => v,
+    })
+}
+
+/// A column-major `rows x cols` matrix as row-major.
+fn transpose<T>(v: Vec<T>, rows: usize, cols: usize) -> Vec<T> {
+    let mut cells: Vec<Option<T>> = v.into_iter().map(Some).collect();
+    let mut out = Vec::with_capacity(cells.len());
+    for i in 0..rows {
+        for j in 0..cols {
+            out.extend(cells[j * rows + i].take());
+        }
+    }
+    out
+}
+
+/// Refuses a pose that is not finite or whose quaternion is not a unit one (within 1e-3), and a
+/// table pose that is not finite, naming the file and the row.
+fn check_poses(set: &PoseSet, poses: &Path, table: &Path) -> Result<(), DatasetError> {
+    for (i, row) in set.poses.chunks_exact(7).enumerate() {
+        crate::math::iso_from_array(row).map_err(|e| DatasetError::Bad {
+            path: poses.to_path_buf(),
+            message: format!("row {i}: {e}"),
+        })?;
+    }
+    if let Some(i) = set.table.iter().position(|v| !v.is_finite()) {
         return Err(DatasetError::Bad {
-            path: path.to_path_buf(),
-            message: format!("shape {:?}, the header says {shape:?}", npy.shape()),
+            path: table.to_path_buf(),
+            message: format!("row {}: not a finite number", i / 3),
         });
     }
-    npy.into_vec::<T>().map_err(io(path))
+    Ok(())
 }
 
 /// A dataset read back, checked against its header.
@@ -287,6 +374,15 @@ impl Dataset {
                 header.grasp_hash
             )));
         }
+        if header.placements == 0 || header.placements > MAX_PLACEMENTS {
+            return Err(bad(format!(
+                "placements: {}, must be 1..={MAX_PLACEMENTS}",
+                header.placements
+            )));
+        }
+        if header.grasps == 0 {
+            return Err(bad("grasps: 0, a dataset needs at least one".into()));
+        }
         let n = header.grasps as u64;
         let mut sets = BTreeMap::new();
         for (name, &m) in &header.sets {
@@ -320,6 +416,7 @@ impl Dataset {
                 placement: read_npy(&f("placement"), &[m])?,
                 feasible: read_npy(&f("feasible"), &[m, n])?,
             };
+            check_poses(&set, &f("poses"), &f("table"))?;
             if let Some(p) = set
                 .placement
                 .iter()
@@ -335,5 +432,57 @@ impl Dataset {
             sets.insert(name.clone(), set);
         }
         Ok(Self { header, sets })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An `.npy` file with a hand-written header dict and `data`.
+    fn npy(dict: &str, data: &[u8]) -> Vec<u8> {
+        let mut h = dict.to_string();
+        while !(10 + h.len() + 1).is_multiple_of(16) {
+            h.push(' ');
+        }
+        h.push('\n');
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        b.extend_from_slice(&(h.len() as u16).to_le_bytes());
+        b.extend_from_slice(h.as_bytes());
+        b.extend_from_slice(data);
+        b
+    }
+
+    #[test]
+    fn claimed_sizes_are_checked_before_reading() {
+        let dir = std::env::temp_dir().join(format!("sg-npy-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("big.npy");
+        let huge = u64::MAX;
+        let dict = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({huge}, 7), }}");
+        std::fs::write(&p, npy(&dict, &[0; 16])).unwrap();
+        let e = read_npy::<f64>(&p, &[huge, 7]).unwrap_err().to_string();
+        assert!(e.contains("big.npy") && e.contains("64 bits"), "{e}");
+        // a shape that fits, but more data than the file holds
+        let dict = "{'descr': '<f8', 'fortran_order': False, 'shape': (10000000, 7), }";
+        std::fs::write(&p, npy(dict, &[0; 16])).unwrap();
+        let e = read_npy::<f64>(&p, &[10_000_000, 7])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("big.npy") && e.contains("holds 16 data bytes"),
+            "{e}"
+        );
+        // column-major data comes back row-major
+        let dict = "{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }";
+        let data: Vec<u8> = [1.0f64, 4.0, 2.0, 5.0, 3.0, 6.0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        std::fs::write(&p, npy(dict, &data)).unwrap();
+        assert_eq!(
+            read_npy::<f64>(&p, &[2, 3]).unwrap(),
+            vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+        );
     }
 }

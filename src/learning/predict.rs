@@ -37,6 +37,8 @@ pub enum ScorerError {
     Width { got: usize, want: usize },
     #[error("the network's last layer has {0} outputs, an energy model has 1")]
     Outputs(usize),
+    #[error("the network's layer {0} has width 0")]
+    EmptyLayer(usize),
 }
 
 impl EnergyScorer {
@@ -47,6 +49,13 @@ impl EnergyScorer {
                 got: mlp.inputs(),
                 want: encoding.row_len(),
             });
+        }
+        if let Some(k) = mlp
+            .layers
+            .iter()
+            .position(|l| l.inputs == 0 || l.outputs == 0)
+        {
+            return Err(ScorerError::EmptyLayer(k));
         }
         let out = mlp.layers.last().map_or(0, |l| l.outputs);
         if out != 1 {
@@ -228,6 +237,16 @@ mod tests {
 
     fn pose((xyz, rpy, k): ([f64; 3], [f64; 3], usize)) -> (Iso, usize) {
         (iso_from_xyz_rpy(xyz, rpy), k)
+    }
+
+    #[test]
+    fn a_layer_of_width_zero_is_an_error_not_a_panic() {
+        let encoding = Encoding::pose(3, 0.104);
+        let mlp = Mlp::random(&[encoding.row_len(), 0, 1], 9);
+        assert_eq!(
+            EnergyScorer::new(mlp, encoding, &set(4)).unwrap_err(),
+            ScorerError::EmptyLayer(0)
+        );
     }
 
     #[test]
