@@ -942,6 +942,39 @@ impl CollisionWorld {
     }
 }
 
+/// A lower bound of the distance between two shapes (0 when they touch). For convex shapes
+/// (support maps), the gap between their support planes across the direction joining the
+/// closest points GJK found: GJK stops within a tolerance, so the distance it reports can exceed
+/// the true one (a cylinder 5.5 mm from a box by parry's distance was at most 4.7 mm from it by
+/// brute force), while two parallel support planes cannot lie farther apart than the shapes. For
+/// other shapes (meshes, compounds), parry's distance.
+pub(super) fn gap_lower_bound(
+    p1: &parry3d::math::Pose,
+    s1: &SharedShape,
+    p2: &parry3d::math::Pose,
+    s2: &SharedShape,
+) -> f64 {
+    use parry3d::query::ClosestPoints;
+    let (Some(a), Some(b)) = (s1.as_support_map(), s2.as_support_map()) else {
+        return parry3d::query::distance(p1, &*s1.0, p2, &*s2.0)
+            .map_or(0.0, |d| (d.distance as f64).max(0.0));
+    };
+    match parry3d::query::closest_points(p1, &*s1.0, p2, &*s2.0, f32::MAX) {
+        Ok(ClosestPoints::WithinMargin(x, y)) => {
+            let d = x - y;
+            let len = d.length();
+            if len <= 0.0 {
+                return 0.0;
+            }
+            let n = d / len;
+            let low_a = a.support_point(p1, -n).dot(n) as f64;
+            let high_b = b.support_point(p2, n).dot(n) as f64;
+            (low_a - high_b).max(0.0)
+        }
+        _ => 0.0,
+    }
+}
+
 /// Whether two shapes touch: overlap when `margin` is 0, closer than `margin` otherwise. A pair
 /// parry cannot test counts as touching, which errs on the safe side.
 #[inline]

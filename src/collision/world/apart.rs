@@ -11,7 +11,7 @@
 
 use std::f64::consts::PI;
 
-use super::{BodyKind, CollisionWorld, ElementReach, GAP_SLACK, Query};
+use super::{BodyKind, CollisionWorld, ElementReach, GAP_SLACK, Query, gap_lower_bound};
 use crate::robot::JointKind;
 
 /// One box of the search: centre and half-width of each searched dimension (the joints between
@@ -142,17 +142,15 @@ impl CollisionWorld {
         (lo + hi) / 2.0
     }
 
-    /// The smallest distance between the elements of two robot bodies at `q` (0 when they touch
-    /// or parry cannot measure them).
+    /// A lower bound of the distance between the elements of two robot bodies at `q` (0 when
+    /// they touch or parry cannot measure them).
     fn bodies_gap(&self, a: usize, b: usize, q: &[f64], jaw: f64) -> f64 {
         let placed = self.placed_elements(&Query::robot(q, jaw));
         let of = |body: usize| placed.iter().filter(move |(e, _, _)| *e == body);
         let mut gap = f64::INFINITY;
         for (_, pa, sa) in of(a) {
             for (_, pb, sb) in of(b) {
-                let d = parry3d::query::distance(pa, &*sa.0, pb, &*sb.0)
-                    .map_or(0.0, |d| d.distance as f64);
-                gap = gap.min(d.max(0.0));
+                gap = gap.min(gap_lower_bound(pa, sa, pb, sb));
             }
         }
         gap

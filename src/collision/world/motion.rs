@@ -9,7 +9,9 @@
 //! pairs a query checks is the configuration's clearance along the edge
 //! ([`CollisionWorld::clearance_with`]).
 
-use super::{BodyKind, CollisionWorld, Element, Movers, PairVisitor, Query, Scratch};
+use super::{
+    BodyKind, CollisionWorld, Element, Movers, PairVisitor, Query, Scratch, gap_lower_bound,
+};
 use crate::geometry::Gripper;
 use crate::math::Iso;
 use crate::robot::JointKind;
@@ -144,11 +146,8 @@ impl PairVisitor for Clearance<'_> {
         let gap = if bound > self.margin {
             bound
         } else {
-            match parry3d::query::distance(a.0, &*a.1.0, b.0, &*b.1.0) {
-                Ok(d) => d.distance as f64,
-                // a pair parry cannot measure counts as touching, as in the plain check
-                Err(_) => return true,
-            }
+            // a pair parry cannot measure gets 0, and counts as touching, as in the plain check
+            gap_lower_bound(a.0, a.1, b.0, b.1)
         };
         if gap <= self.margin {
             return true;
