@@ -50,8 +50,9 @@ struct RonGrasp {
     width: f64,
 }
 
+/// The rows of the rotation the hash is computed from, so that reading them back hashes alike.
 fn rows(pose: &Iso) -> [f64; 9] {
-    let m = pose.rotation.to_rotation_matrix();
+    let m = super::stored_rotation(&pose.rotation).to_rotation_matrix();
     let m = m.matrix();
     [
         m[(0, 0)],

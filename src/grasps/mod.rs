@@ -7,7 +7,7 @@ mod files;
 pub use antipodal::{AntipodalOptions, AntipodalOptionsError, ConeSpec};
 pub use files::GraspFileError;
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion};
 
 use crate::math::Iso;
 
@@ -35,7 +35,10 @@ impl GraspSet {
     }
 
     /// A content hash that survives a round trip through either file format: FNV-1a over every
-    /// number rounded to 1e-9 (positions in metres, rotation entries, widths), in order.
+    /// number rounded to 1e-9 (positions in metres, the rows of the [`stored_rotation`], widths),
+    /// in order. Files carry positions and widths bit for bit and the stored rotation's rows,
+    /// from which reading gets the stored rotation again bit for bit, so the hash of a set read
+    /// back is the hash of the set written.
     pub fn hash(&self) -> u64 {
         let mut h = 0xcbf2_9ce4_8422_2325u64;
         let mut eat = |v: f64| {
@@ -49,7 +52,7 @@ impl GraspSet {
             let t = g.pose.translation.vector;
             eat(g.width);
             t.iter().for_each(|&v| eat(v));
-            let r = g.pose.rotation.to_rotation_matrix();
+            let r = stored_rotation(&g.pose.rotation).to_rotation_matrix();
             r.matrix().transpose().iter().for_each(|&v| eat(v));
         }
         h
@@ -89,6 +92,31 @@ pub fn coverage(reference: &GraspSet, ours: &GraspSet, distance: f64, angle: f64
     covered as f64 / reference.len() as f64
 }
 
+/// The grid [`stored_rotation`] rounds to: 2^-45 (2.8e-14), 20 times the error of reading a
+/// rotation back from its rows (under 1e-15 in the quaternion) and 1/35,000 of the hash's 1e-9.
+const ROTATION_GRID: f64 = 1.0 / (1u64 << 45) as f64;
+
+/// The rotation as files carry it and [`GraspSet::hash`] reads it: `q` scaled so that its
+/// largest component (the first of equals) is 1, the others rounded to multiples of
+/// [`ROTATION_GRID`], back to unit length (within 5e-14 rad of `q`).
+///
+/// Reading the rows of the result gives a quaternion whose scaled components are within ~1e-15
+/// of the same grid points, so they round to them again: `stored_rotation` of what is read is
+/// bit for bit the rotation written.
+pub fn stored_rotation(q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    let c = q.coords;
+    let pivot = (1..4).fold(0, |p, i| if c[i].abs() > c[p].abs() { i } else { p });
+    let steps = c.map(|v| (v / c[pivot] / ROTATION_GRID).round());
+    // on a tie the pivot read back may be the other one, giving -q: the first non-zero component
+    // fixes the sign, and + 0.0 turns -0.0 into 0.0, so that the rows come out bit for bit
+    let sign = steps
+        .iter()
+        .find(|v| **v != 0.0)
+        .map_or(1.0, |v| v.signum());
+    let snapped = steps.map(|v| v * sign * ROTATION_GRID + 0.0);
+    UnitQuaternion::from_quaternion(Quaternion::from(snapped))
+}
+
 /// A rotation from a row-major 3x3 matrix, orthonormalised (files carry ~16 digits, and some
 /// writers fewer). `None` when the matrix is far from a rotation.
 pub fn rotation_from_rows(r: &[f64; 9]) -> Option<UnitQuaternion<f64>> {
@@ -100,7 +128,11 @@ pub fn rotation_from_rows(r: &[f64; 9]) -> Option<UnitQuaternion<f64>> {
     if err > 1e-3 || m.determinant() < 0.0 {
         return None;
     }
+    // Starting from the matrix's own quaternion, a rotation to ~16 digits is already the nearest
+    // one and comes back to within 1e-15; from the identity, the iteration stops up to 1e-12 off.
+    let guess = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
+    let guess = UnitQuaternion::new_normalize(guess.into_inner()).to_rotation_matrix();
     Some(UnitQuaternion::from_rotation_matrix(
-        &Rotation3::from_matrix_eps(&m, 1e-12, 100, Rotation3::identity()),
+        &Rotation3::from_matrix_eps(&m, 1e-12, 100, guess),
     ))
 }
