@@ -92,8 +92,10 @@ pub fn coverage(reference: &GraspSet, ours: &GraspSet, distance: f64, angle: f64
     covered as f64 / reference.len() as f64
 }
 
-/// The grid [`stored_rotation`] rounds to: 2^-45 (2.8e-14), 20 times the error of reading a
-/// rotation back from its rows (under 1e-15 in the quaternion) and 1/35,000 of the hash's 1e-9.
+/// The grid [`stored_rotation`] rounds to, 2^-45 (2.8e-14). Half a step is ten times what reading
+/// a rotation back from its rows moves a scaled component (~1e-15: Shepperd's method divides by at
+/// least 1 and the pivot is at least 1/2); a step is 1/35,000 of the hash's 1e-9, so rounding to
+/// it seldom changes a hash from that of the unrounded rotation.
 const ROTATION_GRID: f64 = 1.0 / (1u64 << 45) as f64;
 
 /// The rotation as files carry it and [`GraspSet::hash`] reads it: `q` scaled so that its
@@ -107,13 +109,11 @@ pub fn stored_rotation(q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
     let c = q.coords;
     let pivot = (1..4).fold(0, |p, i| if c[i].abs() > c[p].abs() { i } else { p });
     let steps = c.map(|v| (v / c[pivot] / ROTATION_GRID).round());
-    // on a tie the pivot read back may be the other one, giving -q: the first non-zero component
-    // fixes the sign, and + 0.0 turns -0.0 into 0.0, so that the rows come out bit for bit
-    let sign = steps
-        .iter()
-        .find(|v| **v != 0.0)
-        .map_or(1.0, |v| v.signum());
-    let snapped = steps.map(|v| v * sign * ROTATION_GRID + 0.0);
+    // On a tie, reading back may pick the other pivot and get -q's steps: the first non-zero
+    // step (there is one: the pivot's is 1) fixes the sign. `+ 0.0` makes -0.0 0.0, so that the
+    // rows come out bit for bit.
+    let first = steps.iter().find(|v| **v != 0.0).copied().unwrap_or(1.0);
+    let snapped = steps.map(|v| v * first.signum() * ROTATION_GRID + 0.0);
     UnitQuaternion::from_quaternion(Quaternion::from(snapped))
 }
 
