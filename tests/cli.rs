@@ -103,7 +103,8 @@ fn nova2_with(from: &str, to: &str) -> String {
 }
 
 /// The collision element of Link6, the one the mesh tests replace.
-const LINK6_GEOMETRY: &str = r#"<geometry><cylinder radius="0.03550" length="0.03640"/></geometry>"#;
+const LINK6_GEOMETRY: &str =
+    r#"<geometry><cylinder radius="0.03550" length="0.03640"/></geometry>"#;
 
 fn json_lines(stdout: &str) -> Vec<Value> {
     stdout

@@ -276,7 +276,9 @@ fn breakers() -> Vec<Breaker> {
             "collision.margin"
         },
         |s, r| {
-            s.collision.acm.samples = *[1_000_001, 100_000_000_000, usize::MAX].choose(r).expect("3");
+            s.collision.acm.samples = *[1_000_001, 100_000_000_000, usize::MAX]
+                .choose(r)
+                .expect("3");
             "collision.acm.samples"
         },
         |s, r| {

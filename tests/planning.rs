@@ -716,7 +716,10 @@ fn certified_edges_are_free_when_sampled_finely_and_cost_fewer_checks() {
         }
     }
     assert!(both_free > 10, "{both_free} edges free both ways");
-    assert!(unconfirmed <= 2, "{unconfirmed} blocked edges parry's distance did not confirm");
+    assert!(
+        unconfirmed <= 2,
+        "{unconfirmed} blocked edges parry's distance did not confirm"
+    );
     assert!(
         2 * certified_checks < sampled_checks,
         "{certified_checks} certified checks against {sampled_checks} samples"
