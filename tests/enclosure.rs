@@ -252,3 +252,31 @@ fn tempdir(tag: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+#[test]
+fn a_scenario_checks_a_mesh_urdf_on_given_primitives_grown_to_cover_it() {
+    use sharedgrasp::scenario::LoadedScenario;
+    let dir = tempdir("scenario");
+    mesh_robot(&dir);
+    let nova = common::repo().join("assets/robots/nova2/nova2.urdf");
+    let text = |grow: bool| {
+        format!(
+            "(robot: (urdf: \"mesh_robot.urdf\", collision_urdf: {nova:?}, grow_primitives: {grow}))"
+        )
+    };
+    let meshes = mesh_robot(&dir);
+    for grow in [true, false] {
+        let l = LoadedScenario::parse(&text(grow), &dir.join("s.ron")).unwrap();
+        let robot = l.robot(&PackageMap::default()).unwrap();
+        for (lc, m) in robot.collision.iter().zip(&meshes.collision) {
+            assert!(
+                lc.elements
+                    .iter()
+                    .all(|(_, s)| !matches!(s, GeometrySpec::Mesh { .. }))
+            );
+            let mesh = enclose::link_mesh(&m.elements).unwrap().unwrap();
+            // grown, they hold the bumps; as given, they do not
+            assert_eq!(enclose::covers(&lc.elements, &mesh, 1e-9), grow);
+        }
+    }
+}
