@@ -26,64 +26,48 @@ impl FieldError {
     }
 }
 
-/// `v` finite and > 0.
-pub fn positive(field: &str, v: f64) -> Result<(), FieldError> {
-    if v.is_finite() && v > 0.0 {
+/// `Ok` when `ok`, else the error `field: message`; the message is built only on failure.
+fn require(ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<(), FieldError> {
+    if ok {
         Ok(())
     } else {
-        Err(FieldError::new(
-            field,
-            format!("must be positive and finite, got {v}"),
-        ))
+        Err(FieldError::new(field, message()))
     }
+}
+
+/// `v` finite and > 0.
+pub fn positive(field: &str, v: f64) -> Result<(), FieldError> {
+    require(v.is_finite() && v > 0.0, field, || {
+        format!("must be positive and finite, got {v}")
+    })
 }
 
 /// `v` finite and >= 0.
 pub fn non_negative(field: &str, v: f64) -> Result<(), FieldError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(FieldError::new(
-            field,
-            format!("must be >= 0 and finite, got {v}"),
-        ))
-    }
+    require(v.is_finite() && v >= 0.0, field, || {
+        format!("must be >= 0 and finite, got {v}")
+    })
 }
 
 /// `v` in `[lo, hi]` (so not NaN).
 pub fn within(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), FieldError> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(FieldError::new(
-            field,
-            format!("must lie in [{lo}, {hi}], got {v}"),
-        ))
-    }
+    require((lo..=hi).contains(&v), field, || {
+        format!("must lie in [{lo}, {hi}], got {v}")
+    })
 }
 
 /// `v` in `(0, hi]` (so not NaN).
 pub fn positive_at_most(field: &str, v: f64, hi: f64) -> Result<(), FieldError> {
-    if v > 0.0 && v <= hi {
-        Ok(())
-    } else {
-        Err(FieldError::new(
-            field,
-            format!("must lie in (0, {hi}], got {v}"),
-        ))
-    }
+    require(v > 0.0 && v <= hi, field, || {
+        format!("must lie in (0, {hi}], got {v}")
+    })
 }
 
 /// A count in `[lo, hi]`.
 pub fn count(field: &str, n: usize, lo: usize, hi: usize) -> Result<(), FieldError> {
-    if (lo..=hi).contains(&n) {
-        Ok(())
-    } else {
-        Err(FieldError::new(
-            field,
-            format!("must lie in [{lo}, {hi}], got {n}"),
-        ))
-    }
+    require((lo..=hi).contains(&n), field, || {
+        format!("must lie in [{lo}, {hi}], got {n}")
+    })
 }
 
 #[cfg(test)]

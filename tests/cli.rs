@@ -23,7 +23,7 @@ struct Out {
 }
 
 /// Runs `sharedgrasp ARGS` in the repository root with `stdin` piped in.
-fn sg(args: &[&str], stdin: &str) -> Out {
+fn run_binary(args: &[&str], stdin: &[u8]) -> std::process::Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_sharedgrasp"))
         .args(args)
         .current_dir(repo())
@@ -33,14 +33,20 @@ fn sg(args: &[&str], stdin: &str) -> Out {
         .spawn()
         .expect("the binary starts");
     let mut pipe = child.stdin.take().expect("stdin is piped");
-    let input = stdin.to_string();
+    let input = stdin.to_vec();
     // a separate writer keeps a full stdout pipe from deadlocking us; a process that exits
     // before reading (a bad file) closes the pipe, which is fine
     let writer = std::thread::spawn(move || {
-        let _ = pipe.write_all(input.as_bytes());
+        let _ = pipe.write_all(&input);
     });
     let out = child.wait_with_output().expect("the binary runs");
     writer.join().expect("stdin writer");
+    out
+}
+
+/// Runs `sharedgrasp ARGS` with `stdin`; its output must be UTF-8.
+fn sg(args: &[&str], stdin: &str) -> Out {
+    let out = run_binary(args, stdin.as_bytes());
     Out {
         code: out.status.code(),
         stdout: String::from_utf8(out.stdout).expect("stdout is UTF-8"),
@@ -918,21 +924,7 @@ fn plan_refuses_bad_lines_and_j_without_a_model() {
 
 /// Runs `sharedgrasp ARGS` with raw bytes on stdin (for input that is not UTF-8).
 fn sg_bytes(args: &[&str], stdin: &[u8]) -> Out {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sharedgrasp"))
-        .args(args)
-        .current_dir(repo())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary starts");
-    let mut pipe = child.stdin.take().expect("stdin is piped");
-    let input = stdin.to_vec();
-    let writer = std::thread::spawn(move || {
-        let _ = pipe.write_all(&input);
-    });
-    let out = child.wait_with_output().expect("the binary runs");
-    writer.join().expect("stdin writer");
+    let out = run_binary(args, stdin);
     Out {
         code: out.status.code(),
         stdout: String::from_utf8_lossy(&out.stdout).into_owned(),

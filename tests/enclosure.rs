@@ -4,13 +4,11 @@
 
 mod common;
 
-use common::enclosure::cross_check;
+use common::enclosure::{cross_check, quickstart_world as world, scene};
 use common::rng;
 use nalgebra::Point3;
 use rand::Rng;
-use sharedgrasp::collision::{
-    AcmOptions, CollisionWorld, MeshMode, Obstacle, Table, enclose, shapes,
-};
+use sharedgrasp::collision::{AcmOptions, CollisionWorld, MeshMode, enclose};
 use sharedgrasp::geometry::{Gripper, GripperPreset, TriMesh};
 use sharedgrasp::math::Iso;
 use sharedgrasp::robot::{ChainSpec, GeometrySpec, PackageMap, UrdfRobot};
@@ -97,41 +95,6 @@ fn mesh_robot(dir: &std::path::Path) -> UrdfRobot {
     let path = dir.join("mesh_robot.urdf");
     std::fs::write(&path, &text).unwrap();
     UrdfRobot::from_file(&path, &PackageMap::default(), &ChainSpec::default()).unwrap()
-}
-
-fn scene() -> (Table, Obstacle) {
-    let table = Table {
-        size: [1.6, 1.2, 0.05],
-        center: [0.0, 0.3],
-    };
-    let post = Obstacle {
-        name: "post".into(),
-        pose: Iso::translation(-0.35, 0.45, 0.2),
-        shape: shapes::cylinder_z(0.04, 0.4),
-    };
-    (table, post)
-}
-
-/// The world of `robot` in the quickstart scene; the exact one samples no matrix of its own
-/// (the cross-check gives it ours).
-fn world(robot: &UrdfRobot, mode: MeshMode) -> CollisionWorld {
-    let (table, post) = scene();
-    let gripper = Gripper::new(GripperPreset::Wrs.params(), Iso::identity()).unwrap();
-    let acm = AcmOptions {
-        cache: false,
-        samples: if mode == MeshMode::Exact { 0 } else { 10_000 },
-        ..Default::default()
-    };
-    CollisionWorld::new(
-        robot,
-        mode,
-        Some(gripper),
-        Some(&table),
-        vec![post],
-        None,
-        &acm,
-    )
-    .unwrap()
 }
 
 #[test]

@@ -20,11 +20,14 @@
 //!
 //! The seed is fixed (15, or `SHAREDGRASP_FUZZ_SEED`), so a run is repeatable.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{OnceLock, mpsc};
 use std::time::Duration;
 
+use common::repo;
 use proptest::prelude::*;
 use proptest::sample::Index;
 use proptest::test_runner::RngSeed;
@@ -66,10 +69,6 @@ fn config() -> ProptestConfig {
         max_shrink_iters: 64,
         ..ProptestConfig::default()
     }
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// A new scratch folder (tests run in parallel, so each call gets its own); the caller removes
@@ -422,23 +421,6 @@ proptest! {
 
 // ---------------------------------------------------------------- meshes
 
-/// A binary STL of a tetrahedron with corners `v`.
-fn binary_stl(v: [[f32; 3]; 4]) -> Vec<u8> {
-    let faces = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
-    let mut b = vec![0u8; 80];
-    b.extend_from_slice(&(faces.len() as u32).to_le_bytes());
-    for f in faces {
-        b.extend_from_slice(&[0u8; 12]);
-        for i in f {
-            for c in v[i] {
-                b.extend_from_slice(&c.to_le_bytes());
-            }
-        }
-        b.extend_from_slice(&[0u8; 2]);
-    }
-    b
-}
-
 const TETRA: [[f32; 3]; 4] = [
     [0.0, 0.0, 0.0],
     [0.1, 0.0, 0.0],
@@ -503,7 +485,7 @@ proptest! {
 
     #[test]
     fn binary_stl_mutations(ms in prop::collection::vec(mutation(), 1..3), scale in scale()) {
-        let seed = binary_stl(TETRA);
+        let seed = common::tetra_stl(TETRA);
         let mut b = seed.clone();
         for m in &ms {
             b = apply(&b, m);
@@ -533,7 +515,7 @@ proptest! {
                 _ => [t[0] + k, t[1] + (k * 7.0).sin(), t[2]],
             }
         };
-        let r = mesh(binary_stl([p(0.0), p(0.3), p(0.5), p(0.9)]), "stl", [1.0; 3]);
+        let r = mesh(common::tetra_stl([p(0.0), p(0.3), p(0.5), p(0.9)]), "stl", [1.0; 3]);
         names(&r, "fuzz.stl")?;
         prop_assert!(r.is_err());
     }
@@ -606,7 +588,7 @@ proptest! {
 fn binary_stl_with_a_bad_coordinate_is_refused() {
     for at in (0..4).flat_map(|face| (0..9).map(move |k| 84 + 50 * face + 12 + 4 * k)) {
         for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
-            let mut b = binary_stl(TETRA);
+            let mut b = common::tetra_stl(TETRA);
             b[at..at + 4].copy_from_slice(&bad.to_le_bytes());
             let e = mesh(b, "stl", [1.0; 3]).unwrap_err();
             assert!(e.contains("fuzz.stl"), "{e}");

@@ -20,25 +20,12 @@ fn quickstart_text() -> String {
 
 /// A small binary STL: a tetrahedron.
 fn tetra_stl() -> Vec<u8> {
-    let v = [
+    common::tetra_stl([
         [0.0f32, 0.0, 0.0],
         [1.0, 0.0, 0.0],
         [0.0, 1.0, 0.0],
         [0.0, 0.0, 1.0],
-    ];
-    let faces = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
-    let mut b = vec![0u8; 80];
-    b.extend_from_slice(&(faces.len() as u32).to_le_bytes());
-    for f in faces {
-        b.extend_from_slice(&[0u8; 12]);
-        for i in f {
-            for c in v[i] {
-                b.extend_from_slice(&c.to_le_bytes());
-            }
-        }
-        b.extend_from_slice(&[0u8; 2]);
-    }
-    b
+    ])
 }
 
 fn urdf(text: &str) -> Result<UrdfRobot, sharedgrasp::robot::RobotError> {

@@ -97,33 +97,10 @@ fn our_primitives_enclose_the_official_meshes() {
 #[test]
 #[ignore = "reads ../shared"]
 fn our_nova2_never_says_free_where_the_official_meshes_touch() {
-    use sharedgrasp::collision::{AcmOptions, CollisionWorld, Obstacle, Table};
-    use sharedgrasp::geometry::{Gripper, GripperPreset};
-    use sharedgrasp::math::Iso;
-    let table = Table {
-        size: [1.6, 1.2, 0.05],
-        center: [0.0, 0.3],
-    };
-    let post = || Obstacle {
-        name: "post".into(),
-        pose: Iso::translation(-0.35, 0.45, 0.2),
-        shape: shapes::cylinder_z(0.04, 0.4),
-    };
-    let acm = AcmOptions {
-        cache: false,
-        ..Default::default()
-    };
-    let build = |robot: &sharedgrasp::robot::UrdfRobot, mode, acm: &AcmOptions| {
-        let g = Gripper::new(GripperPreset::Wrs.params(), Iso::identity()).unwrap();
-        CollisionWorld::new(robot, mode, Some(g), Some(&table), vec![post()], None, acm).unwrap()
-    };
-    let ours = build(&nova2(), MeshMode::ConvexHull, &acm);
-    // the exact world takes our matrix: no sampling of its own
-    let none = AcmOptions {
-        samples: 0,
-        ..acm.clone()
-    };
-    let mut exact = build(&official_nova2(&shared_dir()), MeshMode::Exact, &none);
+    use common::enclosure::quickstart_world;
+    let ours = quickstart_world(&nova2(), MeshMode::ConvexHull);
+    // the exact world takes our matrix: it samples none of its own
+    let mut exact = quickstart_world(&official_nova2(&shared_dir()), MeshMode::Exact);
     exact.set_acm(ours.acm().clone());
     let r = common::enclosure::cross_check(&exact, &ours, [-0.35, 0.45, 0.2], 5_200, &mut rng(78));
     eprintln!(

@@ -71,19 +71,10 @@ pub fn covers(prims: &[Primitive], mesh: &TriMesh, tol: f64) -> bool {
             if prims.iter().any(|p| c.iter().all(|v| outside(p, v) <= tol)) {
                 continue;
             }
-            let longest = (0..3)
-                .map(|k| (c[k] - c[(k + 1) % 3]).norm())
-                .fold(0.0, f64::max);
-            if longest <= SMALLEST_PIECE {
-                return false;
+            match split(&c) {
+                Some(pieces) => stack.extend(pieces),
+                None => return false,
             }
-            let m = [0, 1, 2].map(|k| nalgebra::center(&c[k], &c[(k + 1) % 3]));
-            stack.extend([
-                [c[0], m[0], m[2]],
-                [m[0], c[1], m[1]],
-                [m[2], m[1], c[2]],
-                [m[0], m[1], m[2]],
-            ]);
         }
     }
     true
@@ -178,6 +169,24 @@ fn widened(prim: &Primitive, points: &[Point3<f64>]) -> Option<Primitive> {
 /// primitive grows to hold such a piece whole.
 const SMALLEST_PIECE: f64 = 5e-4;
 
+/// A triangle's four halves (split at its edges' mid-points; together they tile it), or `None`
+/// when its longest edge is within [`SMALLEST_PIECE`].
+fn split(c: &[Point3<f64>; 3]) -> Option<[[Point3<f64>; 3]; 4]> {
+    let longest = (0..3)
+        .map(|k| (c[k] - c[(k + 1) % 3]).norm())
+        .fold(0.0, f64::max);
+    if longest <= SMALLEST_PIECE {
+        return None;
+    }
+    let m = [0, 1, 2].map(|k| nalgebra::center(&c[k], &c[(k + 1) % 3]));
+    Some([
+        [c[0], m[0], m[2]],
+        [m[0], c[1], m[1]],
+        [m[2], m[1], c[2]],
+        [m[0], m[1], m[2]],
+    ])
+}
+
 /// Grows `prims` until every triangle of `mesh` (in the same frame) lies inside their union.
 /// A triangle held by no single primitive is split at its edges' mid-points, down to pieces of
 /// [`SMALLEST_PIECE`], so that the pieces can be held by different primitives; a piece no
@@ -193,17 +202,8 @@ pub fn grow_to_cover(prims: &mut [Primitive], mesh: &TriMesh) -> Result<bool, St
             if prims.iter().any(|p| c.iter().all(|v| outside(p, v) == 0.0)) {
                 continue;
             }
-            let longest = (0..3)
-                .map(|k| (c[k] - c[(k + 1) % 3]).norm())
-                .fold(0.0, f64::max);
-            if longest > SMALLEST_PIECE {
-                let m = [0, 1, 2].map(|k| nalgebra::center(&c[k], &c[(k + 1) % 3]));
-                stack.extend([
-                    [c[0], m[0], m[2]],
-                    [m[0], c[1], m[1]],
-                    [m[2], m[1], c[2]],
-                    [m[0], m[1], m[2]],
-                ]);
+            if let Some(pieces) = split(&c) {
+                stack.extend(pieces);
                 continue;
             }
             // the nearest primitive grows: it need widen only by how far the piece lies out

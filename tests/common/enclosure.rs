@@ -3,7 +3,12 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::collision::{CollisionWorld, Query};
+use sharedgrasp::collision::{
+    AcmOptions, CollisionWorld, MeshMode, Obstacle, Query, Table, shapes,
+};
+use sharedgrasp::geometry::{Gripper, GripperPreset};
+use sharedgrasp::math::Iso;
+use sharedgrasp::robot::UrdfRobot;
 
 /// What a cross-check found.
 #[derive(Debug, Default)]
@@ -160,4 +165,40 @@ pub fn cross_check(
         test(&at(hi), w, &mut out);
     }
     out
+}
+
+/// The quickstart scene's table and post.
+pub fn scene() -> (Table, Obstacle) {
+    let table = Table {
+        size: [1.6, 1.2, 0.05],
+        center: [0.0, 0.3],
+    };
+    let post = Obstacle {
+        name: "post".into(),
+        pose: Iso::translation(-0.35, 0.45, 0.2),
+        shape: shapes::cylinder_z(0.04, 0.4),
+    };
+    (table, post)
+}
+
+/// The world of `robot` in the quickstart scene; the exact one samples no matrix of its own
+/// (the cross-check gives it ours).
+pub fn quickstart_world(robot: &UrdfRobot, mode: MeshMode) -> CollisionWorld {
+    let (table, post) = scene();
+    let gripper = Gripper::new(GripperPreset::Wrs.params(), Iso::identity()).unwrap();
+    let acm = AcmOptions {
+        cache: false,
+        samples: if mode == MeshMode::Exact { 0 } else { 10_000 },
+        ..Default::default()
+    };
+    CollisionWorld::new(
+        robot,
+        mode,
+        Some(gripper),
+        Some(&table),
+        vec![post],
+        None,
+        &acm,
+    )
+    .unwrap()
 }

@@ -57,6 +57,23 @@ pub fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
     q
 }
 
+/// A binary STL of a tetrahedron with corners `v`, faces wound outward for the default corners.
+pub fn tetra_stl(v: [[f32; 3]; 4]) -> Vec<u8> {
+    let faces = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&(faces.len() as u32).to_le_bytes());
+    for f in faces {
+        b.extend_from_slice(&[0u8; 12]);
+        for i in f {
+            for c in v[i] {
+                b.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        b.extend_from_slice(&[0u8; 2]);
+    }
+    b
+}
+
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
 }
