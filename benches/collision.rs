@@ -14,6 +14,7 @@ use sharedgrasp::collision::{CollisionWorld, Query, Scratch};
 use sharedgrasp::math::Iso;
 use sharedgrasp::robot::{Chain, PackageMap};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 
 /// Configurations per bench; the timed loops cycle through them.
 const N: usize = 1024;
@@ -23,10 +24,9 @@ const JAW: f64 = 0.06;
 fn world() -> CollisionWorld {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/quickstart.ron");
     let s = LoadedScenario::load(&path).expect("the quickstart scenario loads");
-    let robot = s.robot(&PackageMap::default()).expect("its robot loads");
-    let gripper = s.gripper().expect("its gripper builds");
-    s.collision_world(&robot, Some(gripper))
-        .expect("its collision world builds")
+    Setup::build(&s, &PackageMap::default())
+        .expect("its set-up builds")
+        .world
 }
 
 /// A uniformly random configuration inside the joint limits (unbounded joints: one turn).

@@ -26,6 +26,7 @@ use sharedgrasp::planning::{
 };
 use sharedgrasp::robot::{IkSolver, PackageMap};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 
 /// RRT queries in the printed statistics.
 const QUERIES: usize = 500;
@@ -67,12 +68,9 @@ struct Task {
 }
 
 fn task(l: &LoadedScenario, p: &Planner, start: &[f64]) -> Task {
-    let gripper = l.gripper().unwrap();
-    let object = l.object_model().unwrap();
-    let (grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
-    let mut search = l
-        .shared_search_with(&PackageMap::default(), &grasps)
-        .unwrap();
+    let setup = Setup::build(l, &PackageMap::default()).unwrap();
+    let grasps = setup.grasps().unwrap().clone();
+    let mut search = setup.shared_search_with(&grasps);
     let init = iso_from_xyz_rpy([0.25, 0.35, 0.0], [0.0, 0.0, 0.3]);
     let goal = iso_from_xyz_rpy([-0.2, 0.3, 0.0], [0.0, 0.0, 1.2]);
     let answer = search.query(&init, &goal, Method::A, 0).unwrap();
@@ -159,12 +157,9 @@ fn rrt_figures(label: &str, v: &mut Validity, opts: &PlanningOptions, free: &[Ve
 
 fn bench_planning(c: &mut Criterion) {
     let l = scenario();
-    let robot = l.robot(&PackageMap::default()).unwrap();
-    let world = l
-        .collision_world(&robot, Some(l.gripper().unwrap()))
-        .unwrap();
-    let ik: IkSolver = l.ik_solver(&robot).unwrap();
-    let start = l.seed_config(&robot).unwrap();
+    let setup = Setup::build(&l, &PackageMap::default()).unwrap();
+    let (world, ik, start): (_, IkSolver, _) =
+        (setup.world, setup.solver, setup.seed_config);
     let opts = PlanningOptions::default();
 
     let free = free_configs(&world, 2 * QUERIES);

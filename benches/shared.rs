@@ -19,7 +19,8 @@ use sharedgrasp::shared::SharedSearch;
 fn search(n: usize) -> SharedSearch {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/bottle_{n}.ron"));
     let l = LoadedScenario::load(&p).expect("bundled scenario");
-    l.shared_search(&Default::default())
+    sharedgrasp::setup::Setup::build(&l, &Default::default())
+        .and_then(|s| s.shared_search())
         .expect("the scenario builds")
 }
 

@@ -5,9 +5,8 @@ use std::path::Path;
 
 use crate::components::Method;
 use crate::math::Iso;
-use crate::robot::PackageMap;
-use crate::scenario::{LoadedScenario, ScenarioError};
-use crate::shared::{SharedSearch, TaskSpec};
+use crate::setup::{Setup, SetupError};
+use crate::shared::TaskSpec;
 
 /// Method A against J^O on the same pose pairs.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -43,18 +42,11 @@ fn pose_count(pairs: usize) -> usize {
     pairs.saturating_mul(2)
 }
 
-/// `tasks` pose pairs of `loaded` drawn from `stream` among its placements, each with its task
+/// `tasks` pose pairs of `setup` drawn from `stream` among its placements, each with its task
 /// seed (the stream's seed and the task's index).
-fn draw_tasks(
-    loaded: &LoadedScenario,
-    search: &SharedSearch,
-    stream: &str,
-    tasks: usize,
-) -> Result<Vec<(Iso, Iso, u64)>, ScenarioError> {
-    let placements = loaded.table_placements()?;
-    let world = &search.scene().world;
-    let poses = crate::dataset::draw(loaded, world, &placements, stream, pose_count(tasks))?;
-    let seed = crate::scenario::stage_seed(loaded.scenario.seed, stream);
+fn draw_tasks(setup: &Setup, stream: &str, tasks: usize) -> Result<Vec<(Iso, Iso, u64)>, SetupError> {
+    let poses = setup.draw(stream, pose_count(tasks))?;
+    let seed = crate::hash::stage_seed(setup.loaded.scenario.seed, stream);
     Ok((0..tasks)
         .map(|k| (poses[2 * k].1, poses[2 * k + 1].1, seed ^ k as u64))
         .collect())
@@ -73,25 +65,12 @@ fn specs(drawn: &[(Iso, Iso, u64)], method: Method) -> Vec<TaskSpec> {
         .collect()
 }
 
-/// Draws `pairs` pose pairs of `loaded` (stream `bench/shared`) and times A and J^O on each, J^O
+/// Draws `pairs` pose pairs of `setup` (stream `bench/shared`) and times A and J^O on each, J^O
 /// with the feasibility model in `model`.
-pub fn shared(
-    loaded: &LoadedScenario,
-    packages: &PackageMap,
-    model: &Path,
-    pairs: usize,
-) -> Result<SharedBench, ScenarioError> {
-    let mut search = loaded.shared_search_with_model(packages, model)?;
-    let placements = loaded.table_placements()?;
-    let world = &search.scene().world;
-    let poses = crate::dataset::draw(
-        loaded,
-        world,
-        &placements,
-        "bench/shared",
-        pose_count(pairs),
-    )?;
-    let bad = |e: crate::shared::SearchError| loaded.invalid_field("bench", e.to_string());
+pub fn shared(setup: &Setup, model: &Path, pairs: usize) -> Result<SharedBench, SetupError> {
+    let mut search = setup.shared_search_with_model(model)?;
+    let poses = setup.draw("bench/shared", pose_count(pairs))?;
+    let bad = |e: crate::shared::SearchError| setup.invalid("bench", e.to_string());
     let (first, second) = (&poses[0].1, &poses[1.min(poses.len() - 1)].1);
     // warm both paths (allocations, caches) before timing
     for m in [Method::A, Method::JO] {
@@ -193,18 +172,17 @@ fn category(reason: &str) -> String {
 /// Draws `tasks` pose pairs (stream `bench/plan`) and plans each with every method in
 /// `methods` from the scenario's seed configuration.
 pub fn plan(
-    loaded: &LoadedScenario,
-    packages: &PackageMap,
+    setup: &Setup,
     model: Option<&Path>,
     tasks: usize,
     methods: &[Method],
-) -> Result<PlanBench, ScenarioError> {
+) -> Result<PlanBench, SetupError> {
     let mut search = match model {
-        Some(m) => loaded.shared_search_with_model(packages, m)?,
-        None => loaded.shared_search(packages)?,
+        Some(m) => setup.shared_search_with_model(m)?,
+        None => setup.shared_search()?,
     };
     let start = search.seed_config().to_vec();
-    let drawn = draw_tasks(loaded, &search, "bench/plan", tasks)?;
+    let drawn = draw_tasks(setup, "bench/plan", tasks)?;
     let specs = |method| specs(&drawn, method);
     let possible: Vec<bool> = search
         .run_tasks(&specs(Method::A), None)
@@ -225,7 +203,7 @@ pub fn plan(
         let mut failures = std::collections::BTreeMap::new();
         let answers = search.run_batched(&all, Some(&start), |n| bar.inc(n as u64));
         for (a, &could) in answers.into_iter().zip(&possible) {
-            let a = a.map_err(|e| loaded.invalid_field("bench", e.to_string()))?;
+            let a = a.map_err(|e| setup.invalid("bench", e.to_string()))?;
             let Some(p) = a.plan else { continue };
             if p.success {
                 ok += 1;
@@ -288,13 +266,9 @@ pub struct TimingBench {
 /// Draws `tasks` pose pairs (stream `bench/timing`) and plans each with method A three times
 /// (see [`TimingBench`]). Path planning does not depend on the blends, and the reduced lines
 /// keep their IK solves' ends, so the RRT queries are the same in all three runs.
-pub fn timing(
-    loaded: &LoadedScenario,
-    packages: &PackageMap,
-    tasks: usize,
-) -> Result<TimingBench, ScenarioError> {
+pub fn timing(setup: &Setup, tasks: usize) -> Result<TimingBench, SetupError> {
     use crate::planning::PlanningOptions;
-    let mut search = loaded.shared_search(packages)?;
+    let mut search = setup.shared_search()?;
     let opts = search.planning().clone();
     let stops = PlanningOptions {
         blend_deviation: 0.0,
@@ -306,7 +280,7 @@ pub fn timing(
     };
     let start = search.seed_config().to_vec();
     let specs = specs(
-        &draw_tasks(loaded, &search, "bench/timing", tasks)?,
+        &draw_tasks(setup, "bench/timing", tasks)?,
         Method::A,
     );
     let bar = crate::progress::bar(

@@ -8,11 +8,13 @@
 pub mod bench;
 pub mod collision;
 pub mod geometry;
+pub mod hash;
 pub mod math;
 pub mod physics;
 pub mod planning;
 pub mod robot;
 pub mod scenario;
+pub mod setup;
 #[path = "../systems/mod.rs"]
 pub mod systems;
 

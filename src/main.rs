@@ -15,6 +15,7 @@ use sharedgrasp::math::{iso_from_array, iso_to_array};
 use sharedgrasp::robot::{ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, UrdfRobot};
 use sharedgrasp::scenario::GraspSource;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 
 #[derive(Parser)]
 #[command(
@@ -697,7 +698,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             }
             let g = match (gripper, &loaded) {
                 (Some(p), _) => Gripper::new(p.params(), Default::default())?,
-                (None, Some(l)) => l.gripper()?,
+                (None, Some(l)) => Gripper::new(l.gripper_params()?, l.scenario.gripper.mount.iso())?,
                 (None, None) => Gripper::new(GripperPreset::Wrs.params(), Default::default())?,
             };
             let object = sharedgrasp::objects::ObjectModel::load(&mesh, scale, None, 1000.0)?;
@@ -741,11 +742,12 @@ fn dispatch(cmd: Command) -> Result<()> {
         } => {
             set_threads(threads)?;
             let loaded = LoadedScenario::load(&scenario)?;
+            let setup = Setup::build(&loaded, &packages.map())?;
             let mut search = match &model {
-                Some(m) => loaded.shared_search_with_model(&packages.map(), m)?,
-                None => loaded.shared_search(&packages.map())?,
+                Some(m) => setup.shared_search_with_model(m)?,
+                None => setup.shared_search()?,
             };
-            let seed = sharedgrasp::scenario::stage_seed(loaded.scenario.seed, "select");
+            let seed = sharedgrasp::hash::stage_seed(loaded.scenario.seed, "select");
             each_line(|n, line| {
                 #[derive(serde::Deserialize)]
                 #[serde(deny_unknown_fields)]
@@ -828,7 +830,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                 progress: true,
                 max_chunks: None,
             };
-            let r = sharedgrasp::dataset::generate(&loaded, &packages.map(), &spec, &dir, &opts)?;
+            let r = Setup::build(&loaded, &packages.map())?.generate_dataset(&spec, &dir, &opts)?;
             if json {
                 say(serde_json::to_string(&r)?)?;
             } else {
@@ -870,20 +872,21 @@ fn dispatch(cmd: Command) -> Result<()> {
             planning
                 .validate()
                 .map_err(|e| anyhow!("--{}: {}", e.field.replace('_', "-"), e.message))?;
-            let robot = loaded.robot(&packages.map())?;
+            let setup = Setup::build(&loaded, &packages.map())?;
             let start = match start {
-                Some(q) => loaded.config(&robot, &q, "--start")?,
-                None => loaded.seed_config(&robot)?,
+                Some(q) => setup.config(&q, "--start")?,
+                None => setup.seed_config.clone(),
             };
-            robot
+            setup
+                .robot
                 .chain
                 .check_config(&start)
                 .map_err(|e| anyhow!("--start: {e}"))?;
             let mut search = match &model {
-                Some(m) => loaded.shared_search_with_model(&packages.map(), m)?,
-                None => loaded.shared_search(&packages.map())?,
+                Some(m) => setup.shared_search_with_model(m)?,
+                None => setup.shared_search()?,
             };
-            let seed = sharedgrasp::scenario::stage_seed(loaded.scenario.seed, "plan");
+            let seed = sharedgrasp::hash::stage_seed(loaded.scenario.seed, "plan");
             let mut out = std::io::BufWriter::new(std::io::stdout().lock());
             let mut pending: Vec<(usize, sharedgrasp::shared::TaskSpec)> = Vec::new();
             let mut flush = |pending: &mut Vec<(usize, sharedgrasp::shared::TaskSpec)>,
@@ -965,11 +968,12 @@ fn dispatch(cmd: Command) -> Result<()> {
             if !(1..=most).contains(&pairs) {
                 bail!("--pairs must lie in [1, {most}], got {pairs}");
             }
+            let setup = Setup::build(&loaded, &packages.map())?;
             match which {
                 BenchWhich::Shared => {
                     let model =
                         model.context("bench shared needs --model (a feasibility model)")?;
-                    let b = sharedgrasp::bench::shared(&loaded, &packages.map(), &model, pairs)?;
+                    let b = sharedgrasp::bench::shared(&setup, &model, pairs)?;
                     if json {
                         return say(serde_json::to_string(&b)?);
                     }
@@ -990,7 +994,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                     ))
                 }
                 BenchWhich::Timing => {
-                    let b = sharedgrasp::bench::timing(&loaded, &packages.map(), pairs)?;
+                    let b = sharedgrasp::bench::timing(&setup, pairs)?;
                     if json {
                         return say(serde_json::to_string(&b)?);
                     }
@@ -1023,8 +1027,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                         bail!("--methods: JR and JO need --model");
                     }
                     let b = sharedgrasp::bench::plan(
-                        &loaded,
-                        &packages.map(),
+                        &setup,
                         model.as_deref(),
                         pairs,
                         &methods,
@@ -1115,9 +1118,8 @@ fn dispatch(cmd: Command) -> Result<()> {
         } => {
             set_threads(threads)?;
             let loaded = LoadedScenario::load(&scenario)?;
-            let planned = sharedgrasp::learning::fit::Planned::load(&loaded, &data)?;
-            let model = sharedgrasp::learning::fit::fit_on(
-                &loaded,
+            let planned = Setup::build(&loaded, &Default::default())?.planned(&data)?;
+            let model = sharedgrasp::learning::fit::fit(
                 &planned,
                 model,
                 fraction,
@@ -1167,9 +1169,9 @@ fn dispatch(cmd: Command) -> Result<()> {
             let request = sharedgrasp::render::RenderRequest {
                 content: what,
                 poses,
-                packages: &packages.map(),
             };
-            let p = sharedgrasp::render::render(&loaded, &request)
+            let setup = Setup::build(&loaded, &packages.map())?;
+            let p = sharedgrasp::render::render(&setup, &request)
                 .with_context(|| format!("{}", scenario.display()))?;
             let glb = sharedgrasp::render::glb::write(&p.scene);
             sharedgrasp::output::write_atomic(&out, &glb)
@@ -1227,10 +1229,11 @@ fn dispatch(cmd: Command) -> Result<()> {
         } => {
             set_threads(threads)?;
             let loaded = scenario.as_deref().map(LoadedScenario::load).transpose()?;
-            let packages = packages.map();
+            let setup = (loaded.as_ref())
+                .map(|l| Setup::build(l, &packages.map()))
+                .transpose()?;
             let inputs = sharedgrasp::plots::make::Inputs {
-                scenario: loaded.as_ref(),
-                packages: &packages,
+                setup: setup.as_ref(),
                 model: model.as_deref(),
                 pair_model: pair_model.as_deref(),
                 data: data.as_deref(),
@@ -1256,12 +1259,11 @@ fn dispatch(cmd: Command) -> Result<()> {
             packages,
         } => {
             let loaded = LoadedScenario::load(&scenario)?;
-            let robot = loaded.robot(&packages.map())?;
-            let gripper = loaded.gripper()?;
-            let params = gripper.params.clone();
-            let world = loaded.collision_world(&robot, Some(gripper))?;
+            let setup = Setup::build(&loaded, &packages.map())?;
+            let params = setup.gripper.params.clone();
             let margin = loaded.scenario.collision.margin;
-            let object = loaded.object_pose();
+            let object = setup.object_pose();
+            let (robot, world) = (&setup.robot, &setup.world);
             each_line(|_, line| {
                 #[derive(serde::Deserialize)]
                 #[serde(deny_unknown_fields)]

@@ -8,14 +8,14 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::components::{Feasibility, IkSolutions, Label, ObjectAt, RobotState, WorldGrasp};
-use crate::geometry::placement::Placement;
 use crate::geometry::poses::{TablePose, sample_poses};
 use crate::grasps::antipodal::AntipodalStats;
+use crate::hash::stage_seed;
 use crate::math::iso_to_array;
-use crate::objects::{ObjectModel, PlacementReport, kept_placements, placements};
-use crate::resources::{Kinematics, Scene};
+use crate::objects::PlacementReport;
 use crate::robot::PackageMap;
-use crate::scenario::{GraspSource, LoadedScenario, ScenarioError, StageName, stage_seed};
+use crate::scenario::{GraspSource, ScenarioError, StageName};
+use crate::setup::{Setup, SetupError};
 
 /// One target's outcome.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -94,10 +94,10 @@ pub struct RunReport {
 }
 
 /// The number of (initial, goal) pairs `sampling.pairs` asks for, when the poses stage kept enough.
-fn pairs_of(loaded: &LoadedScenario, products: &Products) -> Result<usize, ScenarioError> {
-    let n = loaded.scenario.sampling.pairs;
+fn pairs_of(setup: &Setup, products: &Products) -> Result<usize, SetupError> {
+    let n = setup.loaded.scenario.sampling.pairs;
     if products.poses.len() < 2 * n {
-        return Err(loaded.invalid_field(
+        return Err(setup.invalid(
             "sampling.pairs",
             format!(
                 "{n} pairs need {} kept poses from the poses stage, there are {}",
@@ -112,10 +112,9 @@ fn pairs_of(loaded: &LoadedScenario, products: &Products) -> Result<usize, Scena
 /// What the stages hand on to each other.
 #[derive(Default)]
 struct Products {
-    object: Option<ObjectModel>,
-    placements: Option<Vec<Placement>>,
+    /// Whether a stage has used the object (its mesh warnings are reported from then on).
+    object_used: bool,
     poses: Vec<crate::math::Iso>,
-    grasps: Option<crate::grasps::GraspSet>,
 }
 
 /// What the label stage found.
@@ -154,22 +153,13 @@ pub struct PairReport {
     pub time_ms: f64,
 }
 
-fn need_object<'a>(
-    loaded: &LoadedScenario,
-    p: &'a mut Products,
-    stage: &str,
-) -> Result<&'a ObjectModel, ScenarioError> {
-    if p.object.is_none() {
-        p.object = loaded.object_model()?;
-    }
-    p.object.as_ref().ok_or_else(|| ScenarioError::Invalid {
-        path: loaded.path.clone(),
-        field: "object".into(),
-        message: format!("the {stage} stage needs an object"),
-    })
+fn need_object(setup: &Setup, p: &mut Products, stage: &str) -> Result<(), SetupError> {
+    setup.require_object(&format!("the {stage} stage"))?;
+    p.object_used = true;
+    Ok(())
 }
 
-fn write(dir: Option<&Path>, name: &str, text: &str) -> Result<(), ScenarioError> {
+fn write(dir: Option<&Path>, name: &str, text: &str) -> Result<(), SetupError> {
     let Some(dir) = dir else { return Ok(()) };
     let p = dir.join(name);
     crate::output::write_atomic(&p, text.as_bytes())
@@ -177,18 +167,16 @@ fn write(dir: Option<&Path>, name: &str, text: &str) -> Result<(), ScenarioError
     Ok(())
 }
 
-/// Runs the scenario's stages in order; result files go to `out` when given.
+/// Runs the scenario's stages in order; result files go to `out` when given. `packages`
+/// override the scenario's own package folders.
 pub fn run(
-    loaded: &LoadedScenario,
+    loaded: &crate::scenario::LoadedScenario,
     packages: &PackageMap,
     out: Option<&Path>,
-) -> Result<RunReport, ScenarioError> {
+) -> Result<RunReport, SetupError> {
     let t0 = Instant::now();
-    let robot = loaded.robot(packages)?;
-    let gripper = loaded.gripper()?;
-    let solver = loaded.ik_solver(&robot)?;
-    let seed_config = loaded.seed_config(&robot)?;
-    let world = loaded.collision_world(&robot, Some(gripper.clone()))?;
+    let setup = Setup::build(loaded, packages)?;
+    let (robot, world, solver) = (&setup.robot, &setup.world, &setup.solver);
     let bodies: Vec<usize> = world.robot_bodies().collect();
     let checked_self_pairs = bodies
         .iter()
@@ -216,55 +204,40 @@ pub fn run(
     report
         .timings_ms
         .insert("setup".into(), t0.elapsed().as_secs_f64() * 1e3);
-    let s = &loaded.scenario;
+    let s = &setup.loaded.scenario;
     let mut products = Products::default();
-    let mut world = Some(world);
-    let mut solver = Some(solver);
+    let mut targets_done = false;
     for &stage in &s.stages {
         let t = Instant::now();
         match stage {
             StageName::Placements => {
-                let obj = need_object(loaded, &mut products, "placements")?;
-                let spec = s
-                    .object
-                    .as_ref()
-                    .expect("an object model implies an object spec");
-                let (list, rep) = placements(obj, &spec.placements, &spec.physics);
+                need_object(&setup, &mut products, "placements")?;
+                let (_, rep) = setup.placement_report()?;
                 write(
                     out,
                     "placements.json",
-                    &serde_json::to_string_pretty(&rep).expect("serialises"),
+                    &serde_json::to_string_pretty(rep).expect("serialises"),
                 )?;
-                products.placements = Some(kept_placements(list, &rep));
-                report.placements = Some(rep);
+                report.placements = Some(rep.clone());
             }
             StageName::Grasps => {
                 if matches!(s.grasps, Some(GraspSource::Sample(_))) {
-                    need_object(loaded, &mut products, "grasps")?;
+                    need_object(&setup, &mut products, "grasps")?;
                 }
-                let (set, stats) = loaded.grasp_set(products.object.as_ref(), &gripper)?;
+                let (set, stats) = setup.grasps_with_stats()?;
                 write(out, "grasps.ron", &set.to_ron())?;
                 write(out, "grasps.csv", &set.to_csv())?;
                 report.grasps = Some(GraspSummary {
                     count: set.len(),
                     hash: set.hash_hex(),
-                    stats,
+                    stats: stats.clone(),
                 });
-                products.grasps = Some(set);
             }
             StageName::Poses => {
-                if products.placements.is_none() {
-                    let obj = need_object(loaded, &mut products, "poses")?;
-                    let spec = s
-                        .object
-                        .as_ref()
-                        .expect("an object model implies an object spec");
-                    let (list, rep) = placements(obj, &spec.placements, &spec.physics);
-                    products.placements = Some(kept_placements(list, &rep));
-                }
-                let kept = products.placements.as_ref().expect("just computed");
+                need_object(&setup, &mut products, "poses")?;
+                let kept = setup.placements()?;
                 if kept.is_empty() {
-                    return Err(loaded.invalid_field("object", "no placement passed the drop test"));
+                    return Err(setup.invalid("object", "no placement passed the drop test"));
                 }
                 let sp = &s.sampling;
                 let drawn = sample_poses(
@@ -274,9 +247,7 @@ pub fn run(
                     sp.method,
                     stage_seed(s.seed, "poses"),
                 );
-                let w = world
-                    .as_ref()
-                    .expect("the world lives until the targets stage");
+                let w = world;
                 let mut summary = PoseSummary {
                     drawn: drawn.len(),
                     kept: 0,
@@ -308,14 +279,9 @@ pub fn run(
             }
             StageName::Label => {
                 if products.poses.is_empty() {
-                    return Err(
-                        loaded.invalid_field("stages", "label needs the poses stage before it")
-                    );
+                    return Err(setup.invalid("stages", "label needs the poses stage before it"));
                 }
-                let mut search = match &products.grasps {
-                    Some(g) => loaded.shared_search_with(packages, g)?,
-                    None => loaded.shared_search(packages)?,
-                };
+                let mut search = setup.shared_search()?;
                 let labels = search.label(&products.poses);
                 let n = labels.first().map_or(0, |l| l.feasible.len());
                 let mask: Vec<u8> = labels
@@ -328,7 +294,7 @@ pub fn run(
                         &[labels.len() as u64, n as u64],
                         &mask,
                     )
-                    .map_err(|e| loaded.invalid_field("stages", e.to_string()))?;
+                    .map_err(|e| setup.invalid("stages", e.to_string()))?;
                 }
                 report.labelled = Some(LabelSummary {
                     poses: labels.len(),
@@ -337,17 +303,14 @@ pub fn run(
                 });
             }
             StageName::Shared => {
-                let n = pairs_of(loaded, &products)?;
-                let mut search = match &products.grasps {
-                    Some(g) => loaded.shared_search_with(packages, g)?,
-                    None => loaded.shared_search(packages)?,
-                };
+                let n = pairs_of(&setup, &products)?;
+                let mut search = setup.shared_search()?;
                 let seed = stage_seed(s.seed, "select");
                 for k in 0..n {
                     let (a, b) = (products.poses[2 * k], products.poses[2 * k + 1]);
                     let ans = search
                         .query(&a, &b, crate::components::Method::A, seed ^ k as u64)
-                        .map_err(|e| loaded.invalid_field("sampling.pairs", e.to_string()))?;
+                        .map_err(|e| setup.invalid("sampling.pairs", e.to_string()))?;
                     let cfg = ans.selected.and_then(|g| ans.configs.get(&g).cloned());
                     report.pairs.push(PairReport {
                         init: iso_to_array(&a),
@@ -368,13 +331,9 @@ pub fn run(
                 )?;
             }
             StageName::Plan => {
-                let n = pairs_of(loaded, &products)?;
-                let mut search = match &products.grasps {
-                    Some(g) => loaded.shared_search_with(packages, g)?,
-                    None => loaded.shared_search(packages)?,
-                };
-                let robot = loaded.robot(packages)?;
-                let start = loaded.seed_config(&robot)?;
+                let n = pairs_of(&setup, &products)?;
+                let mut search = setup.shared_search()?;
+                let start = setup.seed_config.clone();
                 let seed = stage_seed(s.seed, "select");
                 let specs: Vec<crate::shared::TaskSpec> = (0..n)
                     .map(|k| crate::shared::TaskSpec {
@@ -386,7 +345,7 @@ pub fn run(
                     .collect();
                 let mut lines = Vec::new();
                 for a in search.run_tasks(&specs, Some(&start)) {
-                    let a = a.map_err(|e| loaded.invalid_field("sampling.pairs", e.to_string()))?;
+                    let a = a.map_err(|e| setup.invalid("sampling.pairs", e.to_string()))?;
                     let line = crate::tasks::PlanLine::new(crate::components::Method::A, &a);
                     report.plans.push(PlanSummary {
                         success: line.success,
@@ -408,9 +367,9 @@ pub fn run(
                 let spec = &s.dataset;
                 let dir = match (out, &spec.out) {
                     (Some(o), _) => o.join("dataset"),
-                    (None, Some(d)) => loaded.resolve(d),
+                    (None, Some(d)) => setup.loaded.resolve(d),
                     (None, None) => {
-                        return Err(loaded.invalid_field(
+                        return Err(setup.invalid(
                             "dataset.out",
                             "the dataset stage needs --out or dataset.out",
                         ));
@@ -420,18 +379,16 @@ pub fn run(
                     progress: true,
                     ..Default::default()
                 };
-                report.dataset = Some(crate::dataset::generate(
-                    loaded, packages, spec, &dir, &opts,
-                )?);
+                report.dataset = Some(setup.generate_dataset(spec, &dir, &opts)?);
             }
             StageName::Targets => {
-                let (Some(w), Some(sv)) = (world.take(), solver.take()) else {
-                    return Err(loaded.invalid_field("stages", "targets may run once"));
-                };
-                report.targets = run_targets(loaded, &gripper, w, sv, seed_config.clone());
+                if std::mem::replace(&mut targets_done, true) {
+                    return Err(setup.invalid("stages", "targets may run once"));
+                }
+                report.targets = run_targets(&setup);
             }
         }
-        if let Some(o) = &products.object
+        if let Some(o) = setup.object().filter(|_| products.object_used)
             && report.warnings.is_empty()
         {
             report.warnings = o.warnings();
@@ -445,29 +402,13 @@ pub fn run(
 }
 
 /// The scenario's TCP targets through the ECS stages.
-fn run_targets(
-    loaded: &LoadedScenario,
-    gripper: &crate::geometry::Gripper,
-    world: crate::collision::CollisionWorld,
-    solver: crate::robot::IkSolver,
-    seed_config: Vec<f64>,
-) -> Vec<TargetReport> {
+fn run_targets(setup: &Setup) -> Vec<TargetReport> {
     let mut ecs = World::new();
     let mut schedule = Schedule::default();
-    crate::systems::install(
-        &mut ecs,
-        &mut schedule,
-        Kinematics {
-            solver,
-            seed_config,
-        },
-        Scene {
-            world,
-            margin: loaded.scenario.collision.margin,
-        },
-    );
-    let entities: Vec<Entity> = loaded
-        .scenario
+    let (kinematics, scene) = setup.ecs_resources();
+    crate::systems::install(&mut ecs, &mut schedule, kinematics, scene);
+    let gripper = &setup.gripper;
+    let entities: Vec<Entity> = (setup.loaded.scenario)
         .targets
         .iter()
         .enumerate()
@@ -478,7 +419,7 @@ fn run_targets(
                     tcp: t.pose.iso(),
                     jaw: gripper.clamp_jaw(t.jaw.unwrap_or(gripper.params.jaw_max)),
                 },
-                ObjectAt(loaded.object_pose()),
+                ObjectAt(setup.object_pose()),
                 IkSolutions::default(),
                 RobotState::default(),
                 Feasibility::Pending,

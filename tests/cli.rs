@@ -13,6 +13,7 @@ use sharedgrasp::collision::Query;
 use sharedgrasp::math::{iso_from_array, iso_to_array, pose_error};
 use sharedgrasp::robot::{IkKind, IkSolver, NumericOptions, PackageMap};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 
 /// What one run of the binary left behind.
 #[derive(Debug)]
@@ -408,12 +409,9 @@ fn ik_seed_config_of_the_wrong_length_is_refused() {
 /// What the library says about `q` in the quickstart scene: the pair's names, or None.
 fn library_check(q: &[f64], jaw: Option<f64>) -> Option<[String; 2]> {
     let loaded = LoadedScenario::load(&quickstart()).expect("quickstart loads");
-    let robot = loaded.robot(&PackageMap::default()).expect("robot");
-    let gripper = loaded.gripper().expect("gripper");
-    let jaw = jaw.unwrap_or(gripper.params.jaw_max);
-    let world = loaded
-        .collision_world(&robot, Some(gripper))
-        .expect("world");
+    let setup = Setup::build(&loaded, &PackageMap::default()).expect("set-up");
+    let jaw = jaw.unwrap_or(setup.gripper.params.jaw_max);
+    let world = &setup.world;
     world
         .check(&Query {
             margin: loaded.scenario.collision.margin,
@@ -560,8 +558,9 @@ fn run_json_and_report_file_agree() {
     let summaries = printed["plans"].as_array().unwrap();
     assert_eq!(plans.len(), loaded.scenario.sampling.pairs);
     assert_eq!(summaries.len(), plans.len());
-    let robot = loaded.robot(&PackageMap::default()).unwrap();
-    let start = loaded.seed_config(&robot).unwrap();
+    let start = Setup::build(&loaded, &PackageMap::default())
+        .unwrap()
+        .seed_config;
     for (p, sum) in plans.iter().zip(summaries) {
         assert_eq!(p["success"], sum["success"]);
         if p["success"] == true {
@@ -872,8 +871,7 @@ fn plan_writes_one_trajectory_line_per_task() {
     let lines = json_lines(&out);
     assert_eq!(lines.len(), 3);
     let l = LoadedScenario::load(&quickstart()).unwrap();
-    let robot = l.robot(&PackageMap::default()).unwrap();
-    let start = l.seed_config(&robot).unwrap();
+    let start = Setup::build(&l, &PackageMap::default()).unwrap().seed_config;
     // the first task plans: from the start configuration, timed, in joint order
     let t = &lines[0]["trajectory"];
     assert_eq!(lines[0]["success"], true, "{}", lines[0]);

@@ -45,7 +45,7 @@ fn world_with_object() -> CollisionWorld {
         Some(&Table::default()),
         obstacles,
         Some(bottle),
-        &AcmOptions::default(),
+        |w| sharedgrasp::setup::cached_or_sampled(w, &AcmOptions::default()),
     )
     .unwrap()
 }
@@ -217,12 +217,12 @@ fn acm_is_deterministic_and_the_cache_returns_what_sampling_gives() {
     // SAFETY of the test: no other test in this binary reads SHAREDGRASP_CACHE concurrently in a
     // way that matters; both paths give identical matrices anyway.
     unsafe { std::env::set_var("SHAREDGRASP_CACHE", &dir) };
-    let first = AllowedCollisions::compute(&a, &AcmOptions::default());
+    let first = sharedgrasp::setup::cached_or_sampled(&a, &AcmOptions::default());
     assert!(
         std::fs::read_dir(&dir).unwrap().count() == 1,
         "the matrix was cached"
     );
-    let second = AllowedCollisions::compute(&a, &AcmOptions::default());
+    let second = sharedgrasp::setup::cached_or_sampled(&a, &AcmOptions::default());
     assert_eq!(first, fresh);
     assert_eq!(second, fresh);
 }

@@ -6,9 +6,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use sharedgrasp::components::Method;
-use sharedgrasp::dataset::{Dataset, GenerateOptions, Shard, generate};
+use sharedgrasp::dataset::{Dataset, GenerateOptions, Shard};
 use sharedgrasp::math::iso_from_array;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 
 /// The bundled 57-grasp bottle scenario with a small dataset (100 / 30 / 20 poses, 10-pose D sets).
 fn scenario(seed: u64) -> LoadedScenario {
@@ -53,7 +54,10 @@ fn run(
     dir: &Path,
     opts: &GenerateOptions,
 ) -> sharedgrasp::dataset::generate::GenerateReport {
-    generate(l, &Default::default(), &l.scenario.dataset, dir, opts).unwrap()
+    Setup::build(l, &Default::default())
+        .unwrap()
+        .generate_dataset(&l.scenario.dataset, dir, opts)
+        .unwrap()
 }
 
 #[test]
@@ -80,7 +84,10 @@ fn labels_match_the_shared_search_and_threads_do_not_matter() {
     let f = ds.header.feasible_fraction["train"];
     assert!(f > 0.05 && f < 0.95, "a useful mix of labels ({f})");
     // rows agree with the (separately tested) shared-grasp search at the same poses
-    let mut search = l.shared_search(&Default::default()).unwrap();
+    let mut search = Setup::build(&l, &Default::default())
+        .unwrap()
+        .shared_search()
+        .unwrap();
     for i in [0usize, 7, 42, 99] {
         let pose = iso_from_array(&train.poses[7 * i..7 * i + 7]).unwrap();
         let ans = search.query(&pose, &pose, Method::A, 0).unwrap();
@@ -90,6 +97,13 @@ fn labels_match_the_shared_search_and_threads_do_not_matter() {
             .collect();
         assert_eq!(mask, ans.feasible_init, "row {i}");
     }
+    // the grasp set lies beside the masks: column j is its grasp j, and it is the set labelled
+    let set = sharedgrasp::grasps::GraspSet::load(&a.join(sharedgrasp::dataset::GRASPS_FILE))
+        .unwrap();
+    assert_eq!(set.len(), n);
+    assert_eq!(set.hash_hex(), ds.header.grasp_hash);
+    let scenario = Setup::build(&l, &Default::default()).unwrap();
+    assert_eq!(set.hash_hex(), scenario.grasps().unwrap().hash_hex());
 }
 
 #[test]
@@ -174,9 +188,7 @@ fn readers_and_resumes_refuse_what_does_not_match() {
     .unwrap();
     assert!(Dataset::load(&dir, None).is_err());
     // resuming into a folder of another dataset (another seed) is refused
-    let other = generate(
-        &scenario(2),
-        &Default::default(),
+    let other = Setup::build(&scenario(2), &Default::default()).unwrap().generate_dataset(
         &l.scenario.dataset,
         &dir,
         &GenerateOptions::default(),

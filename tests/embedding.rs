@@ -9,6 +9,7 @@ use sharedgrasp::components::{Feasibility, IkSolutions, ObjectAt, RobotState, Wo
 use sharedgrasp::math::iso_from_xyz_rpy;
 use sharedgrasp::resources::{Kinematics, Scene};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 use sharedgrasp::systems::{Stage, install, spawn_grasps};
 
 /// The host's own state: how far its conveyor has moved.
@@ -28,7 +29,7 @@ fn move_targets(mut conveyor: ResMut<Conveyor>, mut q: Query<(&mut WorldGrasp, &
 
 fn load() -> (LoadedScenario, Kinematics, Scene) {
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
-    let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
+    let (kin, scene) = Setup::build(&loaded, &Default::default()).unwrap().ecs_resources();
     (loaded, kin, scene)
 }
 
@@ -156,10 +157,9 @@ struct Goal;
 fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
     use sharedgrasp::components::{Method, ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps};
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
-    let gripper = loaded.gripper().unwrap();
-    let object = loaded.object_model().unwrap();
-    let (grasps, _) = loaded.grasp_set(object.as_ref(), &gripper).unwrap();
-    let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
+    let setup = Setup::build(&loaded, &Default::default()).unwrap();
+    let grasps = setup.grasps().unwrap().clone();
+    let (kin, scene) = setup.ecs_resources();
 
     let mut world = World::new();
     let mut schedule = Schedule::default();
@@ -190,7 +190,7 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
     // the goal moved 6 x 3 cm; the answer is that of a fresh search at the final poses
     let final_goal = world.get::<ObjectPose>(goal).unwrap().0;
     assert!((final_goal.translation.vector.y - 0.15 - 0.18).abs() < 1e-12);
-    let mut fresh = loaded.shared_search(&Default::default()).unwrap();
+    let mut fresh = Setup::build(&loaded, &Default::default()).unwrap().shared_search().unwrap();
     let want = fresh.query(&init_pose, &final_goal, Method::A, 3).unwrap();
     assert_eq!(seen.last().unwrap(), &want.shared);
     assert_eq!(world.get::<SelectedGrasp>(task).unwrap().id, want.selected);
@@ -212,10 +212,10 @@ fn pose_requests_become_labelled_object_poses() {
     use sharedgrasp::objects::{kept_placements, placements};
     use sharedgrasp::resources::TablePlacements;
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
-    let gripper = loaded.gripper().unwrap();
-    let object = loaded.object_model().unwrap().unwrap();
+    let setup = Setup::build(&loaded, &Default::default()).unwrap();
+    let object = setup.object().unwrap();
     let (list, rep) = placements(
-        &object,
+        object,
         &PlacementOptions {
             merge_rolls: true,
             ..Default::default()
@@ -223,8 +223,8 @@ fn pose_requests_become_labelled_object_poses() {
         &Default::default(),
     );
     let kept = kept_placements(list, &rep);
-    let (grasps, _) = loaded.grasp_set(Some(&object), &gripper).unwrap();
-    let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
+    let grasps = setup.grasps().unwrap();
+    let (kin, scene) = setup.ecs_resources();
 
     let mut world = World::new();
     let mut schedule = Schedule::default();
@@ -290,12 +290,12 @@ fn energies_are_scored_in_one_batch_and_rescored_when_a_pose_moves() {
     use sharedgrasp::learning::predict::EnergyScorer;
     use sharedgrasp::resources::EnergyModelResource;
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
-    let gripper = loaded.gripper().unwrap();
-    let object = loaded.object_model().unwrap();
-    let (grasps, _) = loaded.grasp_set(object.as_ref(), &gripper).unwrap();
+    let setup = Setup::build(&loaded, &Default::default()).unwrap();
+    let gripper = setup.gripper.clone();
+    let grasps = setup.grasps().unwrap().clone();
     let enc = Encoding::pose(3, gripper.params.jaw_max);
     let scorer = EnergyScorer::new(Mlp::random(&[enc.row_len(), 32, 1], 5), enc, &grasps).unwrap();
-    let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
+    let (kin, scene) = Setup::build(&loaded, &Default::default()).unwrap().ecs_resources();
     let mut world = World::new();
     let mut schedule = Schedule::default();
     install(&mut world, &mut schedule, kin, scene);

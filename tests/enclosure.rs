@@ -8,7 +8,7 @@ use common::enclosure::{cross_check, quickstart_world as world, scene};
 use common::rng;
 use nalgebra::Point3;
 use rand::Rng;
-use sharedgrasp::collision::{AcmOptions, CollisionWorld, MeshMode, enclose};
+use sharedgrasp::collision::{AcmOptions, AllowedCollisions, CollisionWorld, MeshMode, enclose};
 use sharedgrasp::geometry::{Gripper, GripperPreset, TriMesh};
 use sharedgrasp::math::Iso;
 use sharedgrasp::robot::{ChainSpec, GeometrySpec, PackageMap, UrdfRobot};
@@ -197,7 +197,7 @@ fn the_matrix_exempts_a_never_touching_pair_only_when_proven() {
         Some(&table),
         vec![post],
         None,
-        &thin,
+        |w| AllowedCollisions::sample(w, &thin),
     )
     .unwrap();
     let (a, b) = (id("Link2"), id("gripper_palm"));
@@ -230,7 +230,9 @@ fn a_scenario_checks_a_mesh_urdf_on_given_primitives_grown_to_cover_it() {
     let meshes = mesh_robot(&dir);
     for grow in [true, false] {
         let l = LoadedScenario::parse(&text(grow), &dir.join("s.ron")).unwrap();
-        let robot = l.robot(&PackageMap::default()).unwrap();
+        let robot = sharedgrasp::setup::Setup::build(&l, &PackageMap::default())
+            .unwrap()
+            .robot;
         for (lc, m) in robot.collision.iter().zip(&meshes.collision) {
             assert!(
                 lc.elements

@@ -13,6 +13,7 @@ use sharedgrasp::robot::joint_limits::{
 };
 use sharedgrasp::robot::{Chain, MoveitLimits};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 
 /// Our URDF's `<limit velocity>` for every joint: 3.14 as written, not pi.
 #[allow(clippy::approx_constant)]
@@ -337,8 +338,8 @@ fn our_nova2_file_sets_every_limit_so_nothing_is_defaulted() {
 #[test]
 fn the_quickstart_scenario_resolves_its_limits_without_warnings() {
     let s = LoadedScenario::load(&repo().join("scenarios/quickstart.ron")).unwrap();
-    let robot = s.robot(&Default::default()).unwrap();
-    let r = s.joint_limits(&robot.chain).unwrap();
+    let setup = sharedgrasp::setup::Setup::build(&s, &Default::default()).unwrap();
+    let (robot, r) = (&setup.robot, &setup.limits);
     assert_eq!(r.joints, robot.chain.joint_names());
     assert!(r.warnings.is_empty(), "{:?}", r.warnings);
     assert_eq!(r.velocity.sources, vec![LimitSource::Yaml; 6]);
@@ -353,20 +354,15 @@ fn a_scenario_naming_a_missing_or_bad_file_fails_at_load_naming_it() {
         let text = format!("(robot: (urdf: {urdf:?}, joint_limits: {limits:?}))");
         LoadedScenario::parse(&text, &dir.join("s.ron")).unwrap()
     };
-    let e = scenario("nowhere.yaml")
-        .robot(&Default::default())
-        .unwrap_err()
-        .to_string();
+    let build = |s| Setup::build(&s, &Default::default()).map(|_| ());
+    let e = build(scenario("nowhere.yaml")).unwrap_err().to_string();
     assert!(e.contains("nowhere.yaml"), "{e}");
     std::fs::write(
         dir.join("bad.yaml"),
         "joint_limits:\n  joint2:\n    max_jerk: -3\n",
     )
     .unwrap();
-    let e = scenario("bad.yaml")
-        .robot(&Default::default())
-        .unwrap_err()
-        .to_string();
+    let e = build(scenario("bad.yaml")).unwrap_err().to_string();
     assert!(
         e.contains("bad.yaml:3") && e.contains("joint_limits.joint2.max_jerk"),
         "{e}"
@@ -397,7 +393,10 @@ fn plans_keep_the_robots_own_limits_scaled_per_request() {
             "planning: (acceleration_scaling: 0.5),\n    seed: 1,\n)",
         );
     let s = LoadedScenario::parse(&text, &repo().join("scenarios/slow.ron")).unwrap();
-    let mut search = s.shared_search(&Default::default()).unwrap();
+    let mut search = Setup::build(&s, &Default::default())
+        .unwrap()
+        .shared_search()
+        .unwrap();
     let opts = search.planning().clone();
     let limits = opts.joint_limits(6).unwrap();
     assert_eq!(limits.velocity[0], 0.5);

@@ -4,7 +4,8 @@
 
 mod common;
 
-use sharedgrasp::dataset::{Dataset, GenerateOptions, generate};
+use sharedgrasp::dataset::{Dataset, GenerateOptions};
+use sharedgrasp::setup::Setup;
 use sharedgrasp::learning::encoding::{Encoding, encode_set};
 use sharedgrasp::learning::fit::ModelKind;
 use sharedgrasp::learning::thresholds::{Scores, best_f1};
@@ -22,17 +23,12 @@ fn training_on_planned_data_beats_chance_on_the_test_split() {
     );
     let dir = std::env::temp_dir().join(format!("sg-learn-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    generate(
-        &l,
-        &Default::default(),
-        &l.scenario.dataset,
-        &dir,
-        &GenerateOptions::default(),
-    )
-    .unwrap();
-    let gripper = l.gripper().unwrap();
-    let object = l.object_model().unwrap();
-    let (grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
+    let setup = Setup::build(&l, &Default::default()).unwrap();
+    setup
+        .generate_dataset(&l.scenario.dataset, &dir, &GenerateOptions::default())
+        .unwrap();
+    let gripper = setup.gripper.clone();
+    let grasps = setup.grasps().unwrap().clone();
     let ds = Dataset::load(&dir, Some(&grasps.hash_hex())).unwrap();
     let enc = Encoding::pose(ds.header.placements, gripper.params.jaw_max);
     let all = |name: &str| {
@@ -86,16 +82,22 @@ fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
     );
     let dir = std::env::temp_dir().join(format!("sg-train-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    generate(
-        &l,
-        &Default::default(),
-        &l.scenario.dataset,
-        &dir.join("data"),
-        &GenerateOptions::default(),
-    )
-    .unwrap();
-    let model = sharedgrasp::learning::fit::fit(&l, &dir.join("data"), ModelKind::Feasibility, 1.0)
+    let setup = Setup::build(&l, &Default::default()).unwrap();
+    setup
+        .generate_dataset(&l.scenario.dataset, &dir.join("data"), &GenerateOptions::default())
         .unwrap();
+    let planned = setup.planned(&dir.join("data")).unwrap();
+    let fit = |fraction| {
+        sharedgrasp::learning::fit::fit(
+            &planned,
+            ModelKind::Feasibility,
+            fraction,
+            &l.scenario.learning,
+            false,
+        )
+        .unwrap()
+    };
+    let model = fit(1.0);
     assert_eq!(model.meta.epochs.len(), 4);
     assert!(model.meta.thresholds.h_f.is_finite() && model.meta.thresholds.h_s.is_finite());
     // the best epoch's model is the one kept
@@ -118,7 +120,6 @@ fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
         "{e}"
     );
     // a fraction trains on fewer samples
-    let half = sharedgrasp::learning::fit::fit(&l, &dir.join("data"), ModelKind::Feasibility, 0.5)
-        .unwrap();
+    let half = fit(0.5);
     assert_eq!(half.meta.samples * 2, model.meta.samples);
 }

@@ -197,8 +197,8 @@ fn a_scenario_naming_a_damaged_srdf_is_an_error_naming_the_srdf() {
     let loaded = LoadedScenario::load(&dir.join("s.ron")).unwrap();
     for cut in 0..good.len() {
         std::fs::write(dir.join("bad.srdf"), &good[..cut]).unwrap();
-        let e = loaded
-            .robot(&PackageMap::default())
+        let e = sharedgrasp::setup::Setup::build(&loaded, &PackageMap::default())
+            .map(|_| ())
             .expect_err("a cut SRDF loaded")
             .to_string();
         assert!(e.contains("bad.srdf"), "cut at {cut}: {e}");

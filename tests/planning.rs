@@ -17,6 +17,7 @@ use sharedgrasp::planning::{
 use sharedgrasp::planning::{GripperAction, JointLimits};
 use sharedgrasp::robot::{IkSolver, PackageMap};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 
 /// A shared grasp of a pose pair with its configurations at both poses.
 struct SharedGrasp {
@@ -44,14 +45,9 @@ fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
         let l = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
-        let robot = l.robot(&PackageMap::default()).unwrap();
-        let gripper = l.gripper().unwrap();
-        let object = l.object_model().unwrap();
-        let (grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
-        let mut search = l
-            .shared_search_with(&PackageMap::default(), &grasps)
-            .unwrap();
-        let world = l.collision_world(&robot, Some(gripper)).unwrap();
+        let setup = Setup::build(&l, &PackageMap::default()).unwrap();
+        let grasps = setup.grasps().unwrap().clone();
+        let mut search = setup.shared_search_with(&grasps);
         let upright = |x: f64, y: f64, yaw: f64| iso_from_xyz_rpy([x, y, 0.0], [0.0, 0.0, yaw]);
         let pairs = [
             (upright(0.25, 0.35, 0.3), upright(-0.2, 0.3, 1.2)),
@@ -75,9 +71,9 @@ fn fixture() -> &'static Fixture {
             })
             .collect();
         Fixture {
-            ik: l.ik_solver(&robot).unwrap(),
-            start: l.seed_config(&robot).unwrap(),
-            world,
+            ik: setup.solver.clone(),
+            start: setup.seed_config.clone(),
+            world: setup.world,
             tasks,
         }
     })

@@ -10,6 +10,7 @@ use sharedgrasp::components::{
 };
 use sharedgrasp::math::iso_from_xyz_rpy;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 use sharedgrasp::shared::TaskSpec;
 use sharedgrasp::systems::{install, spawn_grasps};
 
@@ -40,10 +41,9 @@ fn tasks() -> Vec<TaskSpec> {
 #[test]
 fn a_host_world_plans_its_tasks_and_records_attempts() {
     let l = quickstart();
-    let gripper = l.gripper().unwrap();
-    let object = l.object_model().unwrap();
-    let (grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
-    let (kin, scene) = l.ecs_resources(&Default::default()).unwrap();
+    let setup = Setup::build(&l, &Default::default()).unwrap();
+    let grasps = setup.grasps().unwrap().clone();
+    let (kin, scene) = setup.ecs_resources();
     let start = kin.seed_config.clone();
     let mut world = World::new();
     let mut schedule = Schedule::default();
@@ -104,9 +104,9 @@ fn batched_plans_do_not_depend_on_the_thread_count() {
     let l = quickstart();
     let run = |threads: usize| {
         common::on_threads(threads, || {
-            let mut search = l.shared_search(&Default::default()).unwrap();
-            let robot = l.robot(&Default::default()).unwrap();
-            let start = l.seed_config(&robot).unwrap();
+            let setup = Setup::build(&l, &Default::default()).unwrap();
+            let mut search = setup.shared_search().unwrap();
+            let start = setup.seed_config.clone();
             search
                 .run_tasks(&tasks(), Some(&start))
                 .into_iter()

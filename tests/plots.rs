@@ -9,7 +9,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use sharedgrasp::learning::evaluate::{self, Predictor};
-use sharedgrasp::learning::fit::{ModelKind, Planned, fit_on};
+use sharedgrasp::learning::fit::{ModelKind, fit};
 use sharedgrasp::learning::model::EnergyModel;
 use sharedgrasp::learning::thresholds::Scores;
 use sharedgrasp::plots::canvas::{Figure, render};
@@ -18,7 +18,7 @@ use sharedgrasp::plots::energy::EnergyGrid;
 use sharedgrasp::plots::pr::{PrCurve, PrFigure};
 use sharedgrasp::plots::thresholds::{ThresholdCurve, ThresholdsFigure};
 use sharedgrasp::plots::timing::{TimingFigure, TimingSeries};
-use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sg-plots-{}-{name}", std::process::id()));
@@ -316,7 +316,7 @@ fn plot_timing_reads_table1_and_bench_files_with_or_without_a_font() {
 
 /// A tiny bottle-57 dataset with every split, a feasibility and a pair model.
 struct Fixture {
-    loaded: LoadedScenario,
+    setup: Setup,
     scenario: PathBuf,
     data: PathBuf,
     model: PathBuf,
@@ -343,11 +343,11 @@ fn fixture() -> &'static Fixture {
         // the same grasps and placements, so the CLI reads the fixture's data and models with it
         let scenario = common::repo().join("scenarios/table2_quick.ron");
         let data = dir.join("data");
-        sharedgrasp::experiment::ensure_dataset(&loaded, &Default::default(), &data, false)
-            .unwrap();
-        let planned = Planned::load(&loaded, &data).unwrap();
+        let setup = Setup::build(&loaded, &Default::default()).unwrap();
+        sharedgrasp::experiment::ensure_dataset(&setup, &data, false).unwrap();
+        let planned = setup.planned(&data).unwrap();
         let fit = |kind, name: &str| {
-            let m = fit_on(&loaded, &planned, kind, 1.0, &loaded.scenario.learning, false).unwrap();
+            let m = fit(&planned, kind, 1.0, &loaded.scenario.learning, false).unwrap();
             let p = dir.join(name);
             m.save(&p).unwrap();
             p
@@ -355,7 +355,7 @@ fn fixture() -> &'static Fixture {
         let model = fit(ModelKind::Feasibility, "model.safetensors");
         let pair = fit(ModelKind::Pair, "pair.safetensors");
         Fixture {
-            loaded,
+            setup,
             scenario,
             data,
             model,
@@ -405,7 +405,7 @@ fn plot_pr_scores_each_predictor_as_evaluate_does() {
         &["J: AUC", "D: AUC", "L: AUC", "F: AUC"],
     );
 
-    let planned = Planned::load(&f.loaded, &f.data).unwrap();
+    let planned = f.setup.planned(&f.data).unwrap();
     let fm = EnergyModel::load(&f.model, None).unwrap();
     let dm = EnergyModel::load(&f.pair, None).unwrap();
     let g = &planned.grasps;
@@ -547,7 +547,7 @@ fn the_energy_maps_truth_is_the_labelling_of_the_same_poses() {
     let f = fixture();
     let model = EnergyModel::load(&f.model, None).unwrap();
     // the grasp feasible most often in the training split
-    let planned = Planned::load(&f.loaded, &f.data).unwrap();
+    let planned = f.setup.planned(&f.data).unwrap();
     let train = &planned.data.sets["train"];
     let g = (0..57)
         .max_by_key(|&j| {
@@ -562,11 +562,11 @@ fn the_energy_maps_truth_is_the_labelling_of_the_same_poses() {
         yaw: 1.0,
         cells: 9,
     };
-    let grid = energy_grid(&f.loaded, &Default::default(), &model, &spec).unwrap();
+    let grid = energy_grid(&f.setup, &model, &spec).unwrap();
     assert_eq!(grid.grasp, g);
     assert_eq!(grid.energy.len(), grid.xs.len() * grid.ys.len());
     assert_eq!(grid.feasible.len(), grid.energy.len());
-    let placements = f.loaded.table_placements().unwrap();
+    let placements = f.setup.placements().unwrap();
     let poses: Vec<_> = grid
         .ys
         .iter()
@@ -581,7 +581,7 @@ fn the_energy_maps_truth_is_the_labelling_of_the_same_poses() {
             .iso(&placements[0].pose)
         })
         .collect();
-    let mut search = f.loaded.shared_search(&Default::default()).unwrap();
+    let mut search = f.setup.shared_search().unwrap();
     let labels = search.label(&poses);
     let truth: Vec<bool> = labels.iter().map(|l| l.feasible[g]).collect();
     assert_eq!(grid.feasible, truth);

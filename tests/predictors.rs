@@ -8,9 +8,10 @@ use std::sync::OnceLock;
 
 use sharedgrasp::components::Method;
 use sharedgrasp::experiment::{self, Which};
-use sharedgrasp::learning::fit::{ModelKind, Planned, fit_on};
+use sharedgrasp::learning::fit::{ModelKind, fit};
 use sharedgrasp::learning::model::EnergyModel;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 use sharedgrasp::shared::SearchError;
 
 /// A small bottle-57 experiment: every split, tiny networks, few epochs.
@@ -34,6 +35,7 @@ fn scenario() -> LoadedScenario {
 
 struct Fixture {
     loaded: LoadedScenario,
+    setup: Setup,
     dir: PathBuf,
     model: PathBuf,
 }
@@ -45,10 +47,10 @@ fn fixture() -> &'static Fixture {
         let loaded = scenario();
         let dir = std::env::temp_dir().join(format!("sg-predictors-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        experiment::ensure_dataset(&loaded, &Default::default(), &dir.join("data"), false).unwrap();
-        let planned = Planned::load(&loaded, &dir.join("data")).unwrap();
-        let m = fit_on(
-            &loaded,
+        let setup = Setup::build(&loaded, &Default::default()).unwrap();
+        experiment::ensure_dataset(&setup, &dir.join("data"), false).unwrap();
+        let planned = setup.planned(&dir.join("data")).unwrap();
+        let m = fit(
             &planned,
             ModelKind::Feasibility,
             1.0,
@@ -58,16 +60,20 @@ fn fixture() -> &'static Fixture {
         .unwrap();
         let model = dir.join("model.safetensors");
         m.save(&model).unwrap();
-        Fixture { loaded, dir, model }
+        Fixture {
+            loaded,
+            setup,
+            dir,
+            model,
+        }
     })
 }
 
 #[test]
 fn the_pair_model_learns_shared_grasps_better_than_chance() {
     let f = fixture();
-    let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
-    let d = fit_on(
-        &f.loaded,
+    let planned = f.setup.planned(&f.dir.join("data")).unwrap();
+    let d = fit(
         &planned,
         ModelKind::Pair,
         1.0,
@@ -98,7 +104,7 @@ fn h_s_is_the_best_f1_threshold_over_every_pair_of_validation_poses() {
     use sharedgrasp::learning::evaluate::per_pose_energies;
     use sharedgrasp::learning::thresholds::best_f1;
     let f = fixture();
-    let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let planned = f.setup.planned(&f.dir.join("data")).unwrap();
     let m = EnergyModel::load(&f.model, None).unwrap();
     let val = per_pose_energies(&m, &planned.grasps, &planned.data.sets["validation"]).unwrap();
     let n = planned.grasps.len();
@@ -130,11 +136,9 @@ fn h_s_is_the_best_f1_threshold_over_every_pair_of_validation_poses() {
 #[test]
 fn j_methods_answer_with_verified_shared_grasps() {
     let f = fixture();
-    let mut search = f
-        .loaded
-        .shared_search_with_model(&Default::default(), &f.model)
+    let mut search = f.setup.shared_search_with_model(&f.model)
         .unwrap();
-    let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let planned = f.setup.planned(&f.dir.join("data")).unwrap();
     let set = &planned.data.sets["d_test"];
     let (mut answered, mut first_ok, mut both, mut possible) = (0, 0, 0, 0);
     for k in 0..set.len() / 2 {
@@ -186,18 +190,16 @@ fn j_methods_answer_with_verified_shared_grasps() {
 #[test]
 fn j_methods_refuse_what_they_cannot_answer() {
     let f = fixture();
-    let mut plain = f.loaded.shared_search(&Default::default()).unwrap();
+    let mut plain = f.setup.shared_search().unwrap();
     let up = sharedgrasp::math::iso_from_xyz_rpy([0.1, 0.4, 0.0], [0.0; 3]);
-    let placements = f.loaded.table_placements().unwrap();
+    let placements = f.setup.placements().unwrap();
     let upright = placements[0].pose;
     let pose = up * upright;
     assert_eq!(
         plain.query(&pose, &pose, Method::JO, 0).unwrap_err(),
         SearchError::NoModel(Method::JO)
     );
-    let mut search = f
-        .loaded
-        .shared_search_with_model(&Default::default(), &f.model)
+    let mut search = f.setup.shared_search_with_model(&f.model)
         .unwrap();
     let tipped = sharedgrasp::math::iso_from_xyz_rpy([0.1, 0.4, 0.1], [0.3, 0.0, 0.0]) * upright;
     assert!(matches!(
@@ -238,7 +240,7 @@ fn table2_reports_every_predictor_with_scores_that_match_their_counts() {
     common::check_prf_rows(synth, 20.0);
     let positives = |r: &serde_json::Value| r["tp"].as_u64().unwrap() + r["fn"].as_u64().unwrap();
     assert!(synth.iter().all(|r| positives(r) == positives(&synth[0])));
-    let data = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let data = f.setup.planned(&f.dir.join("data")).unwrap();
     let planned = data.data.sets["d_test"].len() / 2;
     let pairs = v["synthesised_pairs"].as_u64().unwrap() as usize;
     assert!(
@@ -256,7 +258,7 @@ fn table2_reports_every_predictor_with_scores_that_match_their_counts() {
 #[test]
 fn shared_says_what_the_j_methods_predicted_and_answered() {
     let f = fixture();
-    let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let planned = f.setup.planned(&f.dir.join("data")).unwrap();
     let set = &planned.data.sets["d_test"];
     let pose = |i: usize| serde_json::to_string(&set.poses[7 * i..7 * i + 7]).unwrap();
     let line = format!(
@@ -372,13 +374,11 @@ fn table1_gives_every_method_and_a_is_always_shared() {
 #[test]
 fn j_answers_do_not_depend_on_the_thread_count() {
     let f = fixture();
-    let planned = Planned::load(&f.loaded, &f.dir.join("data")).unwrap();
+    let planned = f.setup.planned(&f.dir.join("data")).unwrap();
     let set = &planned.data.sets["d_test"];
     let run = |threads: usize| {
         common::on_threads(threads, || {
-            let mut search = f
-                .loaded
-                .shared_search_with_model(&Default::default(), &f.model)
+            let mut search = f.setup.shared_search_with_model(&f.model)
                 .unwrap();
             let specs: Vec<sharedgrasp::shared::TaskSpec> = (0..set.len() / 2)
                 .map(|k| sharedgrasp::shared::TaskSpec {

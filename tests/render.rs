@@ -15,6 +15,7 @@ use sharedgrasp::components::Method;
 use sharedgrasp::math::iso_from_array;
 use sharedgrasp::robot::PackageMap;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 
 struct Out {
     code: Option<i32>,
@@ -105,11 +106,8 @@ fn scene_is_a_gltf_and_a_png_and_the_same_twice() {
     assert!(j["animation_seconds"].is_null());
     let g = gltf_of(&glb);
     // the root, one node per robot body, the table, the post and the object at both poses
-    let loaded = quickstart();
-    let robot = loaded.robot(&PackageMap::default()).unwrap();
-    let world = loaded
-        .collision_world(&robot, Some(loaded.gripper().unwrap()))
-        .unwrap();
+    let setup = Setup::build(&quickstart(), &PackageMap::default()).unwrap();
+    let world = &setup.world;
     let bodies = world
         .bodies()
         .iter()
@@ -168,8 +166,9 @@ fn grasps_are_coloured_by_the_analytic_answer() {
     let c = colours(&g);
     let pose = |k: &str| iso_from_array(&serde_json::from_value::<Vec<f64>>(j[k].clone()).unwrap());
     let (init, goal) = (pose("init").unwrap(), pose("goal").unwrap());
-    let answer = quickstart()
-        .shared_search(&PackageMap::default())
+    let answer = Setup::build(&quickstart(), &PackageMap::default())
+        .unwrap()
+        .shared_search()
         .unwrap()
         .query(&init, &goal, Method::A, 0)
         .unwrap();
@@ -259,14 +258,12 @@ fn trajectory_animates_the_planned_pick_and_place() {
 
 #[test]
 fn the_animation_follows_the_plan() {
-    let loaded = quickstart();
-    let packages = PackageMap::default();
+    let setup = Setup::build(&quickstart(), &PackageMap::default()).unwrap();
     let p = sharedgrasp::render::render(
-        &loaded,
+        &setup,
         &sharedgrasp::render::RenderRequest {
             content: sharedgrasp::render::Content::Trajectory,
             poses: None,
-            packages: &packages,
         },
     )
     .unwrap();
@@ -277,11 +274,7 @@ fn the_animation_follows_the_plan() {
     assert!(a.times.windows(2).all(|w| w[1] > w[0]));
     // the palm at the first and last keyframe is where the plan's first and last
     // configuration put it
-    let robot = loaded.robot(&packages).unwrap();
-    let gripper = loaded.gripper().unwrap();
-    let world = loaded
-        .collision_world(&robot, Some(gripper.clone()))
-        .unwrap();
+    let (gripper, world) = (&setup.gripper, &setup.world);
     let palm = p
         .scene
         .nodes

@@ -8,6 +8,7 @@ use sharedgrasp::collision::{Query as Check, Scratch};
 use sharedgrasp::components::Method;
 use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::setup::Setup;
 
 fn scenario() -> LoadedScenario {
     LoadedScenario::load(&repo().join("scenarios/bottle_57.ron")).unwrap()
@@ -16,13 +17,9 @@ fn scenario() -> LoadedScenario {
 /// Feasibility of one grasp at one object pose, computed without the ECS: the gripper screen,
 /// then the IK solutions nearest the seed first, each checked for collision.
 fn feasible_direct(l: &LoadedScenario, pose: &Iso) -> Vec<bool> {
-    let robot = l.robot(&Default::default()).unwrap();
-    let gripper = l.gripper().unwrap();
-    let object = l.object_model().unwrap();
-    let (grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
-    let solver = l.ik_solver(&robot).unwrap();
-    let seed = l.seed_config(&robot).unwrap();
-    let world = l.collision_world(&robot, Some(gripper.clone())).unwrap();
+    let setup = Setup::build(l, &Default::default()).unwrap();
+    let (gripper, grasps) = (&setup.gripper, setup.grasps().unwrap());
+    let (solver, seed, world) = (&setup.solver, &setup.seed_config, &setup.world);
     let flange_from_tcp = gripper.tcp_in_flange().inverse();
     let mut s = Scratch::default();
     grasps
@@ -37,7 +34,7 @@ fn feasible_direct(l: &LoadedScenario, pose: &Iso) -> Vec<bool> {
                 return false;
             }
             solver
-                .solve(&robot.chain, &(tcp * flange_from_tcp), &seed)
+                .solve(&setup.robot.chain, &(tcp * flange_from_tcp), seed)
                 .iter()
                 .any(|q| {
                     world
@@ -68,7 +65,7 @@ fn random_pose(rng: &mut rand_chacha::ChaCha8Rng) -> Iso {
 #[test]
 fn ecs_labels_agree_with_direct_calls_and_a_picks_a_shared_grasp() {
     let l = scenario();
-    let mut search = l.shared_search(&Default::default()).unwrap();
+    let mut search = Setup::build(&l, &Default::default()).unwrap().shared_search().unwrap();
     let mut rng = common::rng(31);
     let mut any_shared = 0;
     for k in 0..6 {
@@ -94,10 +91,9 @@ fn ecs_labels_agree_with_direct_calls_and_a_picks_a_shared_grasp() {
             any_shared += 1;
         }
         // the configurations reach the grasp at each pose
-        let robot = l.robot(&Default::default()).unwrap();
-        let gripper = l.gripper().unwrap();
-        let object = l.object_model().unwrap();
-        let (grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
+        let setup = Setup::build(&l, &Default::default()).unwrap();
+        let (robot, gripper) = (&setup.robot, &setup.gripper);
+        let grasps = setup.grasps().unwrap();
         for (g, (qi, qg)) in &ans.configs {
             let want = a * grasps.grasps[*g as usize].pose;
             let got = robot.chain.tip_pose(qi) * gripper.tcp_in_flange();
@@ -117,7 +113,7 @@ fn ecs_labels_agree_with_direct_calls_and_a_picks_a_shared_grasp() {
 #[test]
 fn method_r_picks_any_candidate_and_reports_whether_it_was_shared() {
     let l = scenario();
-    let mut search = l.shared_search(&Default::default()).unwrap();
+    let mut search = Setup::build(&l, &Default::default()).unwrap().shared_search().unwrap();
     let mut rng = common::rng(32);
     let mut hits = 0;
     for k in 0..20 {
@@ -136,7 +132,7 @@ fn one_and_two_threads_give_identical_answers() {
     let l = scenario();
     let run = |t: usize| {
         common::on_threads(t, || {
-            let mut search = l.shared_search(&Default::default()).unwrap();
+            let mut search = Setup::build(&l, &Default::default()).unwrap().shared_search().unwrap();
             let mut rng = common::rng(33);
             (0..4)
                 .map(|k| {
@@ -155,17 +151,16 @@ fn one_and_two_threads_give_identical_answers() {
 fn a_grasp_whose_gripper_meets_the_object_is_never_feasible() {
     use sharedgrasp::grasps::Grasp;
     let l = scenario();
-    let gripper = l.gripper().unwrap();
-    let object = l.object_model().unwrap();
-    let (mut grasps, _) = l.grasp_set(object.as_ref(), &gripper).unwrap();
+    let setup = Setup::build(&l, &Default::default()).unwrap();
+    let mut grasps = setup.grasps().unwrap().clone();
     // a top-down grasp with the palm sunk into the bottle's body
     grasps.grasps.push(Grasp {
         pose: iso_from_xyz_rpy([0.0, 0.0, 0.05], [std::f64::consts::PI, 0.0, 0.0]),
         width: 0.08,
     });
     let bad = (grasps.len() - 1) as u32;
-    let mut search = l.shared_search_with(&Default::default(), &grasps).unwrap();
-    let mut plain = l.shared_search(&Default::default()).unwrap();
+    let mut search = setup.shared_search_with(&grasps);
+    let mut plain = setup.shared_search().unwrap();
     let mut rng = common::rng(34);
     for k in 0..4 {
         let (a, b) = (random_pose(&mut rng), random_pose(&mut rng));

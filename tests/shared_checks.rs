@@ -236,14 +236,12 @@ fn the_paper_table4_scenario_gets_180_candidates_on_each_paper_mesh() {
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/paper/paper_table4.ron"))
         .unwrap()
         .with_mesh_dir(&shared_dir().join("assets/paper_objects"));
-    let gripper = loaded.gripper().unwrap();
     for named in &loaded.scenario.experiment.objects {
         let mut l = loaded.clone();
         l.scenario.object = Some(named.object.clone());
-        let object = l.object_model().unwrap().expect("an object");
-        let (set, _) = l.grasp_set(Some(&object), &gripper).unwrap();
-        assert_eq!(set.len(), 180, "{}", named.name);
-        assert!(!l.table_placements().unwrap().is_empty(), "{}", named.name);
+        let setup = sharedgrasp::setup::Setup::build(&l, &Default::default()).unwrap();
+        assert_eq!(setup.grasps().unwrap().len(), 180, "{}", named.name);
+        assert!(!setup.placements().unwrap().is_empty(), "{}", named.name);
     }
 }
 

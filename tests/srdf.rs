@@ -12,6 +12,7 @@ use sharedgrasp::collision::acm::Reason;
 use sharedgrasp::collision::{CollisionWorld, Query};
 use sharedgrasp::robot::{PackageMap, UrdfRobot};
 use sharedgrasp::scenario::{ConfigSpec, LoadedScenario};
+use sharedgrasp::setup::Setup;
 
 /// A fresh scratch folder for one test.
 fn scratch(name: &str) -> PathBuf {
@@ -59,13 +60,16 @@ fn scenario(dir: &Path, robot: &str, acm: &str) -> Result<LoadedScenario, String
     LoadedScenario::load(&path).map_err(|e| e.to_string())
 }
 
+fn setup(s: &LoadedScenario) -> Result<Setup, String> {
+    Setup::build(s, &PackageMap::default()).map_err(|e| e.to_string())
+}
+
 fn robot(s: &LoadedScenario) -> Result<UrdfRobot, String> {
-    s.robot(&PackageMap::default()).map_err(|e| e.to_string())
+    setup(s).map(|s| s.robot)
 }
 
 fn world(s: &LoadedScenario) -> CollisionWorld {
-    let r = robot(s).unwrap();
-    s.collision_world(&r, Some(s.gripper().unwrap())).unwrap()
+    setup(s).unwrap().world
 }
 
 fn body(w: &CollisionWorld, name: &str) -> usize {
@@ -127,24 +131,24 @@ fn group_states_are_configurations_by_name() {
         "samples: 0",
     )
     .unwrap();
-    let r = robot(&s).unwrap();
-    assert_eq!(s.seed_config(&r).unwrap(), home);
+    let r = setup(&s).unwrap();
+    assert_eq!(r.seed_config, home);
     // as the command line gives them (`plan --start`)
     let named: ConfigSpec = "home".parse().unwrap();
-    assert_eq!(s.config(&r, &named, "--start").unwrap(), home);
+    assert_eq!(r.config(&named, "--start").unwrap(), home);
     let values: ConfigSpec = "0.1,-0.2,0,0,0,1".parse().unwrap();
     assert_eq!(
-        s.config(&r, &values, "--start").unwrap(),
+        r.config(&values, "--start").unwrap(),
         [0.1, -0.2, 0.0, 0.0, 0.0, 1.0]
     );
     assert!("0.1,x".parse::<ConfigSpec>().is_err());
     assert!("a,b".parse::<ConfigSpec>().is_err());
     let short: ConfigSpec = "0.1,0.2".parse().unwrap();
-    let e = s.config(&r, &short, "--start").unwrap_err().to_string();
+    let e = r.config(&short, "--start").unwrap_err().to_string();
     assert!(e.contains("--start") && e.contains("has 2 values"), "{e}");
     // a name the SRDF lacks, a state missing a chain joint: the file and the state are named
-    let e = s
-        .config(&r, &ConfigSpec::Named("away".into()), "--start")
+    let e = r
+        .config(&ConfigSpec::Named("away".into()), "--start")
         .unwrap_err()
         .to_string();
     assert!(

@@ -15,7 +15,9 @@
 //! some but not all configurations gets a warning: the SRDF may hide real collisions. SRDF link
 //! names that are not robot bodies of the world (links without geometry, links folded into their
 //! parent by a fixed joint, links off the chain) get a warning and are left out. The sampled part
-//! is what the cache holds, so runs with and without an SRDF share it and never mix.
+//! is what a cache holds ([`NamedMatrix`], keyed by [`geometry_key`]), so runs with and without an
+//! SRDF share it and never mix. This module does no I/O: where a cache lives is the
+//! application's choice.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -40,8 +42,9 @@ pub struct AcmOptions {
     pub proof_budget: usize,
     /// Seed of the sampler.
     pub seed: u64,
-    /// Keep the result in the user's cache folder, keyed by the geometry and these options, so the
-    /// sampling runs once per robot set-up rather than once per process.
+    /// Let the application keep the result in the user's cache folder, keyed by the geometry and
+    /// these options ([`geometry_key`]), so the sampling runs once per robot set-up rather than
+    /// once per process.
     pub cache: bool,
 }
 
@@ -91,9 +94,10 @@ pub struct AllowedCollisions {
     contacts: Vec<(usize, usize, usize)>,
 }
 
-/// What the cache file holds: the sampled matrix, by body name.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct CacheFile {
+/// A sampled matrix by body name rather than index: what a cache stores, valid for any world
+/// whose robot bodies have these names.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NamedMatrix {
     exempt: Vec<(String, String, Reason)>,
     samples: usize,
     contacts: Vec<(String, String, usize)>,
@@ -182,44 +186,8 @@ impl AllowedCollisions {
         warnings
     }
 
-    /// The matrix for the robot bodies of `world`: from the cache when an earlier run sampled the
-    /// same geometry with the same options, sampled (and cached) otherwise.
-    pub fn compute(world: &CollisionWorld, opts: &AcmOptions) -> Self {
-        let file = opts
-            .cache
-            .then(|| {
-                cache_dir().map(|d| d.join(format!("acm-{:016x}.ron", cache_key(world, opts))))
-            })
-            .flatten();
-        if let Some(acm) = file.as_deref().and_then(|f| Self::read_cache(f, world)) {
-            return acm;
-        }
-        let acm = Self::sample(world, opts);
-        if let Some(f) = file {
-            // a cache that cannot be written costs only time on the next run
-            let _ = acm.write_cache(&f, world);
-        }
-        acm
-    }
-
-    fn read_cache(path: &std::path::Path, world: &CollisionWorld) -> Option<Self> {
-        let text = std::fs::read_to_string(path).ok()?;
-        let file: CacheFile = ron::from_str(&text).ok()?;
-        let index = |name: &str| world.bodies().iter().position(|b| b.name == name);
-        let mut acm = Self::empty(world.bodies().len());
-        for (a, b, r) in file.exempt {
-            acm.set(index(&a)?, index(&b)?, r);
-        }
-        acm.samples = file.samples;
-        for (a, b, k) in file.contacts {
-            let (a, b) = (index(&a)?, index(&b)?);
-            acm.contacts.push((a.min(b), a.max(b), k));
-        }
-        acm.contacts.sort_unstable();
-        Some(acm)
-    }
-
-    fn write_cache(&self, path: &std::path::Path, world: &CollisionWorld) -> std::io::Result<()> {
+    /// The matrix by body name (see [`NamedMatrix`]).
+    pub fn named(&self, world: &CollisionWorld) -> NamedMatrix {
         let name = |b: usize| world.body_name(b).to_string();
         let mut exempt = Vec::new();
         for a in 0..self.n {
@@ -229,18 +197,33 @@ impl AllowedCollisions {
                 }
             }
         }
-        let file = CacheFile {
+        NamedMatrix {
             exempt,
             samples: self.samples,
             contacts: (self.contacts.iter())
                 .map(|&(a, b, k)| (name(a), name(b), k))
                 .collect(),
-        };
-        let text = ron::to_string(&file).map_err(std::io::Error::other)?;
-        crate::output::write_atomic(path, text.as_bytes())
+        }
     }
 
-    /// Samples the matrix, bypassing the cache.
+    /// The matrix `named` holds, over the bodies of `world`; `None` when it names a body the world
+    /// does not have.
+    pub fn from_named(named: &NamedMatrix, world: &CollisionWorld) -> Option<Self> {
+        let index = |name: &str| world.bodies().iter().position(|b| b.name == name);
+        let mut acm = Self::empty(world.bodies().len());
+        for (a, b, r) in &named.exempt {
+            acm.set(index(a)?, index(b)?, *r);
+        }
+        acm.samples = named.samples;
+        for (a, b, k) in &named.contacts {
+            let (a, b) = (index(a)?, index(b)?);
+            acm.contacts.push((a.min(b), a.max(b), *k));
+        }
+        acm.contacts.sort_unstable();
+        Some(acm)
+    }
+
+    /// Samples the matrix for the robot bodies of `world` (see the module's introduction).
     pub fn sample(world: &CollisionWorld, opts: &AcmOptions) -> Self {
         let mut acm = Self::empty(world.bodies().len());
         let robot: Vec<usize> = world.robot_bodies().collect();
@@ -325,23 +308,11 @@ impl AllowedCollisions {
     }
 }
 
-/// `SHAREDGRASP_CACHE`, else `$XDG_CACHE_HOME/sharedgrasp`, else `~/.cache/sharedgrasp`.
-fn cache_dir() -> Option<std::path::PathBuf> {
-    let env = |k: &str| {
-        std::env::var_os(k)
-            .filter(|v| !v.is_empty())
-            .map(std::path::PathBuf::from)
-    };
-    env("SHAREDGRASP_CACHE")
-        .or_else(|| env("XDG_CACHE_HOME").map(|d| d.join("sharedgrasp")))
-        .or_else(|| env("HOME").map(|d| d.join(".cache/sharedgrasp")))
-}
-
-/// A hash of everything the matrix depends on: the chain, the gripper, every robot shape (through
-/// its local box and mass properties, which change with any dimension) and the options. Not the
-/// SRDF: the cache holds the sampled matrix only, and [`AllowedCollisions::apply_srdf`] adds the
-/// SRDF's pairs after it is read.
-fn cache_key(world: &CollisionWorld, opts: &AcmOptions) -> u64 {
+/// A hash of everything the sampled matrix depends on, a cache's key: the chain, the gripper,
+/// every robot shape (through its local box and mass properties, which change with any dimension)
+/// and the options. Not the SRDF: a cache holds the sampled matrix only, and
+/// [`AllowedCollisions::apply_srdf`] adds the SRDF's pairs after it is read.
+pub fn geometry_key(world: &CollisionWorld, opts: &AcmOptions) -> u64 {
     let mut text = format!(
         "v3 {:?} {:?} {:?}",
         world.chain,
@@ -353,8 +324,5 @@ fn cache_key(world: &CollisionWorld, opts: &AcmOptions) -> u64 {
         let mp = shape.mass_properties(1.0);
         text += &format!("|{} {local:?} {aabb:?} {mp:?}", world.body_name(body));
     }
-    // FNV-1a: stable across Rust versions, unlike std's hasher
-    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
-    })
+    crate::hash::fnv1a(text.bytes())
 }

@@ -5,7 +5,7 @@ pub mod enclose;
 pub mod shapes;
 pub mod world;
 
-pub use acm::{AcmOptions, AllowedCollisions};
+pub use acm::{AcmOptions, AllowedCollisions, NamedMatrix, geometry_key};
 pub use shapes::{MeshMode, ObstacleShape, PlacedShape};
 pub use world::{
     Body, BodyKind, CollisionWorld, EdgeRates, ElementReach, Hit, Obstacle, Query, Scratch, Table,

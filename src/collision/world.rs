@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use parry3d::shape::SharedShape;
 
 use super::CollisionError;
-use super::acm::{AcmOptions, AllowedCollisions};
+use super::acm::AllowedCollisions;
 use super::shapes::{self, MeshMode, PlacedShape};
 use crate::geometry::{Gripper, GripperPart};
 use crate::math::{Iso, to_parry};
@@ -379,7 +379,8 @@ pub struct Scratch {
     segments: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
-/// Robot, gripper and scene as parry3d shapes.
+/// Robot, gripper and scene as parry3d shapes. Cloning shares the shapes.
+#[derive(Clone)]
 pub struct CollisionWorld {
     pub chain: Chain,
     pub gripper: Option<Gripper>,
@@ -400,7 +401,8 @@ pub struct CollisionWorld {
 
 impl CollisionWorld {
     /// Builds the world. Links' URDF meshes become shapes by `mesh_mode`; `object` is the object's
-    /// shape in its own frame; the allowed-collision matrix is sampled by `acm`.
+    /// shape in its own frame; `acm` gives the allowed-collision matrix of the built world (say,
+    /// `|w| AllowedCollisions::sample(w, &options)`, or an application's cache in front of it).
     pub fn new(
         robot: &UrdfRobot,
         mesh_mode: MeshMode,
@@ -408,7 +410,7 @@ impl CollisionWorld {
         table: Option<&Table>,
         obstacles: Vec<Obstacle>,
         object: Option<PlacedShape>,
-        acm: &AcmOptions,
+        acm: impl FnOnce(&CollisionWorld) -> AllowedCollisions,
     ) -> Result<Self, CollisionError> {
         let chain = robot.chain.clone();
         let mut bodies = Vec::new();
@@ -505,7 +507,7 @@ impl CollisionWorld {
             self_pairs: Vec::new(),
             fixed_allowed: Vec::new(),
         };
-        world.acm = AllowedCollisions::compute(&world, acm);
+        world.acm = acm(&world);
         world.rebuild_pairs();
         Ok(world)
     }

@@ -5,12 +5,69 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::{DatasetError, DatasetSpec, FORMAT, Header, SETS, read_npy, write_npy};
-use crate::geometry::poses::{MAX_POSES, TablePose, sample_poses};
+use crate::collision::CollisionWorld;
+use crate::geometry::placement::Placement;
+use crate::geometry::poses::{MAX_POSES, SampleMethod, TablePose, Workspace, sample_poses};
+use crate::grasps::GraspSet;
+use crate::hash::stage_seed;
 use crate::math::{Iso, iso_to_array};
-use crate::objects::{kept_placements, placements};
-use crate::robot::PackageMap;
-use crate::scenario::{LoadedScenario, ScenarioError, stage_seed};
+use crate::robot::Chain;
 use crate::validate::FieldError;
+
+/// Why a dataset could not be generated.
+#[derive(Debug, thiserror::Error)]
+pub enum GenerateError {
+    /// A file of the dataset could not be read or written.
+    #[error(transparent)]
+    Dataset(#[from] DatasetError),
+    /// A size of the dataset settings is out of range.
+    #[error("dataset.{}: {}", .0.field, .0.message)]
+    Size(FieldError),
+    /// The poses asked for cannot be drawn.
+    #[error("sampling: {0}")]
+    Sampling(String),
+    /// The object has no placement to draw poses from.
+    #[error("object: no placement passed the drop test")]
+    NoPlacement,
+    /// The output folder holds the chunks of another dataset.
+    #[error(
+        "dataset: {} holds chunks of another dataset; remove it or write this one elsewhere",
+        .0.display()
+    )]
+    OtherDataset(std::path::PathBuf),
+}
+
+/// The grasp set's file in a dataset folder: column j of every `*_feasible.npy` is its grasp j.
+pub const GRASPS_FILE: &str = "grasps.ron";
+
+/// Where poses are drawn: the object's placements moved in SE(2) over the workspace, kept where
+/// they stand on the table clear of obstacles.
+#[derive(Clone, Copy)]
+pub struct PoseSource<'a> {
+    /// The scene the poses must be clear in.
+    pub world: &'a CollisionWorld,
+    /// The placements that passed their drop test, in order.
+    pub placements: &'a [Placement],
+    /// The SE(2) ranges poses are drawn over.
+    pub workspace: &'a Workspace,
+    /// How they are drawn.
+    pub method: SampleMethod,
+    /// The master seed; each stream draws with its own seed derived from it.
+    pub seed: u64,
+}
+
+/// What a dataset labels, besides its poses.
+pub struct Labelling<'a> {
+    /// Labels poses: for each, whether each grasp candidate is feasible there (the shared-grasp
+    /// search's labelling, say).
+    pub label: &'a mut dyn FnMut(&[Iso]) -> Vec<Vec<bool>>,
+    /// The grasp candidates, the masks' columns.
+    pub grasps: &'a GraspSet,
+    /// The robot's chain, named in the header.
+    pub chain: &'a Chain,
+    /// The scenario's file name, for the header.
+    pub scenario: String,
+}
 
 /// One of N shards of a generation job: it labels the chunks whose global index is `index`
 /// modulo `count`.
@@ -71,42 +128,27 @@ struct Manifest {
     poses_hash: String,
 }
 
-fn fnv(bytes: impl IntoIterator<Item = u8>) -> u64 {
-    bytes.into_iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
-    })
-}
-
 /// Draws `m` poses (at most [`MAX_POSES`]) for stream `set` that stand on the table clear of
-/// obstacles: deterministic for the scenario seed and the stream's name (a larger draw is made,
-/// from the same seed, until enough are kept).
+/// obstacles: deterministic for the seed and the stream's name (a larger draw is made, from the
+/// same seed, until enough are kept).
 pub fn draw(
-    loaded: &LoadedScenario,
-    world: &crate::collision::CollisionWorld,
-    placements: &[crate::geometry::placement::Placement],
+    from: &PoseSource,
     set: &str,
     m: usize,
-) -> Result<Vec<(TablePose, Iso)>, ScenarioError> {
-    let s = &loaded.scenario;
+) -> Result<Vec<(TablePose, Iso)>, GenerateError> {
+    let (world, placements) = (from.world, from.placements);
     if m > MAX_POSES {
-        return Err(loaded.invalid_field(
-            "sampling",
-            format!("{set} asks for {m} poses, more than the limit of {MAX_POSES}"),
-        ));
+        return Err(GenerateError::Sampling(format!(
+            "{set} asks for {m} poses, more than the limit of {MAX_POSES}"
+        )));
     }
     if placements.is_empty() {
-        return Err(loaded.invalid_field("object", "no placement passed the drop test"));
+        return Err(GenerateError::NoPlacement);
     }
-    let seed = stage_seed(s.seed, &format!("dataset/{set}"));
+    let seed = stage_seed(from.seed, &format!("dataset/{set}"));
     let mut factor = 1;
     loop {
-        let drawn = sample_poses(
-            placements.len(),
-            &s.sampling.workspace,
-            m * factor + 16,
-            s.sampling.method,
-            seed,
-        );
+        let drawn = sample_poses(placements.len(), from.workspace, m * factor + 16, from.method, seed);
         let kept: Vec<_> = drawn
             .into_iter()
             .filter_map(|tp| {
@@ -121,10 +163,9 @@ pub fn draw(
         }
         factor *= 2;
         if factor > 64 {
-            return Err(loaded.invalid_field(
-                "sampling",
-                format!("cannot place {m} poses clear of the obstacles"),
-            ));
+            return Err(GenerateError::Sampling(format!(
+                "cannot place {m} poses clear of the obstacles"
+            )));
         }
     }
 }
@@ -133,36 +174,22 @@ fn chunk_path(out: &Path, set: &str, k: usize) -> std::path::PathBuf {
     out.join("chunks").join(format!("{set}-{k:05}.npy"))
 }
 
-/// Generates (or resumes, or shards) the dataset of a scenario into `out`.
+/// Generates (or resumes, or shards) a dataset into `out`: `spec`'s pose sets drawn from
+/// `from`, each pose labelled by `with`.
 pub fn generate(
-    loaded: &LoadedScenario,
-    packages: &PackageMap,
+    from: &PoseSource,
+    with: Labelling,
     spec: &DatasetSpec,
     out: &Path,
     opts: &GenerateOptions,
-) -> Result<GenerateReport, ScenarioError> {
-    let s = &loaded.scenario;
-    let ds_err = |e: DatasetError| loaded.invalid_field("dataset", e.to_string());
-    let size_err = |e: FieldError| loaded.invalid_field(&format!("dataset.{}", e.field), e.message);
-    spec.validate().map_err(size_err)?;
-    let object = loaded
-        .object_model()?
-        .ok_or_else(|| loaded.invalid_field("object", "a dataset needs an object"))?;
-    let o = s
-        .object
-        .as_ref()
-        .expect("an object model implies an object spec");
-    let (list, rep) = placements(&object, &o.placements, &o.physics);
-    let kept = kept_placements(list, &rep);
-    if kept.is_empty() {
-        return Err(loaded.invalid_field("object", "no placement passed the drop test"));
+) -> Result<GenerateReport, GenerateError> {
+    spec.validate().map_err(GenerateError::Size)?;
+    if from.placements.is_empty() {
+        return Err(GenerateError::NoPlacement);
     }
-    let gripper = loaded.gripper()?;
-    let (grasps, _) = loaded.grasp_set(Some(&object), &gripper)?;
+    let grasps = with.grasps;
     let n = grasps.len();
-    spec.check_sizes(n).map_err(size_err)?;
-    let robot = loaded.robot(packages)?;
-    let world = loaded.collision_world(&robot, Some(gripper))?;
+    spec.check_sizes(n).map_err(GenerateError::Size)?;
     let sizes = spec.poses(n);
 
     // every set's poses, drawn up front (cheap), and the manifest that pins them
@@ -170,10 +197,10 @@ pub fn generate(
     for set in SETS {
         drawn.insert(
             set.to_string(),
-            draw(loaded, &world, &kept, set, sizes[set])?,
+            draw(from, set, sizes[set])?,
         );
     }
-    let poses_hash = fnv(drawn
+    let poses_hash = crate::hash::fnv1a(drawn
         .values()
         .flatten()
         .flat_map(|(_, p)| iso_to_array(p))
@@ -182,7 +209,7 @@ pub fn generate(
         format: FORMAT.into(),
         grasp_hash: grasps.hash_hex(),
         grasps: n,
-        seed: s.seed,
+        seed: from.seed,
         chunk: spec.chunk,
         sets: sizes.clone(),
         poses_hash: format!("{poses_hash:016x}"),
@@ -192,13 +219,7 @@ pub fn generate(
         Ok(text) => {
             let old: Option<Manifest> = serde_json::from_str(&text).ok();
             if old.as_ref() != Some(&manifest) {
-                return Err(loaded.invalid_field(
-                    "dataset",
-                    format!(
-                        "{} holds chunks of another dataset; remove it or choose another --out",
-                        out.display()
-                    ),
-                ));
+                return Err(GenerateError::OtherDataset(out.to_path_buf()));
             }
         }
         Err(_) => {
@@ -208,7 +229,7 @@ pub fn generate(
                     .expect("serialises")
                     .as_bytes(),
             )
-            .map_err(|source| ScenarioError::Io {
+            .map_err(|source| DatasetError::Io {
                 path: mpath.clone(),
                 source,
             })?;
@@ -252,15 +273,14 @@ pub fn generate(
         "labelling {bar:40} {pos}/{len} chunks, {per_sec}, eta {eta}",
         opts.progress,
     );
-    let mut search = loaded.shared_search_with(packages, &grasps)?;
     for (set, k, a, b) in todo.into_iter().take(opts.max_chunks.unwrap_or(usize::MAX)) {
         let poses: Vec<Iso> = drawn[set][a..b].iter().map(|(_, p)| *p).collect();
-        let labels = search.label(&poses);
+        let labels = (with.label)(&poses);
         let mut mask = Vec::with_capacity((b - a) * n);
         for l in &labels {
-            mask.extend((0..n).map(|j| l.feasible.get(j).copied().unwrap_or(false) as u8));
+            mask.extend((0..n).map(|j| l.get(j).copied().unwrap_or(false) as u8));
         }
-        write_npy(&chunk_path(out, set, k), &[(b - a) as u64, n as u64], &mask).map_err(ds_err)?;
+        write_npy(&chunk_path(out, set, k), &[(b - a) as u64, n as u64], &mask)?;
         report.labelled_now += 1;
         bar.inc(1);
     }
@@ -281,15 +301,14 @@ pub fn generate(
         let mut feasible = Vec::with_capacity(rows.len() * n);
         for (cs, k, a, b) in chunks.iter().filter(|c| c.0 == set) {
             feasible.extend(
-                read_npy::<u8>(&chunk_path(out, cs, *k), &[(b - a) as u64, n as u64])
-                    .map_err(ds_err)?,
+                read_npy::<u8>(&chunk_path(out, cs, *k), &[(b - a) as u64, n as u64])?,
             );
         }
         let f = |s: &str| out.join(format!("{set}_{s}.npy"));
-        write_npy(&f("poses"), &[m, 7], &poses).map_err(ds_err)?;
-        write_npy(&f("table"), &[m, 3], &table).map_err(ds_err)?;
-        write_npy(&f("placement"), &[m], &placement).map_err(ds_err)?;
-        write_npy(&f("feasible"), &[m, n as u64], &feasible).map_err(ds_err)?;
+        write_npy(&f("poses"), &[m, 7], &poses)?;
+        write_npy(&f("table"), &[m, 3], &table)?;
+        write_npy(&f("placement"), &[m], &placement)?;
+        write_npy(&f("feasible"), &[m, n as u64], &feasible)?;
         arrays.insert(format!("{set}_poses.npy"), vec![m, 7]);
         arrays.insert(format!("{set}_table.npy"), vec![m, 3]);
         arrays.insert(format!("{set}_placement.npy"), vec![m]);
@@ -308,20 +327,20 @@ pub fn generate(
         format: FORMAT.into(),
         grasp_hash: grasps.hash_hex(),
         grasps: n,
-        robot: robot.chain.name.clone(),
-        joints: robot.chain.joint_names(),
-        // the file name only: shards run from other folders or machines must write the same header
-        scenario: loaded
-            .path
-            .file_name()
-            .map(|f| f.to_string_lossy().to_string())
-            .unwrap_or_default(),
-        seed: s.seed,
-        placements: kept.len(),
+        robot: with.chain.name.clone(),
+        joints: with.chain.joint_names(),
+        scenario: with.scenario,
+        seed: from.seed,
+        placements: from.placements.len(),
         sets: sizes,
         arrays,
         feasible_fraction: fraction,
     };
+    // the grasp set beside the masks, so their columns map to grasp poses (its hash is the
+    // header's grasp_hash: the file round-trips it bit for bit)
+    let gp = out.join(GRASPS_FILE);
+    crate::output::write_atomic(&gp, grasps.to_ron().as_bytes())
+        .map_err(|source| DatasetError::Io { path: gp, source })?;
     let hp = out.join("header.json");
     crate::output::write_atomic(
         &hp,
@@ -329,7 +348,7 @@ pub fn generate(
             .expect("serialises")
             .as_bytes(),
     )
-    .map_err(|source| ScenarioError::Io { path: hp, source })?;
+    .map_err(|source| DatasetError::Io { path: hp, source })?;
     report.header = Some(header);
     Ok(report)
 }

@@ -20,7 +20,10 @@
 
 pub mod generate;
 
-pub use generate::{GenerateOptions, GenerateReport, Shard, draw, generate};
+pub use generate::{
+    GRASPS_FILE, GenerateError, GenerateOptions, GenerateReport, Labelling, PoseSource, Shard, draw,
+    generate,
+};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

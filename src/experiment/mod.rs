@@ -10,64 +10,9 @@ pub mod widths;
 
 use std::path::{Path, PathBuf};
 
-use crate::scenario::{GraspSource, LoadedScenario, ObjectSpec, ScenarioError};
-
-/// What the experiments of a scenario run.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ExperimentOptions {
-    /// Table II: shares of the training split each model is trained on.
-    pub fractions: Vec<f64>,
-    /// The width trade-off: hidden-layer widths tried (three layers each).
-    pub widths: Vec<usize>,
-    /// Table I: the candidate-set sizes (the scenario's grasp sampler with each count).
-    pub candidate_sets: Vec<usize>,
-    /// Table I: pose pairs per set.
-    pub trials: usize,
-    /// Table III: the candidate-set sizes models are trained on.
-    pub train_sets: Vec<usize>,
-    /// Table III: the size of the unseen set they are scored on (drawn with the grasp
-    /// sampler's seed + 1).
-    pub eval_set: usize,
-    /// Table III: (pose, grasp) samples of the unseen set's `test` and (pair, grasp) samples of
-    /// its `d_test` split. The paper used 5k.
-    pub eval_samples: usize,
-    /// Table IV: the objects, each named by a short key (the paper's Bt, Bn, Mg, Pd).
-    pub objects: Vec<NamedObject>,
-    /// Table IV: the object combinations models are trained on.
-    pub train_combos: Vec<Vec<String>>,
-    /// Table IV: the objects every model is scored on.
-    pub test_objects: Vec<String>,
-    /// Where results go, relative to the scenario (default `results/<scenario name>` under the
-    /// working directory).
-    pub out: Option<PathBuf>,
-}
-
-impl Default for ExperimentOptions {
-    fn default() -> Self {
-        Self {
-            fractions: vec![1.0, 0.5, 0.15, 0.05],
-            widths: vec![64, 128, 256, 512],
-            candidate_sets: vec![57, 109, 352],
-            trials: 1000,
-            train_sets: vec![57, 83, 109, 352],
-            eval_set: 922,
-            eval_samples: 5000,
-            objects: Vec::new(),
-            train_combos: Vec::new(),
-            test_objects: Vec::new(),
-            out: None,
-        }
-    }
-}
-
-/// An object of Table IV: its key and its `object` section.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NamedObject {
-    pub name: String,
-    pub object: ObjectSpec,
-}
+use crate::scenario::{GraspSource, LoadedScenario, ScenarioError};
+use crate::setup::{Setup, SetupError};
+pub use crate::scenario::{ExperimentOptions, NamedObject};
 
 /// The scenario with `n` sampled candidates instead of its own count.
 fn with_candidates(loaded: &LoadedScenario, n: usize) -> Result<LoadedScenario, ScenarioError> {
@@ -102,27 +47,25 @@ pub fn out_dir(loaded: &LoadedScenario, cli: Option<&Path>) -> PathBuf {
 }
 
 /// Generates (or resumes, or reuses) the scenario's dataset in `dir`.
-pub fn ensure_dataset(
-    loaded: &LoadedScenario,
-    packages: &crate::robot::PackageMap,
-    dir: &Path,
-    progress: bool,
-) -> Result<(), ScenarioError> {
+pub fn ensure_dataset(setup: &Setup, dir: &Path, progress: bool) -> Result<(), SetupError> {
     let opts = crate::dataset::GenerateOptions {
         shard: None,
         progress,
         max_chunks: None,
     };
-    crate::dataset::generate(loaded, packages, &loaded.scenario.dataset, dir, &opts)?;
+    setup.generate_dataset(&setup.loaded.scenario.dataset, dir, &opts)?;
     Ok(())
 }
 
 /// Writes `text` atomically to `dir/name`, naming the file on failure.
-pub fn write(dir: &Path, name: &str, text: &str) -> Result<(), ScenarioError> {
+pub fn write(dir: &Path, name: &str, text: &str) -> Result<(), SetupError> {
     let p = dir.join(name);
-    crate::output::write_atomic(&p, text.as_bytes()).map_err(|e| ScenarioError::Io {
-        path: p.clone(),
-        source: e,
+    crate::output::write_atomic(&p, text.as_bytes()).map_err(|e| {
+        ScenarioError::Io {
+            path: p.clone(),
+            source: e,
+        }
+        .into()
     })
 }
 
@@ -169,7 +112,7 @@ pub fn run(
     out: &Path,
     data: Option<&Path>,
     progress: bool,
-) -> Result<Outcome, ScenarioError> {
+) -> Result<Outcome, SetupError> {
     let (name, json, markdown) = match which {
         Which::Table1 => {
             let t = table1::run(loaded, packages, out, progress)?;
@@ -185,8 +128,9 @@ pub fn run(
         }
         Which::Table2 | Which::Widths => {
             let data = data.map_or_else(|| out.join("data"), Path::to_path_buf);
-            ensure_dataset(loaded, packages, &data, progress)?;
-            let planned = crate::learning::fit::Planned::load(loaded, &data)?;
+            let setup = Setup::build(loaded, packages)?;
+            ensure_dataset(&setup, &data, progress)?;
+            let planned = setup.planned(&data)?;
             if which == Which::Table2 {
                 let t = table2::run(loaded, &planned, progress)?;
                 ("table2", serde_json::to_value(&t), t.markdown())

@@ -9,8 +9,9 @@
 use std::path::Path;
 
 use crate::components::Method;
-use crate::learning::fit::{ModelKind, Planned, fit_on};
-use crate::scenario::{LoadedScenario, ScenarioError};
+use crate::learning::fit::{ModelKind, fit};
+use crate::scenario::LoadedScenario;
+use crate::setup::{Setup, SetupError};
 use crate::shared::TaskSpec;
 
 /// One method at one candidate-set size.
@@ -48,7 +49,7 @@ pub fn run(
     packages: &crate::robot::PackageMap,
     out: &Path,
     progress: bool,
-) -> Result<Table1, ScenarioError> {
+) -> Result<Table1, SetupError> {
     let e = &loaded.scenario.experiment;
     let mut table = Table1 {
         rows: Vec::new(),
@@ -59,10 +60,10 @@ pub fn run(
     for &n in &e.candidate_sets {
         let l = super::with_candidates(loaded, n)?;
         let data = out.join(format!("data-{n}"));
-        super::ensure_dataset(&l, packages, &data, progress)?;
-        let planned = Planned::load(&l, &data)?;
-        let model = fit_on(
-            &l,
+        let setup = Setup::build(&l, packages)?;
+        super::ensure_dataset(&setup, &data, progress)?;
+        let planned = setup.planned(&data)?;
+        let model = fit(
             &planned,
             ModelKind::Feasibility,
             1.0,
@@ -78,9 +79,9 @@ pub fn run(
         table.model_f1.push((n, best));
         let path = out.join(format!("model-{n}.safetensors"));
         model.save(&path)?;
-        let mut search = l.shared_search_with_model(packages, &path)?;
-        let trials = draw_trials(&l, &mut search, e.trials)?;
-        let bad = |e: crate::shared::SearchError| l.invalid_field("experiment", e.to_string());
+        let mut search = setup.shared_search_with_model(&path)?;
+        let trials = draw_trials(&setup, &mut search, e.trials)?;
+        let bad = |e: crate::shared::SearchError| setup.invalid("experiment", e.to_string());
         let start = search.seed_config().to_vec();
         let mut t_a = 0.0;
         for method in METHODS {
@@ -130,15 +131,13 @@ pub fn run(
 
 /// `count` pose pairs (stream `table1`) with at least one shared grasp.
 fn draw_trials(
-    l: &LoadedScenario,
+    setup: &Setup,
     search: &mut crate::shared::SharedSearch,
     count: usize,
-) -> Result<Vec<(crate::math::Iso, crate::math::Iso)>, ScenarioError> {
-    let placements = l.table_placements()?;
+) -> Result<Vec<(crate::math::Iso, crate::math::Iso)>, SetupError> {
     let mut drawn = 4 * count + 8;
     loop {
-        let poses =
-            crate::dataset::draw(l, &search.scene().world, &placements, "table1", 2 * drawn)?;
+        let poses = setup.draw("table1", 2 * drawn)?;
         let specs: Vec<TaskSpec> = (0..drawn)
             .map(|k| TaskSpec {
                 init: poses[2 * k].1,
@@ -159,7 +158,7 @@ fn draw_trials(
             return Ok(kept);
         }
         if drawn > 64 * count + 64 {
-            return Err(l.invalid_field(
+            return Err(setup.invalid(
                 "experiment.trials",
                 format!("only {} of {drawn} pose pairs share a grasp", kept.len()),
             ));

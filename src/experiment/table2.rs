@@ -6,8 +6,9 @@ use std::time::Instant;
 
 use super::figures::Prf;
 use crate::learning::evaluate::{self, Predictor};
-use crate::learning::fit::{ModelKind, Planned, fit_on};
-use crate::scenario::{LoadedScenario, ScenarioError};
+use crate::learning::fit::{ModelKind, Planned, fit};
+use crate::scenario::LoadedScenario;
+use crate::setup::SetupError;
 
 /// One cell group of the table: a predictor at a training share. Percentages 0-100.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -58,19 +59,19 @@ pub fn run(
     loaded: &LoadedScenario,
     planned: &Planned,
     progress: bool,
-) -> Result<Table2, ScenarioError> {
+) -> Result<Table2, SetupError> {
     let t0 = Instant::now();
     let opts = &loaded.scenario.learning;
     let grasps = &planned.grasps;
     let bad = |e: evaluate::EvaluateError| loaded.invalid_field("learning", e.to_string());
-    let (test, d_test) = (planned.set(loaded, "test")?, planned.set(loaded, "d_test")?);
+    let (test, d_test) = (planned.set("test")?, planned.set("d_test")?);
     let mut rows = Vec::new();
     let (mut synthesised, mut synthesised_pairs) = (Vec::new(), 0);
     let mut training = Vec::new();
     for &fraction in &loaded.scenario.experiment.fractions {
-        let mut fitted = |kind| -> Result<_, ScenarioError> {
+        let mut fitted = |kind| -> Result<_, SetupError> {
             let t = Instant::now();
-            let m = fit_on(loaded, planned, kind, fraction, opts, progress)?;
+            let m = fit(planned, kind, fraction, opts, progress)?;
             training.push(Training {
                 model: kind,
                 fraction,

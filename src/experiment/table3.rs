@@ -9,8 +9,9 @@ use std::time::Instant;
 use super::figures::Prf;
 use crate::grasps::GraspSet;
 use crate::learning::evaluate::{self, Predictor};
-use crate::learning::fit::{ModelKind, Planned, fit_on};
-use crate::scenario::{GraspSource, LoadedScenario, ScenarioError};
+use crate::learning::fit::{ModelKind, fit};
+use crate::scenario::{GraspSource, LoadedScenario};
+use crate::setup::{Setup, SetupError};
 
 /// One predictor of one model on the evaluation set.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -48,7 +49,7 @@ pub struct Table3 {
 
 /// The evaluation scenario: the eval-set size, drawn with the sampler's seed + 1, labelled on
 /// `experiment.eval_samples` samples per split (`test` for F, `d_test` for the pair methods).
-fn eval_scenario(loaded: &LoadedScenario) -> Result<LoadedScenario, ScenarioError> {
+fn eval_scenario(loaded: &LoadedScenario) -> Result<LoadedScenario, SetupError> {
     let e = &loaded.scenario.experiment;
     let mut l = super::with_candidates(loaded, e.eval_set)?;
     if let Some(GraspSource::Sample(o)) = &mut l.scenario.grasps {
@@ -67,14 +68,15 @@ pub fn run(
     packages: &crate::robot::PackageMap,
     out: &Path,
     progress: bool,
-) -> Result<Table3, ScenarioError> {
+) -> Result<Table3, SetupError> {
     let t0 = Instant::now();
     let e = &loaded.scenario.experiment;
     let le = eval_scenario(loaded)?;
     let eval_dir = out.join(format!("eval-{}", e.eval_set));
-    super::ensure_dataset(&le, packages, &eval_dir, progress)?;
-    let eval = Planned::load(&le, &eval_dir)?;
-    let (test, d_test) = (eval.set(&le, "test")?, eval.set(&le, "d_test")?);
+    let eval_setup = Setup::build(&le, packages)?;
+    super::ensure_dataset(&eval_setup, &eval_dir, progress)?;
+    let eval = eval_setup.planned(&eval_dir)?;
+    let (test, d_test) = (eval.set("test")?, eval.set("d_test")?);
     let bad = |e: evaluate::EvaluateError| le.invalid_field("learning", e.to_string());
     let mut table = Table3 {
         rows: Vec::new(),
@@ -88,11 +90,12 @@ pub fn run(
     for &n in &e.train_sets {
         let l = super::with_candidates(loaded, n)?;
         let data = out.join(format!("data-{n}"));
-        super::ensure_dataset(&l, packages, &data, progress)?;
-        let planned = Planned::load(&l, &data)?;
+        let setup = Setup::build(&l, packages)?;
+        super::ensure_dataset(&setup, &data, progress)?;
+        let planned = setup.planned(&data)?;
         let opts = &l.scenario.learning;
-        let f = fit_on(&l, &planned, ModelKind::Feasibility, 1.0, opts, progress)?;
-        let d = fit_on(&l, &planned, ModelKind::Pair, 1.0, opts, progress)?;
+        let f = fit(&planned, ModelKind::Feasibility, 1.0, opts, progress)?;
+        let d = fit(&planned, ModelKind::Pair, 1.0, opts, progress)?;
         f.save(&out.join(format!("model-{n}.safetensors")))?;
         d.save(&out.join(format!("pair-model-{n}.safetensors")))?;
         for (method, s) in evaluate::all(&f, &d, &eval.grasps, test, d_test).map_err(bad)? {

@@ -11,8 +11,9 @@ use std::time::Instant;
 
 use super::figures::Prf;
 use crate::learning::evaluate::{self, Predictor};
-use crate::learning::fit::{ModelKind, Planned, Source, fit_sources};
+use crate::learning::fit::{ModelKind, fit_sources};
 use crate::scenario::{LoadedScenario, ScenarioError};
+use crate::setup::{Setup, SetupError};
 
 /// One predictor of one trained model on one object.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -88,7 +89,7 @@ pub fn run(
     packages: &crate::robot::PackageMap,
     out: &Path,
     progress: bool,
-) -> Result<Table4, ScenarioError> {
+) -> Result<Table4, SetupError> {
     check_names(loaded)?;
     let t0 = Instant::now();
     let e = &loaded.scenario.experiment;
@@ -98,9 +99,10 @@ pub fn run(
     for (i, o) in e.objects.iter().enumerate() {
         let l = object_scenario(loaded, i);
         let data = out.join(format!("data-{}", o.name));
-        super::ensure_dataset(&l, packages, &data, progress)?;
-        let p = Planned::load(&l, &data)?;
-        let d_test = p.set(&l, "d_test")?;
+        let setup = Setup::build(&l, packages)?;
+        super::ensure_dataset(&setup, &data, progress)?;
+        let p = setup.planned(&data)?;
+        let d_test = p.set("d_test")?;
         let n = p.grasps.len();
         let shared: usize = (0..d_test.len() / 2)
             .map(|k| {
@@ -129,20 +131,14 @@ pub fn run(
     opts.placement_onehot = false;
     let mut rows = Vec::new();
     for combo in &e.train_combos {
-        let sources: Vec<Source> = combo
-            .iter()
-            .map(|n| Source {
-                loaded: &scenarios[index(n)],
-                planned: &planned[index(n)],
-            })
-            .collect();
+        let sources: Vec<_> = combo.iter().map(|n| &planned[index(n)]).collect();
         let f = fit_sources(&sources, ModelKind::Feasibility, 1.0, &opts, progress)?;
         let d = fit_sources(&sources, ModelKind::Pair, 1.0, &opts, progress)?;
         let train = combo.join("+");
         for name in &e.test_objects {
             let (l, p) = (&scenarios[index(name)], &planned[index(name)]);
             let bad = |e: evaluate::EvaluateError| l.invalid_field("learning", e.to_string());
-            let (test, d_test) = (p.set(l, "test")?, p.set(l, "d_test")?);
+            let (test, d_test) = (p.set("test")?, p.set("d_test")?);
             for (method, s) in evaluate::all(&f, &d, &p.grasps, test, d_test).map_err(bad)? {
                 rows.push(Row {
                     method,

@@ -5,9 +5,10 @@ use std::time::Instant;
 
 use crate::grasps::GraspSet;
 use crate::learning::evaluate;
-use crate::learning::fit::{ModelKind, Planned, fit_on};
+use crate::learning::fit::{ModelKind, Planned, fit};
 use crate::learning::predict::EnergyScorer;
-use crate::scenario::{LoadedScenario, ScenarioError};
+use crate::scenario::LoadedScenario;
+use crate::setup::SetupError;
 
 /// Candidates in the timing pass: the paper's largest set.
 pub const TIMED_CANDIDATES: usize = 352;
@@ -30,9 +31,9 @@ pub fn run(
     loaded: &LoadedScenario,
     planned: &Planned,
     progress: bool,
-) -> Result<Vec<WidthRow>, ScenarioError> {
+) -> Result<Vec<WidthRow>, SetupError> {
     let bad = |e: evaluate::EvaluateError| loaded.invalid_field("learning", e.to_string());
-    let (test, d_test) = (planned.set(loaded, "test")?, planned.set(loaded, "d_test")?);
+    let (test, d_test) = (planned.set("test")?, planned.set("d_test")?);
     // the scenario's candidates, cycled up to the timed count (the values do not change the cost)
     let timed = GraspSet {
         grasps: planned
@@ -51,8 +52,7 @@ pub fn run(
             ..loaded.scenario.learning.clone()
         };
         let t = Instant::now();
-        let m = fit_on(
-            loaded,
+        let m = fit(
             planned,
             ModelKind::Feasibility,
             1.0,

@@ -121,10 +121,11 @@ pub struct Gripper {
     pub mount: Iso,
 }
 
-impl Gripper {
-    /// Checks the dimensions and mounts the gripper.
-    pub fn new(params: GripperParams, mount: Iso) -> Result<Self, GripperError> {
-        let p = &params;
+impl GripperParams {
+    /// Refuses dimensions that are not finite, an empty or negative jaw range, boxes that are not
+    /// positive and a negative `grasp_clearance`.
+    pub fn validate(&self) -> Result<(), GripperError> {
+        let p = self;
         let all = [
             p.jaw_min,
             p.jaw_max,
@@ -157,6 +158,14 @@ impl Gripper {
                 p.grasp_clearance
             )));
         }
+        Ok(())
+    }
+}
+
+impl Gripper {
+    /// Checks the dimensions (see [`GripperParams::validate`]) and mounts the gripper.
+    pub fn new(params: GripperParams, mount: Iso) -> Result<Self, GripperError> {
+        params.validate()?;
         Ok(Self { params, mount })
     }
 

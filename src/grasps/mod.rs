@@ -40,13 +40,10 @@ impl GraspSet {
     /// from which reading gets the stored rotation again bit for bit, so the hash of a set read
     /// back is the hash of the set written.
     pub fn hash(&self) -> u64 {
-        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        let mut h = crate::hash::Fnv1a::default();
         let mut eat = |v: f64| {
             // -0.0 and 0.0, and values that round to zero, hash alike
-            let r = (v * 1e9).round() as i64;
-            for b in r.to_le_bytes() {
-                h = (h ^ b as u64).wrapping_mul(0x100_0000_01b3);
-            }
+            h = h.bytes(((v * 1e9).round() as i64).to_le_bytes());
         };
         for g in &self.grasps {
             let t = g.pose.translation.vector;
@@ -55,7 +52,7 @@ impl GraspSet {
             let r = stored_rotation(&g.pose.rotation).to_rotation_matrix();
             r.matrix().transpose().iter().for_each(|&v| eat(v));
         }
-        h
+        h.finish()
     }
 
     /// The hash as the 16 hex digits files and model metadata carry.

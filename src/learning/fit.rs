@@ -8,7 +8,7 @@
 //! - The pair model (D) trains on the shared labels of `d_train`'s pairs, scores epochs on
 //!   `d_test`, and picks h_s' on `d_validation`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use super::encoding::{Encoding, encode_pairs, encode_set};
@@ -16,10 +16,45 @@ use super::model::{EnergyModel, EpochFigures, MODEL_FORMAT, ModelMeta, Threshold
 use super::pairs::{THRESHOLD_ROWS, joint_of_pairs};
 use super::thresholds::best_f1;
 use super::train::{TrainOptions, train_with};
-use crate::dataset::{Dataset, PoseSet};
+use crate::dataset::{Dataset, DatasetError, PoseSet};
 use crate::grasps::GraspSet;
 use crate::math::iso_from_array;
-use crate::scenario::{LoadedScenario, ScenarioError};
+
+/// Why a model could not be fitted.
+#[derive(Debug, thiserror::Error)]
+pub enum FitError {
+    /// The dataset could not be read, or labels another grasp set.
+    #[error(transparent)]
+    Dataset(#[from] DatasetError),
+    /// A split the model needs has no poses.
+    #[error("{}: the {split} split is empty: give it a size in the scenario's `dataset`", dir.display())]
+    EmptySplit {
+        /// The dataset folder.
+        dir: PathBuf,
+        /// The split's name.
+        split: String,
+    },
+    /// The share of the training split to train on is outside (0, 1].
+    #[error("the training fraction must be in (0, 1], got {0}")]
+    Fraction(f64),
+    /// Datasets fitted together that a model cannot read alike.
+    #[error(
+        "{}: this dataset's encoding ({found:?}) differs from {}'s ({expected:?}): use the same \
+         gripper, and placement_onehot: false across objects",
+        dir.display(),
+        first.display()
+    )]
+    Encoding {
+        /// The dataset that differs.
+        dir: PathBuf,
+        /// Its encoding.
+        found: Encoding,
+        /// The first dataset.
+        first: PathBuf,
+        /// The first dataset's encoding.
+        expected: Encoding,
+    },
+}
 
 /// Which model to fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -44,37 +79,37 @@ impl std::str::FromStr for ModelKind {
 
 /// A loaded dataset with the grasp set it labels.
 pub struct Planned {
+    /// The grasp candidates the masks' columns stand for.
     pub grasps: GraspSet,
+    /// The labelled pose sets.
     pub data: Dataset,
+    /// The gripper's widest opening (the encoding's width scale).
     pub jaw_max: f64,
+    /// The folder it was read from, for messages.
+    pub dir: PathBuf,
 }
 
 impl Planned {
-    /// Loads the dataset in `dir`, refusing one labelled over another grasp set.
-    pub fn load(loaded: &LoadedScenario, dir: &Path) -> Result<Self, ScenarioError> {
-        let gripper = loaded.gripper()?;
-        let object = loaded.object_model()?;
-        let (grasps, _) = loaded.grasp_set(object.as_ref(), &gripper)?;
-        let data = Dataset::load(dir, Some(&grasps.hash_hex()))
-            .map_err(|e| loaded.invalid_field("dataset", e.to_string()))?;
+    /// Loads the dataset in `dir`, refusing one labelled over another grasp set than `grasps`.
+    pub fn load(dir: &Path, grasps: GraspSet, jaw_max: f64) -> Result<Self, FitError> {
+        let data = Dataset::load(dir, Some(&grasps.hash_hex()))?;
         Ok(Self {
             grasps,
             data,
-            jaw_max: gripper.params.jaw_max,
+            jaw_max,
+            dir: dir.to_path_buf(),
         })
     }
 
     /// A split, refused when empty.
-    pub fn set(&self, loaded: &LoadedScenario, name: &str) -> Result<&PoseSet, ScenarioError> {
+    pub fn set(&self, name: &str) -> Result<&PoseSet, FitError> {
         self.data
             .sets
             .get(name)
             .filter(|s| !s.is_empty())
-            .ok_or_else(|| {
-                loaded.invalid_field(
-                    "dataset",
-                    format!("the {name} split is empty: give it a size in `dataset`"),
-                )
+            .ok_or_else(|| FitError::EmptySplit {
+                dir: self.dir.clone(),
+                split: name.into(),
             })
     }
 
@@ -109,62 +144,29 @@ pub fn shared_labels(set: &PoseSet, k: usize, n: usize) -> impl Iterator<Item = 
     a.iter().zip(b).map(|(x, y)| *x == 1 && *y == 1)
 }
 
-/// Fits the model of `kind` on the dataset in `data` with the scenario's training settings,
-/// training on the first `fraction` of the training split.
+/// Fits the model of `kind` on `planned`, training on the first `fraction` of the training
+/// split; `progress` draws a bar on a terminal.
 pub fn fit(
-    loaded: &LoadedScenario,
-    data: &Path,
-    kind: ModelKind,
-    fraction: f64,
-) -> Result<EnergyModel, ScenarioError> {
-    let planned = Planned::load(loaded, data)?;
-    fit_on(
-        loaded,
-        &planned,
-        kind,
-        fraction,
-        &loaded.scenario.learning,
-        false,
-    )
-}
-
-/// As [`fit`], on a loaded dataset with explicit settings; `progress` draws a bar on a terminal.
-pub fn fit_on(
-    loaded: &LoadedScenario,
     planned: &Planned,
     kind: ModelKind,
     fraction: f64,
     opts: &TrainOptions,
     progress: bool,
-) -> Result<EnergyModel, ScenarioError> {
-    fit_sources(
-        &[Source { loaded, planned }],
-        kind,
-        fraction,
-        opts,
-        progress,
-    )
+) -> Result<EnergyModel, FitError> {
+    fit_sources(&[planned], kind, fraction, opts, progress)
 }
 
-/// One dataset a model learns from, with the scenario that made it (for its error messages).
-#[derive(Clone, Copy)]
-pub struct Source<'a> {
-    pub loaded: &'a LoadedScenario,
-    pub planned: &'a Planned,
-}
-
-impl Source<'_> {
-    fn splits(&self, kind: ModelKind) -> Result<[&PoseSet; 3], ScenarioError> {
-        let names = match kind {
-            ModelKind::Feasibility => ["train", "test", "validation"],
-            ModelKind::Pair => ["d_train", "d_test", "d_validation"],
-        };
-        Ok([
-            self.planned.set(self.loaded, names[0])?,
-            self.planned.set(self.loaded, names[1])?,
-            self.planned.set(self.loaded, names[2])?,
-        ])
-    }
+/// The train, test and validation splits a model of `kind` uses.
+fn splits(planned: &Planned, kind: ModelKind) -> Result<[&PoseSet; 3], FitError> {
+    let names = match kind {
+        ModelKind::Feasibility => ["train", "test", "validation"],
+        ModelKind::Pair => ["d_train", "d_test", "d_validation"],
+    };
+    Ok([
+        planned.set(names[0])?,
+        planned.set(names[1])?,
+        planned.set(names[2])?,
+    ])
 }
 
 /// Fits one model on the union of several datasets (the paper's Table IV trains on
@@ -173,32 +175,27 @@ impl Source<'_> {
 /// datasets must agree on the encoding: the same gripper, and with the placement one-hot the
 /// same placement count. Panics when `sources` is empty.
 pub fn fit_sources(
-    sources: &[Source],
+    sources: &[&Planned],
     kind: ModelKind,
     fraction: f64,
     opts: &TrainOptions,
     progress: bool,
-) -> Result<EnergyModel, ScenarioError> {
+) -> Result<EnergyModel, FitError> {
     let first = sources
         .first()
         .expect("fit_sources needs at least one dataset");
     if !(fraction > 0.0 && fraction <= 1.0) {
-        return Err(first
-            .loaded
-            .invalid_field("--fraction", format!("must be in (0, 1], got {fraction}")));
+        return Err(FitError::Fraction(fraction));
     }
-    let enc = first.planned.encoding(kind, opts);
+    let enc = first.encoding(kind, opts);
     for s in &sources[1..] {
-        if s.planned.encoding(kind, opts) != enc {
-            return Err(s.loaded.invalid_field(
-                "learning",
-                format!(
-                    "this dataset's encoding ({:?}) differs from {}'s ({enc:?}): use the same \
-                     gripper, and placement_onehot: false across objects",
-                    s.planned.encoding(kind, opts),
-                    first.loaded.path.display()
-                ),
-            ));
+        if s.encoding(kind, opts) != enc {
+            return Err(FitError::Encoding {
+                dir: s.dir.clone(),
+                found: s.encoding(kind, opts),
+                first: first.dir.clone(),
+                expected: enc,
+            });
         }
     }
     let units = |set: &PoseSet| match kind {
@@ -215,8 +212,8 @@ pub fn fit_sources(
     // each source's validation rows: (first row, poses, grasps), for the pairs that pick h_s
     let mut val_blocks = Vec::new();
     for s in sources {
-        let [train, test, val] = s.splits(kind)?;
-        let grasps = &s.planned.grasps;
+        let [train, test, val] = splits(s, kind)?;
+        let grasps = &s.grasps;
         val_blocks.push((yv.len(), units(val), grasps.len()));
         let m = ((units(train) as f64 * fraction).ceil() as usize).clamp(1, units(train));
         for ((x, y), (set, n)) in [(&mut xt, &mut yt), (&mut xs, &mut ys), (&mut xv, &mut yv)]
@@ -266,7 +263,7 @@ pub fn fit_sources(
     // loading it against any one set is refused
     let hashes: Vec<String> = sources
         .iter()
-        .map(|s| s.planned.grasps.hash_hex())
+        .map(|s| s.grasps.hash_hex())
         .collect();
     Ok(EnergyModel {
         meta: ModelMeta {
@@ -274,7 +271,7 @@ pub fn fit_sources(
             encoding: enc,
             sizes,
             grasp_hash: hashes.join("+"),
-            grasps: sources.iter().map(|s| s.planned.grasps.len()).sum(),
+            grasps: sources.iter().map(|s| s.grasps.len()).sum(),
             thresholds,
             epochs: history
                 .iter()

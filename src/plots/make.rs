@@ -14,8 +14,7 @@ use super::timing::TimingFigure;
 use crate::learning::evaluate::Predictor;
 use crate::learning::fit::Planned;
 use crate::learning::model::EnergyModel;
-use crate::robot::PackageMap;
-use crate::scenario::LoadedScenario;
+use crate::setup::Setup;
 
 /// The figures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
@@ -45,8 +44,8 @@ impl What {
 
 /// Everything a figure may need; each takes what it uses and refuses to start without it.
 pub struct Inputs<'a> {
-    pub scenario: Option<&'a LoadedScenario>,
-    pub packages: &'a PackageMap,
+    /// The scenario's set-up.
+    pub setup: Option<&'a Setup>,
     /// The feasibility model (F, J, L; h_f and h_s).
     pub model: Option<&'a Path>,
     /// The pair model (D).
@@ -109,19 +108,19 @@ type Made = ([PathBuf; 2], serde_json::Value, String);
 fn model_and_data<'a>(
     inputs: &Inputs<'a>,
     what: What,
-) -> Result<(&'a LoadedScenario, &'a Path, EnergyModel, Planned), PlotError> {
-    let loaded = need(inputs.scenario, what, "--scenario FILE")?;
+) -> Result<(&'a Path, EnergyModel, Planned), PlotError> {
+    let setup = need(inputs.setup, what, "--scenario FILE")?;
     let model_path = need(inputs.model, what, "--model F_MODEL (from `train`)")?;
     let data = need(inputs.data, what, "--data DIR (the model's dataset)")?;
-    let planned = Planned::load(loaded, data)?;
+    let planned = setup.planned(data)?;
     let model = EnergyModel::load(model_path, Some(&planned.grasps.hash_hex()))?;
-    Ok((loaded, model_path, model, planned))
+    Ok((model_path, model, planned))
 }
 
 fn thresholds(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
-    let (loaded, model_path, model, planned) = model_and_data(inputs, What::Thresholds)?;
+    let (model_path, model, planned) = model_and_data(inputs, What::Thresholds)?;
     let t = model.meta.thresholds;
-    let val = planned.set(loaded, "validation")?;
+    let val = planned.set("validation")?;
     let per = predictors::per_pose(&model, &planned.grasps, val).map_err(at(model_path))?;
     let joint = crate::learning::evaluate::synthesised_joint(&per, planned.grasps.len());
     let fig = ThresholdsFigure {
@@ -151,11 +150,11 @@ fn thresholds(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
 }
 
 fn pr(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
-    let (loaded, model_path, model, planned) = model_and_data(inputs, What::Pr)?;
+    let (model_path, model, planned) = model_and_data(inputs, What::Pr)?;
     let t = model.meta.thresholds;
     let grasps = &planned.grasps;
-    let test = planned.set(loaded, "test")?;
-    let d_test = planned.set(loaded, "d_test")?;
+    let test = planned.set("test")?;
+    let d_test = planned.set("d_test")?;
     let per = predictors::per_pose(&model, grasps, test).map_err(at(model_path))?;
     let (joint, max) =
         predictors::joint_and_conjunction(&model, grasps, d_test).map_err(at(model_path))?;
@@ -193,11 +192,11 @@ fn pr(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
 }
 
 fn energy(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
-    let loaded = need(inputs.scenario, What::Energy, "--scenario FILE")?;
+    let setup = need(inputs.setup, What::Energy, "--scenario FILE")?;
     let model_path = need(inputs.model, What::Energy, "--model F_MODEL (from `train`)")?;
     let model = EnergyModel::load(model_path, None)?;
     let grid =
-        energy_grid(loaded, inputs.packages, &model, &inputs.grid).map_err(at(model_path))?;
+        energy_grid(setup, &model, &inputs.grid).map_err(at(model_path))?;
     let files = render(&grid, out, What::Energy.stem())?;
     let (lo, hi) = grid.range();
     let feasible = grid.feasible.iter().filter(|&&f| f).count();

@@ -39,7 +39,9 @@ pub enum PlotError {
     #[error("{0}")]
     Argument(String),
     #[error(transparent)]
-    Scenario(#[from] crate::scenario::ScenarioError),
+    Setup(#[from] crate::setup::SetupError),
+    #[error(transparent)]
+    Fit(#[from] crate::learning::fit::FitError),
     #[error(transparent)]
     ModelFile(#[from] crate::learning::model::ModelError),
 }

@@ -28,8 +28,8 @@ use crate::geometry::{Gripper, GripperPart};
 use crate::grasps::GraspSet;
 use crate::math::{Iso, pose_error};
 use crate::planning::{PickPlacePlan, PickPlaceRequest, Planner, SegmentKind, plan_pick_place};
-use crate::robot::PackageMap;
-use crate::scenario::{LoadedScenario, ScenarioError, stage_seed};
+use crate::hash::stage_seed;
+use crate::setup::{Setup, SetupError};
 use crate::shared::{SearchError, SharedAnswer, SharedSearch};
 
 /// Which picture.
@@ -48,13 +48,11 @@ pub enum Content {
 
 /// What to draw.
 #[derive(Debug, Clone, Copy)]
-pub struct RenderRequest<'a> {
+pub struct RenderRequest {
     pub content: Content,
     /// The object's initial and goal pose (world frame); drawn from the scenario's seed when
     /// `None`.
     pub poses: Option<(Iso, Iso)>,
-    /// ROS packages for `package://` mesh names, besides the scenario's.
-    pub packages: &'a PackageMap,
 }
 
 /// A scene to write, with what it shows.
@@ -75,7 +73,7 @@ pub struct Pictures {
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
     #[error(transparent)]
-    Scenario(#[from] ScenarioError),
+    Setup(#[from] SetupError),
     #[error(transparent)]
     Search(#[from] SearchError),
     #[error("the {which} pose {why}")]
@@ -108,28 +106,26 @@ const ONE_POSE: Color = [0.96, 0.66, 0.10, 1.0];
 const INFEASIBLE: Color = [0.82, 0.30, 0.28, 1.0];
 const PATH: Color = [0.70, 0.10, 0.55, 1.0];
 
-/// Builds the picture `req` asks for from `loaded`. Deterministic for the scenario (its seed
+/// Builds the picture `req` asks for from `setup`. Deterministic for the scenario (its seed
 /// included) and the request.
-pub fn render(loaded: &LoadedScenario, req: &RenderRequest) -> Result<Pictures, RenderError> {
-    let gripper = loaded.gripper()?;
-    let object = loaded
-        .object_model()?
-        .ok_or_else(|| loaded.invalid_field("object", "a picture needs an object"))?;
-    let (grasps, _) = loaded.grasp_set(Some(&object), &gripper)?;
-    let mut search = loaded.shared_search_with(req.packages, &grasps)?;
-    let placements = loaded.table_placements()?;
-    let seed = stage_seed(loaded.scenario.seed, "render");
+pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderError> {
+    let gripper = &setup.gripper;
+    let object = setup.require_object("a picture")?;
+    let grasps = setup.grasps()?;
+    let mut search = setup.shared_search_with(grasps);
+    let placements = setup.placements()?;
+    let seed = stage_seed(setup.loaded.scenario.seed, "render");
     let (init, goal, answer) = match req.poses {
         Some((init, goal)) => {
             let world = &search.scene().world;
-            check_resting("initial", &init, &placements, world)?;
-            check_resting("goal", &goal, &placements, world)?;
+            check_resting("initial", &init, placements, world)?;
+            check_resting("goal", &goal, placements, world)?;
             let a = search.query(&init, &goal, Method::A, seed)?;
             (init, goal, a)
         }
         None => {
             let need = req.content == Content::Trajectory;
-            first_shared_pair(loaded, &mut search, &placements, seed, need)?
+            first_shared_pair(setup, &mut search, seed, need)?
         }
     };
     let object_mesh = Mesh::from_indexed(&object.mesh.vertices, &object.mesh.triangles, false);
@@ -149,14 +145,14 @@ pub fn render(loaded: &LoadedScenario, req: &RenderRequest) -> Result<Pictures, 
         }
         Content::Grasps => grasps_scene(
             world,
-            &gripper,
-            &grasps,
+            gripper,
+            grasps,
             &object_mesh,
             (init, goal),
             &answer,
         ),
         Content::Trajectory => {
-            let (g, plan) = plan_first(&search, &grasps, (init, goal), &answer, seed)?;
+            let (g, plan) = plan_first(&search, grasps, (init, goal), &answer, seed)?;
             let s = trajectory_scene(world, &object_mesh, (init, goal), &plan);
             (grasp, planned) = (Some(g), Some(plan));
             s
@@ -212,19 +208,12 @@ fn check_resting(
 /// The first of `PAIRS` drawn pose pairs with a shared grasp, and A's answer for it; when none
 /// has one, the first pair, or an error if `need_shared`.
 fn first_shared_pair(
-    loaded: &LoadedScenario,
+    setup: &Setup,
     search: &mut SharedSearch,
-    placements: &[Placement],
     seed: u64,
     need_shared: bool,
 ) -> Result<(Iso, Iso, SharedAnswer), RenderError> {
-    let poses = crate::dataset::draw(
-        loaded,
-        &search.scene().world,
-        placements,
-        "render",
-        2 * PAIRS,
-    )?;
+    let poses = setup.draw("render", 2 * PAIRS)?;
     let mut first = None;
     for pair in poses.chunks_exact(2) {
         let (init, goal) = (pair[0].1, pair[1].1);

@@ -4,7 +4,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use sharedgrasp::collision::{
-    AcmOptions, CollisionWorld, MeshMode, Obstacle, Query, Table, shapes,
+    AcmOptions, AllowedCollisions, CollisionWorld, MeshMode, Obstacle, Query, Table, shapes,
 };
 use sharedgrasp::geometry::{Gripper, GripperPreset};
 use sharedgrasp::math::Iso;
@@ -198,7 +198,7 @@ pub fn quickstart_world(robot: &UrdfRobot, mode: MeshMode) -> CollisionWorld {
         Some(&table),
         vec![post],
         None,
-        &acm,
+        |w| AllowedCollisions::sample(w, &acm),
     )
     .unwrap()
 }

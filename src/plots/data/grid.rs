@@ -11,8 +11,7 @@ use crate::learning::model::EnergyModel;
 use crate::learning::predict::EnergyScorer;
 use crate::plots::PlotError;
 use crate::plots::energy::EnergyGrid;
-use crate::robot::PackageMap;
-use crate::scenario::LoadedScenario;
+use crate::setup::Setup;
 
 /// Which slice of the pose space to map.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,14 +30,11 @@ pub struct GridSpec {
 /// Maps `model`'s energy of `spec.grasp` and its true feasibility over the scenario's workspace
 /// and table (the bounding box of both, metres, world frame).
 pub fn energy_grid(
-    loaded: &LoadedScenario,
-    packages: &PackageMap,
+    setup: &Setup,
     model: &EnergyModel,
     spec: &GridSpec,
 ) -> Result<EnergyGrid, PlotError> {
-    let gripper = loaded.gripper()?;
-    let object = loaded.object_model()?;
-    let (grasps, _) = loaded.grasp_set(object.as_ref(), &gripper)?;
+    let grasps = setup.grasps()?;
     if model.meta.grasp_hash != grasps.hash_hex() {
         return Err(PlotError::Model(format!(
             "trained on grasp set {}, the scenario's is {}",
@@ -57,7 +53,7 @@ pub fn energy_grid(
             "a pair (D) model: the energy map needs the feasibility model".into(),
         ));
     }
-    let placements = loaded.table_placements()?;
+    let placements = setup.placements()?;
     if enc.placements != placements.len() {
         return Err(PlotError::Model(format!(
             "trained on {} placements, the scenario's object has {}",
@@ -79,9 +75,9 @@ pub fn energy_grid(
         return Err(PlotError::Argument("--cells must be at least 2".into()));
     }
 
-    let ws = &loaded.scenario.sampling.workspace;
+    let ws = &setup.loaded.scenario.sampling.workspace;
     let workspace = [ws.x[0], ws.x[1], ws.y[0], ws.y[1]];
-    let table = loaded.scenario.scene.table.as_ref().map(|t| {
+    let table = setup.loaded.scenario.scene.table.as_ref().map(|t| {
         let (hx, hy) = (t.size[0] / 2.0, t.size[1] / 2.0);
         [
             t.center[0] - hx,
@@ -145,7 +141,7 @@ pub fn energy_grid(
         .map_err(|e| PlotError::Model(e.to_string()))?;
     let energy = scorer.energies(&poses);
 
-    let (kin, scene) = loaded.ecs_resources(packages)?;
+    let (kin, scene) = setup.ecs_resources();
     let clear = !scene.world.gripper_touches_object(&grasp.pose, grasp.width);
     let feasible: Vec<bool> = poses
         .par_iter()

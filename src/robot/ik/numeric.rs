@@ -231,11 +231,11 @@ impl Scratch {
 
 /// A per-target seed, so a pose gets the same restarts whichever thread solves it.
 fn target_seed(target: &Iso, seed: u64) -> u64 {
-    let mut h = seed ^ 0x9e37_79b9_7f4a_7c15;
+    let mut h = crate::hash::Fnv1a::with_basis(seed ^ 0x9e37_79b9_7f4a_7c15);
     for v in crate::math::iso_to_array(target) {
-        h = (h ^ v.to_bits()).wrapping_mul(0x100_0000_01b3);
+        h.word(v.to_bits());
     }
-    h
+    h.finish()
 }
 
 pub(super) fn solve_into(

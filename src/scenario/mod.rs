@@ -1,20 +1,22 @@
-//! Scenario files (RON): what a run loads and does. Paths inside resolve relative to the file.
+//! Scenario files (RON): what a run loads and does, as a serde schema with its validation. Paths
+//! inside resolve relative to the file. This module builds nothing: [`crate::setup::Setup`] turns
+//! a loaded scenario into the robot, the gripper, the object and the collision world.
 //!
 //! Every struct refuses unknown fields, so a typo is an error that names the field, the file, the
 //! line and the column, rather than a setting silently ignored.
 
+mod experiment;
+mod checks;
+
+pub use experiment::{ExperimentOptions, NamedObject};
+
 use std::path::{Path, PathBuf};
 
-use crate::collision::{
-    AcmOptions, CollisionError, CollisionWorld, MeshMode, Obstacle, ObstacleShape, Table,
-};
+use crate::collision::{AcmOptions, MeshMode, ObstacleShape, Table};
 use crate::geometry::poses::MAX_POSES;
-use crate::geometry::{Gripper, GripperParams, GripperPreset};
+use crate::geometry::{GripperParams, GripperPreset};
 use crate::math::{Iso, iso_from_xyz_rpy};
-use crate::robot::{
-    ChainSpec, IkKind, IkSolver, MoveitLimits, NumericOptions, PackageMap, ResolvedLimits,
-    RobotError, Srdf, UrdfRobot, joint_limits,
-};
+use crate::robot::{IkKind, NumericOptions, PackageMap};
 use crate::validate::{self, FieldError};
 
 /// A whole run.
@@ -45,7 +47,7 @@ pub struct Scenario {
     pub learning: crate::learning::train::TrainOptions,
     /// What the `experiment` commands run.
     #[serde(default)]
-    pub experiment: crate::experiment::ExperimentOptions,
+    pub experiment: ExperimentOptions,
     /// The motion planner's settings (RRT-Connect, Cartesian segments, timing, attempts).
     #[serde(default)]
     pub planning: crate::planning::PlanningOptions,
@@ -352,14 +354,7 @@ fn default_stages() -> Vec<StageName> {
     vec![StageName::Targets]
 }
 
-/// A seed for one random stage, derived from the scenario's master seed and the stage's name, so
-/// that stages draw independent streams and a new stage never shifts another's.
-pub fn stage_seed(master: u64, stage: &str) -> u64 {
-    stage.bytes().fold(
-        0xcbf2_9ce4_8422_2325u64 ^ master.wrapping_mul(0x9e37_79b9_7f4a_7c15),
-        |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3),
-    )
-}
+pub use crate::hash::stage_seed;
 
 /// Where the grasp candidates come from.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -426,15 +421,6 @@ pub enum ScenarioError {
         field: String,
         message: String,
     },
-    #[error(transparent)]
-    Robot(#[from] RobotError),
-    #[error(transparent)]
-    Model(#[from] crate::learning::model::ModelError),
-    #[error("{path}: {source}")]
-    Collision {
-        path: PathBuf,
-        source: CollisionError,
-    },
 }
 
 /// A scenario and the file it came from.
@@ -487,162 +473,22 @@ impl LoadedScenario {
         }
     }
 
-    fn validate(&self) -> Result<(), ScenarioError> {
-        let s = &self.scenario;
-        if !s.gripper.mount.finite() {
-            return Err(self.invalid("gripper.mount", "not finite"));
+    /// The gripper's dimensions: `gripper.params`, else its preset's, with `grasp_clearance`
+    /// overridden when given; checked (see [`GripperParams::validate`]).
+    pub fn gripper_params(&self) -> Result<GripperParams, ScenarioError> {
+        let g = &self.scenario.gripper;
+        let mut params = match (&g.params, g.preset) {
+            (Some(p), _) => p.clone(),
+            (None, Some(p)) => p.params(),
+            (None, None) => return Err(self.invalid("gripper", "give a preset or params")),
+        };
+        if let Some(c) = g.grasp_clearance {
+            params.grasp_clearance = c;
         }
-        if s.gripper.preset.is_none() && s.gripper.params.is_none() {
-            return Err(self.invalid("gripper", "give a preset (wrs, robotiq2f85) or params"));
-        }
-        let m = s.collision.margin;
-        if !(m.is_finite() && m >= 0.0) {
-            return Err(self.invalid("collision.margin", format!("must be >= 0, got {m}")));
-        }
-        if let Some(t) = &s.scene.table
-            && !(t.size.iter().all(|v| v.is_finite() && *v > 0.0)
-                && t.center.iter().all(|v| v.is_finite()))
-        {
-            return Err(self.invalid("scene.table", "sizes must be positive and finite"));
-        }
-        for (i, o) in s.scene.obstacles.iter().enumerate() {
-            if !o.pose.finite() {
-                return Err(self.invalid(&format!("scene.obstacles[{i}].pose"), "not finite"));
-            }
-        }
-        let gripper = self.gripper()?;
-        for (i, t) in s.targets.iter().enumerate() {
-            if !t.pose.finite() {
-                return Err(self.invalid(&format!("targets[{i}].pose"), "not finite"));
-            }
-            if let Some(w) = t.jaw {
-                check_jaw(&gripper.params, w)
-                    .map_err(|m| self.invalid(&format!("targets[{i}].jaw"), m))?;
-            }
-        }
-        if let Some(o) = &s.object {
-            if !(o.scale.is_finite() && o.scale > 0.0) {
-                return Err(
-                    self.invalid("object.scale", format!("must be positive, got {}", o.scale))
-                );
-            }
-            if o.pose.is_some_and(|p| !p.finite()) || o.transform.is_some_and(|p| !p.finite()) {
-                return Err(self.invalid("object.pose", "not finite"));
-            }
-            if !(o.density.is_finite() && o.density > 0.0) {
-                return Err(self.invalid(
-                    "object.density",
-                    format!("must be positive, got {}", o.density),
-                ));
-            }
-            self.options("object.placements", o.placements.validate())?;
-            self.options("object.physics", o.physics.validate())?;
-        }
-        self.validate_robot()?;
-        if let Some(GraspSource::Sample(o)) = &s.grasps {
-            self.options(
-                "grasps",
-                o.validate()
-                    .map_err(|e| FieldError::new(e.field, e.message)),
-            )?;
-        }
-        self.options("collision.acm", s.collision.acm.validate())?;
-        self.options("sampling", s.sampling.validate())?;
-        self.options("dataset", s.dataset.validate())?;
-        self.validate_learning()
-    }
-
-    /// An options struct's [`FieldError`], placed at `prefix` in this file.
-    fn options(&self, prefix: &str, r: Result<(), FieldError>) -> Result<(), ScenarioError> {
-        r.map_err(|e| self.invalid(&format!("{prefix}.{}", e.field), e.message))
-    }
-
-    /// What can be checked of the robot without loading it (its length is checked against the
-    /// chain in [`LoadedScenario::robot`]).
-    fn validate_robot(&self) -> Result<(), ScenarioError> {
-        let r = &self.scenario.robot;
-        match &r.seed_config {
-            Some(ConfigSpec::Values(q)) if q.iter().any(|v| !v.is_finite()) => {
-                return Err(self.invalid("robot.seed_config", "not finite"));
-            }
-            Some(ConfigSpec::Named(name)) if r.srdf.is_none() => {
-                return Err(self.invalid(
-                    "robot.seed_config",
-                    format!("'{name}' names a group state, but the scenario has no robot.srdf"),
-                ));
-            }
-            _ => {}
-        }
-        if r.group.is_some() && r.srdf.is_none() {
-            return Err(self.invalid("robot.group", "needs robot.srdf"));
-        }
-        if let Some((p, o)) = r.analytic_tolerance
-            && !(p.is_finite() && p >= 0.0 && o.is_finite() && o >= 0.0)
-        {
-            return Err(self.invalid(
-                "robot.analytic_tolerance",
-                format!("(metres, radians) must both be >= 0 and finite, got ({p}, {o})"),
-            ));
-        }
-        self.options("robot.numeric", r.numeric.validate())
-    }
-
-    fn validate_learning(&self) -> Result<(), ScenarioError> {
-        let l = &self.scenario.learning;
-        if l.hidden.is_empty() || l.hidden.contains(&0) {
-            return Err(self.invalid("learning.hidden", "give one or more positive widths"));
-        }
-        if !(l.object_grasp || l.world_grasp) {
-            return Err(self.invalid(
-                "learning.object_grasp",
-                "with world_grasp off too, rows would not say which grasp they score",
-            ));
-        }
-        for (name, v) in [
-            ("learning.learning_rate", l.learning_rate),
-            ("learning.temperature", l.temperature),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(self.invalid(name, format!("must be positive, got {v}")));
-            }
-        }
-        for (name, v) in [
-            ("learning.weight_decay", l.weight_decay),
-            ("learning.alpha", l.alpha),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(self.invalid(name, format!("must be >= 0, got {v}")));
-            }
-        }
-        if !(0.0..1.0).contains(&l.dropout) {
-            return Err(self.invalid(
-                "learning.dropout",
-                format!("must be in [0, 1), got {}", l.dropout),
-            ));
-        }
-        if l.batch < 2 {
-            return Err(self.invalid("learning.batch", "must be at least 2"));
-        }
-        let e = &self.scenario.experiment;
-        if let Some(f) = e.fractions.iter().find(|f| !(**f > 0.0 && **f <= 1.0)) {
-            return Err(self.invalid(
-                "experiment.fractions",
-                format!("each must be in (0, 1], got {f}"),
-            ));
-        }
-        if e.widths.contains(&0) {
-            return Err(self.invalid("experiment.widths", "widths must be positive"));
-        }
-        if e.candidate_sets.contains(&0) {
-            return Err(self.invalid("experiment.candidate_sets", "sizes must be positive"));
-        }
-        if e.trials == 0 {
-            return Err(self.invalid("experiment.trials", "must be at least 1"));
-        }
-        self.scenario
-            .planning
+        params
             .validate()
-            .map_err(|e| self.invalid(&format!("planning.{}", e.field), e.message))
+            .map_err(|e| self.invalid("gripper", e.to_string()))?;
+        Ok(params)
     }
 
     /// The folder relative paths are taken from.
@@ -678,431 +524,6 @@ impl LoadedScenario {
             .iter_mut()
             .for_each(|n| rebase(&mut n.object));
         self
-    }
-
-    /// Loads the robot, with extra packages (from the command line) overriding the scenario's.
-    pub fn robot(&self, extra: &PackageMap) -> Result<UrdfRobot, ScenarioError> {
-        let r = &self.scenario.robot;
-        let mut packages = PackageMap::default();
-        for (k, v) in r.packages.iter() {
-            packages.insert(k.clone(), self.resolve(v));
-        }
-        for (k, v) in extra.iter() {
-            packages.insert(k.clone(), v.clone());
-        }
-        let spec = self.chain_spec()?;
-        let mut robot = UrdfRobot::from_file(&self.resolve(&r.urdf), &packages, &spec)?;
-        // every command that uses the robot loads it here: the seed's length, the
-        // joint_limits.yaml and the limit overrides' lengths are checked once
-        self.seed_config(&robot)?;
-        self.resolve_joint_limits(&robot.chain)?;
-        if let Some(file) = &r.collision_urdf {
-            let given = UrdfRobot::from_file(&self.resolve(file), &packages, &spec)?;
-            let report =
-                crate::collision::enclose::substitute(&mut robot, &given, r.grow_primitives)
-                    .map_err(|source| ScenarioError::Collision {
-                        path: self.path.clone(),
-                        source,
-                    })?;
-            for l in report.iter().filter(|l| l.excursion_m > 0.0) {
-                eprintln!(
-                    "warning: {}: robot.collision_urdf: link '{}' has mesh vertices up to \
-                     {:.2} mm outside its primitives; {}",
-                    self.path.display(),
-                    l.link,
-                    l.excursion_m * 1e3,
-                    if l.grown {
-                        "grown to cover them (robot.grow_primitives: false keeps them as given)"
-                    } else {
-                        "kept as given (robot.grow_primitives: false): checks may miss contacts"
-                    }
-                );
-            }
-        }
-        Ok(robot)
-    }
-
-    /// The robot's joint velocity and acceleration limits and scaling factors, from
-    /// `planning.velocity` / `planning.acceleration`, `robot.joint_limits`, the URDF and the
-    /// stated defaults, in that order (see [`joint_limits::resolve`]); each warning (a default
-    /// used, a key ignored) goes to stderr as one line naming this scenario.
-    pub fn joint_limits(
-        &self,
-        chain: &crate::robot::Chain,
-    ) -> Result<ResolvedLimits, ScenarioError> {
-        let limits = self.resolve_joint_limits(chain)?;
-        for w in &limits.warnings {
-            eprintln!("warning: {}: joint limits: {w}", self.path.display());
-        }
-        Ok(limits)
-    }
-
-    /// The planner's settings for `chain`: `planning` with the robot's resolved limits in
-    /// `velocity` and `acceleration`, already scaled (see [`LoadedScenario::joint_limits`]).
-    pub fn planning_options(
-        &self,
-        chain: &crate::robot::Chain,
-    ) -> Result<crate::planning::PlanningOptions, ScenarioError> {
-        let (velocity, acceleration) = self.joint_limits(chain)?.scaled();
-        Ok(crate::planning::PlanningOptions {
-            velocity: Some(crate::planning::JointLimit::Each(velocity)),
-            acceleration: Some(crate::planning::JointLimit::Each(acceleration)),
-            velocity_scaling: None,
-            acceleration_scaling: None,
-            ..self.scenario.planning.clone()
-        })
-    }
-
-    fn resolve_joint_limits(
-        &self,
-        chain: &crate::robot::Chain,
-    ) -> Result<ResolvedLimits, ScenarioError> {
-        let yaml = match &self.scenario.robot.joint_limits {
-            Some(p) => Some(MoveitLimits::from_file(&self.resolve(p))?),
-            None => None,
-        };
-        joint_limits::resolve(chain, yaml.as_ref(), &self.scenario.planning)
-            .map_err(|e| self.invalid(&format!("planning.{}", e.field), e.message))
-    }
-
-    /// The mounted gripper.
-    pub fn gripper(&self) -> Result<Gripper, ScenarioError> {
-        let g = &self.scenario.gripper;
-        let mut params = match (&g.params, g.preset) {
-            (Some(p), _) => p.clone(),
-            (None, Some(p)) => p.params(),
-            (None, None) => return Err(self.invalid("gripper", "give a preset or params")),
-        };
-        if let Some(c) = g.grasp_clearance {
-            params.grasp_clearance = c;
-        }
-        Gripper::new(params, g.mount.iso()).map_err(|e| self.invalid("gripper", e.to_string()))
-    }
-
-    /// The IK solver for the robot's chain.
-    pub fn ik_solver(&self, robot: &UrdfRobot) -> Result<IkSolver, ScenarioError> {
-        let r = &self.scenario.robot;
-        let mut numeric = r.numeric.clone();
-        numeric.seed ^= self.scenario.seed;
-        let mut solver = IkSolver::new(&robot.chain, r.ik, numeric)
-            .map_err(|e| self.invalid("robot.ik", e.to_string()))?;
-        if let (IkSolver::Analytic(g), Some((p, o))) = (&mut solver, r.analytic_tolerance) {
-            g.set_tolerance(p, o);
-        }
-        Ok(solver)
-    }
-
-    /// The SRDF `robot.srdf` names, read.
-    pub fn srdf(&self) -> Result<Option<Srdf>, ScenarioError> {
-        match &self.scenario.robot.srdf {
-            Some(f) => Ok(Some(Srdf::from_file(&self.resolve(f))?)),
-            None => Ok(None),
-        }
-    }
-
-    /// Which chain to take from the URDF: `robot.base` and `robot.tip`, with the SRDF planning
-    /// group's chain filling in the ones not given. A given one that differs from the chain's is
-    /// an error naming both.
-    fn chain_spec(&self) -> Result<ChainSpec, ScenarioError> {
-        let r = &self.scenario.robot;
-        let mut spec = ChainSpec {
-            base: r.base.clone(),
-            tip: r.tip.clone(),
-        };
-        let Some(srdf) = self.srdf()? else {
-            return Ok(spec);
-        };
-        let group = srdf.planning_group(r.group.as_deref())?;
-        let Some((group, chain)) = group.and_then(|g| g.chain().map(|c| (&g.name, c))) else {
-            return Ok(spec);
-        };
-        for (field, given, from_srdf) in [
-            ("robot.base", &mut spec.base, &chain.base_link),
-            ("robot.tip", &mut spec.tip, &chain.tip_link),
-        ] {
-            match given {
-                Some(g) if g != from_srdf => {
-                    return Err(self.invalid(
-                        field,
-                        format!(
-                            "'{g}' differs from '{from_srdf}', which the chain of group \
-                             '{group}' in {} gives",
-                            srdf.path.display()
-                        ),
-                    ));
-                }
-                Some(_) => {}
-                None => *given = Some(from_srdf.clone()),
-            }
-        }
-        Ok(spec)
-    }
-
-    /// The seed configuration, checked against the chain.
-    pub fn seed_config(&self, robot: &UrdfRobot) -> Result<Vec<f64>, ScenarioError> {
-        match &self.scenario.robot.seed_config {
-            Some(c) => self.config(robot, c, "robot.seed_config"),
-            None => Ok(robot
-                .chain
-                .joints
-                .iter()
-                .map(|j| 0.0f64.clamp(j.lower, j.upper))
-                .collect()),
-        }
-    }
-
-    /// A configuration given as joint values, or as the name of a state of the SRDF's planning
-    /// group, with as many values as the chain has joints; `field` says where it was given
-    /// (`robot.seed_config`, `--start`).
-    pub fn config(
-        &self,
-        robot: &UrdfRobot,
-        spec: &ConfigSpec,
-        field: &str,
-    ) -> Result<Vec<f64>, ScenarioError> {
-        let dof = robot.chain.dof();
-        let q = match spec {
-            ConfigSpec::Values(q) => q.clone(),
-            ConfigSpec::Named(name) => self.named_config(robot, name, field)?,
-        };
-        if q.len() != dof {
-            return Err(self.invalid(
-                field,
-                format!("has {} values, the chain has {dof} joints", q.len()),
-            ));
-        }
-        Ok(q)
-    }
-
-    /// The state `name` of the SRDF's planning group, for the chain's joints.
-    fn named_config(
-        &self,
-        robot: &UrdfRobot,
-        name: &str,
-        field: &str,
-    ) -> Result<Vec<f64>, ScenarioError> {
-        let Some(srdf) = self.srdf()? else {
-            return Err(self.invalid(
-                field,
-                format!("'{name}' names a group state, but the scenario has no robot.srdf"),
-            ));
-        };
-        let group = srdf
-            .planning_group(self.scenario.robot.group.as_deref())?
-            .ok_or_else(|| {
-                self.invalid(
-                    field,
-                    format!(
-                        "'{name}': {} has no group with a chain; choose one with robot.group",
-                        srdf.path.display()
-                    ),
-                )
-            })?;
-        let joints: Vec<&str> = robot.chain.joints.iter().map(|j| j.name.as_str()).collect();
-        Ok(srdf.state_config(&group.name, name, &joints)?)
-    }
-
-    /// The object's collision shape in its own frame, if the scenario has an object.
-    pub fn object_shape(&self) -> Result<Option<crate::collision::PlacedShape>, ScenarioError> {
-        let (Some(o), Some(model)) = (&self.scenario.object, self.object_model()?) else {
-            return Ok(None);
-        };
-        crate::collision::shapes::mesh_to_shape(&model.mesh, &model.path, o.mesh_mode)
-            .map(Some)
-            .map_err(|source| ScenarioError::Collision {
-                path: self.path.clone(),
-                source,
-            })
-    }
-
-    /// The object model (mesh in its frame, mass properties), if the scenario has an object.
-    pub fn object_model(&self) -> Result<Option<crate::objects::ObjectModel>, ScenarioError> {
-        let Some(o) = &self.scenario.object else {
-            return Ok(None);
-        };
-        let t = o.transform.map(|p| p.iso());
-        crate::objects::ObjectModel::load(&self.resolve(&o.mesh), o.scale, t.as_ref(), o.density)
-            .map(Some)
-            .map_err(|e| self.invalid("object", e.to_string()))
-    }
-
-    /// The grasp candidates: loaded from the scenario's file, or sampled on the object with the
-    /// stage seed derived from the master seed (and the sampler's own `seed`).
-    pub fn grasp_set(
-        &self,
-        object: Option<&crate::objects::ObjectModel>,
-        gripper: &Gripper,
-    ) -> Result<
-        (
-            crate::grasps::GraspSet,
-            Option<crate::grasps::antipodal::AntipodalStats>,
-        ),
-        ScenarioError,
-    > {
-        match &self.scenario.grasps {
-            Some(GraspSource::File(f)) => crate::grasps::GraspSet::load(&self.resolve(f))
-                .map(|s| (s, None))
-                .map_err(|e| self.invalid("grasps", e.to_string())),
-            Some(GraspSource::Sample(opts)) => {
-                let obj = object
-                    .ok_or_else(|| self.invalid("object", "sampling grasps needs an object"))?;
-                let mut o = opts.clone();
-                o.seed ^= stage_seed(self.scenario.seed, "grasps");
-                crate::grasps::antipodal::sample(&obj.mesh, gripper, &o)
-                    .map(|(s, st)| (s, Some(st)))
-                    .map_err(|e| self.invalid("grasps", e.to_string()))
-            }
-            None => Err(self.invalid("grasps", "the scenario names no grasp source")),
-        }
-    }
-
-    /// A shared-grasp search session for this scenario's robot, scene, object and grasps.
-    pub fn shared_search(
-        &self,
-        packages: &PackageMap,
-    ) -> Result<crate::shared::SharedSearch, ScenarioError> {
-        let gripper = self.gripper()?;
-        let object = self.object_model()?;
-        let (grasps, _) = self.grasp_set(object.as_ref(), &gripper)?;
-        self.shared_search_with(packages, &grasps)
-    }
-
-    /// As [`LoadedScenario::shared_search`], with a grasp set already in hand.
-    pub fn shared_search_with(
-        &self,
-        packages: &PackageMap,
-        grasps: &crate::grasps::GraspSet,
-    ) -> Result<crate::shared::SharedSearch, ScenarioError> {
-        let (kin, scene) = self.ecs_resources(packages)?;
-        let planning = self.planning_options(&scene.world.chain)?;
-        Ok(crate::shared::SharedSearch::new(kin, scene, grasps).with_planning(planning))
-    }
-
-    /// The object's stable placements that pass their drop test, most probable first (the order
-    /// of the energy model's placement one-hot).
-    pub fn table_placements(
-        &self,
-    ) -> Result<Vec<crate::geometry::placement::Placement>, ScenarioError> {
-        let object = self
-            .object_model()?
-            .ok_or_else(|| self.invalid("object", "the scenario has no object"))?;
-        let o = self
-            .scenario
-            .object
-            .as_ref()
-            .expect("an object model implies a spec");
-        let (list, report) = crate::objects::placements(&object, &o.placements, &o.physics);
-        Ok(crate::objects::kept_placements(list, &report))
-    }
-
-    /// A search session that also answers J^R and J^O with the feasibility model in
-    /// `model_path` (refused when trained on another grasp set or other placements).
-    pub fn shared_search_with_model(
-        &self,
-        packages: &PackageMap,
-        model_path: &Path,
-    ) -> Result<crate::shared::SharedSearch, ScenarioError> {
-        let gripper = self.gripper()?;
-        let object = self.object_model()?;
-        let (grasps, _) = self.grasp_set(object.as_ref(), &gripper)?;
-        let model =
-            crate::learning::model::EnergyModel::load(model_path, Some(&grasps.hash_hex()))?;
-        let placements = self.table_placements()?;
-        let enc = &model.meta.encoding;
-        let bad = |message: String| ScenarioError::Invalid {
-            path: model_path.to_path_buf(),
-            field: "encoding".into(),
-            message,
-        };
-        if enc.pair {
-            return Err(bad(
-                "a pair (D) model: J^R and J^O need the feasibility model".into(),
-            ));
-        }
-        if enc.placements != placements.len() {
-            return Err(bad(format!(
-                "trained on {} placements, the scenario's object has {}",
-                enc.placements,
-                placements.len()
-            )));
-        }
-        let scorer = crate::learning::predict::EnergyScorer::new(model.mlp, enc.clone(), &grasps)
-            .map_err(|e| bad(e.to_string()))?;
-        let resource = crate::resources::EnergyModelResource {
-            scorer,
-            thresholds: model.meta.thresholds,
-        };
-        Ok(self
-            .shared_search_with(packages, &grasps)?
-            .with_model(resource, placements.into_iter().map(|p| p.pose).collect()))
-    }
-
-    /// The resources our systems need (the robot's kinematics, the collision scene with the
-    /// object's shape), for a host that installs them in its own world.
-    pub fn ecs_resources(
-        &self,
-        packages: &PackageMap,
-    ) -> Result<(crate::resources::Kinematics, crate::resources::Scene), ScenarioError> {
-        let robot = self.robot(packages)?;
-        let gripper = self.gripper()?;
-        let kin = crate::resources::Kinematics {
-            solver: self.ik_solver(&robot)?,
-            seed_config: self.seed_config(&robot)?,
-        };
-        let world = self.collision_world(&robot, Some(gripper))?;
-        let scene = crate::resources::Scene {
-            world,
-            margin: self.scenario.collision.margin,
-        };
-        Ok((kin, scene))
-    }
-
-    /// The object's pose in the world, when the scenario fixes one.
-    pub fn object_pose(&self) -> Option<Iso> {
-        self.scenario
-            .object
-            .as_ref()
-            .and_then(|o| o.pose)
-            .map(|p| p.iso())
-    }
-
-    /// The collision world: robot, gripper, table, obstacles and the object's shape.
-    pub fn collision_world(
-        &self,
-        robot: &UrdfRobot,
-        gripper: Option<Gripper>,
-    ) -> Result<CollisionWorld, ScenarioError> {
-        let s = &self.scenario;
-        let wrap = |source| ScenarioError::Collision {
-            path: self.path.clone(),
-            source,
-        };
-        let mut obstacles = Vec::new();
-        for o in &s.scene.obstacles {
-            obstacles.push(Obstacle {
-                name: o.name.clone(),
-                pose: o.pose.iso(),
-                shape: o.shape.build(self.dir()).map_err(wrap)?,
-            });
-        }
-        let mut world = CollisionWorld::new(
-            robot,
-            s.robot.mesh_mode,
-            gripper,
-            s.scene.table.as_ref(),
-            obstacles,
-            self.object_shape()?,
-            &s.collision.acm,
-        )
-        .map_err(wrap)?;
-        if let Some(srdf) = self.srdf()? {
-            let mut acm = world.acm().clone();
-            for w in acm.apply_srdf(&world, &srdf) {
-                eprintln!("warning: {w}");
-            }
-            world.set_acm(acm);
-        }
-        Ok(world)
     }
 }
 
