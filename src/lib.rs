@@ -5,7 +5,6 @@
 //! `collision` (parry3d scene queries) and `scenario` (RON run files); the ECS systems that move
 //! component data through that logic live in the top-level `systems/` folder.
 
-pub mod bench;
 pub mod collision;
 pub mod geometry;
 pub mod math;

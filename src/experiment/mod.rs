@@ -138,7 +138,7 @@ fn distinct<T: PartialEq>(values: impl Iterator<Item = T>) -> Vec<T> {
 }
 
 /// The experiments `sharedgrasp experiment` runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Which {
     /// Table I: S_G, T, S_M and N of R, A, J^R and J^O per candidate set.
     Table1,

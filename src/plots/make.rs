@@ -18,7 +18,7 @@ use crate::robot::PackageMap;
 use crate::scenario::LoadedScenario;
 
 /// The figures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum What {
     /// F1, precision and recall against h_f and h_s (validation split).

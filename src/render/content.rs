@@ -33,9 +33,7 @@ use crate::scenario::{LoadedScenario, ScenarioError, stage_seed};
 use crate::shared::{SearchError, SharedAnswer, SharedSearch};
 
 /// Which picture.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Content {
     /// The robot at its seed configuration, the table, obstacles and the object at both poses.

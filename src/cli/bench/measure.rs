@@ -1,13 +1,13 @@
-//! `sharedgrasp bench`: timings printed as JSON, measured in one process on the same inputs, so
-//! that methods compare as ratios on a noisy machine.
+//! The figures of `sharedgrasp bench`, measured in one process on the same inputs, so that methods
+//! compare as ratios on a noisy machine.
 
 use std::path::Path;
 
-use crate::components::Method;
-use crate::math::Iso;
-use crate::robot::PackageMap;
-use crate::scenario::{LoadedScenario, ScenarioError};
-use crate::shared::{SharedSearch, TaskSpec};
+use crate::cli::Method;
+use sharedgrasp::math::Iso;
+use sharedgrasp::robot::PackageMap;
+use sharedgrasp::scenario::{LoadedScenario, ScenarioError};
+use sharedgrasp::shared::{SharedSearch, TaskSpec};
 
 /// Method A against J^O on the same pose pairs.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -38,7 +38,7 @@ pub struct SharedBench {
 }
 
 /// The poses `pairs` pairs need; a count past `usize` asks for more than any draw gives, which
-/// [`crate::dataset::draw`] refuses with its limit.
+/// [`sharedgrasp::dataset::draw`] refuses with its limit.
 fn pose_count(pairs: usize) -> usize {
     pairs.saturating_mul(2)
 }
@@ -53,8 +53,8 @@ fn draw_tasks(
 ) -> Result<Vec<(Iso, Iso, u64)>, ScenarioError> {
     let placements = loaded.table_placements()?;
     let world = &search.scene().world;
-    let poses = crate::dataset::draw(loaded, world, &placements, stream, pose_count(tasks))?;
-    let seed = crate::scenario::stage_seed(loaded.scenario.seed, stream);
+    let poses = sharedgrasp::dataset::draw(loaded, world, &placements, stream, pose_count(tasks))?;
+    let seed = sharedgrasp::scenario::stage_seed(loaded.scenario.seed, stream);
     Ok((0..tasks)
         .map(|k| (poses[2 * k].1, poses[2 * k + 1].1, seed ^ k as u64))
         .collect())
@@ -84,14 +84,14 @@ pub fn shared(
     let mut search = loaded.shared_search_with_model(packages, model)?;
     let placements = loaded.table_placements()?;
     let world = &search.scene().world;
-    let poses = crate::dataset::draw(
+    let poses = sharedgrasp::dataset::draw(
         loaded,
         world,
         &placements,
         "bench/shared",
         pose_count(pairs),
     )?;
-    let bad = |e: crate::shared::SearchError| loaded.invalid_field("bench", e.to_string());
+    let bad = |e: sharedgrasp::shared::SearchError| loaded.invalid_field("bench", e.to_string());
     let (first, second) = (&poses[0].1, &poses[1.min(poses.len() - 1)].1);
     // warm both paths (allocations, caches) before timing
     for m in [Method::A, Method::JO] {
@@ -212,7 +212,7 @@ pub fn plan(
         .map(|a| a.is_ok_and(|a| !a.answer.shared.is_empty()))
         .collect();
     let n_possible = possible.iter().filter(|&&p| p).count();
-    let bar = crate::progress::bar(
+    let bar = sharedgrasp::progress::bar(
         (tasks * methods.len()) as u64,
         "planning {bar:40} {pos}/{len} tasks, eta {eta}",
         true,
@@ -293,7 +293,7 @@ pub fn timing(
     packages: &PackageMap,
     tasks: usize,
 ) -> Result<TimingBench, ScenarioError> {
-    use crate::planning::PlanningOptions;
+    use sharedgrasp::planning::PlanningOptions;
     let mut search = loaded.shared_search(packages)?;
     let opts = search.planning().clone();
     let stops = PlanningOptions {
@@ -309,7 +309,7 @@ pub fn timing(
         &draw_tasks(loaded, &search, "bench/timing", tasks)?,
         Method::A,
     );
-    let bar = crate::progress::bar(
+    let bar = sharedgrasp::progress::bar(
         3 * tasks as u64,
         "timing {bar:40} {pos}/{len} plans, eta {eta}",
         true,
@@ -317,7 +317,7 @@ pub fn timing(
     let mut runs = Vec::new();
     for o in [opts.clone(), stops, before] {
         search = search.with_planning(o);
-        let plans: Vec<Option<(u32, crate::planning::Trajectory)>> = search
+        let plans: Vec<Option<(u32, sharedgrasp::planning::Trajectory)>> = search
             .run_batched(&specs, Some(&start), |n| bar.inc(n as u64))
             .into_iter()
             .map(|a| {
