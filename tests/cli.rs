@@ -1335,3 +1335,111 @@ fn plan_scales_the_limits_per_request() {
         bad_input(&out, &["--velocity-scaling", "(0, 1]"]);
     }
 }
+
+/// The commands of `sharedgrasp --help`.
+const COMMANDS: [&str; 15] = [
+    "run",
+    "fk",
+    "ik",
+    "placements",
+    "grasps",
+    "shared",
+    "dataset",
+    "train",
+    "experiment",
+    "report",
+    "plan",
+    "bench",
+    "render",
+    "plot",
+    "check-collision",
+];
+
+#[test]
+fn every_argument_has_a_help_text() {
+    for cmd in COMMANDS {
+        let help = ok(sg(&[cmd, "-h"], ""));
+        // an argument without help is its name alone on its line, with no more indented help
+        // line below it (clap moves all help there when a name is long)
+        let lines: Vec<&str> = help.lines().collect();
+        let indent = |l: &str| l.len() - l.trim_start().len();
+        let bare = lines.iter().enumerate().find(|&(i, l)| {
+            let t = l.trim();
+            let name = t.starts_with("--") || t.starts_with('<') || t.starts_with("-h");
+            let below = lines.get(i + 1).is_some_and(|n| {
+                indent(n) > indent(l) && !n.trim().is_empty() && !n.trim().starts_with('-')
+            });
+            name && !t.contains("  ") && !below
+        });
+        assert_eq!(
+            bare, None,
+            "`{cmd} -h` has an argument without help:\n{help}"
+        );
+    }
+}
+
+#[test]
+fn choices_are_listed_in_the_help() {
+    let ik = ok(sg(&["ik", "-h"], ""));
+    assert!(
+        ik.contains("[possible values: analytic, numeric, auto]"),
+        "{ik}"
+    );
+    let render = ok(sg(&["render", "--help"], ""));
+    assert!(render.contains("- trajectory:"), "{render}");
+    // an unknown solver keeps the library's own message
+    let o = sg(&["ik", "--robot", "x.urdf", "--solver", "fast"], "");
+    assert_eq!(o.code, Some(2));
+    assert!(
+        o.stderr.contains("allowed: analytic, numeric, auto"),
+        "{o:#?}"
+    );
+}
+
+#[test]
+fn shared_json_keys_are_in_alphabetical_order() {
+    let pair = "{\"init\": [0.0, 0.4, 0.0, 0, 0, 0, 1], \"goal\": [0.1, 0.45, 0.0, 0, 0, 0, 1]}";
+    let out = ok(sg(
+        &["shared", "--scenario", s(&quickstart()), "--json"],
+        pair,
+    ));
+    let keys = top_level_keys(out.trim());
+    let mut sorted = keys.clone();
+    sorted.sort();
+    assert_eq!(keys, sorted, "{out}");
+    assert!(keys.contains(&"time_ms".to_string()) && keys.contains(&"method".to_string()));
+}
+
+/// The keys of a JSON object's own fields, in the order the text has them.
+fn top_level_keys(json: &str) -> Vec<String> {
+    let (mut keys, mut depth, mut expect_key) = (Vec::new(), 0, false);
+    let mut chars = json.chars();
+    while let Some(c) = chars.next() {
+        match c {
+            '{' | '[' => {
+                depth += 1;
+                expect_key = c == '{' && depth == 1;
+            }
+            '}' | ']' => depth -= 1,
+            ',' => expect_key = depth == 1,
+            '"' => {
+                let mut text = String::new();
+                while let Some(c) = chars.next() {
+                    match c {
+                        '\\' => {
+                            chars.next();
+                        }
+                        '"' => break,
+                        c => text.push(c),
+                    }
+                }
+                if expect_key {
+                    keys.push(text);
+                    expect_key = false;
+                }
+            }
+            _ => {}
+        }
+    }
+    keys
+}
