@@ -158,8 +158,7 @@ fn rrt_figures(label: &str, v: &mut Validity, opts: &PlanningOptions, free: &[Ve
 fn bench_planning(c: &mut Criterion) {
     let l = scenario();
     let setup = Setup::build(&l, &PackageMap::default()).unwrap();
-    let (world, ik, start): (_, IkSolver, _) =
-        (setup.world, setup.solver, setup.seed_config);
+    let (world, ik, start): (_, IkSolver, _) = (setup.world, setup.solver, setup.seed_config);
     let opts = PlanningOptions::default();
 
     let free = free_configs(&world, 2 * QUERIES);

@@ -18,10 +18,9 @@ use sharedgrasp::setup::Setup;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let urdf = args.first().map_or_else(
-        || repo.join("assets/robots/ur5/ur5.urdf"),
-        PathBuf::from,
-    );
+    let urdf = args
+        .first()
+        .map_or_else(|| repo.join("assets/robots/ur5/ur5.urdf"), PathBuf::from);
     let spec = ChainSpec {
         base: args.get(1).cloned(),
         tip: args.get(2).cloned(),

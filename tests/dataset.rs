@@ -98,8 +98,8 @@ fn labels_match_the_shared_search_and_threads_do_not_matter() {
         assert_eq!(mask, ans.feasible_init, "row {i}");
     }
     // the grasp set lies beside the masks: column j is its grasp j, and it is the set labelled
-    let set = sharedgrasp::grasps::GraspSet::load(&a.join(sharedgrasp::dataset::GRASPS_FILE))
-        .unwrap();
+    let set =
+        sharedgrasp::grasps::GraspSet::load(&a.join(sharedgrasp::dataset::GRASPS_FILE)).unwrap();
     assert_eq!(set.len(), n);
     assert_eq!(set.hash_hex(), ds.header.grasp_hash);
     let scenario = Setup::build(&l, &Default::default()).unwrap();
@@ -188,10 +188,8 @@ fn readers_and_resumes_refuse_what_does_not_match() {
     .unwrap();
     assert!(Dataset::load(&dir, None).is_err());
     // resuming into a folder of another dataset (another seed) is refused
-    let other = Setup::build(&scenario(2), &Default::default()).unwrap().generate_dataset(
-        &l.scenario.dataset,
-        &dir,
-        &GenerateOptions::default(),
-    );
+    let other = Setup::build(&scenario(2), &Default::default())
+        .unwrap()
+        .generate_dataset(&l.scenario.dataset, &dir, &GenerateOptions::default());
     assert!(other.unwrap_err().to_string().contains("another dataset"));
 }

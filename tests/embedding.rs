@@ -29,7 +29,9 @@ fn move_targets(mut conveyor: ResMut<Conveyor>, mut q: Query<(&mut WorldGrasp, &
 
 fn load() -> (LoadedScenario, Kinematics, Scene) {
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
-    let (kin, scene) = Setup::build(&loaded, &Default::default()).unwrap().ecs_resources();
+    let (kin, scene) = Setup::build(&loaded, &Default::default())
+        .unwrap()
+        .ecs_resources();
     (loaded, kin, scene)
 }
 
@@ -190,7 +192,10 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
     // the goal moved 6 x 3 cm; the answer is that of a fresh search at the final poses
     let final_goal = world.get::<ObjectPose>(goal).unwrap().0;
     assert!((final_goal.translation.vector.y - 0.15 - 0.18).abs() < 1e-12);
-    let mut fresh = Setup::build(&loaded, &Default::default()).unwrap().shared_search().unwrap();
+    let mut fresh = Setup::build(&loaded, &Default::default())
+        .unwrap()
+        .shared_search()
+        .unwrap();
     let want = fresh.query(&init_pose, &final_goal, Method::A, 3).unwrap();
     assert_eq!(seen.last().unwrap(), &want.shared);
     assert_eq!(world.get::<SelectedGrasp>(task).unwrap().id, want.selected);
@@ -295,7 +300,9 @@ fn energies_are_scored_in_one_batch_and_rescored_when_a_pose_moves() {
     let grasps = setup.grasps().unwrap().clone();
     let enc = Encoding::pose(3, gripper.params.jaw_max);
     let scorer = EnergyScorer::new(Mlp::random(&[enc.row_len(), 32, 1], 5), enc, &grasps).unwrap();
-    let (kin, scene) = Setup::build(&loaded, &Default::default()).unwrap().ecs_resources();
+    let (kin, scene) = Setup::build(&loaded, &Default::default())
+        .unwrap()
+        .ecs_resources();
     let mut world = World::new();
     let mut schedule = Schedule::default();
     install(&mut world, &mut schedule, kin, scene);

@@ -5,11 +5,11 @@
 mod common;
 
 use sharedgrasp::dataset::{Dataset, GenerateOptions};
-use sharedgrasp::setup::Setup;
 use sharedgrasp::learning::encoding::{Encoding, encode_set};
 use sharedgrasp::learning::fit::ModelKind;
 use sharedgrasp::learning::thresholds::{Scores, best_f1};
 use sharedgrasp::learning::train::{TrainOptions, train};
+use sharedgrasp::setup::Setup;
 
 #[test]
 fn training_on_planned_data_beats_chance_on_the_test_split() {
@@ -84,7 +84,11 @@ fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
     let _ = std::fs::remove_dir_all(&dir);
     let setup = Setup::build(&l, &Default::default()).unwrap();
     setup
-        .generate_dataset(&l.scenario.dataset, &dir.join("data"), &GenerateOptions::default())
+        .generate_dataset(
+            &l.scenario.dataset,
+            &dir.join("data"),
+            &GenerateOptions::default(),
+        )
         .unwrap();
     let planned = setup.planned(&dir.join("data")).unwrap();
     let fit = |fraction| {

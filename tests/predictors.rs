@@ -136,8 +136,7 @@ fn h_s_is_the_best_f1_threshold_over_every_pair_of_validation_poses() {
 #[test]
 fn j_methods_answer_with_verified_shared_grasps() {
     let f = fixture();
-    let mut search = f.setup.shared_search_with_model(&f.model)
-        .unwrap();
+    let mut search = f.setup.shared_search_with_model(&f.model).unwrap();
     let planned = f.setup.planned(&f.dir.join("data")).unwrap();
     let set = &planned.data.sets["d_test"];
     let (mut answered, mut first_ok, mut both, mut possible) = (0, 0, 0, 0);
@@ -199,8 +198,7 @@ fn j_methods_refuse_what_they_cannot_answer() {
         plain.query(&pose, &pose, Method::JO, 0).unwrap_err(),
         SearchError::NoModel(Method::JO)
     );
-    let mut search = f.setup.shared_search_with_model(&f.model)
-        .unwrap();
+    let mut search = f.setup.shared_search_with_model(&f.model).unwrap();
     let tipped = sharedgrasp::math::iso_from_xyz_rpy([0.1, 0.4, 0.1], [0.3, 0.0, 0.0]) * upright;
     assert!(matches!(
         search.query(&pose, &tipped, Method::JR, 0),
@@ -378,8 +376,7 @@ fn j_answers_do_not_depend_on_the_thread_count() {
     let set = &planned.data.sets["d_test"];
     let run = |threads: usize| {
         common::on_threads(threads, || {
-            let mut search = f.setup.shared_search_with_model(&f.model)
-                .unwrap();
+            let mut search = f.setup.shared_search_with_model(&f.model).unwrap();
             let specs: Vec<sharedgrasp::shared::TaskSpec> = (0..set.len() / 2)
                 .map(|k| sharedgrasp::shared::TaskSpec {
                     init: sharedgrasp::learning::fit::pose_of(set, 2 * k).0,

@@ -65,7 +65,10 @@ fn random_pose(rng: &mut rand_chacha::ChaCha8Rng) -> Iso {
 #[test]
 fn ecs_labels_agree_with_direct_calls_and_a_picks_a_shared_grasp() {
     let l = scenario();
-    let mut search = Setup::build(&l, &Default::default()).unwrap().shared_search().unwrap();
+    let mut search = Setup::build(&l, &Default::default())
+        .unwrap()
+        .shared_search()
+        .unwrap();
     let mut rng = common::rng(31);
     let mut any_shared = 0;
     for k in 0..6 {
@@ -113,7 +116,10 @@ fn ecs_labels_agree_with_direct_calls_and_a_picks_a_shared_grasp() {
 #[test]
 fn method_r_picks_any_candidate_and_reports_whether_it_was_shared() {
     let l = scenario();
-    let mut search = Setup::build(&l, &Default::default()).unwrap().shared_search().unwrap();
+    let mut search = Setup::build(&l, &Default::default())
+        .unwrap()
+        .shared_search()
+        .unwrap();
     let mut rng = common::rng(32);
     let mut hits = 0;
     for k in 0..20 {
@@ -132,7 +138,10 @@ fn one_and_two_threads_give_identical_answers() {
     let l = scenario();
     let run = |t: usize| {
         common::on_threads(t, || {
-            let mut search = Setup::build(&l, &Default::default()).unwrap().shared_search().unwrap();
+            let mut search = Setup::build(&l, &Default::default())
+                .unwrap()
+                .shared_search()
+                .unwrap();
             let mut rng = common::rng(33);
             (0..4)
                 .map(|k| {

@@ -148,7 +148,13 @@ pub fn draw(
     let seed = stage_seed(from.seed, &format!("dataset/{set}"));
     let mut factor = 1;
     loop {
-        let drawn = sample_poses(placements.len(), from.workspace, m * factor + 16, from.method, seed);
+        let drawn = sample_poses(
+            placements.len(),
+            from.workspace,
+            m * factor + 16,
+            from.method,
+            seed,
+        );
         let kept: Vec<_> = drawn
             .into_iter()
             .filter_map(|tp| {
@@ -195,16 +201,15 @@ pub fn generate(
     // every set's poses, drawn up front (cheap), and the manifest that pins them
     let mut drawn: BTreeMap<String, Vec<(TablePose, Iso)>> = BTreeMap::new();
     for set in SETS {
-        drawn.insert(
-            set.to_string(),
-            draw(from, set, sizes[set])?,
-        );
+        drawn.insert(set.to_string(), draw(from, set, sizes[set])?);
     }
-    let poses_hash = crate::hash::fnv1a(drawn
-        .values()
-        .flatten()
-        .flat_map(|(_, p)| iso_to_array(p))
-        .flat_map(|v| v.to_le_bytes()));
+    let poses_hash = crate::hash::fnv1a(
+        drawn
+            .values()
+            .flatten()
+            .flat_map(|(_, p)| iso_to_array(p))
+            .flat_map(|v| v.to_le_bytes()),
+    );
     let manifest = Manifest {
         format: FORMAT.into(),
         grasp_hash: grasps.hash_hex(),
@@ -300,9 +305,10 @@ pub fn generate(
         let placement: Vec<u32> = rows.iter().map(|(t, _)| t.placement as u32).collect();
         let mut feasible = Vec::with_capacity(rows.len() * n);
         for (cs, k, a, b) in chunks.iter().filter(|c| c.0 == set) {
-            feasible.extend(
-                read_npy::<u8>(&chunk_path(out, cs, *k), &[(b - a) as u64, n as u64])?,
-            );
+            feasible.extend(read_npy::<u8>(
+                &chunk_path(out, cs, *k),
+                &[(b - a) as u64, n as u64],
+            )?);
         }
         let f = |s: &str| out.join(format!("{set}_{s}.npy"));
         write_npy(&f("poses"), &[m, 7], &poses)?;

@@ -21,8 +21,8 @@
 pub mod generate;
 
 pub use generate::{
-    GRASPS_FILE, GenerateError, GenerateOptions, GenerateReport, Labelling, PoseSource, Shard, draw,
-    generate,
+    GRASPS_FILE, GenerateError, GenerateOptions, GenerateReport, Labelling, PoseSource, Shard,
+    draw, generate,
 };
 
 use std::collections::BTreeMap;

@@ -10,9 +10,9 @@ pub mod widths;
 
 use std::path::{Path, PathBuf};
 
+pub use crate::scenario::{ExperimentOptions, NamedObject};
 use crate::scenario::{GraspSource, LoadedScenario, ScenarioError};
 use crate::setup::{Setup, SetupError};
-pub use crate::scenario::{ExperimentOptions, NamedObject};
 
 /// The scenario with `n` sampled candidates instead of its own count.
 fn with_candidates(loaded: &LoadedScenario, n: usize) -> Result<LoadedScenario, ScenarioError> {
@@ -81,7 +81,7 @@ fn distinct<T: PartialEq>(values: impl Iterator<Item = T>) -> Vec<T> {
 }
 
 /// The experiments `sharedgrasp experiment` runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Which {
     /// Table I: S_G, T, S_M and N of R, A, J^R and J^O per candidate set.
     Table1,

@@ -52,13 +52,7 @@ pub fn run(
             ..loaded.scenario.learning.clone()
         };
         let t = Instant::now();
-        let m = fit(
-            planned,
-            ModelKind::Feasibility,
-            1.0,
-            &opts,
-            progress,
-        )?;
+        let m = fit(planned, ModelKind::Feasibility, 1.0, &opts, progress)?;
         let train_seconds = t.elapsed().as_secs_f64();
         let f = evaluate::feasibility(&m, &planned.grasps, test).map_err(bad)?;
         let (j, _) = evaluate::joint_and_conjunction(&m, &planned.grasps, d_test).map_err(bad)?;

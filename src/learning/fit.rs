@@ -261,10 +261,7 @@ pub fn fit_sources(
     let samples_seen: usize = history.iter().map(|e| e.rows).sum();
     // a model over several grasp sets binds to none of them: its hash names them all, so
     // loading it against any one set is refused
-    let hashes: Vec<String> = sources
-        .iter()
-        .map(|s| s.grasps.hash_hex())
-        .collect();
+    let hashes: Vec<String> = sources.iter().map(|s| s.grasps.hash_hex()).collect();
     Ok(EnergyModel {
         meta: ModelMeta {
             format: MODEL_FORMAT.into(),

@@ -17,7 +17,7 @@ use crate::learning::model::EnergyModel;
 use crate::setup::Setup;
 
 /// The figures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum What {
     /// F1, precision and recall against h_f and h_s (validation split).
@@ -195,8 +195,7 @@ fn energy(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
     let setup = need(inputs.setup, What::Energy, "--scenario FILE")?;
     let model_path = need(inputs.model, What::Energy, "--model F_MODEL (from `train`)")?;
     let model = EnergyModel::load(model_path, None)?;
-    let grid =
-        energy_grid(setup, &model, &inputs.grid).map_err(at(model_path))?;
+    let grid = energy_grid(setup, &model, &inputs.grid).map_err(at(model_path))?;
     let files = render(&grid, out, What::Energy.stem())?;
     let (lo, hi) = grid.range();
     let feasible = grid.feasible.iter().filter(|&&f| f).count();

@@ -26,16 +26,14 @@ use crate::geometry::placement::Placement;
 use crate::geometry::poses::TablePose;
 use crate::geometry::{Gripper, GripperPart};
 use crate::grasps::GraspSet;
+use crate::hash::stage_seed;
 use crate::math::{Iso, pose_error};
 use crate::planning::{PickPlacePlan, PickPlaceRequest, Planner, SegmentKind, plan_pick_place};
-use crate::hash::stage_seed;
 use crate::setup::{Setup, SetupError};
 use crate::shared::{SearchError, SharedAnswer, SharedSearch};
 
 /// Which picture.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Content {
     /// The robot at its seed configuration, the table, obstacles and the object at both poses.
@@ -143,14 +141,9 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
             s.push(object_node("object_goal", &object_mesh, OBJECT_GOAL, goal));
             s
         }
-        Content::Grasps => grasps_scene(
-            world,
-            gripper,
-            grasps,
-            &object_mesh,
-            (init, goal),
-            &answer,
-        ),
+        Content::Grasps => {
+            grasps_scene(world, gripper, grasps, &object_mesh, (init, goal), &answer)
+        }
         Content::Trajectory => {
             let (g, plan) = plan_first(&search, grasps, (init, goal), &answer, seed)?;
             let s = trajectory_scene(world, &object_mesh, (init, goal), &plan);

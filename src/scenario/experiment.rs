@@ -60,4 +60,3 @@ pub struct NamedObject {
     pub name: String,
     pub object: ObjectSpec,
 }
-

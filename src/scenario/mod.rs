@@ -5,8 +5,8 @@
 //! Every struct refuses unknown fields, so a typo is an error that names the field, the file, the
 //! line and the column, rather than a setting silently ignored.
 
-mod experiment;
 mod checks;
+mod experiment;
 
 pub use experiment::{ExperimentOptions, NamedObject};
 

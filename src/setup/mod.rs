@@ -20,10 +20,10 @@ use crate::dataset::{
 use crate::geometry::Gripper;
 use crate::geometry::placement::Placement;
 use crate::geometry::poses::TablePose;
-use crate::learning::fit::{FitError, Planned};
 use crate::grasps::GraspSet;
 use crate::grasps::antipodal::AntipodalStats;
 use crate::hash::stage_seed;
+use crate::learning::fit::{FitError, Planned};
 use crate::learning::model::{EnergyModel, ModelError};
 use crate::math::Iso;
 use crate::objects::{ObjectModel, PlacementReport};
@@ -284,9 +284,7 @@ impl Setup {
     }
 
     /// The grasp candidates with the sampler's statistics (`None` for a grasp file).
-    pub fn grasps_with_stats(
-        &self,
-    ) -> Result<&(GraspSet, Option<AntipodalStats>), SetupError> {
+    pub fn grasps_with_stats(&self) -> Result<&(GraspSet, Option<AntipodalStats>), SetupError> {
         if let Some(g) = self.grasps.get() {
             return Ok(g);
         }
@@ -377,7 +375,9 @@ impl Setup {
             message,
         };
         if enc.pair {
-            return Err(bad("a pair (D) model: J^R and J^O need the feasibility model".into()).into());
+            return Err(
+                bad("a pair (D) model: J^R and J^O need the feasibility model".into()).into(),
+            );
         }
         if enc.placements != placements.len() {
             return Err(bad(format!(
@@ -420,9 +420,9 @@ fn load_robot(
         let given = UrdfRobot::from_file(&loaded.resolve(file), &packages, &spec)?;
         let report = crate::collision::enclose::substitute(&mut robot, &given, r.grow_primitives)
             .map_err(|source| SetupError::Collision {
-                path: loaded.path.clone(),
-                source,
-            })?;
+            path: loaded.path.clone(),
+            source,
+        })?;
         for l in report.iter().filter(|l| l.excursion_m > 0.0) {
             eprintln!(
                 "warning: {}: robot.collision_urdf: link '{}' has mesh vertices up to \
@@ -539,7 +539,10 @@ fn named_config(
 /// The robot's joint velocity and acceleration limits and scaling factors, from
 /// `planning.velocity` / `planning.acceleration`, `robot.joint_limits`, the URDF and the stated
 /// defaults, in that order (see [`joint_limits::resolve`]).
-fn resolve_limits(loaded: &LoadedScenario, robot: &UrdfRobot) -> Result<ResolvedLimits, SetupError> {
+fn resolve_limits(
+    loaded: &LoadedScenario,
+    robot: &UrdfRobot,
+) -> Result<ResolvedLimits, SetupError> {
     let yaml = match &loaded.scenario.robot.joint_limits {
         Some(p) => Some(MoveitLimits::from_file(&loaded.resolve(p))?),
         None => None,
