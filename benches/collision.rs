@@ -10,7 +10,7 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::collision::{CollisionWorld, Query, Scratch};
+use sharedgrasp::collision::{CollisionQuery, CollisionWorld, Scratch};
 use sharedgrasp::math::Iso;
 use sharedgrasp::robot::{Chain, PackageMap};
 use sharedgrasp::scenario::LoadedScenario;
@@ -45,7 +45,7 @@ fn free_configs(world: &CollisionWorld) -> Vec<Vec<f64>> {
         assert!(tried < 1_000 * N, "too few free configurations");
         tried += 1;
         let q = random_q(&world.chain, &mut rng);
-        if world.check(&Query::robot(&q, JAW)).is_none() {
+        if world.check(&CollisionQuery::robot(&q, JAW)).is_none() {
             out.push(q);
         }
     }
@@ -63,7 +63,7 @@ fn bench_collision(c: &mut Criterion) {
     let mixed: Vec<Vec<f64>> = (0..N).map(|_| random_q(&world.chain, &mut rng)).collect();
     let colliding = mixed
         .iter()
-        .filter(|q| world.check(&Query::robot(q, JAW)).is_some())
+        .filter(|q| world.check(&CollisionQuery::robot(q, JAW)).is_some())
         .count();
     let tcps: Vec<Iso> = free.iter().map(|q| world.tcp_pose(q)).collect();
     let screened = tcps
@@ -82,7 +82,7 @@ fn bench_collision(c: &mut Criterion) {
         b.iter(|| {
             let q = &free[i % N];
             i += 1;
-            black_box(world.check_with(&Query::robot(black_box(q), JAW), &mut scratch))
+            black_box(world.check_with(&CollisionQuery::robot(black_box(q), JAW), &mut scratch))
         })
     });
     g.bench_function("check_mixed", |b| {
@@ -90,7 +90,7 @@ fn bench_collision(c: &mut Criterion) {
         b.iter(|| {
             let q = &mixed[i % N];
             i += 1;
-            black_box(world.check_with(&Query::robot(black_box(q), JAW), &mut scratch))
+            black_box(world.check_with(&CollisionQuery::robot(black_box(q), JAW), &mut scratch))
         })
     });
     g.bench_function("gripper_screen", |b| {

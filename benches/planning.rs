@@ -17,8 +17,7 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::collision::{CollisionWorld, Query};
-use sharedgrasp::components::Method;
+use sharedgrasp::collision::{CollisionQuery, CollisionWorld};
 use sharedgrasp::grasps::Grasp;
 use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
 use sharedgrasp::planning::{
@@ -26,6 +25,7 @@ use sharedgrasp::planning::{
 };
 use sharedgrasp::robot::{IkSolver, PackageMap};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 
 /// RRT queries in the printed statistics.
 const QUERIES: usize = 500;
@@ -44,7 +44,7 @@ fn free_configs(world: &CollisionWorld, n: usize) -> Vec<Vec<f64>> {
     let mut q = vec![0.0; world.chain.dof()];
     while out.len() < n {
         world.chain.random_config(&mut rng, &mut q);
-        if world.check(&Query::robot(&q, JAW)).is_none() {
+        if world.check(&CollisionQuery::robot(&q, JAW)).is_none() {
             out.push(q.clone());
         }
     }
@@ -168,7 +168,7 @@ fn bench_planning(c: &mut Criterion) {
     let opts = PlanningOptions::default();
 
     let free = free_configs(&world, 2 * QUERIES);
-    let mut v = Validity::new(&world, &Query::robot(&start, JAW));
+    let mut v = Validity::new(&world, &CollisionQuery::robot(&start, JAW));
     eprintln!("joint reach at the open jaw (m): {:.3?}", v.reach());
     rrt_figures("rrt_connect", &mut v, &opts, &free);
     // each default against the alternative, in the same run

@@ -11,9 +11,9 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::components::Method;
 use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 use sharedgrasp::shared::SharedSearch;
 
 fn search(n: usize) -> SharedSearch {

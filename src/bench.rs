@@ -3,10 +3,10 @@
 
 use std::path::Path;
 
-use crate::components::Method;
 use crate::math::Iso;
 use crate::robot::PackageMap;
 use crate::scenario::{LoadedScenario, ScenarioError};
+use crate::selection::Method;
 use crate::shared::{SharedSearch, TaskSpec};
 
 /// Method A against J^O on the same pose pairs.

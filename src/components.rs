@@ -1,14 +1,18 @@
 //! ECS components: plain data, no behaviour.
 
 use bevy_ecs::component::Component;
+use bevy_ecs::entity::Entity;
 
 use crate::math::Iso;
 use crate::robot::Solutions;
+use crate::selection::{Method, Pick};
 
 /// A TCP pose to reach, in the world frame, with the jaw opening to hold there.
 #[derive(Component, Debug, Clone, PartialEq)]
 pub struct WorldGrasp {
+    /// TCP pose, world frame.
     pub tcp: Iso,
+    /// Jaw opening, metres.
     pub jaw: f64,
 }
 
@@ -23,6 +27,7 @@ pub struct IkSolutions(pub Solutions);
 /// The joint configuration chosen for the entity.
 #[derive(Component, Debug, Clone, Default, PartialEq)]
 pub struct RobotState {
+    /// Joint values, chain order.
     pub q: Vec<f64>,
 }
 
@@ -33,19 +38,30 @@ pub enum Feasibility {
     #[default]
     Pending,
     /// The gripper alone, at the target, touches the scene: no IK was tried.
-    GripperBlocked { pair: (String, String) },
+    GripperBlocked {
+        /// The two bodies in contact.
+        pair: (String, String),
+    },
     /// No IK solution inside the joint limits.
     Unreachable,
     /// Every IK solution collides; the pair is the first solution's first contact.
     InCollision {
+        /// IK solutions checked.
         solutions: usize,
+        /// The two bodies in contact.
         pair: (String, String),
     },
     /// A collision-free solution exists; `RobotState` holds it.
-    Feasible { solutions: usize, index: usize },
+    Feasible {
+        /// IK solutions found.
+        solutions: usize,
+        /// The free one's place among them, nearest to the seed first.
+        index: usize,
+    },
 }
 
 impl Feasibility {
+    /// Whether a collision-free solution was found.
     pub fn is_feasible(&self) -> bool {
         matches!(self, Self::Feasible { .. })
     }
@@ -58,8 +74,11 @@ pub struct Label(pub String);
 /// A grasp candidate of G0: the TCP pose in the object frame and the jaw opening.
 #[derive(Component, Debug, Clone, PartialEq)]
 pub struct GraspCandidate {
+    /// The grasp's index in the set.
     pub id: u32,
+    /// TCP pose in the object frame.
     pub pose: Iso,
+    /// Jaw opening, metres.
     pub jaw: f64,
 }
 
@@ -84,7 +103,9 @@ pub struct InFlight;
 /// One (pose, grasp) feasibility question: the pose entity and the grasp id.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
 pub struct QueryOf {
+    /// The `ObjectPose` entity.
     pub pose: Entity,
+    /// The grasp id.
     pub grasp: u32,
 }
 
@@ -92,37 +113,20 @@ pub struct QueryOf {
 /// that reaches the grasp without collision.
 #[derive(Component, Debug, Clone, Default, PartialEq)]
 pub struct Labels {
+    /// Whether each grasp is feasible at the pose.
     pub feasible: Vec<bool>,
+    /// The collision-free configuration that reaches each feasible grasp.
     pub q: Vec<Option<Vec<f64>>>,
-}
-
-/// How a task picks its grasp.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum Method {
-    /// The paper's A: a random grasp among those feasible at both poses (every candidate checked
-    /// with IK and collision at both).
-    A,
-    /// The paper's R: a uniformly random candidate, unchecked.
-    R,
-    /// J^R: a random grasp among those the energy model predicts shared, verified with IK and
-    /// collision at both poses; the next random one on failure.
-    JR,
-    /// J^O: the predicted shared grasps by joint energy, lowest first, each verified in turn.
-    JO,
-}
-
-impl Method {
-    /// Whether the method scores energies instead of checking every candidate.
-    pub fn predicts(self) -> bool {
-        matches!(self, Self::JR | Self::JO)
-    }
 }
 
 /// A pick-and-place task between two object pose entities.
 #[derive(Component, Debug, Clone, Copy, PartialEq)]
 pub struct PickPlaceTask {
+    /// The initial `ObjectPose` entity.
     pub init: Entity,
+    /// The goal `ObjectPose` entity.
     pub goal: Entity,
+    /// How the task picks its grasp.
     pub method: Method,
     /// Seed of the task's random choice.
     pub seed: u64,
@@ -143,15 +147,34 @@ pub struct GraspOrder(pub Vec<u32>);
 /// J^R and J^O verify their candidates in order and choose the first that passes.
 #[derive(Component, Debug, Clone, Default, PartialEq)]
 pub struct SelectedGrasp {
+    /// The chosen grasp id.
     pub id: Option<u32>,
+    /// Whether the choice is feasible at both poses.
     pub shared: bool,
+    /// Its configuration at the initial pose (joint values, chain order).
     pub init_q: Option<Vec<f64>>,
+    /// Its configuration at the goal pose.
     pub goal_q: Option<Vec<f64>>,
-    /// The method's first pick, and whether it is truly shared (the paper's S_G).
+    /// The method's first pick.
     pub first: Option<u32>,
+    /// Whether the first pick is truly shared (the paper's S_G).
     pub first_shared: bool,
     /// Candidates verified with IK and collision before the answer (J methods).
     pub verified: u32,
+}
+
+impl From<Pick> for SelectedGrasp {
+    fn from(p: Pick) -> Self {
+        Self {
+            id: p.id,
+            shared: p.shared,
+            init_q: p.init_q,
+            goal_q: p.goal_q,
+            first: p.first,
+            first_shared: p.first_shared,
+            verified: p.verified,
+        }
+    }
 }
 
 /// Marks an object pose that only needs energies: its grasps are not all checked (the poses of
@@ -159,13 +182,13 @@ pub struct SelectedGrasp {
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ScoreOnly;
 
-use bevy_ecs::entity::Entity;
-
 /// Asks the placement system for `count` object poses drawn with `seed`: it spawns them as
 /// `ObjectPose` entities (with their `TablePose`) and despawns the request.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PoseRequest {
+    /// Poses to draw.
     pub count: usize,
+    /// Seed of the draw.
     pub seed: u64,
 }
 
@@ -182,6 +205,7 @@ pub struct PoseEnergies(pub Vec<f32>);
 /// values, chain order).
 #[derive(Component, Debug, Clone, PartialEq)]
 pub struct PlanMotion {
+    /// Joint values the motion starts from, chain order.
     pub start: Vec<f64>,
 }
 
@@ -189,10 +213,13 @@ pub struct PlanMotion {
 /// whole pick and place planned (at most `PlanningOptions::max_attempts` tried).
 #[derive(Component, Debug, Clone, PartialEq)]
 pub struct MotionPlan {
+    /// Whether a whole pick and place planned.
     pub success: bool,
     /// Grasps tried, the successful one included (the paper's N when it succeeds).
     pub attempts: u32,
+    /// The grasp that planned.
     pub grasp: Option<u32>,
+    /// The planned motion.
     pub trajectory: Option<crate::planning::Trajectory>,
     /// Why the last grasp tried failed (or why none could be tried).
     pub reason: Option<String>,

@@ -7,14 +7,14 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Parser, Subcommand};
-use sharedgrasp::collision::Query;
-use sharedgrasp::components::Method;
+use sharedgrasp::collision::CollisionQuery;
 use sharedgrasp::geometry::{Gripper, GripperPreset};
 use sharedgrasp::grasps::AntipodalOptions;
 use sharedgrasp::math::{iso_from_array, iso_to_array};
 use sharedgrasp::robot::{ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, UrdfRobot};
 use sharedgrasp::scenario::GraspSource;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 
 #[derive(Parser)]
 #[command(
@@ -1278,10 +1278,10 @@ fn dispatch(cmd: Command) -> Result<()> {
                 };
                 robot.chain.check_config(&q)?;
                 sharedgrasp::scenario::check_jaw(&params, jaw).map_err(|m| anyhow!(m))?;
-                let hit = world.check(&Query {
+                let hit = world.check(&CollisionQuery {
                     margin,
                     object,
-                    ..Query::robot(&q, jaw)
+                    ..CollisionQuery::robot(&q, jaw)
                 });
                 let pair = hit.map(|h| [world.body_name(h.a), world.body_name(h.b)]);
                 Ok(if json {

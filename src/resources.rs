@@ -1,22 +1,40 @@
-//! ECS resources: the robot, its solver and the collision scene.
+//! ECS resources: the robot, its solver and the collision scene, each wrapping the domain types
+//! the systems hand to the logic in `src/`.
 
 use bevy_ecs::resource::Resource;
 
 use crate::collision::CollisionWorld;
+use crate::feasibility::Checker;
 use crate::robot::IkSolver;
 
 /// The arm's kinematics: its solver and the configuration solutions are sorted against.
 #[derive(Resource)]
 pub struct Kinematics {
+    /// The arm's IK solver.
     pub solver: IkSolver,
+    /// Joint values (chain order) IK solutions are sorted against, nearest first.
     pub seed_config: Vec<f64>,
 }
 
 /// Robot, gripper and scene as collision shapes, with the safety margin in use.
 #[derive(Resource)]
-pub struct Scene {
+pub struct CollisionScene {
+    /// Robot, gripper, table, obstacles and the object's shape.
     pub world: CollisionWorld,
+    /// Shapes closer than this (metres) count as touching.
     pub margin: f64,
+}
+
+impl CollisionScene {
+    /// The feasibility checks of one target in this scene with the arm's `kinematics`.
+    pub fn checker<'a>(&'a self, kinematics: &'a Kinematics) -> Checker<'a> {
+        Checker {
+            solver: &kinematics.solver,
+            seed_config: &kinematics.seed_config,
+            world: &self.world,
+            margin: self.margin,
+        }
+    }
 }
 
 /// Time spent in each stage's system since the resource was inserted (or reset), for the

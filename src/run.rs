@@ -13,9 +13,11 @@ use crate::geometry::poses::{TablePose, sample_poses};
 use crate::grasps::antipodal::AntipodalStats;
 use crate::math::iso_to_array;
 use crate::objects::{ObjectModel, PlacementReport, kept_placements, placements};
-use crate::resources::{Kinematics, Scene};
+use crate::resources::{CollisionScene, Kinematics};
 use crate::robot::PackageMap;
 use crate::scenario::{GraspSource, LoadedScenario, ScenarioError, StageName, stage_seed};
+use crate::selection::Method;
+use crate::systems::SharedGraspPlugin;
 
 /// One target's outcome.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -346,7 +348,7 @@ pub fn run(
                 for k in 0..n {
                     let (a, b) = (products.poses[2 * k], products.poses[2 * k + 1]);
                     let ans = search
-                        .query(&a, &b, crate::components::Method::A, seed ^ k as u64)
+                        .query(&a, &b, Method::A, seed ^ k as u64)
                         .map_err(|e| loaded.invalid_field("sampling.pairs", e.to_string()))?;
                     let cfg = ans.selected.and_then(|g| ans.configs.get(&g).cloned());
                     report.pairs.push(PairReport {
@@ -380,14 +382,14 @@ pub fn run(
                     .map(|k| crate::shared::TaskSpec {
                         init: products.poses[2 * k],
                         goal: products.poses[2 * k + 1],
-                        method: crate::components::Method::A,
+                        method: Method::A,
                         seed: seed ^ k as u64,
                     })
                     .collect();
                 let mut lines = Vec::new();
                 for a in search.run_tasks(&specs, Some(&start)) {
                     let a = a.map_err(|e| loaded.invalid_field("sampling.pairs", e.to_string()))?;
-                    let line = crate::tasks::PlanLine::new(crate::components::Method::A, &a);
+                    let line = crate::tasks::PlanLine::new(Method::A, &a);
                     report.plans.push(PlanSummary {
                         success: line.success,
                         attempts: line.attempts,
@@ -454,18 +456,17 @@ fn run_targets(
 ) -> Vec<TargetReport> {
     let mut ecs = World::new();
     let mut schedule = Schedule::default();
-    crate::systems::install(
-        &mut ecs,
-        &mut schedule,
-        Kinematics {
+    SharedGraspPlugin {
+        kinematics: Kinematics {
             solver,
             seed_config,
         },
-        Scene {
+        scene: CollisionScene {
             world,
             margin: loaded.scenario.collision.margin,
         },
-    );
+    }
+    .install(&mut ecs, &mut schedule);
     let entities: Vec<Entity> = loaded
         .scenario
         .targets

@@ -1042,7 +1042,13 @@ impl LoadedScenario {
     pub fn ecs_resources(
         &self,
         packages: &PackageMap,
-    ) -> Result<(crate::resources::Kinematics, crate::resources::Scene), ScenarioError> {
+    ) -> Result<
+        (
+            crate::resources::Kinematics,
+            crate::resources::CollisionScene,
+        ),
+        ScenarioError,
+    > {
         let robot = self.robot(packages)?;
         let gripper = self.gripper()?;
         let kin = crate::resources::Kinematics {
@@ -1050,7 +1056,7 @@ impl LoadedScenario {
             seed_config: self.seed_config(&robot)?,
         };
         let world = self.collision_world(&robot, Some(gripper))?;
-        let scene = crate::resources::Scene {
+        let scene = crate::resources::CollisionScene {
             world,
             margin: self.scenario.collision.margin,
         };

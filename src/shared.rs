@@ -9,13 +9,15 @@ use std::time::Instant;
 use bevy_ecs::prelude::*;
 
 use crate::components::{
-    GraspCandidate, GraspOrder, Labels, Method, MotionPlan, ObjectPose, OnTable, PickPlaceTask,
-    PlanMotion, ScoreOnly, SelectedGrasp, SharedGrasps,
+    GraspCandidate, GraspOrder, Labels, MotionPlan, ObjectPose, OnTable, PickPlaceTask, PlanMotion,
+    ScoreOnly, SelectedGrasp, SharedGrasps,
 };
 use crate::geometry::poses::TablePose;
 use crate::grasps::GraspSet;
 use crate::math::Iso;
-use crate::resources::{EnergyModelResource, Kinematics, Scene};
+use crate::resources::{CollisionScene, EnergyModelResource, Kinematics};
+use crate::selection::Method;
+use crate::systems::{SharedGraspPlugin, spawn_grasps};
 
 /// The answer for one (initial, goal) pair.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -68,11 +70,11 @@ pub struct SharedSearch {
 
 impl SharedSearch {
     /// Builds the session; the scene's collision world must hold the object's shape.
-    pub fn new(kinematics: Kinematics, scene: Scene, grasps: &GraspSet) -> Self {
+    pub fn new(kinematics: Kinematics, scene: CollisionScene, grasps: &GraspSet) -> Self {
         let mut world = World::new();
         let mut schedule = Schedule::default();
-        crate::systems::install(&mut world, &mut schedule, kinematics, scene);
-        crate::systems::spawn_grasps(&mut world, grasps);
+        SharedGraspPlugin { kinematics, scene }.install(&mut world, &mut schedule);
+        spawn_grasps(&mut world, grasps);
         Self {
             world,
             schedule,
@@ -100,8 +102,8 @@ impl SharedSearch {
     }
 
     /// The session's collision scene (robot, gripper, table, obstacles, the object's shape).
-    pub fn scene(&self) -> &Scene {
-        self.world.resource::<Scene>()
+    pub fn scene(&self) -> &CollisionScene {
+        self.world.resource::<CollisionScene>()
     }
 
     /// The session's kinematics (the IK solver and the seed configuration).

@@ -2,8 +2,9 @@
 //! `{"init": pose, "goal": pose, "method": "A"|"R"|"JR"|"JO"}` (poses as `[x, y, z, qx, qy, qz,
 //! qw]`, world frame; `method` defaults to A; an optional `"seed"`), one result out per line.
 
-use crate::components::{Method, MotionPlan};
+use crate::components::MotionPlan;
 use crate::math::iso_from_array;
+use crate::selection::Method;
 use crate::shared::{TaskAnswer, TaskSpec};
 
 #[derive(serde::Deserialize)]

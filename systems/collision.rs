@@ -3,52 +3,46 @@
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::collision::{Query as Check, Scratch};
+use super::StageClock;
+use crate::collision::{CollisionWorld, Hit, Scratch};
 use crate::components::{ClearGrasp, Feasibility, IkSolutions, ObjectAt, RobotState, WorldGrasp};
-use crate::resources::Scene;
+use crate::feasibility::RobotVerdict;
+use crate::resources::{CollisionScene, Kinematics, StageTimes};
 
-fn names(scene: &Scene, hit: crate::collision::Hit) -> (String, String) {
+/// The names of the two bodies of `hit`.
+fn names(world: &CollisionWorld, hit: Hit) -> (String, String) {
     (
-        scene.world.body_name(hit.a).to_string(),
-        scene.world.body_name(hit.b).to_string(),
+        world.body_name(hit.a).to_string(),
+        world.body_name(hit.b).to_string(),
     )
 }
 
 /// Marks targets where the gripper alone already touches the table, an obstacle or the object.
 pub fn screen_gripper(
-    scene: Res<Scene>,
+    kin: Res<Kinematics>,
+    scene: Res<CollisionScene>,
     mut q: Query<(
         &WorldGrasp,
         Option<&ObjectAt>,
         Has<ClearGrasp>,
         &mut Feasibility,
     )>,
-    times: Option<ResMut<crate::resources::StageTimes>>,
+    times: Option<ResMut<StageTimes>>,
 ) {
-    let started = std::time::Instant::now();
+    let _clock = StageClock::start("screen", times);
+    let checker = scene.checker(&kin);
     let mut work: Vec<_> = q
         .iter_mut()
         .filter(|(_, _, _, f)| matches!(**f, Feasibility::Pending))
         .collect();
     work.par_iter_mut().for_each(|(g, obj, clear, f)| {
         let object = obj.and_then(|o| o.0);
-        // a grasp known clear of the object needs only the scene
-        let hit = if *clear {
-            scene.world.check_gripper_scene(&g.tcp, g.jaw, scene.margin)
-        } else {
-            scene
-                .world
-                .check_gripper_at(&g.tcp, g.jaw, object.as_ref(), scene.margin)
-        };
-        if let Some(hit) = hit {
+        if let Some(hit) = checker.screen(&g.tcp, g.jaw, object.as_ref(), *clear) {
             **f = Feasibility::GripperBlocked {
-                pair: names(&scene, hit),
+                pair: names(&scene.world, hit),
             };
         }
     });
-    if let Some(mut t) = times {
-        t.add("screen", started.elapsed());
-    }
 }
 
 /// What the robot check reads and writes of a query.
@@ -63,11 +57,13 @@ type RobotCheck = (
 
 /// Checks IK solutions nearest-first; the first free one becomes the entity's `RobotState`.
 pub fn check_robot(
-    scene: Res<Scene>,
+    kin: Res<Kinematics>,
+    scene: Res<CollisionScene>,
     mut q: Query<RobotCheck>,
-    times: Option<ResMut<crate::resources::StageTimes>>,
+    times: Option<ResMut<StageTimes>>,
 ) {
-    let started = std::time::Instant::now();
+    let _clock = StageClock::start("collision", times);
+    let checker = scene.checker(&kin);
     let mut work: Vec<_> = q
         .iter_mut()
         .filter(|(_, _, _, _, f, _)| matches!(**f, Feasibility::Pending))
@@ -76,44 +72,23 @@ pub fn check_robot(
         Scratch::default,
         |scratch, (g, obj, clear, sols, f, state)| {
             let object = obj.and_then(|o| o.0);
-            if sols.0.is_empty() {
-                **f = Feasibility::Unreachable;
-                return;
-            }
-            let mut first_hit = None;
-            for (i, q) in sols.0.iter().enumerate() {
-                let check = Check {
-                    q,
-                    jaw: g.jaw,
-                    object,
-                    held: None,
-                    margin: scene.margin,
-                    grasp_clear: *clear,
-                };
-                match scene.world.check_with(&check, scratch) {
-                    None => {
-                        state.q = q.to_vec();
-                        **f = Feasibility::Feasible {
-                            solutions: sols.0.len(),
-                            index: i,
-                        };
-                        return;
-                    }
-                    Some(hit) => {
-                        first_hit.get_or_insert(hit);
-                    }
+            let solutions = sols.0.len();
+            **f = match checker.check_robot(&sols.0, g.jaw, object, *clear, scratch) {
+                RobotVerdict::Unreachable => Feasibility::Unreachable,
+                RobotVerdict::Free { index } => {
+                    state.q = sols
+                        .0
+                        .iter()
+                        .nth(index)
+                        .map(<[f64]>::to_vec)
+                        .unwrap_or_default();
+                    Feasibility::Feasible { solutions, index }
                 }
-            }
-            **f = Feasibility::InCollision {
-                solutions: sols.0.len(),
-                pair: names(
-                    &scene,
-                    first_hit.expect("at least one solution was checked"),
-                ),
+                RobotVerdict::Blocked(hit) => Feasibility::InCollision {
+                    solutions,
+                    pair: names(&scene.world, hit),
+                },
             };
         },
     );
-    if let Some(mut t) = times {
-        t.add("collision", started.elapsed());
-    }
 }

@@ -2,8 +2,9 @@
 
 use bevy_ecs::prelude::*;
 
+use super::StageClock;
 use crate::components::{ObjectPose, OnTable, PoseEnergies};
-use crate::resources::EnergyModelResource;
+use crate::resources::{EnergyModelResource, StageTimes};
 
 /// Gathers every object pose (with its placement) that has no energies yet, or moved since it
 /// got them, scores all of them in one pass of the network, and writes `PoseEnergies` back.
@@ -11,9 +12,8 @@ pub fn score_energies(
     mut commands: Commands,
     model: Option<Res<EnergyModelResource>>,
     poses: Query<(Entity, Ref<ObjectPose>, &OnTable, Has<PoseEnergies>)>,
-    times: Option<ResMut<crate::resources::StageTimes>>,
+    times: Option<ResMut<StageTimes>>,
 ) {
-    let started = std::time::Instant::now();
     let Some(model) = model else { return };
     let todo: Vec<(Entity, (crate::math::Iso, usize))> = poses
         .iter()
@@ -23,13 +23,11 @@ pub fn score_energies(
     if todo.is_empty() {
         return;
     }
+    let _clock = StageClock::start("energy", times);
     let batch: Vec<_> = todo.iter().map(|(_, pp)| *pp).collect();
     let energies = model.scorer.energies(&batch);
     let n = energies.len() / todo.len();
     for ((e, _), chunk) in todo.iter().zip(energies.chunks_exact(n.max(1))) {
         commands.entity(*e).insert(PoseEnergies(chunk.to_vec()));
-    }
-    if let Some(mut t) = times {
-        t.add("energy", started.elapsed());
     }
 }

@@ -3,30 +3,24 @@
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+use super::StageClock;
 use crate::components::{Feasibility, IkSolutions, WorldGrasp};
-use crate::resources::{Kinematics, Scene};
+use crate::resources::{CollisionScene, Kinematics, StageTimes};
 
 /// Solves IK for the flange pose that puts the TCP at each pending `WorldGrasp`.
 pub fn solve_ik(
     kin: Res<Kinematics>,
-    scene: Res<Scene>,
+    scene: Res<CollisionScene>,
     mut q: Query<(&WorldGrasp, &Feasibility, &mut IkSolutions)>,
-    times: Option<ResMut<crate::resources::StageTimes>>,
+    times: Option<ResMut<StageTimes>>,
 ) {
-    let started = std::time::Instant::now();
-    let chain = &scene.world.chain;
-    let flange_from_tcp = scene.world.tcp_in_flange().inverse();
+    let _clock = StageClock::start("ik", times);
+    let checker = scene.checker(&kin);
     let mut work: Vec<_> = q
         .iter_mut()
         .filter(|(_, f, _)| matches!(f, Feasibility::Pending))
         .map(|(g, _, s)| (g, s))
         .collect();
-    work.par_iter_mut().for_each(|(g, sols)| {
-        let flange = g.tcp * flange_from_tcp;
-        kin.solver
-            .solve_into(chain, &flange, &kin.seed_config, &mut sols.0);
-    });
-    if let Some(mut t) = times {
-        t.add("ik", started.elapsed());
-    }
+    work.par_iter_mut()
+        .for_each(|(g, sols)| checker.solve(&g.tcp, &mut sols.0));
 }

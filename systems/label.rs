@@ -3,11 +3,12 @@
 
 use bevy_ecs::prelude::*;
 
+use super::StageClock;
 use crate::components::{
     ClearGrasp, Feasibility, GraspCandidate, GraspClearance, IkSolutions, InFlight, Labels,
     ObjectAt, ObjectPose, QueryOf, RobotState, ScoreOnly, WorldGrasp,
 };
-use crate::resources::Scene;
+use crate::resources::{CollisionScene, StageTimes};
 
 /// Object poses the labelling may start on: not in flight, not score-only.
 type ToLabel = (Without<InFlight>, Without<ScoreOnly>);
@@ -15,7 +16,7 @@ type ToLabel = (Without<InFlight>, Without<ScoreOnly>);
 /// Checks each new grasp candidate's gripper against the object once, in the object frame.
 pub fn clear_grasps(
     mut commands: Commands,
-    scene: Res<Scene>,
+    scene: Res<CollisionScene>,
     new: Query<(Entity, &GraspCandidate), Without<GraspClearance>>,
 ) {
     for (e, g) in &new {
@@ -31,9 +32,9 @@ pub fn spawn_queries(
     mut commands: Commands,
     grasps: Query<(&GraspCandidate, &GraspClearance)>,
     poses: Query<(Entity, Ref<ObjectPose>, Has<Labels>), ToLabel>,
-    times: Option<ResMut<crate::resources::StageTimes>>,
+    times: Option<ResMut<StageTimes>>,
 ) {
-    let started = std::time::Instant::now();
+    let _clock = StageClock::start("spawn", times);
     for (e, pose, labelled) in &poses {
         if labelled && !pose.is_changed() {
             continue;
@@ -71,9 +72,6 @@ pub fn spawn_queries(
         commands.spawn_batch(blocked);
         commands.entity(e).insert(InFlight).remove::<Labels>();
     }
-    if let Some(mut t) = times {
-        t.add("spawn", started.elapsed());
-    }
 }
 
 /// Moves each answered query's verdict onto its pose's `Labels`, and despawns the query.
@@ -82,9 +80,9 @@ pub fn gather_labels(
     grasps: Query<&GraspCandidate>,
     queries: Query<(Entity, &QueryOf, &Feasibility, &RobotState)>,
     mut poses: Query<(Entity, &mut ObjectPose), With<InFlight>>,
-    times: Option<ResMut<crate::resources::StageTimes>>,
+    times: Option<ResMut<StageTimes>>,
 ) {
-    let started = std::time::Instant::now();
+    let _clock = StageClock::start("label", times);
     let n = grasps.iter().map(|g| g.id as usize + 1).max().unwrap_or(0);
     let mut labels: std::collections::HashMap<Entity, Labels> = Default::default();
     for (qe, qo, f, state) in &queries {
@@ -107,8 +105,5 @@ pub fn gather_labels(
             // labelling is not a move: keep the pose from looking changed next tick
             pose.bypass_change_detection();
         }
-    }
-    if let Some(mut t) = times {
-        t.add("label", started.elapsed());
     }
 }

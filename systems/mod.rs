@@ -1,8 +1,11 @@
-//! The ECS systems: a thin layer that moves component data through the pure logic in `src/`.
+//! The ECS systems: a thin layer that moves component data through the logic in `src/`.
 //!
-//! Stages run in the order of [`Stage`]. Each system gathers the entities it works on and runs
-//! them in parallel with rayon; every entity's result depends on its own data alone, so the output
-//! is the same for any thread count.
+//! Each system gathers the entities it works on, calls the domain functions on them in parallel
+//! with rayon ([`crate::feasibility`], [`crate::selection`], [`crate::pick_planner`], ...) and
+//! writes the answers back; every entity's result depends on its own data alone, so the output is
+//! the same for any thread count. The systems run in the order of [`SharedGraspSystems`];
+//! [`SharedGraspPlugin`] installs them, with their resources, into a host's `World` and
+//! `Schedule`.
 
 pub mod collision;
 pub mod energy;
@@ -12,14 +15,16 @@ pub mod placement;
 pub mod planning;
 pub mod selection;
 
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{IntoScheduleConfigs, Schedule, SystemSet};
-use bevy_ecs::world::World;
 
-use crate::resources::{Kinematics, Scene};
+use crate::resources::{CollisionScene, Kinematics, StageTimes};
 
-/// The stages of a feasibility query, in order.
+/// The system sets of a shared-grasp query, one per stage, in the order they run.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Stage {
+pub enum SharedGraspSystems {
     /// Object poses drawn on the table for each `PoseRequest`.
     Sample,
     /// Energies of every grasp at each object pose that needs them (when a model is loaded).
@@ -40,49 +45,57 @@ pub enum Stage {
     Plan,
 }
 
-/// Values indexed by grasp id (`None` where no candidate has that id): the systems' lookup of
-/// the `GraspCandidate` entities by id.
-fn by_grasp_id<T: Clone>(items: impl Iterator<Item = (u32, T)>) -> Vec<Option<T>> {
-    let mut table = Vec::new();
-    for (id, v) in items {
-        let i = id as usize;
-        if table.len() <= i {
-            table.resize(i + 1, None);
-        }
-        table[i] = Some(v);
-    }
-    table
+/// Our resources and systems, ready for a host's world: the part a bevy `Plugin` plays in an
+/// `App`, for a host that runs a bare `World` and `Schedule`.
+pub struct SharedGraspPlugin {
+    /// The arm's IK solver and seed configuration.
+    pub kinematics: Kinematics,
+    /// The collision scene the queries are answered in.
+    pub scene: CollisionScene,
 }
 
-/// Adds our stages and systems to a host's schedule.
-pub fn add_systems(schedule: &mut Schedule) {
-    schedule.configure_sets(
-        (
-            Stage::Sample,
-            Stage::Energy,
-            Stage::Spawn,
-            Stage::Screen,
-            Stage::Ik,
-            Stage::Collision,
-            Stage::Label,
-            Stage::Select,
-            Stage::Plan,
-        )
-            .chain(),
-    );
-    schedule.add_systems((
-        placement::sample_placements.in_set(Stage::Sample),
-        energy::score_energies.in_set(Stage::Energy),
-        (label::clear_grasps, label::spawn_queries)
-            .chain()
-            .in_set(Stage::Spawn),
-        collision::screen_gripper.in_set(Stage::Screen),
-        ik::solve_ik.in_set(Stage::Ik),
-        collision::check_robot.in_set(Stage::Collision),
-        label::gather_labels.in_set(Stage::Label),
-        (selection::select_grasps, selection::select_predicted).in_set(Stage::Select),
-        planning::plan_motions.in_set(Stage::Plan),
-    ));
+impl SharedGraspPlugin {
+    /// Inserts the resources (and an empty `StageTimes`) into `world` and the systems, in their
+    /// [`SharedGraspSystems`] sets, into `schedule`: all an embedding program needs before it
+    /// spawns `GraspCandidate`, `ObjectPose` and `PickPlaceTask` entities (or bare `WorldGrasp`
+    /// queries) and runs the schedule.
+    pub fn install(self, world: &mut World, schedule: &mut Schedule) {
+        use SharedGraspSystems as S;
+        world.insert_resource(self.kinematics);
+        world.insert_resource(self.scene);
+        world.insert_resource(StageTimes::default());
+        schedule.configure_sets(
+            (
+                S::Sample,
+                S::Energy,
+                S::Spawn,
+                S::Screen,
+                S::Ik,
+                S::Collision,
+                S::Label,
+                S::Select,
+                S::Plan,
+            )
+                .chain(),
+        );
+        schedule.add_systems((
+            placement::sample_placements.in_set(S::Sample),
+            energy::score_energies.in_set(S::Energy),
+            (label::clear_grasps, label::spawn_queries)
+                .chain()
+                .in_set(S::Spawn),
+            collision::screen_gripper.in_set(S::Screen),
+            ik::solve_ik.in_set(S::Ik),
+            collision::check_robot.in_set(S::Collision),
+            label::gather_labels.in_set(S::Label),
+            (
+                selection::select_labelled_tasks,
+                selection::select_predicted_tasks,
+            )
+                .in_set(S::Select),
+            planning::plan_motions.in_set(S::Plan),
+        ));
+    }
 }
 
 /// Spawns one `GraspCandidate` entity per grasp of `grasps`, its id the grasp's index in the
@@ -97,12 +110,42 @@ pub fn spawn_grasps(world: &mut World, grasps: &crate::grasps::GraspSet) {
     }));
 }
 
-/// Inserts our resources into a host's world and our systems into its schedule: all an embedding
-/// program needs before it spawns `GraspCandidate`, `ObjectPose` and `PickPlaceTask` entities (or
-/// bare `WorldGrasp` queries) and runs the schedule.
-pub fn install(world: &mut World, schedule: &mut Schedule, kinematics: Kinematics, scene: Scene) {
-    world.insert_resource(kinematics);
-    world.insert_resource(scene);
-    world.insert_resource(crate::resources::StageTimes::default());
-    add_systems(schedule);
+/// Adds the time from its start to its drop to one stage of the `StageTimes` resource, when the
+/// host inserted one: a system starts it first and keeps it to its end.
+struct StageClock<'w> {
+    stage: &'static str,
+    times: Option<ResMut<'w, StageTimes>>,
+    started: Instant,
+}
+
+impl<'w> StageClock<'w> {
+    fn start(stage: &'static str, times: Option<ResMut<'w, StageTimes>>) -> Self {
+        Self {
+            stage,
+            times,
+            started: Instant::now(),
+        }
+    }
+}
+
+impl Drop for StageClock<'_> {
+    fn drop(&mut self) {
+        if let Some(t) = &mut self.times {
+            t.add(self.stage, self.started.elapsed());
+        }
+    }
+}
+
+/// Values indexed by grasp id (`None` where no candidate has that id): the systems' lookup of
+/// the `GraspCandidate` entities by id.
+fn by_grasp_id<T: Clone>(items: impl Iterator<Item = (u32, T)>) -> Vec<Option<T>> {
+    let mut table = Vec::new();
+    for (id, v) in items {
+        let i = id as usize;
+        if table.len() <= i {
+            table.resize(i + 1, None);
+        }
+        table[i] = Some(v);
+    }
+    table
 }

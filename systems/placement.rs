@@ -4,14 +4,14 @@ use bevy_ecs::prelude::*;
 
 use crate::components::{ObjectPose, OnTable, PoseRequest};
 use crate::geometry::poses::sample_poses;
-use crate::resources::{Scene, TablePlacements};
+use crate::resources::{CollisionScene, TablePlacements};
 
 /// Turns each `PoseRequest` into object pose entities: `count` poses drawn with its seed, minus
 /// those off the table or overlapping an obstacle.
 pub fn sample_placements(
     mut commands: Commands,
     placements: Option<Res<TablePlacements>>,
-    scene: Res<Scene>,
+    scene: Res<CollisionScene>,
     requests: Query<(Entity, &PoseRequest)>,
 ) {
     let Some(tp) = placements else { return };

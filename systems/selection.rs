@@ -1,19 +1,17 @@
-//! Shared grasps of each task, and the grasp its method picks: A and R from the poses' labels,
-//! J^R and J^O from their energies, verified one candidate at a time.
+//! Shared grasps of each task, and the grasp its method picks: the systems gather each task's
+//! labels or energies, call [`crate::selection`] and write its answer back.
 
 use bevy_ecs::prelude::*;
-use rand::SeedableRng;
-use rand::seq::SliceRandom;
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use super::StageClock;
 use crate::collision::Scratch;
 use crate::components::{
-    GraspCandidate, GraspClearance, GraspOrder, Labels, Method, ObjectPose, PickPlaceTask,
-    PoseEnergies, SelectedGrasp, SharedGrasps,
+    GraspCandidate, GraspClearance, GraspOrder, Labels, ObjectPose, PickPlaceTask, PoseEnergies,
+    SelectedGrasp, SharedGrasps,
 };
-use crate::learning::predict::{energy_order, predicted_shared};
-use crate::resources::{EnergyModelResource, Kinematics, Scene};
+use crate::resources::{CollisionScene, EnergyModelResource, Kinematics, StageTimes};
+use crate::selection::{Candidate, PoseLabels, Selection, select_labelled, select_predicted};
 
 /// What the selection systems write on a task.
 type TaskOut = (
@@ -24,35 +22,42 @@ type TaskOut = (
 );
 
 fn write_back(
-    new: (Vec<u32>, Vec<u32>, SelectedGrasp),
+    new: Selection,
     shared: &mut Mut<SharedGrasps>,
     selected: &mut Mut<SelectedGrasp>,
     order: Option<&mut Mut<GraspOrder>>,
 ) {
-    let (ids, ord, sel) = new;
+    let sel = SelectedGrasp::from(new.pick);
     // write only what changed, so hosts watching for changes see real ones
     if **selected != sel {
         **selected = sel;
     }
-    if shared.0 != ids {
-        shared.0 = ids;
+    if shared.0 != new.shared {
+        shared.0 = new.shared;
     }
     if let Some(o) = order
-        && o.0 != ord
+        && o.0 != new.order
     {
-        o.0 = ord;
+        o.0 = new.order;
+    }
+}
+
+fn pose_labels(l: &Labels) -> PoseLabels<'_> {
+    PoseLabels {
+        feasible: &l.feasible,
+        q: &l.q,
     }
 }
 
 /// For every A or R task whose two poses are labelled: the grasps feasible at both, the method's
 /// order and its pick.
-pub fn select_grasps(
+pub fn select_labelled_tasks(
     grasps: Query<&GraspCandidate>,
     labels: Query<&Labels>,
     mut tasks: Query<TaskOut>,
-    times: Option<ResMut<crate::resources::StageTimes>>,
+    times: Option<ResMut<StageTimes>>,
 ) {
-    let started = std::time::Instant::now();
+    let _clock = StageClock::start("select", times);
     let n = grasps.iter().count();
     for (task, mut shared, mut selected, mut order) in &mut tasks {
         if task.method.predicts() {
@@ -61,42 +66,18 @@ pub fn select_grasps(
         let (Ok(a), Ok(b)) = (labels.get(task.init), labels.get(task.goal)) else {
             continue;
         };
-        let ids: Vec<u32> = (0..a.feasible.len().min(b.feasible.len()))
-            .filter(|&i| a.feasible[i] && b.feasible[i])
-            .map(|i| i as u32)
-            .collect();
-        let mut ord = match task.method {
-            Method::R => (0..n as u32).collect(),
-            _ => ids.clone(),
-        };
-        ord.shuffle(&mut ChaCha8Rng::seed_from_u64(task.seed));
-        let pick = ord.first().copied();
-        let truly = pick.is_some_and(|g| ids.contains(&g));
-        let q = |l: &Labels| pick.filter(|_| truly).and_then(|g| l.q[g as usize].clone());
-        let sel = SelectedGrasp {
-            id: pick,
-            shared: truly,
-            init_q: q(a),
-            goal_q: q(b),
-            first: pick,
-            first_shared: truly,
-            verified: 0,
-        };
-        write_back((ids, ord, sel), &mut shared, &mut selected, order.as_mut());
-    }
-    if let Some(mut t) = times {
-        t.add("select", started.elapsed());
+        let new = select_labelled(task.method, pose_labels(a), pose_labels(b), n, task.seed);
+        write_back(new, &mut shared, &mut selected, order.as_mut());
     }
 }
 
 /// For every J^R or J^O task that is new or whose poses have new energies: the grasps predicted
-/// shared
-/// (joint energy below h_s), in the method's order, each verified with IK and collision at both
-/// poses until one passes. Tasks run in parallel.
+/// shared (joint energy below h_s), in the method's order, each verified with IK and collision
+/// at both poses until one passes. Tasks run in parallel.
 #[allow(clippy::too_many_arguments)]
-pub fn select_predicted(
+pub fn select_predicted_tasks(
     kin: Res<Kinematics>,
-    scene: Res<Scene>,
+    scene: Res<CollisionScene>,
     model: Option<Res<EnergyModelResource>>,
     grasps: Query<(&GraspCandidate, Option<&GraspClearance>)>,
     poses: Query<(&ObjectPose, Ref<PoseEnergies>)>,
@@ -106,16 +87,23 @@ pub fn select_predicted(
         &mut SelectedGrasp,
         Option<&mut GraspOrder>,
     )>,
-    times: Option<ResMut<crate::resources::StageTimes>>,
+    times: Option<ResMut<StageTimes>>,
 ) {
-    let started = std::time::Instant::now();
     let Some(model) = model else { return };
+    let _clock = StageClock::start("select", times);
     let h_s = model.thresholds.h_s as f32;
-    let table = super::by_grasp_id(
-        grasps
-            .iter()
-            .map(|(g, c)| (g.id, (g.pose, g.jaw, c.is_some_and(|c| c.0)))),
-    );
+    let checker = scene.checker(&kin);
+    let candidates = super::by_grasp_id(grasps.iter().map(|(g, c)| {
+        let clear = c.is_some_and(|c| c.0);
+        (
+            g.id,
+            Candidate {
+                pose: g.pose,
+                jaw: g.jaw,
+                clear,
+            },
+        )
+    }));
     let mut work: Vec<_> = tasks
         .iter_mut()
         .filter(|(task, ..)| task.method.predicts())
@@ -127,50 +115,18 @@ pub fn select_predicted(
             fresh.then(|| (t, (a.0.0, a.1.0.clone()), (b.0.0, b.1.0.clone())))
         })
         .collect();
-    let results: Vec<_> = work
+    let results: Vec<Selection> = work
         .par_iter()
         .map_init(
             Scratch::default,
             |scratch, ((task, ..), (pa, ea), (pb, eb))| {
-                let joint: Vec<f32> = ea.iter().zip(eb).map(|(x, y)| x + y).collect();
-                let predicted = predicted_shared(&joint, h_s);
-                let ord = match task.method {
-                    Method::JO => energy_order(&joint, &predicted),
-                    _ => {
-                        let mut v = predicted.clone();
-                        v.shuffle(&mut ChaCha8Rng::seed_from_u64(task.seed));
-                        v
-                    }
-                };
-                let mut sel = SelectedGrasp {
-                    first: ord.first().copied(),
-                    ..Default::default()
-                };
-                for &g in &ord {
-                    let Some(Some((pose, jaw, clear))) = table.get(g as usize) else {
-                        continue;
-                    };
-                    sel.verified += 1;
-                    let mut reach = |object| {
-                        crate::feasibility::reach(&kin, &scene, object, pose, *jaw, *clear, scratch)
-                    };
-                    let Some(qa) = reach(pa) else { continue };
-                    let Some(qb) = reach(pb) else { continue };
-                    sel.first_shared = sel.verified == 1;
-                    sel.id = Some(g);
-                    sel.shared = true;
-                    sel.init_q = Some(qa);
-                    sel.goal_q = Some(qb);
-                    break;
-                }
-                (predicted, ord, sel)
+                select_predicted(task.method, task.seed, (ea, eb), h_s, &candidates, |c| {
+                    c.reach_both(&checker, (pa, pb), scratch)
+                })
             },
         )
         .collect();
     for (((_, shared, selected, order), ..), new) in work.iter_mut().zip(results) {
         write_back(new, shared, selected, order.as_mut());
-    }
-    if let Some(mut t) = times {
-        t.add("select", started.elapsed());
     }
 }

@@ -9,7 +9,7 @@ use std::process::{Command, Stdio};
 
 use common::{nova2, repo};
 use serde_json::Value;
-use sharedgrasp::collision::Query;
+use sharedgrasp::collision::CollisionQuery;
 use sharedgrasp::math::{iso_from_array, iso_to_array, pose_error};
 use sharedgrasp::robot::{IkKind, IkSolver, NumericOptions, PackageMap};
 use sharedgrasp::scenario::LoadedScenario;
@@ -415,9 +415,9 @@ fn library_check(q: &[f64], jaw: Option<f64>) -> Option<[String; 2]> {
         .collision_world(&robot, Some(gripper))
         .expect("world");
     world
-        .check(&Query {
+        .check(&CollisionQuery {
             margin: loaded.scenario.collision.margin,
-            ..Query::robot(q, jaw)
+            ..CollisionQuery::robot(q, jaw)
         })
         .map(|h| {
             [

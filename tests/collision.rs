@@ -5,8 +5,8 @@ mod common;
 use common::{nova2, random_q, repo, rng};
 use rand::Rng;
 use sharedgrasp::collision::{
-    AcmOptions, AllowedCollisions, CollisionWorld, MeshMode, Obstacle, ObstacleShape, Query, Table,
-    shapes,
+    AcmOptions, AllowedCollisions, CollisionQuery, CollisionWorld, MeshMode, Obstacle,
+    ObstacleShape, Table, shapes,
 };
 use sharedgrasp::geometry::{Gripper, GripperPreset};
 use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
@@ -51,7 +51,7 @@ fn world_with_object() -> CollisionWorld {
 }
 
 /// Every pair of placed shapes that the world does not exempt, tested without early outs.
-fn brute_force(world: &CollisionWorld, q: &Query) -> Vec<(usize, usize)> {
+fn brute_force(world: &CollisionWorld, q: &CollisionQuery) -> Vec<(usize, usize)> {
     let placed = world.placed_elements(q);
     let mut hits = Vec::new();
     for (i, (a, pa, sa)) in placed.iter().enumerate() {
@@ -106,7 +106,7 @@ fn query_agrees_with_brute_force() {
         let held = (k % 3 == 0)
             .then(|| iso_from_xyz_rpy([0.0, 0.0, -0.02], [std::f64::consts::FRAC_PI_2, 0.0, 0.0]));
         let margin = if k % 5 == 0 { 0.01 } else { 0.0 };
-        let query = Query {
+        let query = CollisionQuery {
             q: &q,
             jaw: rng.random_range(0.0..0.104),
             object,
@@ -156,9 +156,9 @@ fn gripper_screen_agrees_with_the_full_check_on_the_gripper() {
             ],
             [0.0; 3],
         );
-        let query = Query {
+        let query = CollisionQuery {
             object: Some(object),
-            ..Query::robot(&q, 0.05)
+            ..CollisionQuery::robot(&q, 0.05)
         };
         let screen = world.check_gripper_at(&world.tcp_pose(&q), 0.05, Some(&object), 0.0);
         // brute force restricted to gripper parts against the scene and the object

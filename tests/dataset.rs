@@ -5,10 +5,10 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use sharedgrasp::components::Method;
 use sharedgrasp::dataset::{Dataset, GenerateOptions, Shard, generate};
 use sharedgrasp::math::iso_from_array;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 
 /// The bundled 57-grasp bottle scenario with a small dataset (100 / 30 / 20 poses, 10-pose D sets).
 fn scenario(seed: u64) -> LoadedScenario {

@@ -4,12 +4,12 @@
 mod common;
 
 use bevy_ecs::prelude::*;
-use sharedgrasp::collision::{Query as Check, Scratch};
+use sharedgrasp::collision::{CollisionQuery, Scratch};
 use sharedgrasp::components::{Feasibility, IkSolutions, ObjectAt, RobotState, WorldGrasp};
 use sharedgrasp::math::iso_from_xyz_rpy;
-use sharedgrasp::resources::{Kinematics, Scene};
+use sharedgrasp::resources::{CollisionScene, Kinematics};
 use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::systems::{Stage, install, spawn_grasps};
+use sharedgrasp::systems::{SharedGraspPlugin, SharedGraspSystems, spawn_grasps};
 
 /// The host's own state: how far its conveyor has moved.
 #[derive(Resource, Default)]
@@ -26,14 +26,14 @@ fn move_targets(mut conveyor: ResMut<Conveyor>, mut q: Query<(&mut WorldGrasp, &
     }
 }
 
-fn load() -> (LoadedScenario, Kinematics, Scene) {
+fn load() -> (LoadedScenario, Kinematics, CollisionScene) {
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
     let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
     (loaded, kin, scene)
 }
 
 /// The same question answered without the ECS.
-fn direct(kin: &Kinematics, scene: &Scene, g: &WorldGrasp) -> (bool, Vec<f64>) {
+fn direct(kin: &Kinematics, scene: &CollisionScene, g: &WorldGrasp) -> (bool, Vec<f64>) {
     if scene
         .world
         .check_gripper_at(&g.tcp, g.jaw, None, 0.0)
@@ -56,7 +56,7 @@ fn direct(kin: &Kinematics, scene: &Scene, g: &WorldGrasp) -> (bool, Vec<f64>) {
     for q in sols {
         if scene
             .world
-            .check_with(&Check::robot(&q, g.jaw), &mut s)
+            .check_with(&CollisionQuery::robot(&q, g.jaw), &mut s)
             .is_none()
         {
             return (true, q);
@@ -71,8 +71,12 @@ fn host_world_with_its_own_system_gets_standalone_answers() {
     let mut world = World::new();
     let mut schedule = Schedule::default();
     world.insert_resource(Conveyor::default());
-    install(&mut world, &mut schedule, kin, scene);
-    schedule.add_systems(move_targets.before(Stage::Screen));
+    SharedGraspPlugin {
+        kinematics: kin,
+        scene,
+    }
+    .install(&mut world, &mut schedule);
+    schedule.add_systems(move_targets.before(SharedGraspSystems::Screen));
 
     let starts: Vec<_> = (0..12)
         .map(|i| {
@@ -154,7 +158,8 @@ struct Goal;
 
 #[test]
 fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
-    use sharedgrasp::components::{Method, ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps};
+    use sharedgrasp::components::{ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps};
+    use sharedgrasp::selection::Method;
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
     let gripper = loaded.gripper().unwrap();
     let object = loaded.object_model().unwrap();
@@ -163,8 +168,12 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
 
     let mut world = World::new();
     let mut schedule = Schedule::default();
-    install(&mut world, &mut schedule, kin, scene);
-    schedule.add_systems(move_goal.before(Stage::Spawn));
+    SharedGraspPlugin {
+        kinematics: kin,
+        scene,
+    }
+    .install(&mut world, &mut schedule);
+    schedule.add_systems(move_goal.before(SharedGraspSystems::Spawn));
     spawn_grasps(&mut world, &grasps);
     let init_pose = iso_from_xyz_rpy([0.25, 0.3, 0.0], [0.0, 0.0, 0.4]);
     let goal_start = iso_from_xyz_rpy([-0.2, 0.15, 0.0], [0.0, 0.0, 2.0]);
@@ -228,7 +237,11 @@ fn pose_requests_become_labelled_object_poses() {
 
     let mut world = World::new();
     let mut schedule = Schedule::default();
-    install(&mut world, &mut schedule, kin, scene);
+    SharedGraspPlugin {
+        kinematics: kin,
+        scene,
+    }
+    .install(&mut world, &mut schedule);
     world.insert_resource(TablePlacements {
         placements: kept.clone(),
         workspace: Workspace::default(),
@@ -298,7 +311,11 @@ fn energies_are_scored_in_one_batch_and_rescored_when_a_pose_moves() {
     let (kin, scene) = loaded.ecs_resources(&Default::default()).unwrap();
     let mut world = World::new();
     let mut schedule = Schedule::default();
-    install(&mut world, &mut schedule, kin, scene);
+    SharedGraspPlugin {
+        kinematics: kin,
+        scene,
+    }
+    .install(&mut world, &mut schedule);
     world.insert_resource(EnergyModelResource {
         scorer: scorer.clone(),
         thresholds: Thresholds { h_f: 0.0, h_s: 0.0 },

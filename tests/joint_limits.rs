@@ -409,7 +409,7 @@ fn plans_keep_the_robots_own_limits_scaled_per_request() {
     let task = sharedgrasp::shared::TaskSpec {
         init: upright(0.25, 0.35, 0.3),
         goal: upright(-0.2, 0.3, 1.2),
-        method: sharedgrasp::components::Method::A,
+        method: sharedgrasp::selection::Method::A,
         seed: 3,
     };
     let start = search.seed_config().to_vec();

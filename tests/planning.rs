@@ -6,7 +6,6 @@ mod common;
 use std::sync::OnceLock;
 
 use sharedgrasp::collision::CollisionWorld;
-use sharedgrasp::components::Method;
 use sharedgrasp::grasps::Grasp;
 use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
 use sharedgrasp::planning::{
@@ -17,6 +16,7 @@ use sharedgrasp::planning::{
 use sharedgrasp::planning::{GripperAction, JointLimits};
 use sharedgrasp::robot::{IkSolver, PackageMap};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 
 /// A shared grasp of a pose pair with its configurations at both poses.
 struct SharedGrasp {
@@ -412,7 +412,7 @@ fn across_the_post(f: &Fixture) -> (Vec<f64>, Vec<f64>) {
     let tcp_in_flange = f.world.gripper.as_ref().unwrap().tcp_in_flange();
     let mut v = Validity::new(
         &f.world,
-        &sharedgrasp::collision::Query::robot(&f.start, 0.104),
+        &sharedgrasp::collision::CollisionQuery::robot(&f.start, 0.104),
     );
     let bearing = 0.45f64.atan2(-0.35);
     let mut free = |da: f64| {
@@ -448,7 +448,10 @@ fn rrt_goes_around_the_post_deterministically() {
     let f = fixture();
     let opts = PlanningOptions::default();
     let (a, b) = across_the_post(f);
-    let mut v = Validity::new(&f.world, &sharedgrasp::collision::Query::robot(&a, 0.104));
+    let mut v = Validity::new(
+        &f.world,
+        &sharedgrasp::collision::CollisionQuery::robot(&a, 0.104),
+    );
     let (path, stats) = rrt_connect(&mut v, &opts, &a, &b, 1).unwrap();
     assert!(stats.iterations > 0 && path.len() > 2);
     // what the query promises: free at the planning resolution (a plan is re-checked finer)
@@ -465,7 +468,10 @@ fn impossible_time_limit_fails_cleanly() {
         ..Default::default()
     };
     let (a, b) = across_the_post(f);
-    let mut v = Validity::new(&f.world, &sharedgrasp::collision::Query::robot(&a, 0.104));
+    let mut v = Validity::new(
+        &f.world,
+        &sharedgrasp::collision::CollisionQuery::robot(&a, 0.104),
+    );
     let e = rrt_connect(&mut v, &opts, &a, &b, 1).unwrap_err();
     assert!(matches!(e, PlanError::TimeLimit { .. }), "{e}");
     let few = PlanningOptions {
@@ -485,7 +491,10 @@ fn start_in_collision_names_the_pair() {
     let tcp = iso_from_xyz_rpy([0.0, 0.4, -0.05], [std::f64::consts::PI, 0.0, 0.0]);
     let flange = tcp * f.world.gripper.as_ref().unwrap().tcp_in_flange().inverse();
     let bad = f.ik.solve(&f.world.chain, &flange, &f.start).remove(0);
-    let mut v = Validity::new(&f.world, &sharedgrasp::collision::Query::robot(&bad, 0.104));
+    let mut v = Validity::new(
+        &f.world,
+        &sharedgrasp::collision::CollisionQuery::robot(&bad, 0.104),
+    );
     let e = rrt_connect(&mut v, &opts, &bad, &b, 1).unwrap_err();
     let PlanError::StartInvalid(blocked) = &e else {
         panic!("{e}")
@@ -507,8 +516,8 @@ fn start_in_collision_names_the_pair() {
 /// the two queries' placements, metres.
 fn largest_displacement(
     world: &CollisionWorld,
-    a: &sharedgrasp::collision::Query,
-    b: &sharedgrasp::collision::Query,
+    a: &sharedgrasp::collision::CollisionQuery,
+    b: &sharedgrasp::collision::CollisionQuery,
 ) -> f64 {
     use parry3d::math::Vector;
     let mut dirs = Vec::new();
@@ -568,10 +577,10 @@ fn joint_reach_bounds_every_points_displacement() {
     let chain = &f.world.chain;
     let held = iso_from_xyz_rpy([0.01, -0.02, 0.04], [0.3, -0.2, 0.5]);
     let settings = [
-        sharedgrasp::collision::Query::robot(&f.start, 0.104),
-        sharedgrasp::collision::Query {
+        sharedgrasp::collision::CollisionQuery::robot(&f.start, 0.104),
+        sharedgrasp::collision::CollisionQuery {
             held: Some(held),
-            ..sharedgrasp::collision::Query::robot(&f.start, 0.03)
+            ..sharedgrasp::collision::CollisionQuery::robot(&f.start, 0.03)
         },
     ];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
@@ -590,8 +599,8 @@ fn joint_reach_bounds_every_points_displacement() {
             random_edge(chain, &mut rng, k % 2 == 0, 0.05, &mut a, &mut b);
             let moved = largest_displacement(
                 &f.world,
-                &sharedgrasp::collision::Query { q: &a, ..template },
-                &sharedgrasp::collision::Query { q: &b, ..template },
+                &sharedgrasp::collision::CollisionQuery { q: &a, ..template },
+                &sharedgrasp::collision::CollisionQuery { q: &b, ..template },
             );
             let bound = v.sweep(&a, &b);
             assert!(moved <= bound + 1e-5, "moved {moved} m, bound {bound} m");
@@ -609,7 +618,7 @@ fn reach_scaled_edges_move_no_point_farther_per_joint_than_the_shoulder_step() {
     let chain = &f.world.chain;
     let v = Validity::new(
         &f.world,
-        &sharedgrasp::collision::Query::robot(&f.start, 0.104),
+        &sharedgrasp::collision::CollisionQuery::robot(&f.start, 0.104),
     );
     let (r, top) = (0.02, v.max_reach());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -649,8 +658,8 @@ fn reach_scaled_edges_move_no_point_farther_per_joint_than_the_shoulder_step() {
         step[j] += 0.5 / n as f64;
         let moved = largest_displacement(
             &f.world,
-            &sharedgrasp::collision::Query::robot(&f.start, 0.104),
-            &sharedgrasp::collision::Query::robot(&step, 0.104),
+            &sharedgrasp::collision::CollisionQuery::robot(&f.start, 0.104),
+            &sharedgrasp::collision::CollisionQuery::robot(&step, 0.104),
         );
         assert!(
             moved <= r * top + 1e-5,
@@ -666,7 +675,10 @@ fn reach_scaled_edges_move_no_point_farther_per_joint_than_the_shoulder_step() {
 fn swept_edges_meet_their_distance_and_plan_around_the_post() {
     let f = fixture();
     let (a, b) = across_the_post(f);
-    let mut v = Validity::new(&f.world, &sharedgrasp::collision::Query::robot(&a, 0.104));
+    let mut v = Validity::new(
+        &f.world,
+        &sharedgrasp::collision::CollisionQuery::robot(&a, 0.104),
+    );
     let d = 0.01;
     let n = v.swept_segments(&a, &b, d);
     assert!(v.sweep(&a, &b) / n as f64 <= d);
@@ -802,18 +814,18 @@ fn a_reduced_line_keeps_the_tcp_on_it() {
 }
 
 /// Random configurations with the robot alone, with the bottle on the table, and holding it.
-fn clearance_settings(f: &Fixture) -> Vec<sharedgrasp::collision::Query<'_>> {
-    use sharedgrasp::collision::Query;
+fn clearance_settings(f: &Fixture) -> Vec<sharedgrasp::collision::CollisionQuery<'_>> {
+    use sharedgrasp::collision::CollisionQuery;
     let held = iso_from_xyz_rpy([0.0, 0.0, 0.06], [0.0, 0.0, 0.4]);
     vec![
-        Query::robot(&f.start, 0.104),
-        Query {
+        CollisionQuery::robot(&f.start, 0.104),
+        CollisionQuery {
             object: Some(f.tasks[0].init),
-            ..Query::robot(&f.start, 0.104)
+            ..CollisionQuery::robot(&f.start, 0.104)
         },
-        Query {
+        CollisionQuery {
             held: Some(held),
-            ..Query::robot(&f.start, 0.03)
+            ..CollisionQuery::robot(&f.start, 0.03)
         },
     ]
 }
@@ -821,7 +833,7 @@ fn clearance_settings(f: &Fixture) -> Vec<sharedgrasp::collision::Query<'_>> {
 #[test]
 fn clearance_is_a_stretch_of_the_edge_free_of_collision() {
     use rand::SeedableRng;
-    use sharedgrasp::collision::{EdgeRates, Query, Scratch};
+    use sharedgrasp::collision::{CollisionQuery, EdgeRates, Scratch};
     let f = fixture();
     let chain = &f.world.chain;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -833,7 +845,7 @@ fn clearance_is_a_stretch_of_the_edge_free_of_collision() {
         for k in 0..600 {
             random_edge(chain, &mut rng, k % 2 == 0, 0.3, &mut a, &mut b);
             rates.set(&reach, &a, &b);
-            let at_a = Query { q: &a, ..template };
+            let at_a = CollisionQuery { q: &a, ..template };
             let c = f.world.clearance_with(&at_a, &mut s, &rates, 1.0);
             // the clearance walk and the plain check agree on whether `a` is free
             assert_eq!(c.is_none(), f.world.check(&at_a).is_some());
@@ -848,7 +860,7 @@ fn clearance_is_a_stretch_of_the_edge_free_of_collision() {
                 for ((o, x), y) in q.iter_mut().zip(&a).zip(&b) {
                     *o = x + t * (y - x);
                 }
-                let hit = f.world.check(&Query { q: &q, ..template });
+                let hit = f.world.check(&CollisionQuery { q: &q, ..template });
                 assert!(
                     hit.is_none(),
                     "clearance {c} of the edge, hit at {t}: {hit:?}"
@@ -870,18 +882,18 @@ fn clearance_is_a_stretch_of_the_edge_free_of_collision() {
 
 #[test]
 fn certified_edges_are_free_when_sampled_finely_and_cost_fewer_checks() {
-    use sharedgrasp::collision::Query;
+    use sharedgrasp::collision::CollisionQuery;
     use sharedgrasp::planning::segments;
     let f = fixture();
     let mut rng = common::rng(5);
     let mut free = Vec::new();
     while free.len() < 120 {
         let q = common::random_q(&f.world.chain, &mut rng);
-        if f.world.check(&Query::robot(&q, 0.104)).is_none() {
+        if f.world.check(&CollisionQuery::robot(&q, 0.104)).is_none() {
             free.push(q);
         }
     }
-    let mut v = Validity::new(&f.world, &Query::robot(&f.start, 0.104));
+    let mut v = Validity::new(&f.world, &CollisionQuery::robot(&f.start, 0.104));
     let (mut certified_checks, mut sampled_checks, mut both_free) = (0, 0, 0);
     let mut unconfirmed = 0;
     for pair in free.chunks_exact(2) {
@@ -948,11 +960,11 @@ fn a_pre_grasp_beyond_reach_is_tried_closer() {
 /// Whether a dense scan of the edge (2,000 configurations) meets a configuration where some pair
 /// the world checks is in contact by parry's distance query as well as by its intersection test.
 fn blocked_and_confirmed(world: &CollisionWorld, a: &[f64], b: &[f64], jaw: f64) -> bool {
-    use sharedgrasp::collision::Query;
+    use sharedgrasp::collision::CollisionQuery;
     (0..=2_000).any(|k| {
         let t = k as f64 / 2_000.0;
         let q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + (y - x) * t).collect();
-        let query = Query::robot(&q, jaw);
+        let query = CollisionQuery::robot(&q, jaw);
         let Some(hit) = world.check(&query) else {
             return false;
         };
@@ -969,13 +981,13 @@ fn blocked_and_confirmed(world: &CollisionWorld, a: &[f64], b: &[f64], jaw: f64)
 
 #[test]
 fn blends_that_would_hit_the_post_are_shrunk() {
-    use sharedgrasp::collision::Query;
+    use sharedgrasp::collision::CollisionQuery;
     use sharedgrasp::planning::{BlendedPath, Load, Setting, Timing, time_path};
     let f = fixture();
     let opts = PlanningOptions::default();
     let (a, b) = across_the_post(f);
     let jaw = 0.104;
-    let mut v = Validity::new(&f.world, &Query::robot(&a, jaw));
+    let mut v = Validity::new(&f.world, &CollisionQuery::robot(&a, jaw));
     // a wide detour (from the middle of the blocked edge, along a joint axis), and the bottle
     // stood where the detour's widest blend sweeps the gripper through it while the detour
     // itself passes it by

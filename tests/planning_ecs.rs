@@ -5,13 +5,13 @@ mod common;
 
 use bevy_ecs::prelude::*;
 use sharedgrasp::components::{
-    GraspOrder, Method, MotionPlan, ObjectPose, PickPlaceTask, PlanMotion, SelectedGrasp,
-    SharedGrasps,
+    GraspOrder, MotionPlan, ObjectPose, PickPlaceTask, PlanMotion, SelectedGrasp, SharedGrasps,
 };
 use sharedgrasp::math::iso_from_xyz_rpy;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 use sharedgrasp::shared::TaskSpec;
-use sharedgrasp::systems::{install, spawn_grasps};
+use sharedgrasp::systems::{SharedGraspPlugin, spawn_grasps};
 
 fn quickstart() -> LoadedScenario {
     LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap()
@@ -47,7 +47,11 @@ fn a_host_world_plans_its_tasks_and_records_attempts() {
     let start = kin.seed_config.clone();
     let mut world = World::new();
     let mut schedule = Schedule::default();
-    install(&mut world, &mut schedule, kin, scene);
+    SharedGraspPlugin {
+        kinematics: kin,
+        scene,
+    }
+    .install(&mut world, &mut schedule);
     spawn_grasps(&mut world, &grasps);
     let ids: Vec<Entity> = tasks()
         .iter()

@@ -6,11 +6,11 @@ mod common;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use sharedgrasp::components::Method;
 use sharedgrasp::experiment::{self, Which};
 use sharedgrasp::learning::fit::{ModelKind, Planned, fit_on};
 use sharedgrasp::learning::model::EnergyModel;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 use sharedgrasp::shared::SearchError;
 
 /// A small bottle-57 experiment: every split, tiny networks, few epochs.

@@ -11,10 +11,10 @@ use std::process::Command;
 use common::repo;
 use serde_json::Value;
 use sharedgrasp::collision::BodyKind;
-use sharedgrasp::components::Method;
 use sharedgrasp::math::iso_from_array;
 use sharedgrasp::robot::PackageMap;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 
 struct Out {
     code: Option<i32>,

@@ -4,10 +4,10 @@ mod common;
 
 use common::repo;
 use rand::Rng;
-use sharedgrasp::collision::{Query as Check, Scratch};
-use sharedgrasp::components::Method;
+use sharedgrasp::collision::{CollisionQuery, Scratch};
 use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 
 fn scenario() -> LoadedScenario {
     LoadedScenario::load(&repo().join("scenarios/bottle_57.ron")).unwrap()
@@ -42,9 +42,9 @@ fn feasible_direct(l: &LoadedScenario, pose: &Iso) -> Vec<bool> {
                 .any(|q| {
                     world
                         .check_with(
-                            &Check {
+                            &CollisionQuery {
                                 object: Some(*pose),
-                                ..Check::robot(q, g.width)
+                                ..CollisionQuery::robot(q, g.width)
                             },
                             &mut s,
                         )

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sharedgrasp::collision::acm::Reason;
-use sharedgrasp::collision::{CollisionWorld, Query};
+use sharedgrasp::collision::{CollisionQuery, CollisionWorld};
 use sharedgrasp::robot::{PackageMap, UrdfRobot};
 use sharedgrasp::scenario::{ConfigSpec, LoadedScenario};
 
@@ -180,7 +180,7 @@ fn link_collision(w: &CollisionWorld, pair: Option<(usize, usize)>) -> (Vec<f64>
     let mut q = vec![0.0; w.chain.dof()];
     for _ in 0..200_000 {
         w.chain.random_config(&mut rng, &mut q);
-        if let Some(h) = w.check(&Query::robot(&q, 0.0))
+        if let Some(h) = w.check(&CollisionQuery::robot(&q, 0.0))
             && w.is_link(h.a)
             && w.is_link(h.b)
             && pair.is_none_or(|p| p == (h.a.min(h.b), h.a.max(h.b)))
@@ -223,9 +223,9 @@ fn an_srdf_exemption_is_honoured_on_top_of_ours() {
     let mut found = 0;
     for _ in 0..200_000 {
         plain.chain.random_config(&mut rng, &mut q);
-        let hit = plain.check(&Query::robot(&q, 0.0));
+        let hit = plain.check(&CollisionQuery::robot(&q, 0.0));
         if hit.is_some_and(|h| (h.a.min(h.b), h.a.max(h.b)) == (a, b)) {
-            let free = with.check(&Query::robot(&q, 0.0));
+            let free = with.check(&CollisionQuery::robot(&q, 0.0));
             assert!(
                 free.is_none_or(|h| (h.a.min(h.b), h.a.max(h.b)) != (a, b)),
                 "the exempt pair {na}-{nb} was reported at {q:?}"

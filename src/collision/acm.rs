@@ -20,7 +20,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::world::{CollisionWorld, Query, touches};
+use super::world::{CollisionQuery, CollisionWorld, touches};
 use crate::robot::Srdf;
 use crate::validate::{FieldError, count, non_negative};
 
@@ -293,7 +293,7 @@ impl AllowedCollisions {
             } else {
                 jaw_range.0
             };
-            let placed = world.placed_elements(&Query::robot(&q, jaw));
+            let placed = world.placed_elements(&CollisionQuery::robot(&q, jaw));
             for (k, &(a, b)) in candidates.iter().enumerate() {
                 let (ea, eb) = (elements(a, &placed), elements(b, &placed));
                 let hit = ea

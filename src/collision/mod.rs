@@ -8,7 +8,8 @@ pub mod world;
 pub use acm::{AcmOptions, AllowedCollisions};
 pub use shapes::{MeshMode, ObstacleShape, PlacedShape};
 pub use world::{
-    Body, BodyKind, CollisionWorld, EdgeRates, ElementReach, Hit, Obstacle, Query, Scratch, Table,
+    Body, BodyKind, CollisionQuery, CollisionWorld, EdgeRates, ElementReach, Hit, Obstacle,
+    Scratch, Table,
 };
 
 use std::path::PathBuf;

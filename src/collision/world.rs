@@ -331,7 +331,7 @@ pub struct Obstacle {
 
 /// A configuration to check.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Query<'a> {
+pub struct CollisionQuery<'a> {
     /// Joint values, chain order.
     pub q: &'a [f64],
     /// Jaw opening, metres.
@@ -348,7 +348,7 @@ pub struct Query<'a> {
     pub grasp_clear: bool,
 }
 
-impl<'a> Query<'a> {
+impl<'a> CollisionQuery<'a> {
     /// The robot alone at `q` with the jaw at `jaw`.
     pub fn robot(q: &'a [f64], jaw: f64) -> Self {
         Self {
@@ -654,13 +654,13 @@ impl CollisionWorld {
 
     /// Is the configuration free of collision? Returns the first pair found in contact, checking
     /// the gripper against the scene first, then the links, the held object, and self-collision.
-    pub fn check(&self, query: &Query) -> Option<Hit> {
+    pub fn check(&self, query: &CollisionQuery) -> Option<Hit> {
         let mut s = Scratch::default();
         self.check_with(query, &mut s)
     }
 
     /// As [`CollisionWorld::check`], reusing buffers.
-    pub fn check_with(&self, query: &Query, s: &mut Scratch) -> Option<Hit> {
+    pub fn check_with(&self, query: &CollisionQuery, s: &mut Scratch) -> Option<Hit> {
         self.walk(
             query,
             s,
@@ -676,7 +676,7 @@ impl CollisionWorld {
     /// pair `visitor` stops at is returned.
     pub(super) fn walk<V: PairVisitor>(
         &self,
-        query: &Query,
+        query: &CollisionQuery,
         s: &mut Scratch,
         visitor: &mut V,
     ) -> Option<Hit> {
@@ -917,7 +917,10 @@ impl CollisionWorld {
 
     /// Every element's world pose for a query, with no early outs: what a brute-force check or a
     /// renderer needs. Each entry: (body, pose, shape).
-    pub fn placed_elements(&self, query: &Query) -> Vec<(usize, parry3d::math::Pose, SharedShape)> {
+    pub fn placed_elements(
+        &self,
+        query: &CollisionQuery,
+    ) -> Vec<(usize, parry3d::math::Pose, SharedShape)> {
         let mut s = Scratch::default();
         self.place(query.q, query.jaw, &mut s);
         let mut out: Vec<_> = self

@@ -8,9 +8,9 @@
 
 use std::path::Path;
 
-use crate::components::Method;
 use crate::learning::fit::{ModelKind, Planned, fit_on};
 use crate::scenario::{LoadedScenario, ScenarioError};
+use crate::selection::Method;
 use crate::shared::TaskSpec;
 
 /// One method at one candidate-set size.

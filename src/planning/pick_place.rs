@@ -14,7 +14,7 @@ use super::timeline::{Stretch, Timing, append_motion, deviation_for_distance};
 use super::timing::{GripperAction, JointLimits, Trajectory};
 use super::validity::Validity;
 use super::{Blocked, PlanError, PlanningOptions};
-use crate::collision::{CollisionWorld, Query};
+use crate::collision::{CollisionQuery, CollisionWorld};
 use crate::grasps::Grasp;
 use crate::math::Iso;
 use crate::robot::{IkSolver, Solutions};
@@ -74,7 +74,7 @@ pub struct Setting {
 impl Setting {
     /// A checker for this setting.
     pub fn validity<'w>(&self, world: &'w CollisionWorld, margin: f64) -> Validity<'w> {
-        let query = |object, held| Query {
+        let query = |object, held| CollisionQuery {
             q: &[],
             jaw: self.jaw,
             object,

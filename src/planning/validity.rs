@@ -3,14 +3,16 @@
 //! the table or in the gripper). Every planner here checks through it.
 
 use super::Blocked;
-use crate::collision::{BodyKind, CollisionWorld, EdgeRates, ElementReach, Hit, Query, Scratch};
+use crate::collision::{
+    BodyKind, CollisionQuery, CollisionWorld, EdgeRates, ElementReach, Hit, Scratch,
+};
 use crate::math::Iso;
 
 /// A configuration checker for one scene setting, with its buffers.
 pub struct Validity<'w> {
     world: &'w CollisionWorld,
     /// The query every configuration is checked with; its `q` is replaced per check.
-    template: Query<'static>,
+    template: CollisionQuery<'static>,
     /// The held object is near the table it was lifted from (see [`Validity::lifting`]).
     lifting: bool,
     scratch: Scratch,
@@ -37,11 +39,11 @@ type Interval = (u32, u32, f64, f64);
 impl<'w> Validity<'w> {
     /// Checks configurations with `template` (its `q` is ignored): the jaw, the object resting at
     /// a world pose or held at a pose in the TCP frame, and the margin.
-    pub fn new(world: &'w CollisionWorld, template: &Query) -> Self {
+    pub fn new(world: &'w CollisionWorld, template: &CollisionQuery) -> Self {
         let element_reach = world.element_reach(template.jaw, template.held.as_ref());
         Self {
             world,
-            template: Query {
+            template: CollisionQuery {
                 q: &[],
                 ..*template
             },
@@ -63,7 +65,7 @@ impl<'w> Validity<'w> {
     /// if it rested there (the robot's links against it, and it against the obstacles), and the
     /// gripper, which holds it, not against it at all.
     pub fn lifting(world: &'w CollisionWorld, jaw: f64, held: Iso, margin: f64) -> Self {
-        let template = Query {
+        let template = CollisionQuery {
             q: &[],
             jaw,
             object: None,
@@ -148,7 +150,7 @@ impl<'w> Validity<'w> {
         match (self.lifting, t.held) {
             (true, Some(held)) => {
                 let object = self.world.tcp_pose(q) * held;
-                let query = Query {
+                let query = CollisionQuery {
                     q,
                     object: Some(object),
                     held: None,
@@ -166,7 +168,9 @@ impl<'w> Validity<'w> {
                         Some(Hit { a, b: o })
                     })
             }
-            _ => self.world.check_with(&Query { q, ..*t }, &mut self.scratch),
+            _ => self
+                .world
+                .check_with(&CollisionQuery { q, ..*t }, &mut self.scratch),
         }
     }
 
@@ -276,7 +280,7 @@ impl<'w> Validity<'w> {
     /// [`CollisionWorld::clearance_with`]); `None` when it is not free.
     fn clearance(&mut self, q: &[f64], wanted: f64) -> Option<f64> {
         self.checks += 1;
-        let query = Query { q, ..self.template };
+        let query = CollisionQuery { q, ..self.template };
         self.world
             .clearance_with(&query, &mut self.scratch, &self.rates, wanted)
     }

@@ -20,16 +20,17 @@ use nalgebra::{Point3, Translation3, Vector3};
 
 use super::mesh::from_parry;
 use super::{Animation, Color, Mesh, Node, Polyline, Scene, Track, bounds};
-use crate::collision::{BodyKind, CollisionWorld, Query};
-use crate::components::Method;
+use crate::collision::{BodyKind, CollisionQuery, CollisionWorld};
 use crate::geometry::placement::Placement;
 use crate::geometry::poses::TablePose;
 use crate::geometry::{Gripper, GripperPart};
 use crate::grasps::GraspSet;
 use crate::math::{Iso, pose_error};
-use crate::planning::{PickPlacePlan, PickPlaceRequest, Planner, SegmentKind, plan_pick_place};
+use crate::pick_planner::{PlanTask, plan_in_order};
+use crate::planning::{PickPlacePlan, Planner, SegmentKind};
 use crate::robot::PackageMap;
 use crate::scenario::{LoadedScenario, ScenarioError, stage_seed};
+use crate::selection::Method;
 use crate::shared::{SearchError, SharedAnswer, SharedSearch};
 
 /// Which picture.
@@ -140,7 +141,7 @@ pub fn render(loaded: &LoadedScenario, req: &RenderRequest) -> Result<Pictures, 
     let scene = match req.content {
         Content::Scene => {
             let mut s = Scene::default();
-            for (_, n) in body_nodes(world, &Query::robot(&seed_q, jaw)) {
+            for (_, n) in body_nodes(world, &CollisionQuery::robot(&seed_q, jaw)) {
                 s.push(n);
             }
             s.push(object_node("object_init", &object_mesh, OBJECT_INIT, init));
@@ -253,7 +254,7 @@ fn body_color(kind: BodyKind) -> Color {
 /// One node per body placed by `query` (robot links, gripper parts, table, obstacles; the object
 /// too when the query places it), keyed by body. A body's frame is its first element's pose;
 /// its other elements are meshed relative to it.
-fn body_nodes(world: &CollisionWorld, query: &Query) -> BTreeMap<usize, Node> {
+fn body_nodes(world: &CollisionWorld, query: &CollisionQuery) -> BTreeMap<usize, Node> {
     let mut out: BTreeMap<usize, Node> = BTreeMap::new();
     for (body, pose, shape) in world.placed_elements(query) {
         let pose = from_parry(&pose);
@@ -270,7 +271,7 @@ fn body_nodes(world: &CollisionWorld, query: &Query) -> BTreeMap<usize, Node> {
 }
 
 /// Each body's pose (its first element's) placed by `query`.
-fn body_poses(world: &CollisionWorld, query: &Query) -> BTreeMap<usize, Iso> {
+fn body_poses(world: &CollisionWorld, query: &CollisionQuery) -> BTreeMap<usize, Iso> {
     let mut out = BTreeMap::new();
     for (body, pose, _) in world.placed_elements(query) {
         out.entry(body).or_insert_with(|| from_parry(&pose));
@@ -339,7 +340,7 @@ fn grasps_scene(
     answer: &SharedAnswer,
 ) -> Scene {
     let mut s = Scene::default();
-    let fixed = body_nodes(world, &Query::robot(&[], 0.0));
+    let fixed = body_nodes(world, &CollisionQuery::robot(&[], 0.0));
     for (b, n) in fixed {
         if matches!(
             world.bodies()[b].kind,
@@ -398,35 +399,41 @@ fn plan_first(
     answer: &SharedAnswer,
     seed: u64,
 ) -> Result<(u32, PickPlacePlan), RenderError> {
-    let opts = search.planning();
     let planner = Planner {
         world: &search.scene().world,
         ik: &search.kinematics().solver,
-        opts,
+        opts: search.planning(),
         margin: search.scene().margin,
     };
-    let mut reason = "no grasp is feasible at both poses".to_string();
-    let candidates = answer.order.iter().filter(|g| answer.shared.contains(g));
-    for (k, &g) in candidates.take(opts.max_attempts).enumerate() {
-        let Some(grasp) = grasps.grasps.get(g as usize) else {
-            continue;
-        };
+    let task = PlanTask {
+        start: search.seed_config(),
+        init,
+        goal,
+        seed,
+    };
+    let candidates: Vec<u32> = (answer.order.iter().copied())
+        .filter(|g| answer.shared.contains(g))
+        .collect();
+    let known = |g| {
         let known = answer.configs.get(&g);
-        let request = PickPlaceRequest {
-            start: search.seed_config(),
-            object_init: init,
-            object_goal: goal,
-            grasp,
-            grasp_q_init: known.map(|(a, _)| a.as_slice()),
-            grasp_q_goal: known.map(|(_, b)| b.as_slice()),
-            seed: stage_seed(seed, &format!("plan/{k}")),
-        };
-        match plan_pick_place(&planner, &request) {
-            Ok(p) => return Ok((g, p)),
-            Err(e) => reason = format!("grasp {g}: {e}"),
-        }
-    }
-    Err(RenderError::NotPlanned(reason))
+        (
+            known.map(|(a, _)| a.as_slice()),
+            known.map(|(_, b)| b.as_slice()),
+        )
+    };
+    let attempts = plan_in_order(
+        &planner,
+        &task,
+        &candidates,
+        |g| grasps.grasps.get(g as usize),
+        known,
+    );
+    attempts.planned.ok_or_else(|| {
+        let reason = attempts
+            .failure
+            .unwrap_or_else(|| "no grasp is feasible at both poses".into());
+        RenderError::NotPlanned(reason)
+    })
 }
 
 /// The robot, table, obstacles and object moving through `plan`, keyframed at `FPS`.
@@ -465,7 +472,7 @@ fn trajectory_scene(
         )
     };
     let mut moving: Vec<(usize, usize)> = Vec::new();
-    for (b, n) in body_nodes(world, &Query::robot(&start, start_jaw)) {
+    for (b, n) in body_nodes(world, &CollisionQuery::robot(&start, start_jaw)) {
         let moves = robot(b);
         let i = s.push(n);
         if moves {
@@ -490,7 +497,7 @@ fn trajectory_scene(
     let mut path = Vec::with_capacity(times.len());
     for &t in &times {
         let (q, jaw) = plan.trajectory.state_at(t);
-        let poses = body_poses(world, &Query::robot(&q, jaw));
+        let poses = body_poses(world, &CollisionQuery::robot(&q, jaw));
         for (track, &(b, _)) in tracks.iter_mut().zip(&moving) {
             track
                 .poses

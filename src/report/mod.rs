@@ -265,7 +265,7 @@ fn paper_table1() -> String {
 }
 
 fn table1_differences(t: &table1::Table1) -> Vec<String> {
-    use crate::components::Method;
+    use crate::selection::Method;
     let mut out = Vec::new();
     for c in &paper::TABLE1 {
         let row = |m: Method| {

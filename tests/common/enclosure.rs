@@ -4,7 +4,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use sharedgrasp::collision::{
-    AcmOptions, CollisionWorld, MeshMode, Obstacle, Query, Table, shapes,
+    AcmOptions, CollisionQuery, CollisionWorld, MeshMode, Obstacle, Table, shapes,
 };
 use sharedgrasp::geometry::{Gripper, GripperPreset};
 use sharedgrasp::math::Iso;
@@ -30,7 +30,7 @@ pub struct CrossCheck {
 
 /// The pair of bodies closest to touching on the exact meshes, by parry's distance query over
 /// every element pair the world checks, with their distance (metres).
-fn exact_gap(world: &CollisionWorld, query: &Query) -> (f64, String) {
+fn exact_gap(world: &CollisionWorld, query: &CollisionQuery) -> (f64, String) {
     let placed = world.placed_elements(query);
     let mut best = (f64::INFINITY, String::new());
     for (i, (a, pa, sa)) in placed.iter().enumerate() {
@@ -78,7 +78,7 @@ pub fn cross_check(
     let mut out = CrossCheck::default();
     let mut q = vec![0.0; chain.dof()];
     let test = |q: &[f64], w: f64, out: &mut CrossCheck| {
-        let query = Query::robot(q, w);
+        let query = CollisionQuery::robot(q, w);
         out.configurations += 1;
         let truth = exact.check(&query);
         let mine = ours.check(&query);
@@ -145,8 +145,8 @@ pub fn cross_check(
         chain.random_config(rng, &mut b);
         let w = jaw(ours, rng);
         let (free, touch) = (
-            exact.check(&Query::robot(&q, w)).is_none(),
-            exact.check(&Query::robot(&b, w)).is_some(),
+            exact.check(&CollisionQuery::robot(&q, w)).is_none(),
+            exact.check(&CollisionQuery::robot(&b, w)).is_some(),
         );
         if !(free && touch) {
             continue;
@@ -155,7 +155,7 @@ pub fn cross_check(
         let at = |t: f64| -> Vec<f64> { q.iter().zip(&b).map(|(x, y)| x + (y - x) * t).collect() };
         for _ in 0..20 {
             let mid = (lo + hi) / 2.0;
-            if exact.check(&Query::robot(&at(mid), w)).is_some() {
+            if exact.check(&CollisionQuery::robot(&at(mid), w)).is_some() {
                 hi = mid;
             } else {
                 lo = mid;

@@ -11,7 +11,7 @@
 
 use std::f64::consts::PI;
 
-use super::{BodyKind, CollisionWorld, ElementReach, GAP_SLACK, Query, gap_lower_bound};
+use super::{BodyKind, CollisionQuery, CollisionWorld, ElementReach, GAP_SLACK, gap_lower_bound};
 use crate::robot::JointKind;
 
 /// One box of the search: centre and half-width of each searched dimension (the joints between
@@ -145,7 +145,7 @@ impl CollisionWorld {
     /// A lower bound of the distance between the elements of two robot bodies at `q` (0 when
     /// they touch or parry cannot measure them).
     fn bodies_gap(&self, a: usize, b: usize, q: &[f64], jaw: f64) -> f64 {
-        let placed = self.placed_elements(&Query::robot(q, jaw));
+        let placed = self.placed_elements(&CollisionQuery::robot(q, jaw));
         let of = |body: usize| placed.iter().filter(move |(e, _, _)| *e == body);
         let mut gap = f64::INFINITY;
         for (_, pa, sa) in of(a) {

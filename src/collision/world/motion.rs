@@ -10,7 +10,8 @@
 //! ([`CollisionWorld::clearance_with`]).
 
 use super::{
-    BodyKind, CollisionWorld, Element, Movers, PairVisitor, Query, Scratch, gap_lower_bound,
+    BodyKind, CollisionQuery, CollisionWorld, Element, Movers, PairVisitor, Scratch,
+    gap_lower_bound,
 };
 use crate::geometry::Gripper;
 use crate::math::Iso;
@@ -254,7 +255,7 @@ impl CollisionWorld {
     /// beyond `wanted` may be reported short (never long).
     pub fn clearance_with(
         &self,
-        query: &Query,
+        query: &CollisionQuery,
         s: &mut Scratch,
         rates: &EdgeRates,
         wanted: f64,

@@ -1,6 +1,6 @@
 //! The energy map: one grasp's energy over a grid of object positions on the table, at a fixed
-//! placement and yaw, beside its analytic feasibility (IK and collision, [`crate::feasibility::reach`])
-//! at the same poses, computed in parallel.
+//! placement and yaw, beside its analytic feasibility (IK and collision,
+//! [`crate::feasibility::Checker::reach`]) at the same poses, computed in parallel.
 
 use rayon::prelude::*;
 
@@ -147,19 +147,13 @@ pub fn energy_grid(
 
     let (kin, scene) = loaded.ecs_resources(packages)?;
     let clear = !scene.world.gripper_touches_object(&grasp.pose, grasp.width);
+    let checker = scene.checker(&kin);
     let feasible: Vec<bool> = poses
         .par_iter()
         .map_init(Scratch::default, |scratch, (object, _)| {
-            crate::feasibility::reach(
-                &kin,
-                &scene,
-                object,
-                &grasp.pose,
-                grasp.width,
-                clear,
-                scratch,
-            )
-            .is_some()
+            checker
+                .reach(object, &grasp.pose, grasp.width, clear, scratch)
+                .is_some()
         })
         .collect();
     Ok(EnergyGrid {
