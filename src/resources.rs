@@ -70,15 +70,20 @@ impl StageTimes {
 /// The object's stable placements (those that passed the drop test) and where poses are drawn.
 #[derive(Resource, Debug, Clone)]
 pub struct TablePlacements {
+    /// The stable placements, in the order a `TablePose` names them.
     pub placements: Vec<crate::geometry::placement::Placement>,
+    /// Where on the table poses are drawn.
     pub workspace: crate::geometry::poses::Workspace,
+    /// How they are drawn.
     pub method: crate::geometry::poses::SampleMethod,
 }
 
 /// The trained energy network bound to the grasp set, with its thresholds.
 #[derive(Resource, Debug, Clone)]
 pub struct EnergyModelResource {
+    /// The network with the grasp set's features.
     pub scorer: crate::learning::predict::EnergyScorer,
+    /// The feasibility (h_f) and shared (h_s) thresholds.
     pub thresholds: crate::learning::model::Thresholds,
 }
 

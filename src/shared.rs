@@ -22,19 +22,23 @@ use crate::systems::{SharedGraspPlugin, spawn_grasps};
 /// The answer for one (initial, goal) pair.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SharedAnswer {
-    /// Grasps feasible at each pose (A and R; empty for the J methods, which check only picks).
+    /// Grasps feasible at the initial pose (A and R; empty for the J methods, which check only
+    /// picks).
     pub feasible_init: Vec<u32>,
+    /// Grasps feasible at the goal pose (A and R).
     pub feasible_goal: Vec<u32>,
     /// Grasps feasible at both poses (for J^R and J^O: predicted shared).
     pub shared: Vec<u32>,
     /// For each shared grasp, its configuration at the initial and at the goal pose (for the J
     /// methods: the verified answer's).
     pub configs: BTreeMap<u32, (Vec<f64>, Vec<f64>)>,
-    /// The method's answer, and whether it is truly shared.
+    /// The method's answer.
     pub selected: Option<u32>,
+    /// Whether the answer is truly shared.
     pub selected_shared: bool,
-    /// The method's first pick and whether it is truly shared (the paper's S_G).
+    /// The method's first pick.
     pub first: Option<u32>,
+    /// Whether the first pick is truly shared (the paper's S_G).
     pub first_shared: bool,
     /// Candidates verified with IK and collision before the answer (J methods).
     pub verified: u32,
@@ -47,14 +51,23 @@ pub struct SharedAnswer {
 /// Why a pose pair cannot be answered.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SearchError {
+    /// A J method was asked for without an energy model.
     #[error("method {0:?} needs an energy model: give --model (or `with_model`)")]
     NoModel(Method),
+    /// A J method's pose rests in no stable placement, so the model cannot score it.
     #[error(
         "the {which} pose does not rest in any stable placement of the object (within 2 degrees)"
     )]
-    NotResting { which: &'static str },
+    NotResting {
+        /// `initial` or `goal`.
+        which: &'static str,
+    },
+    /// A pose has a NaN or infinite component.
     #[error("the {which} pose is not finite")]
-    NotFinite { which: &'static str },
+    NotFinite {
+        /// `initial` or `goal`.
+        which: &'static str,
+    },
 }
 
 /// How far (radians) a pose's up direction may be from its placement's for the energy model.
@@ -321,15 +334,21 @@ impl SharedSearch {
 /// One pick-and-place task of a batch.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TaskSpec {
+    /// The object's initial pose, world frame.
     pub init: Iso,
+    /// The object's goal pose, world frame.
     pub goal: Iso,
+    /// How the task picks its grasp.
     pub method: Method,
+    /// Seed of the task's random choices.
     pub seed: u64,
 }
 
 /// A task's answer, with its motion plan when one was asked for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TaskAnswer {
+    /// The shared grasps and the pick.
     pub answer: SharedAnswer,
+    /// The motion plan, when one was asked for.
     pub plan: Option<MotionPlan>,
 }

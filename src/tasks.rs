@@ -41,19 +41,24 @@ pub fn parse(line: &str, seed: u64) -> Result<TaskSpec, String> {
 /// One result line.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PlanLine {
+    /// Whether a whole pick and place planned.
     pub success: bool,
     /// Grasps tried, the successful one included.
     pub attempts: u32,
+    /// The grasp that planned.
     pub grasp: Option<u32>,
+    /// How the task picked its grasps.
     pub method: Method,
     /// Why the task failed (the last grasp's reason).
     pub reason: Option<String>,
     /// The method's first pick was truly shared (the paper's S_G).
     pub first_shared: bool,
+    /// The planned motion.
     pub trajectory: Option<crate::planning::Trajectory>,
 }
 
 impl PlanLine {
+    /// The line for a task of `method` from its answer (a task never planned: "not planned").
     pub fn new(method: Method, answer: &TaskAnswer) -> Self {
         let plan = answer.plan.clone().unwrap_or(MotionPlan {
             success: false,

@@ -26,8 +26,8 @@ pub fn clear_grasps(
 }
 
 /// Spawns a query for every grasp at every object pose that has no labels yet (or whose pose
-/// moved since it was labelled), except poses marked `ScoreOnly`. A grasp whose gripper meets the object in the object's frame is
-/// answered at once: blocked at every pose.
+/// moved since it was labelled), except poses marked `ScoreOnly`. A grasp whose gripper meets the
+/// object in the object's frame is answered at once: blocked at every pose.
 pub fn spawn_queries(
     mut commands: Commands,
     grasps: Query<(&GraspCandidate, &GraspClearance)>,
