@@ -6,8 +6,8 @@
 
 use std::path::PathBuf;
 
-use sharedgrasp::components::Method;
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 use sharedgrasp::setup::Setup;
 use sharedgrasp::shared::TaskSpec;
 

@@ -9,10 +9,10 @@
 
 use std::path::{Path, PathBuf};
 
-use sharedgrasp::components::Method;
 use sharedgrasp::math::iso_from_xyz_rpy;
 use sharedgrasp::robot::{ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, UrdfRobot};
 use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::selection::Method;
 use sharedgrasp::setup::Setup;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

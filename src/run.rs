@@ -15,7 +15,9 @@ use crate::math::iso_to_array;
 use crate::objects::PlacementReport;
 use crate::robot::PackageMap;
 use crate::scenario::{GraspSource, ScenarioError, StageName};
+use crate::selection::Method;
 use crate::setup::{Setup, SetupError};
+use crate::systems::SharedGraspPlugin;
 
 /// One target's outcome.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -309,7 +311,7 @@ pub fn run(
                 for k in 0..n {
                     let (a, b) = (products.poses[2 * k], products.poses[2 * k + 1]);
                     let ans = search
-                        .query(&a, &b, crate::components::Method::A, seed ^ k as u64)
+                        .query(&a, &b, Method::A, seed ^ k as u64)
                         .map_err(|e| setup.invalid("sampling.pairs", e.to_string()))?;
                     let cfg = ans.selected.and_then(|g| ans.configs.get(&g).cloned());
                     report.pairs.push(PairReport {
@@ -339,14 +341,14 @@ pub fn run(
                     .map(|k| crate::shared::TaskSpec {
                         init: products.poses[2 * k],
                         goal: products.poses[2 * k + 1],
-                        method: crate::components::Method::A,
+                        method: Method::A,
                         seed: seed ^ k as u64,
                     })
                     .collect();
                 let mut lines = Vec::new();
                 for a in search.run_tasks(&specs, Some(&start)) {
                     let a = a.map_err(|e| setup.invalid("sampling.pairs", e.to_string()))?;
-                    let line = crate::tasks::PlanLine::new(crate::components::Method::A, &a);
+                    let line = crate::tasks::PlanLine::new(Method::A, &a);
                     report.plans.push(PlanSummary {
                         success: line.success,
                         attempts: line.attempts,
@@ -406,7 +408,7 @@ fn run_targets(setup: &Setup) -> Vec<TargetReport> {
     let mut ecs = World::new();
     let mut schedule = Schedule::default();
     let (kinematics, scene) = setup.ecs_resources();
-    crate::systems::install(&mut ecs, &mut schedule, kinematics, scene);
+    SharedGraspPlugin { kinematics, scene }.install(&mut ecs, &mut schedule);
     let gripper = &setup.gripper;
     let entities: Vec<Entity> = (setup.loaded.scenario)
         .targets

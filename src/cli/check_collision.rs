@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, anyhow};
-use sharedgrasp::collision::Query;
+use sharedgrasp::collision::CollisionQuery;
 use sharedgrasp::scenario::LoadedScenario;
 use sharedgrasp::setup::Setup;
 
@@ -57,10 +57,10 @@ pub fn run(args: Args) -> Result<()> {
         };
         robot.chain.check_config(&q)?;
         sharedgrasp::scenario::check_jaw(&params, jaw).map_err(|m| anyhow!(m))?;
-        let hit = world.check(&Query {
+        let hit = world.check(&CollisionQuery {
             margin,
             object,
-            ..Query::robot(&q, jaw)
+            ..CollisionQuery::robot(&q, jaw)
         });
         let pair = hit.map(|h| [world.body_name(h.a), world.body_name(h.b)]);
         if args.json {

@@ -25,4 +25,4 @@ pub mod train;
 
 /// How a task picks its grasp, imported here alone so that the commands do not depend on which
 /// library module holds it.
-pub use sharedgrasp::components::Method;
+pub use sharedgrasp::selection::Method;

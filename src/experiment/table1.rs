@@ -8,9 +8,9 @@
 
 use std::path::Path;
 
-use crate::components::Method;
 use crate::learning::fit::{ModelKind, fit};
 use crate::scenario::LoadedScenario;
+use crate::selection::Method;
 use crate::setup::{Setup, SetupError};
 use crate::shared::TaskSpec;
 

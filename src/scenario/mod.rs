@@ -354,8 +354,6 @@ fn default_stages() -> Vec<StageName> {
     vec![StageName::Targets]
 }
 
-pub use crate::hash::stage_seed;
-
 /// Where the grasp candidates come from.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum GraspSource {

@@ -28,7 +28,7 @@ use crate::learning::model::{EnergyModel, ModelError};
 use crate::math::Iso;
 use crate::objects::{ObjectModel, PlacementReport};
 use crate::planning::{JointLimit, PlanningOptions};
-use crate::resources::{Kinematics, Scene};
+use crate::resources::{CollisionScene, Kinematics};
 use crate::robot::{
     ChainSpec, IkSolver, MoveitLimits, PackageMap, ResolvedLimits, RobotError, Srdf, UrdfRobot,
     joint_limits,
@@ -338,13 +338,13 @@ impl Setup {
 
     /// The resources our systems need (the robot's kinematics, the collision scene with the
     /// object's shape), for a host that installs them in its own world.
-    pub fn ecs_resources(&self) -> (Kinematics, Scene) {
+    pub fn ecs_resources(&self) -> (Kinematics, CollisionScene) {
         (
             Kinematics {
                 solver: self.solver.clone(),
                 seed_config: self.seed_config.clone(),
             },
-            Scene {
+            CollisionScene {
                 world: self.world.clone(),
                 margin: self.loaded.scenario.collision.margin,
             },
