@@ -10,7 +10,9 @@ use crate::robot::joint_limits::{DEFAULT_ACCELERATION, DEFAULT_VELOCITY};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum JointLimit {
+    /// The same limit for every joint.
     All(f64),
+    /// One limit per joint, in chain order; its length must be the chain's joint count.
     Each(Vec<f64>),
 }
 
@@ -190,7 +192,9 @@ impl Default for PlanningOptions {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("planning option '{field}' {message}")]
 pub struct OptionsError {
+    /// The option's name as written in the scenario's `planning` section, such as `"cartesian_resolution"`.
     pub field: &'static str,
+    /// What is wrong with its value, such as "must be > 0, got -1".
     pub message: String,
 }
 

@@ -23,13 +23,21 @@ use crate::robot::{IkSolver, Solutions};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SegmentKind {
+    /// From the start configuration to the pre-grasp, jaw open (RRT-Connect).
     ToPreGrasp,
+    /// From the pre-grasp to the grasp, a straight TCP line along the gripper's approach axis.
     Approach,
+    /// The jaw closes to the grasp width (one configuration).
     Grasp,
+    /// A straight TCP line up (world +z) with the object held.
     Lift,
+    /// To the pre-place above the goal pose, carrying the object (RRT-Connect).
     Transfer,
+    /// A straight TCP line down (world -z) to the grasp at the goal pose, object held.
     Lower,
+    /// The jaw opens; the object rests at its goal pose (one configuration).
     Release,
+    /// A straight TCP line back along the approach axis, jaw open.
     Retreat,
 }
 
@@ -65,6 +73,7 @@ pub enum Load {
 pub struct Setting {
     /// Jaw opening, metres.
     pub jaw: f64,
+    /// Where the object is: resting on the table or in the gripper.
     pub load: Load,
     /// The gripper is at the grasp, known clear of the object: the gripper-object pairs are
     /// skipped.
@@ -93,6 +102,7 @@ impl Setting {
 /// One stage of the plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {
+    /// Which stage this is.
     pub kind: SegmentKind,
     /// Waypoints joined by straight joint-space edges; the first is the previous segment's last.
     /// A grasp or a release is one configuration.
@@ -101,6 +111,7 @@ pub struct Segment {
     pub settings: Vec<Setting>,
     /// When the segment starts and ends in the trajectory, seconds.
     pub t_start: f64,
+    /// When the segment ends in the trajectory, seconds.
     pub t_end: f64,
 }
 
@@ -122,20 +133,26 @@ impl Segment {
 /// A planned pick and place.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PickPlacePlan {
+    /// The stages, in the order of [`SegmentKind`].
     pub segments: Vec<Segment>,
     /// The whole motion, timed, from the start configuration to the end of the retreat.
     pub trajectory: Trajectory,
     /// The configurations at the grasp, at the initial and at the goal pose.
     pub grasp_q_init: Vec<f64>,
+    /// The configuration at the grasp at the initial pose (radians, chain order).
     pub grasp_q_goal: Vec<f64>,
 }
 
 /// What a plan is made in: the world, the solver, the options and the collision margin (metres).
 #[derive(Clone, Copy)]
 pub struct Planner<'a> {
+    /// The collision world the plan is checked in.
     pub world: &'a CollisionWorld,
+    /// The IK solver for the grasp, pre-grasp and Cartesian configurations.
     pub ik: &'a IkSolver,
+    /// The planner, Cartesian and timing options.
     pub opts: &'a PlanningOptions,
+    /// The collision margin, metres: bodies closer than this count as touching.
     pub margin: f64,
 }
 
@@ -144,14 +161,18 @@ pub struct Planner<'a> {
 pub struct PickPlaceRequest<'a> {
     /// The arm's configuration at the start.
     pub start: &'a [f64],
+    /// The object's initial pose, in the world frame.
     pub object_init: Iso,
+    /// The object's goal pose, in the world frame.
     pub object_goal: Iso,
     /// TCP pose in the object frame, and the jaw width it closes to.
     pub grasp: &'a Grasp,
     /// The configuration at the grasp at each pose, when known (from the shared-grasp search);
     /// otherwise IK solutions are tried nearest the start first (nearest the lift at the goal).
     pub grasp_q_init: Option<&'a [f64]>,
+    /// The configuration at the grasp at the goal pose, when known.
     pub grasp_q_goal: Option<&'a [f64]>,
+    /// Seeds the sampling planner, so one request plans the same path each time.
     pub seed: u64,
 }
 

@@ -31,8 +31,11 @@ pub struct Stretch<'a> {
 
 /// What a timed motion needs from the plan.
 pub struct Timing<'a> {
+    /// The collision world the timed path is re-checked in.
     pub world: &'a CollisionWorld,
+    /// The collision margin, metres.
     pub margin: f64,
+    /// Per-joint velocity and acceleration limits for the time parameterisation.
     pub limits: &'a JointLimits,
     /// The dense check's resolution (radians of path between checked configurations).
     pub resolution: f64,

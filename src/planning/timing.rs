@@ -17,7 +17,9 @@ use super::toppra::Profile;
 /// `builtin_interfaces/Duration`: whole seconds and nanoseconds (`nanosec` < 1e9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RosDuration {
+    /// Whole seconds.
     pub sec: i32,
+    /// Nanoseconds past `sec`, below 1e9.
     pub nanosec: u32,
 }
 
@@ -41,6 +43,7 @@ pub struct TrajPoint {
     pub velocities: Vec<f64>,
     /// Joint accelerations (rad/s^2).
     pub accelerations: Vec<f64>,
+    /// `t` as a ROS duration.
     pub time_from_start: RosDuration,
     /// `time_from_start` in seconds.
     pub t: f64,
@@ -65,6 +68,7 @@ pub enum GripperAction {
 /// A gripper command or an attachment change at time `t` (s).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GripperEvent {
+    /// Time of the event from the trajectory's start, seconds.
     pub t: f64,
     pub action: GripperAction,
     /// Jaw opening (m) commanded (`open`, `close`) or held at (`attach`, `detach`).
@@ -74,15 +78,20 @@ pub struct GripperEvent {
 /// Joint names, timed points and gripper events.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Trajectory {
+    /// The chain's joint names, base to tip; the order of every point's values.
     pub joint_names: Vec<String>,
+    /// The timed points, `t` increasing, from the start configuration to the end of the retreat.
     pub points: Vec<TrajPoint>,
+    /// Gripper commands and attachment changes, in time order.
     pub events: Vec<GripperEvent>,
 }
 
 /// Per-joint velocity (rad/s) and acceleration (rad/s^2) limits.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointLimits {
+    /// Maximum joint speed, rad/s, chain order.
     pub velocity: Vec<f64>,
+    /// Maximum joint acceleration, rad/s^2, chain order.
     pub acceleration: Vec<f64>,
 }
 

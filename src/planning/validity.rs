@@ -77,6 +77,7 @@ impl<'w> Validity<'w> {
         }
     }
 
+    /// The collision world this checker queries.
     pub fn world(&self) -> &'w CollisionWorld {
         self.world
     }
