@@ -21,6 +21,7 @@ pub enum JointKind {
 pub struct Joint {
     /// The URDF name.
     pub name: String,
+    /// Revolute, continuous or prismatic.
     pub kind: JointKind,
     /// Transform from the previous joint's child frame (or the chain base) to this joint's frame at
     /// zero motion, with any fixed joints between them folded in.
@@ -29,6 +30,7 @@ pub struct Joint {
     pub axis: Unit<Vector3<f64>>,
     /// Lower and upper limit (radians or metres); infinite for continuous joints.
     pub lower: f64,
+    /// Upper limit, same units; `>= lower`.
     pub upper: f64,
     /// Velocity limit (rad/s or m/s), 0 when the file gives none.
     pub velocity: f64,
@@ -60,6 +62,7 @@ impl Joint {
 /// A link that moves with the chain: which joint frame carries it, and its fixed offset from it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChainLink {
+    /// The link's URDF name.
     pub name: String,
     /// Index of the movable joint whose child frame carries this link; `None` for the base.
     pub parent_joint: Option<usize>,
@@ -72,9 +75,13 @@ pub struct ChainLink {
 /// Frames: every pose is in the base link's frame; lengths are metres, angles radians.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chain {
+    /// The robot's name, from the URDF's `<robot name>`.
     pub name: String,
+    /// The URDF name of the link the chain starts at; the frame of every pose.
     pub base_link: String,
+    /// The URDF name of the link the chain ends at (the flange).
     pub tip_link: String,
+    /// The movable joints, base to tip; a configuration has one value per joint in this order.
     pub joints: Vec<Joint>,
     /// Fixed transform from the last joint's frame to the tip link.
     pub tip_offset: Iso,

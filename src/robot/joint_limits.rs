@@ -41,20 +41,27 @@ pub const DEFAULT_ACCELERATION: f64 = 6.0;
 /// as MoveIt does.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct YamlJoint {
+    /// The joint's name, the key under `joint_limits:`.
     pub name: String,
+    /// Whether `max_velocity` applies.
     pub has_velocity_limits: bool,
     /// rad/s (m/s), >= 0.
     pub max_velocity: Option<f64>,
+    /// Whether `max_acceleration` applies.
     pub has_acceleration_limits: bool,
     /// rad/s^2 (m/s^2), >= 0.
     pub max_acceleration: Option<f64>,
+    /// Whether `min_position` and `max_position` apply.
     pub has_position_limits: bool,
     /// rad (m), finite, `min_position <= max_position`.
     pub min_position: Option<f64>,
+    /// rad (m), finite, `>= min_position`.
     pub max_position: Option<f64>,
+    /// Whether `max_jerk` applies (read and checked, not used by the planner).
     pub has_jerk_limits: bool,
     /// rad/s^3 (m/s^3), >= 0.
     pub max_jerk: Option<f64>,
+    /// Whether `max_effort` applies (read and checked, not used by the planner).
     pub has_effort_limits: bool,
     /// N m (N), >= 0.
     pub max_effort: Option<f64>,
@@ -481,6 +488,7 @@ pub struct Resolved {
     pub sources: Vec<LimitSource>,
     /// The factor the limits are scaled by, in (0, 1].
     pub scaling: f64,
+    /// Where the scaling factor came from.
     pub scaling_source: ScalingSource,
 }
 

@@ -29,17 +29,24 @@ use super::RobotError;
 /// A planning group's kinematic chain.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SrdfChain {
+    /// The `<chain base_link>`: the chain's first link.
     pub base_link: String,
+    /// The `<chain tip_link>`: the chain's last link.
     pub tip_link: String,
 }
 
 /// A `<group>`: its members by name.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct SrdfGroup {
+    /// The group's `name`, as a scenario's `group` refers to it.
     pub name: String,
+    /// Its `<chain>` elements, in file order.
     pub chains: Vec<SrdfChain>,
+    /// Its `<joint name>` members, in file order.
     pub joints: Vec<String>,
+    /// Its `<link name>` members, in file order.
     pub links: Vec<String>,
+    /// Its `<group name>` members (other groups it includes), in file order.
     pub subgroups: Vec<String>,
 }
 
@@ -56,15 +63,20 @@ impl SrdfGroup {
 /// A `<group_state>`: joint values by joint name, each a list (one value for a single-DOF joint).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct GroupState {
+    /// The state's `name`, such as `home` or `ready`.
     pub name: String,
+    /// The `group` it sets joint values for.
     pub group: String,
+    /// Each `<joint name value>`, the value split on whitespace: radians (metres for prismatic).
     pub joints: BTreeMap<String, Vec<f64>>,
 }
 
 /// A `<disable_collisions>` pair, as written.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct DisabledPair {
+    /// The `link1` attribute.
     pub link1: String,
+    /// The `link2` attribute.
     pub link2: String,
     /// `reason`, when given (`Adjacent`, `Never`, `Default`, `User`, ...).
     pub reason: Option<String>,
@@ -73,8 +85,11 @@ pub struct DisabledPair {
 /// What an SRDF file says, and where it came from.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Srdf {
+    /// The SRDF file this was read from; errors about its content name it.
     pub path: PathBuf,
+    /// The `<group>` elements, in file order.
     pub groups: Vec<SrdfGroup>,
+    /// The `<group_state>` elements, in file order.
     pub states: Vec<GroupState>,
     /// Disabled pairs, less those an `<enable_collisions>` lists again.
     pub disabled: Vec<DisabledPair>,

@@ -16,24 +16,33 @@ use crate::math::{Iso, iso_from_xyz_rpy};
 pub enum GeometrySpec {
     /// Full side lengths (metres).
     Box {
+        /// Full lengths along x, y and z.
         size: [f64; 3],
     },
     /// Along the element's z axis.
     Cylinder {
+        /// Radius, metres.
         radius: f64,
+        /// Length, metres.
         length: f64,
     },
     /// Along z; `length` is the straight part, as in URDF.
     Capsule {
+        /// Radius of the ends and of the straight part, metres.
         radius: f64,
+        /// Length of the straight part, metres (the whole length is `length + 2 * radius`).
         length: f64,
     },
+    /// A sphere about the element origin.
     Sphere {
+        /// Radius, metres.
         radius: f64,
     },
     /// A mesh file, already resolved to a path, with its per-axis scale.
     Mesh {
+        /// The mesh file, with `package://` and relative names resolved.
         path: PathBuf,
+        /// Scale factors along the mesh's x, y and z.
         scale: [f64; 3],
     },
 }
@@ -43,14 +52,18 @@ pub enum GeometrySpec {
 pub struct LinkCollision {
     /// Index into `Chain::links`.
     pub link: usize,
+    /// Each element's pose in the link frame and its shape.
     pub elements: Vec<(Iso, GeometrySpec)>,
 }
 
 /// A chain read from URDF, with the collision geometry of its links and the file it came from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UrdfRobot {
+    /// The serial chain from the chosen base to the chosen tip.
     pub chain: Chain,
+    /// The collision elements of the chain's links; links without any are left out.
     pub collision: Vec<LinkCollision>,
+    /// The URDF file it was read from; errors and warnings name it.
     pub path: PathBuf,
 }
 

@@ -27,18 +27,25 @@ const EXACT: f64 = 1e-10;
 /// Why a chain is not UR-family.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum UrMismatch {
+    /// The chain does not have 6 movable joints; holds its count.
     #[error("the chain has {0} movable joints, not 6")]
     Dof(usize),
+    /// This joint (1-based) is prismatic, not revolute.
     #[error("joint {0} is not revolute")]
     NotRevolute(usize),
+    /// These two joint axes (1-based) should be perpendicular and are not.
     #[error("axes {0} and {1} are not perpendicular")]
     NotPerpendicular(usize, usize),
+    /// These two joint axes (1-based) should be parallel and are not.
     #[error("axes {0} and {1} are not parallel")]
     NotParallel(usize, usize),
+    /// These two joint axes (1-based) should meet but pass this far apart, in metres.
     #[error("axes {0} and {1} do not meet (offset {2:.4} m)")]
     Offset(usize, usize, f64),
+    /// These two parallel axes (1-based) coincide, leaving no elbow link between them.
     #[error("axes {0} and {1} coincide, so the arm has no elbow")]
     NoElbow(usize, usize),
+    /// The closed form's FK differs from the chain's: worst position error plus 0.1 m/rad times the worst rotation error, metres.
     #[error("the closed form disagrees with the chain by {0:.3e} m")]
     Disagrees(f64),
 }

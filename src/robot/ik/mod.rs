@@ -42,13 +42,16 @@ impl std::str::FromStr for IkKind {
 /// A solver bound to one chain's geometry.
 #[derive(Debug, Clone)]
 pub enum IkSolver {
+    /// Closed-form IK for a UR-family arm: up to 8 solutions.
     Analytic(Box<UrGeometry>),
+    /// Damped least-squares IK from several seeds, for any chain.
     Numeric(NumericOptions),
 }
 
 /// Why a solver could not be built.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum IkError {
+    /// `analytic` was asked for a chain that is not UR-family.
     #[error("analytic IK needs a UR-family chain (6 revolute joints, axes 2-4 parallel): {0}")]
     NotUrFamily(UrMismatch),
 }
@@ -102,6 +105,7 @@ pub struct Solutions {
 }
 
 impl Solutions {
+    /// An empty set for configurations of `dof` joints.
     pub fn new(dof: usize) -> Self {
         Self {
             dof,
@@ -109,23 +113,28 @@ impl Solutions {
         }
     }
 
+    /// Empties the set and sets its joint count to `dof`, keeping the allocation.
     pub fn clear(&mut self, dof: usize) {
         self.dof = dof;
         self.data.clear();
     }
 
+    /// How many configurations the set holds.
     pub fn len(&self) -> usize {
         self.data.len().checked_div(self.dof).unwrap_or(0)
     }
 
+    /// Whether the set holds no configuration.
     pub fn is_empty(&self) -> bool {
         self.data.is_empty()
     }
 
+    /// The `i`-th configuration, `dof` values in chain order; panics when `i >= len()`.
     pub fn get(&self, i: usize) -> &[f64] {
         &self.data[i * self.dof..(i + 1) * self.dof]
     }
 
+    /// The configurations in order, each `dof` values.
     pub fn iter(&self) -> impl Iterator<Item = &[f64]> {
         self.data.chunks_exact(self.dof.max(1))
     }
