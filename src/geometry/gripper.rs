@@ -14,6 +14,7 @@ use crate::math::Iso;
 pub struct GripperParams {
     /// Jaw opening range (distance between the inner finger faces).
     pub jaw_min: f64,
+    /// The widest jaw opening, metres; `>= jaw_min`.
     pub jaw_max: f64,
     /// TCP distance from the mounting face along z.
     pub tcp_offset: f64,
@@ -58,6 +59,7 @@ impl std::str::FromStr for GripperPreset {
 }
 
 impl GripperPreset {
+    /// The preset's dimensions.
     pub fn params(self) -> GripperParams {
         match self {
             Self::Wrs => GripperParams {
@@ -87,6 +89,7 @@ impl GripperPreset {
 /// The three collision boxes of the gripper.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum GripperPart {
+    /// The palm box, from the mounting face to `palm.z`.
     Palm,
     /// The finger on the +y side.
     FingerLeft,
@@ -95,8 +98,10 @@ pub enum GripperPart {
 }
 
 impl GripperPart {
+    /// The three parts, palm first.
     pub const ALL: [GripperPart; 3] = [Self::Palm, Self::FingerLeft, Self::FingerRight];
 
+    /// The part's body name in the collision world and in collision reports.
     pub fn name(self) -> &'static str {
         match self {
             Self::Palm => "gripper_palm",
@@ -109,6 +114,7 @@ impl GripperPart {
 /// Why gripper parameters were refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GripperError {
+    /// The parameters are out of range; the message names the field and the value.
     #[error("gripper: {0}")]
     Invalid(String),
 }
@@ -116,6 +122,7 @@ pub enum GripperError {
 /// A gripper model mounted on a flange.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gripper {
+    /// The gripper's dimensions, in the gripper frame.
     pub params: GripperParams,
     /// Gripper frame in the flange (chain tip) frame.
     pub mount: Iso,

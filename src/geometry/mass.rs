@@ -9,9 +9,13 @@ use super::mesh::TriMesh;
 /// Volume (m^3), mass (kg), centre of mass and inertia about it (kg m^2), in the mesh frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MassProperties {
+    /// Volume, m^3.
     pub volume: f64,
+    /// Mass, kg: the volume times the density.
     pub mass: f64,
+    /// Centre of mass, metres, in the mesh frame.
     pub com: Vector3<f64>,
+    /// Inertia tensor about the centre of mass, kg m^2, axes of the mesh frame.
     pub inertia: Matrix3<f64>,
     /// True when the mesh was not closed and its convex hull stood in for it.
     pub from_hull: bool,

@@ -7,7 +7,9 @@ use nalgebra::Point3;
 /// A triangle mesh in metres.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TriMesh {
+    /// Vertex positions, metres, in the mesh frame.
     pub vertices: Vec<Point3<f64>>,
+    /// Triangles, each three indices into `vertices`.
     pub triangles: Vec<[u32; 3]>,
 }
 
@@ -60,32 +62,73 @@ pub const MIN_THICKNESS: f64 = 1e-4;
 /// Why a mesh file was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
+    /// The mesh file could not be read.
     #[error("{path}: cannot read: {source}")]
     Io {
+        /// The mesh file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// The file's content is not a mesh of its format.
     #[error("{path}: not a valid {format} mesh: {message}")]
     Format {
+        /// The mesh file.
         path: PathBuf,
+        /// The format it was read as: `"STL"` or `"OBJ"`.
         format: &'static str,
+        /// What the reader found wrong.
         message: String,
     },
+    /// The file's extension is neither `.stl` nor `.obj`.
     #[error("{path}: unsupported mesh format '{ext}' (supported: stl, obj)")]
-    Unsupported { path: PathBuf, ext: String },
+    Unsupported {
+        /// The mesh file.
+        path: PathBuf,
+        /// Its extension, lowercased; empty when it has none.
+        ext: String,
+    },
+    /// A vertex has a NaN or infinite coordinate.
     #[error("{path}: vertex {index} is not finite")]
-    NonFinite { path: PathBuf, index: usize },
+    NonFinite {
+        /// The mesh file.
+        path: PathBuf,
+        /// The 0-based index of the first such vertex.
+        index: usize,
+    },
+    /// The file holds no triangle.
     #[error("{path}: the mesh has no triangles")]
-    Empty { path: PathBuf },
+    Empty {
+        /// The mesh file.
+        path: PathBuf,
+    },
+    /// A scale factor is zero, negative or not finite.
     #[error("{path}: scale {scale:?} must be finite and positive on every axis")]
-    Scale { path: PathBuf, scale: [f64; 3] },
+    Scale {
+        /// The mesh file.
+        path: PathBuf,
+        /// The scale factors given, x, y and z.
+        scale: [f64; 3],
+    },
+    /// A vertex lies beyond [`MAX_COORDINATE`], or the mesh is smaller than [`MIN_EXTENT`] or
+    /// flat or a line (thinner than [`MIN_THICKNESS`] of its extent), so it has no 3-D hull.
     #[error("{path}: the mesh has no 3-D extent: {message}")]
-    Degenerate { path: PathBuf, message: String },
+    Degenerate {
+        /// The mesh file.
+        path: PathBuf,
+        /// What is degenerate about it.
+        message: String,
+    },
+    /// A triangle refers to a vertex that does not exist.
     #[error("{path}: triangle {index} refers to vertex {vertex}, but there are {count}")]
     BadIndex {
+        /// The mesh file.
         path: PathBuf,
+        /// The 0-based index of the triangle.
         index: usize,
+        /// The 0-based vertex index it holds.
         vertex: u32,
+        /// How many vertices the mesh has.
         count: usize,
     },
 }

@@ -86,9 +86,13 @@ pub enum SampleMethod {
 /// through its centre of mass (placements put the COM above the origin).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TablePose {
+    /// Index of the stable placement, into the object's placement list.
     pub placement: usize,
+    /// World x of the placement's origin, under the centre of mass, metres.
     pub x: f64,
+    /// World y of the placement's origin, metres.
     pub y: f64,
+    /// Rotation about the world z axis through the centre of mass, radians.
     pub yaw: f64,
 }
 
