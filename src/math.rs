@@ -12,10 +12,13 @@ pub type Iso = Isometry3<f64>;
 /// Why a 7-number pose array was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PoseError {
+    /// The pose list does not hold 7 numbers; holds its length.
     #[error("a pose needs 7 numbers [x, y, z, qx, qy, qz, qw], got {0}")]
     Length(usize),
+    /// A NaN or infinity at this 0-based index.
     #[error("pose has a non-finite number at index {0}")]
     NonFinite(usize),
+    /// The quaternion [qx, qy, qz, qw] is too far from unit norm to be a rotation; holds its norm.
     #[error("pose quaternion has norm {0:.3e}, far from 1")]
     BadQuaternion(f64),
 }

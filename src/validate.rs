@@ -5,11 +5,14 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{field}: {message}")]
 pub struct FieldError {
+    /// The field's dotted path inside its struct, such as `cone.friction`; `within` prefixes it.
     pub field: String,
+    /// What is wrong with its value.
     pub message: String,
 }
 
 impl FieldError {
+    /// An error for `field` with `message`.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
             field: field.into(),

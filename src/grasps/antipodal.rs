@@ -26,6 +26,7 @@ pub enum ConeSpec {
 }
 
 impl ConeSpec {
+    /// The cone's half-angle, radians.
     pub fn half_angle(self) -> f64 {
         match self {
             Self::Friction(mu) => mu.atan(),
@@ -60,12 +61,14 @@ pub struct AntipodalOptions {
     /// Grasps closer than this in position (metres, finite, >= 0) and `dedup_angle_deg` in
     /// rotation (degrees, in [0, 180]) merge.
     pub dedup_distance: f64,
+    /// The rotation below which grasps merge, degrees, in [0, 180].
     pub dedup_angle_deg: f64,
     /// Exact size of the set, at least 1: the most spread-out subset of this many
     /// (farthest-point order), with the surface sampling made denser (doubling, up to 64 times
     /// `surface_samples` and at most [`MAX_SURFACE_SAMPLES`]) until enough candidates exist.
     /// `None`: keep them all.
     pub count: Option<usize>,
+    /// Seeds the surface sampling; one seed gives one set at any thread count.
     pub seed: u64,
 }
 
@@ -74,7 +77,9 @@ pub struct AntipodalOptions {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("grasp sampler option '{field}' {message}")]
 pub struct AntipodalOptionsError {
+    /// The option's name as written in [`AntipodalOptions`], such as `"width_margin"`.
     pub field: &'static str,
+    /// What is wrong with its value.
     pub message: String,
 }
 
@@ -159,25 +164,34 @@ impl Default for AntipodalOptions {
 /// What the sampler did.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct AntipodalStats {
+    /// Surface points kept after thinning to `min_spacing`.
     pub surface_points: usize,
+    /// Surface points whose ray found an opposite contact that fits the jaw and the friction cone.
     pub antipodal_pairs: usize,
+    /// Gripper poses tried: one per sweep step per antipodal pair.
     pub poses_tried: usize,
     /// Contact pairs that fit the jaw but that the fingers, closing from the TCP, would not meet
     /// as the pair says (another surface first, or one outside the friction cone); each would
     /// have given one sweep of poses.
     pub bad_contacts: usize,
     pub in_collision: usize,
+    /// Poses where the gripper touches the object.
     pub merged: usize,
+    /// Poses dropped as duplicates of an already kept grasp (within `dedup_distance` and `dedup_angle_deg`).
     pub kept: usize,
+/// Grasps in the returned set.
 }
 
 /// Why sampling failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SampleError {
+    /// parry3d could not build a ray-casting mesh, or the mesh has no surface area.
     #[error("the mesh cannot be used for ray casting: {0}")]
     Mesh(String),
+    /// A `count` larger than the candidates found after the densest resampling.
     #[error("only {found} candidates exist even at the densest sampling, {wanted} were asked for")]
     TooFew { found: usize, wanted: usize },
+    /// An option is out of range.
     #[error(transparent)]
     Options(#[from] AntipodalOptionsError),
 }

@@ -14,27 +14,47 @@ use crate::math::Iso;
 /// Why a grasp file was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum GraspFileError {
+    /// The grasp file could not be read or written.
     #[error("{path}: cannot read: {source}")]
     Io {
+        /// The grasp file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// The file's content is not a grasp set: a syntax error, a wrong header or column, or a
+    /// grasp whose numbers are not finite or whose rotation is not one.
     #[error("{path}:{line}: {message}")]
     Bad {
+        /// The grasp file.
         path: PathBuf,
+        /// The 1-based line of the error; 0 for a RON grasp refused after parsing.
         line: usize,
+        /// What is wrong, naming the grasp or column.
         message: String,
     },
+    /// A RON file's stored hash differs from the hash of the grasps it holds.
     #[error("{path}: the file says hash {stored} but its grasps hash to {actual}")]
     Hash {
+        /// The grasp file.
         path: PathBuf,
+        /// The hash the file states, as written.
         stored: String,
+        /// The hash of its grasps, 16 hex digits.
         actual: String,
     },
+    /// The file parses but holds no grasp.
     #[error("{path}: the file holds no grasps")]
-    Empty { path: PathBuf },
+    Empty {
+        /// The grasp file.
+        path: PathBuf,
+    },
+    /// The file's extension is neither `.ron` nor `.csv`.
     #[error("{path}: unknown grasp file type (use .ron or .csv)")]
-    Extension { path: PathBuf },
+    Extension {
+        /// The grasp file.
+        path: PathBuf,
+    },
 }
 
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -113,6 +133,7 @@ impl GraspSet {
         })
     }
 
+    /// The set in our RON format, with its hash (see the module documentation).
     pub fn to_ron(&self) -> String {
         let file = RonFile {
             hash: self.hash_hex(),
@@ -132,6 +153,7 @@ impl GraspSet {
         ron::ser::to_string_pretty(&file, cfg).expect("grasp files serialise")
     }
 
+    /// Parses our RON format, checking the stored hash; `path` names the source in errors.
     pub fn from_ron(text: &str, path: &Path) -> Result<Self, GraspFileError> {
         let file: RonFile = ron::from_str(text).map_err(|e| GraspFileError::Bad {
             path: path.to_path_buf(),
@@ -163,6 +185,7 @@ impl GraspSet {
         Ok(set)
     }
 
+    /// The set in the paper's CSV format, ids 0..n.
     pub fn to_csv(&self) -> String {
         let mut s = String::from("id,jaw_width,px,py,pz,r00,r01,r02,r10,r11,r12,r20,r21,r22\n");
         for (i, g) in self.grasps.iter().enumerate() {
@@ -177,6 +200,7 @@ impl GraspSet {
         s
     }
 
+    /// Parses the paper's CSV format (header, then one row per grasp); `path` names the source in errors.
     pub fn from_csv(text: &str, path: &Path) -> Result<Self, GraspFileError> {
         let bad = |line: usize, message: String| GraspFileError::Bad {
             path: path.to_path_buf(),

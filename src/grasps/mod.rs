@@ -15,21 +15,26 @@ use crate::math::Iso;
 /// and the jaw opening in metres (contact distance plus a margin).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grasp {
+    /// The TCP frame in the object frame.
     pub pose: Iso,
+    /// The jaw opening, metres.
     pub width: f64,
 }
 
 /// An ordered candidate set; a grasp's id is its index.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct GraspSet {
+    /// The grasps; a grasp's id is its index here.
     pub grasps: Vec<Grasp>,
 }
 
 impl GraspSet {
+    /// How many grasps the set holds.
     pub fn len(&self) -> usize {
         self.grasps.len()
     }
 
+    /// Whether the set holds no grasp.
     pub fn is_empty(&self) -> bool {
         self.grasps.is_empty()
     }
