@@ -15,17 +15,23 @@ use crate::grasps::GraspSet;
 /// The predictors of the paper's tables.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Predictor {
+    /// Joint energy of the pair under the per-pose model: shared when E(T_init) + E(T_goal) < h_s.
     J,
+    /// The pair model: shared when E(T_init, T_goal, g, w) < h_s'.
     D,
+    /// Both per-pose energies below h_f.
     L,
+    /// Per-pose feasibility: E(T, g, w) < h_f.
     F,
 }
 
 /// Why a model cannot be evaluated on a dataset.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EvaluateError {
+    /// The network does not fit the grasp set's encoding.
     #[error("{0}")]
     Scorer(#[from] super::predict::ScorerError),
+    /// The model's kind does not fit the evaluation: holds the kind given, `"feasibility"` or `"pair"`.
     #[error("the {0} model has the wrong encoding for this evaluation")]
     Kind(&'static str),
 }
@@ -34,7 +40,9 @@ pub enum EvaluateError {
 /// thresholds ("energy < h"), for its figures at one threshold or its curves over all.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Scored {
+    /// One energy per sample.
     pub energies: Vec<f32>,
+    /// Whether each sample is truly positive (feasible, or shared), same order.
     pub labels: Vec<bool>,
 }
 

@@ -14,9 +14,13 @@
 /// The loss and its three parts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Loss {
+    /// L_nll: the negative log-likelihood part.
     pub nll: f64,
+    /// L_con: the contrastive part.
     pub con: f64,
+    /// L_reg: the regularisation part, before `alpha`.
     pub reg: f64,
+    /// L = L_nll + L_con + alpha * L_reg.
     pub total: f64,
 }
 

@@ -9,8 +9,9 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-/// SELU's scale and negative saturation (Klambauer et al. 2017).
+/// SELU's scale lambda (Klambauer et al. 2017).
 pub const SELU_LAMBDA: f32 = 1.050_700_9;
+/// SELU's negative saturation alpha.
 pub const SELU_ALPHA: f32 = 1.673_263_2;
 
 /// SELU, branch-free so that a loop over a buffer vectorises (the exponential was most of the
@@ -102,15 +103,20 @@ pub fn exp(x: f32) -> f32 {
 /// One fully connected layer: `outputs x inputs` weights (row-major) and `outputs` biases.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dense {
+    /// Input width.
     pub inputs: usize,
+    /// Output width.
     pub outputs: usize,
+    /// Weights, `outputs x inputs`, row-major.
     pub weight: Vec<f32>,
+    /// Biases, one per output.
     pub bias: Vec<f32>,
 }
 
 /// A multilayer perceptron with SELU between layers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mlp {
+    /// The layers, input side first; SELU follows every layer but the last.
     pub layers: Vec<Dense>,
 }
 
@@ -160,6 +166,7 @@ impl Mlp {
         Self { layers }
     }
 
+    /// The network's input width: the first layer's, 0 without layers.
     pub fn inputs(&self) -> usize {
         self.layers.first().map_or(0, |l| l.inputs)
     }

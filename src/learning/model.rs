@@ -29,9 +29,11 @@ pub struct Thresholds {
 /// One training epoch's figures.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpochFigures {
+    /// Mean training loss over the epoch's batches.
     pub loss: f64,
     /// F1 on the test split at its own best threshold (the model kept is the best of these).
     pub test_f1: f64,
+    /// The learning rate the epoch ran at.
     pub learning_rate: f64,
     /// Batches the epoch trained (absent in models written before it was recorded).
     #[serde(default)]
@@ -42,16 +44,23 @@ pub struct EpochFigures {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelMeta {
+    /// [`MODEL_FORMAT`], checked on reading.
     pub format: String,
+    /// How a (pose, grasp) row is encoded for the network.
     pub encoding: Encoding,
     /// Layer widths, inputs first.
     pub sizes: Vec<usize>,
     pub grasp_hash: String,
+    /// Hash of the grasp set the model was trained on (16 hex digits, see `GraspSet::hash_hex`).
     pub grasps: usize,
+    /// Size of that grasp set.
     pub thresholds: Thresholds,
+    /// The thresholds picked on the validation split.
     pub epochs: Vec<EpochFigures>,
+    /// The training figures, one per epoch run.
     /// Training samples ((pose, grasp) rows) and throughput.
     pub samples: usize,
+    /// Training throughput, samples per second of training.
     pub samples_per_second: f64,
 }
 
@@ -150,19 +159,30 @@ fn check_output_bound(mlp: &Mlp) -> Result<(), String> {
 /// Why a model file was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
+    /// The model file could not be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The model file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// The file is not a model of this format: bad safetensors, metadata or tensor shapes.
     #[error("{path}: {message}")]
-    Bad { path: PathBuf, message: String },
+    Bad {
+        /// The model file.
+        path: PathBuf,
+        /// What is wrong, naming the tensor or metadata field.
+        message: String,
+    },
 }
 
 /// A trained model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EnergyModel {
+    /// What the file says about the model.
     pub meta: ModelMeta,
+    /// The network's weights.
     pub mlp: Mlp,
 }
 

@@ -20,7 +20,9 @@ use crate::math::Iso;
 /// n x 9 (12) by 9 (12) x h product, instead of re-encoding n rows.
 #[derive(Debug, Clone)]
 pub struct EnergyScorer {
+    /// The network.
     pub mlp: Mlp,
+    /// How rows are encoded; its row length is the network's input width.
     pub encoding: Encoding,
     grasps: usize,
     /// n x h.
@@ -33,10 +35,18 @@ pub struct EnergyScorer {
 /// Why a network cannot score a grasp set.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScorerError {
+    /// The network's input width differs from the encoding's row length.
     #[error("the network takes {got} inputs, the encoding makes rows of {want}")]
-    Width { got: usize, want: usize },
+    Width {
+        /// The first layer's input width.
+        got: usize,
+        /// The encoding's row length.
+        want: usize,
+    },
+    /// The last layer does not have one output; holds its count.
     #[error("the network's last layer has {0} outputs, an energy model has 1")]
     Outputs(usize),
+    /// A layer (0-based) has no inputs or no outputs.
     #[error("the network's layer {0} has width 0")]
     EmptyLayer(usize),
 }

@@ -4,13 +4,19 @@
 /// Precision, recall and F1 with their counts.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Scores {
+    /// True positives: predicted positive, labelled positive.
     pub tp: usize,
+    /// False positives: predicted positive, labelled negative.
     pub fp: usize,
     #[serde(rename = "fn")]
     pub fn_: usize,
+    /// False negatives: predicted negative, labelled positive (`fn` in JSON).
     pub precision: f64,
+    /// tp / (tp + fp), in [0, 1].
     pub recall: f64,
+    /// tp / (tp + fn), in [0, 1].
     pub f1: f64,
+/// Harmonic mean of precision and recall, in [0, 1].
 }
 
 impl Scores {

@@ -20,12 +20,17 @@ pub struct TrainOptions {
     /// EXPERIMENTS.md and BENCHMARKS.md).
     pub hidden: Vec<usize>,
     pub learning_rate: f64,
+    /// AdamW's initial learning rate.
     pub weight_decay: f64,
+    /// AdamW's decoupled weight decay.
     pub batch: usize,
+    /// Rows per batch.
     /// The most epochs; training stops earlier when the score stalls for `patience` epochs.
     pub epochs: usize,
     pub temperature: f64,
+    /// The loss temperature t (see `loss`).
     pub alpha: f64,
+    /// Weight of L_reg in the loss.
     /// Dropout after each hidden layer while training (none at inference).
     pub dropout: f64,
     /// The fewest batches an epoch trains: a training set smaller than this many batches is
@@ -54,6 +59,7 @@ pub struct TrainOptions {
     /// `encoding`).
     pub world_approach: bool,
     pub seed: u64,
+/// Seeds the weights, the shuffles and dropout.
 }
 
 impl Default for TrainOptions {
