@@ -274,8 +274,11 @@ pub fn err(e: impl std::fmt::Display) -> String {
 /// Where a legend sits in its area.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Corner {
+    /// Top left.
     UpperLeft,
+    /// Bottom left.
     LowerLeft,
+    /// Bottom right.
     LowerRight,
 }
 

@@ -11,22 +11,27 @@ use super::canvas::{Figure, TICKS, err};
 /// One grasp's energies and feasibility over a grid of object positions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EnergyGrid {
+    /// The grasp's id (index in the grasp set).
     pub grasp: usize,
+    /// The stable placement the object stands in.
     pub placement: usize,
     /// Radians.
     pub yaw: f64,
-    /// Cell centres along x and y, metres, world frame.
+    /// Cell centres along x, metres, world frame.
     pub xs: Vec<f64>,
+    /// Cell centres along y, metres, world frame.
     pub ys: Vec<f64>,
     /// Cell side, metres.
     pub cell: f64,
-    /// Row-major by y: cell (ix, iy) at `iy * xs.len() + ix`.
+    /// The model's energy in each cell, row-major by y: cell (ix, iy) at `iy * xs.len() + ix`.
     pub energy: Vec<f32>,
+    /// Whether the grasp is truly feasible in each cell (IK and collision), same layout.
     pub feasible: Vec<bool>,
     /// The model's feasibility threshold.
     pub h_f: f64,
-    /// Outlines as [x_min, x_max, y_min, y_max], metres.
+    /// The sampling workspace's outline as [x_min, x_max, y_min, y_max], metres.
     pub workspace: [f64; 4],
+    /// The table top's outline, same layout as `workspace`, when the scenario has a table.
     pub table: Option<[f64; 4]>,
 }
 

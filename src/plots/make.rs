@@ -54,14 +54,18 @@ pub struct Inputs<'a> {
     pub data: Option<&'a Path>,
     /// Table I or `bench shared` JSON files.
     pub table1: &'a [PathBuf],
+    /// The energy map's grid: grasp, placement, yaw and cell size.
     pub grid: GridSpec,
 }
 
 /// What was drawn: the files, and the figure's key numbers.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Report {
+    /// Which figure was drawn.
     pub plot: What,
+    /// The files written, in the output folder.
     pub files: Vec<PathBuf>,
+    /// The figure's key numbers as JSON, flattened into the report.
     #[serde(flatten)]
     pub figures: serde_json::Value,
     /// The key numbers as one line of text.

@@ -11,14 +11,16 @@ use crate::learning::thresholds::Scores;
 /// One predictor's curve.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PrCurve {
+    /// Which predictor the curve is of.
     pub predictor: Predictor,
     /// (recall, precision), recall non-decreasing, thinned for drawing.
     #[serde(skip)]
     pub points: Vec<(f64, f64)>,
     /// Area under the curve (average precision).
     pub auc: f64,
-    /// The threshold the predictor runs at, and its scores there.
+    /// The threshold the predictor runs at (its model's).
     pub threshold: f64,
+    /// The predictor's scores at `threshold`: its operating point.
     pub operating: Scores,
     /// Labelled samples swept.
     pub samples: usize,
@@ -27,6 +29,7 @@ pub struct PrCurve {
 /// The figure: every curve on one pair of axes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PrFigure {
+    /// The curves, one per predictor.
     pub curves: Vec<PrCurve>,
 }
 

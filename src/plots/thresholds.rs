@@ -18,8 +18,9 @@ pub struct ThresholdCurve {
     /// The sweep, increasing h, thinned for drawing.
     #[serde(skip)]
     pub points: Vec<SweepPoint>,
-    /// The model's threshold and its scores.
+    /// The model's threshold.
     pub chosen: f64,
+    /// The scores at `chosen`.
     pub at_chosen: Scores,
     /// The sweep's best F1, on the full sweep (where `best_f1` would put the threshold).
     pub best: Option<SweepPoint>,
@@ -30,6 +31,7 @@ pub struct ThresholdCurve {
 /// The figure: one panel per curve, side by side.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ThresholdsFigure {
+    /// The curves, one per panel, left to right.
     pub curves: Vec<ThresholdCurve>,
 }
 

@@ -18,6 +18,7 @@ pub struct TimingSeries {
 /// The figure: every series on one pair of axes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimingFigure {
+    /// The series, one per method.
     pub series: Vec<TimingSeries>,
 }
 

@@ -49,6 +49,7 @@ pub enum Content {
 /// What to draw.
 #[derive(Debug, Clone, Copy)]
 pub struct RenderRequest {
+    /// Which picture.
     pub content: Content,
     /// The object's initial and goal pose (world frame); drawn from the scenario's seed when
     /// `None`.
@@ -58,28 +59,44 @@ pub struct RenderRequest {
 /// A scene to write, with what it shows.
 #[derive(Debug, Clone)]
 pub struct Pictures {
+    /// What to write.
     pub scene: Scene,
+    /// The object's initial pose, world frame.
     pub init: Iso,
+    /// The object's goal pose, world frame.
     pub goal: Iso,
-    /// Grasp candidates, and those feasible at both poses.
+    /// How many grasp candidates the scenario has.
     pub candidates: usize,
+    /// The ids of the candidates feasible at both poses.
     pub shared: Vec<u32>,
-    /// The grasp the trajectory uses, and its plan.
+    /// The grasp the trajectory uses; `None` for the other pictures.
     pub grasp: Option<u32>,
+    /// The planned pick and place the trajectory shows; `None` for the other pictures.
     pub plan: Option<PickPlacePlan>,
 }
 
 /// Why a picture cannot be made.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
+    /// The scenario's robot, gripper, object or world could not be built.
     #[error(transparent)]
     Setup(#[from] SetupError),
+    /// The shared-grasp search failed.
     #[error(transparent)]
     Search(#[from] SearchError),
+    /// A given object pose is not finite, does not rest on the table in a stable placement,
+    /// lies off the table or overlaps an obstacle.
     #[error("the {which} pose {why}")]
-    BadPose { which: &'static str, why: String },
+    BadPose {
+        /// Which pose: `"initial"` or `"goal"`.
+        which: &'static str,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// No pose pair drawn shares a grasp; holds how many pairs were drawn.
     #[error("none of the {0} pose pairs drawn from the scenario's seed shares a grasp")]
     NoSharedPair(usize),
+    /// No shared grasp plans; holds the last grasp's planning error.
     #[error("no pick and place planned: {0}")]
     NotPlanned(String),
 }

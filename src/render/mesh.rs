@@ -12,8 +12,11 @@ const ROUND: u32 = 24;
 /// Flat-shaded triangles: `indices` run in threes, one normal per vertex (the face's).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Mesh {
+    /// Vertex positions, metres, in the node's frame.
     pub positions: Vec<[f32; 3]>,
+    /// One unit normal per vertex, pointing out of the shape.
     pub normals: Vec<[f32; 3]>,
+    /// Indices into `positions`, three per triangle.
     pub indices: Vec<u32>,
 }
 

@@ -22,17 +22,24 @@ pub type Color = [f32; 4];
 /// One rigid thing drawn: a mesh in its own frame placed at `pose` (world frame).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Node {
+    /// The node's name in the GLB, such as a collision body's name.
     pub name: String,
+    /// The triangles, in the node's own frame.
     pub mesh: Mesh,
+    /// The node's colour.
     pub color: Color,
+    /// The node's pose in the world frame (at the animation's start when animated).
     pub pose: Iso,
 }
 
 /// A line through world points (metres), such as the path of the TCP.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Polyline {
+    /// The line's name in the GLB, such as `path`.
     pub name: String,
+    /// The points in order, world frame, metres.
     pub points: Vec<[f64; 3]>,
+    /// The line's colour.
     pub color: Color,
 }
 
@@ -41,6 +48,7 @@ pub struct Polyline {
 pub struct Track {
     /// Index into `Scene::nodes`.
     pub node: usize,
+    /// The node's world pose at each keyframe, one per `Animation::times` entry.
     pub poses: Vec<Iso>,
 }
 
@@ -48,8 +56,11 @@ pub struct Track {
 /// keyframes a pose is interpolated linearly (the rotation by slerp).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Animation {
+    /// The animation's name in the GLB, such as `motion`.
     pub name: String,
+    /// The keyframe times, seconds, increasing.
     pub times: Vec<f64>,
+    /// The animated nodes, one track each.
     pub tracks: Vec<Track>,
 }
 
@@ -71,8 +82,11 @@ impl Animation {
 /// What is drawn.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {
+    /// The meshes drawn.
     pub nodes: Vec<Node>,
+    /// The lines drawn.
     pub lines: Vec<Polyline>,
+    /// The motion of some nodes over time; `None` for a still scene.
     pub animation: Option<Animation>,
     /// Times (seconds) at which the still also shows the animated nodes, paler: the moments of
     /// a motion a single picture should show besides its start.

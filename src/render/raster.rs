@@ -21,7 +21,9 @@ const GHOST: f32 = 0.6;
 /// An RGB picture with a depth buffer; depth grows toward the viewer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Canvas {
+    /// Width, pixels.
     pub width: u32,
+    /// Height, pixels.
     pub height: u32,
     /// Row-major, top row first, three bytes a pixel.
     pub rgb: Vec<u8>,

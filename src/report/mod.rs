@@ -13,16 +13,23 @@ use paper::Prf;
 /// Why a report could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
+    /// A results file or folder could not be read, or the report could not be written.
     #[error("{path}: {source}")]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// A results file's JSON does not match this version's result types.
     #[error("{path}: not a results file of this version: {source}")]
     Json {
+        /// The results file.
         path: PathBuf,
+        /// The JSON error.
         source: serde_json::Error,
     },
+    /// The results folder holds no experiment's results; holds the folder.
     #[error("{0}: no experiment results here (run `sharedgrasp experiment ...` first)")]
     Empty(PathBuf),
 }
@@ -34,6 +41,7 @@ pub struct Found {
     pub table: String,
     /// The folder (the scenario's name: `table2`, `table2_quick`, ...).
     pub run: String,
+    /// The results file read.
     pub path: PathBuf,
     /// One line per difference from the paper.
     pub differences: Vec<String>,
@@ -42,8 +50,11 @@ pub struct Found {
 /// The report: its Markdown and what went into it.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Report {
+    /// The experiments' results found, in table order.
     pub found: Vec<Found>,
+    /// The machine the report was made on: its CPU, core count and memory.
     pub machine: String,
+    /// The report as Markdown.
     #[serde(skip)]
     pub markdown: String,
 }

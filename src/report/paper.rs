@@ -4,14 +4,21 @@
 /// Table I, per candidate-set size: (size, [R, A, J^R, J^O] for S_G, S_M and N, then T of A and
 /// of J, which the paper times once for both J variants).
 pub struct Table1Column {
+    /// Size of the grasp-candidate set.
     pub candidates: usize,
+    /// First pick truly shared, percent, for R, A, J^R and J^O.
     pub s_g: [f64; 4],
+    /// Mean time of A to its answer, ms.
     pub t_a: f64,
+    /// Mean time of J to its answer, ms (both variants).
     pub t_j: f64,
+    /// Tasks planned within the attempt limit, percent, for R, A, J^R and J^O.
     pub s_m: [f64; 4],
+    /// Mean grasps tried until a plan, for R, A, J^R and J^O.
     pub n: [f64; 4],
 }
 
+/// Table I's three columns: 57, 109 and 352 candidates.
 pub const TABLE1: [Table1Column; 3] = [
     Table1Column {
         candidates: 57,
@@ -39,10 +46,12 @@ pub const TABLE1: [Table1Column; 3] = [
     },
 ];
 
+/// Precision, recall and F1, percent.
 pub type Prf = (f64, f64, f64);
 
 /// Table II: J, D, L, F at 100, 50, 15 and 5 % of the training data.
 pub const TABLE2_FRACTIONS: [f64; 4] = [1.0, 0.5, 0.15, 0.05];
+/// Table II's rows: per predictor (J, D, L, F), the scores at each of [`TABLE2_FRACTIONS`].
 pub const TABLE2: [(&str, [Prf; 4]); 4] = [
     (
         "J",
@@ -84,6 +93,7 @@ pub const TABLE2: [(&str, [Prf; 4]); 4] = [
 
 /// Table III: models trained on 57, 83, 109 and 352 candidates, scored on 922.
 pub const TABLE3_SETS: [usize; 4] = [57, 83, 109, 352];
+/// Table III's rows: per predictor (J, D, L, F), the scores for each of [`TABLE3_SETS`].
 pub const TABLE3: [(&str, [Prf; 4]); 4] = [
     (
         "J",
@@ -126,9 +136,12 @@ pub const TABLE3: [(&str, [Prf; 4]); 4] = [
 /// Table IV: per method, per training combination, the scores on the bunny, the mug and the
 /// drill.
 pub const TABLE4_OBJECTS: [&str; 3] = ["Bn", "Mg", "Pd"];
+/// The training sets, rows of Table IV: the bottle (Bt) alone and with the others.
 pub const TABLE4_COMBOS: [&str; 7] = [
     "Bt", "Bt+Bn", "Bt+Mg", "Bt+Pd", "Bt+Bn+Mg", "Bt+Mg+Pd", "Bt+Bn+Pd",
 ];
+/// Table IV's blocks: per predictor (J, D, L), per combination of [`TABLE4_COMBOS`], the scores
+/// on each of [`TABLE4_OBJECTS`].
 pub const TABLE4: [(&str, [[Prf; 3]; 7]); 3] = [
     (
         "J",

@@ -6,7 +6,9 @@ use crate::learning::thresholds::{Scores, for_each_threshold};
 /// The scores of "energy < h" at one threshold `h`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SweepPoint {
+    /// The threshold: a sample is predicted positive when its energy is below it.
     pub h: f64,
+    /// Precision, recall and F1 there.
     pub scores: Scores,
 }
 
