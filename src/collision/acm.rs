@@ -74,7 +74,10 @@ impl AcmOptions {
 /// Why a robot pair is exempt.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Reason {
+    /// Carried by the same joint frame, or links one joint apart (the gripper: only with the
+    /// links fixed to its flange).
     Adjacent,
+    /// Touching in every sampled configuration, so a contact says nothing.
     Always,
     /// Proven never to touch (see [`CollisionWorld::proven_apart`]).
     Never,

@@ -385,6 +385,7 @@ pub fn fit(mesh: &TriMesh) -> Vec<Primitive> {
 /// What measuring a link's primitives against its meshes found.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LinkEnclosure {
+    /// The link's URDF name.
     pub link: String,
     /// The worst distance of a mesh vertex outside the primitives as given (metres).
     pub excursion_m: f64,

@@ -29,7 +29,9 @@ pub enum MeshMode {
 /// A collision shape with the extra local transform some shapes need (parry's cylinders run along
 /// y; URDF's along z).
 pub struct PlacedShape {
+    /// The shape's pose in the frame of the element it stands for.
     pub local: Iso,
+    /// The parry3d shape, in `f32`, metres.
     pub shape: SharedShape,
 }
 
@@ -117,20 +119,31 @@ pub fn from_spec(spec: &GeometrySpec, mode: MeshMode) -> Result<PlacedShape, Col
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum ObstacleShape {
+    /// A box centred on the obstacle's origin.
     Box {
+        /// Full side lengths along x, y and z, each > 0.
         size: [f64; 3],
     },
+    /// A cylinder centred on the obstacle's origin, along its z axis.
     Cylinder {
+        /// Radius, > 0.
         radius: f64,
+        /// Full length along z, > 0.
         length: f64,
     },
+    /// A ball centred on the obstacle's origin.
     Sphere {
+        /// Radius, > 0.
         radius: f64,
     },
+    /// A mesh file (STL or OBJ) in the obstacle's frame.
     Mesh {
+        /// The mesh file, relative to the scenario's folder.
         path: PathBuf,
+        /// One scale factor for all axes, > 0; default 1.
         #[serde(default = "unit_scale")]
         scale: f64,
+        /// How the mesh is turned into a shape; default the convex hull.
         #[serde(default)]
         mode: MeshMode,
     },
