@@ -73,7 +73,9 @@ pub struct Labelling<'a> {
 /// modulo `count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
+    /// This shard's number K, 0-based, below `count`.
     pub index: usize,
+    /// The number of shards N, at least 1.
     pub count: usize,
 }
 
@@ -97,6 +99,7 @@ impl std::str::FromStr for Shard {
 /// How to run a generation.
 #[derive(Debug, Clone, Default)]
 pub struct GenerateOptions {
+    /// Label only this shard's chunks; `None`: all of them.
     pub shard: Option<Shard>,
     /// Show a progress bar (only drawn on a terminal).
     pub progress: bool,
@@ -107,9 +110,13 @@ pub struct GenerateOptions {
 /// What a generation did.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct GenerateReport {
+    /// Chunks in the whole dataset, over every split and shard.
     pub chunks: usize,
+    /// This shard's chunks labelled by this run.
     pub labelled_now: usize,
+    /// This shard's chunks found already labelled (by an earlier, interrupted run).
     pub already_done: usize,
+    /// Chunks that belong to other shards.
     pub left_to_other_shards: usize,
     /// The header, when every chunk was present and the dataset was assembled.
     pub header: Option<Header>,

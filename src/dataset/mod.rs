@@ -43,11 +43,15 @@ pub struct DatasetSpec {
     /// Feasibility samples, (pose, grasp) pairs, per split, 0 to [`MAX_SAMPLES`]; each split
     /// holds ceil(samples / grasps) poses. The paper: 50k / 15k / 10k (or 200k / 50k / 30k).
     pub train: usize,
+    /// Feasibility samples of the test split, 0 to [`MAX_SAMPLES`].
     pub test: usize,
+    /// Feasibility samples of the validation split, 0 to [`MAX_SAMPLES`].
     pub validation: usize,
     /// Shared-grasp samples, (pair, grasp), per split for D, 0 to [`MAX_SAMPLES`].
     pub d_train: usize,
+    /// Shared-grasp samples of D's test split, 0 to [`MAX_SAMPLES`].
     pub d_test: usize,
+    /// Shared-grasp samples of D's validation split, 0 to [`MAX_SAMPLES`].
     pub d_validation: usize,
     /// Poses labelled per chunk file, 1 to [`MAX_POSES`]: the unit of resuming and sharding.
     pub chunk: usize,
@@ -158,13 +162,21 @@ impl DatasetSpec {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Header {
+    /// [`FORMAT`], checked on reading.
     pub format: String,
+    /// Hash of the grasp set the masks' columns are (16 hex digits, see `GraspSet::hash_hex`).
     pub grasp_hash: String,
+    /// Size of that grasp set: the masks' column count.
     pub grasps: usize,
+    /// The robot's name, from its URDF.
     pub robot: String,
+    /// The chain's joint names, base to tip.
     pub joints: Vec<String>,
+    /// The scenario's file name.
     pub scenario: String,
+    /// The scenario's seed the poses were drawn from.
     pub seed: u64,
+    /// How many stable placements the object has; the range of the `placement` arrays.
     pub placements: usize,
     /// Poses per set.
     pub sets: BTreeMap<String, usize>,
@@ -180,13 +192,22 @@ pub const FORMAT: &str = "sharedgrasp-dataset-1";
 /// Why a dataset could not be read or written.
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
+    /// A dataset file could not be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// A dataset file is malformed or does not fit the header: a bad `.npy`, shape or value.
     #[error("{path}: {message}")]
-    Bad { path: PathBuf, message: String },
+    Bad {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> DatasetError + '_ {
@@ -199,20 +220,23 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> DatasetError + '_ {
 /// One labelled pose set.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PoseSet {
-    /// M x 7, row-major.
+    /// M x 7, row-major: each object pose in the world frame as `[x, y, z, qx, qy, qz, qw]`.
     pub poses: Vec<f64>,
-    /// M x 3.
+    /// M x 3: each pose as its table pose `[x, y, yaw]` (metres, radians).
     pub table: Vec<f64>,
+    /// Each pose's stable placement index.
     pub placement: Vec<u32>,
-    /// M x N, row-major, 0 or 1.
+    /// M x N, row-major, 0 or 1: whether grasp j is feasible at pose i.
     pub feasible: Vec<u8>,
 }
 
 impl PoseSet {
+    /// How many poses the set holds (M).
     pub fn len(&self) -> usize {
         self.placement.len()
     }
 
+    /// Whether the set holds no pose.
     pub fn is_empty(&self) -> bool {
         self.placement.is_empty()
     }
@@ -346,7 +370,9 @@ fn check_poses(set: &PoseSet, poses: &Path, table: &Path) -> Result<(), DatasetE
 /// A dataset read back, checked against its header.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
+    /// The dataset's `header.json`.
     pub header: Header,
+    /// The pose sets by split name (`train`, `test`, `validation`, `d_train`, ...).
     pub sets: BTreeMap<String, PoseSet>,
 }
 
