@@ -7,11 +7,17 @@ use crate::learning::thresholds::Scores;
 /// counts, so a reader can check one against the other.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Prf {
+    /// Precision, percent.
     pub precision: f64,
+    /// Recall, percent.
     pub recall: f64,
+    /// F1, percent.
     pub f1: f64,
+    /// True positives.
     pub tp: usize,
+    /// False positives.
     pub fp: usize,
+    /// False negatives (`fn` in JSON).
     #[serde(rename = "fn")]
     pub fn_: usize,
 }

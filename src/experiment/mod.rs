@@ -97,8 +97,11 @@ pub enum Which {
 
 /// An experiment's results: JSON and Markdown, both also written to the output folder.
 pub struct Outcome {
+    /// The results as JSON (the table's serde form).
     pub json: serde_json::Value,
+    /// The results as a Markdown table.
     pub markdown: String,
+    /// The output folder they were written to.
     pub out: PathBuf,
 }
 

@@ -17,7 +17,9 @@ use crate::shared::TaskSpec;
 /// One method at one candidate-set size.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Row {
+    /// Size of the grasp-candidate set.
     pub candidates: usize,
+    /// The method: R, A, J^R or J^O.
     pub method: Method,
     /// First pick truly shared, percent.
     pub s_g: f64,
@@ -32,7 +34,9 @@ pub struct Row {
 /// The table, with the J^O / A time ratio per set and the models' test F1.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Table1 {
+    /// One row per method per candidate-set size.
     pub rows: Vec<Row>,
+    /// Pose pairs per candidate-set size (`experiment.trials`).
     pub trials: usize,
     /// (candidates, T(J^O) / T(A)).
     pub j_over_a: Vec<(usize, f64)>,

@@ -13,8 +13,11 @@ use crate::setup::SetupError;
 /// One cell group of the table: a predictor at a training share. Percentages 0-100.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Row {
+    /// The predictor.
     pub method: Predictor,
+    /// The share of the training data the model was trained on, in (0, 1].
     pub fraction: f64,
+    /// Its scores.
     #[serde(flatten)]
     pub figures: Prf,
 }
@@ -22,11 +25,17 @@ pub struct Row {
 /// What one training at one share cost.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Training {
+    /// The model trained: the per-pose (feasibility) or the pair model.
     pub model: ModelKind,
+    /// The share of the training data, in (0, 1].
     pub fraction: f64,
+    /// Training samples ((pose, grasp) or (pair, grasp) rows) at that share.
     pub samples: usize,
+    /// Epochs run.
     pub epochs: usize,
+    /// Wall time of the fit, seconds.
     pub seconds: f64,
+    /// Training throughput, samples per second.
     pub samples_per_second: f64,
 }
 
@@ -45,11 +54,16 @@ pub struct Table2 {
     /// differ by tenths.
     #[serde(default)]
     pub synthesised: Vec<Row>,
+    /// How many pairs `synthesised` scores over.
     #[serde(default)]
     pub synthesised_pairs: usize,
+    /// Size of the grasp-candidate set.
     pub grasps: usize,
+    /// The models' hidden layer widths.
     pub hidden: Vec<usize>,
+    /// What each training cost, one entry per model per share.
     pub training: Vec<Training>,
+    /// Wall time of the whole experiment, seconds.
     pub seconds: f64,
 }
 

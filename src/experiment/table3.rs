@@ -16,9 +16,11 @@ use crate::setup::{Setup, SetupError};
 /// One predictor of one model on the evaluation set.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Row {
+    /// The predictor.
     pub method: Predictor,
     /// Candidates the model was trained on.
     pub train_candidates: usize,
+    /// Its scores on the evaluation set.
     #[serde(flatten)]
     pub figures: Prf,
 }
@@ -26,6 +28,7 @@ pub struct Row {
 /// How far the evaluation set is from one training set.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Overlap {
+    /// Size of the training candidate set.
     pub train_candidates: usize,
     /// Evaluation grasps within 5 mm and 10 degrees of a training grasp (percent): in effect
     /// seen in training.
@@ -37,13 +40,19 @@ pub struct Overlap {
 /// The table and how it was made.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Table3 {
+    /// One row per predictor per training set.
     pub rows: Vec<Row>,
+    /// Size of the evaluation candidate set (`experiment.eval_set`).
     pub eval_candidates: usize,
     /// Pose pairs (J, D, L) and poses (F) of the evaluation data.
     pub eval_pairs: usize,
+    /// Poses of the evaluation data for F.
     pub eval_poses: usize,
+    /// The evaluation set's distance from each training set.
     pub overlap: Vec<Overlap>,
+    /// The models' hidden layer widths.
     pub hidden: Vec<usize>,
+    /// Wall time of the whole experiment, seconds.
     pub seconds: f64,
 }
 

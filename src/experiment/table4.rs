@@ -18,12 +18,15 @@ use crate::setup::{Setup, SetupError};
 /// One predictor of one trained model on one object.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Row {
+    /// The predictor.
     pub method: Predictor,
     /// The training objects, joined by `+` (the paper's "Bt+Bn").
     pub train: String,
+    /// The object scored on, by its name in `experiment.objects`.
     pub object: String,
     /// The object was among the training objects (the paper's grey cells).
     pub seen: bool,
+    /// The scores on that object.
     #[serde(flatten)]
     pub figures: Prf,
 }
@@ -31,9 +34,13 @@ pub struct Row {
 /// One object's data.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ObjectData {
+    /// The object's name in `experiment.objects`, such as `Bn`.
     pub name: String,
+    /// Its mesh file, as the scenario gives it.
     pub mesh: String,
+    /// How many stable placements it has.
     pub placements: usize,
+    /// Size of its grasp-candidate set.
     pub candidates: usize,
     /// Share of (pair, grasp) samples of its `d_test` split that are shared, percent.
     pub shared_rate: f64,
@@ -42,9 +49,13 @@ pub struct ObjectData {
 /// The table and how it was made.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Table4 {
+    /// One row per predictor per training combination per object.
     pub rows: Vec<Row>,
+    /// The objects' data, in `experiment.objects` order.
     pub objects: Vec<ObjectData>,
+    /// The models' hidden layer widths.
     pub hidden: Vec<usize>,
+    /// Wall time of the whole experiment, seconds.
     pub seconds: f64,
 }
 

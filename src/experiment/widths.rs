@@ -16,11 +16,17 @@ pub const TIMED_CANDIDATES: usize = 352;
 /// One width's figures (F1 in percent).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WidthRow {
+    /// The width of each of the three hidden layers.
     pub hidden: usize,
+    /// The network's weights and biases, in all.
     pub parameters: usize,
+    /// F's test F1, percent.
     pub f_f1: f64,
+    /// J's test F1, percent.
     pub j_f1: f64,
+    /// Epochs trained.
     pub epochs: usize,
+    /// Wall time of the training, seconds.
     pub train_seconds: f64,
     /// Mean time of one J pass (2 x 352 rows), milliseconds, on the current thread pool.
     pub j_ms_352: f64,
