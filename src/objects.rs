@@ -11,19 +11,33 @@ use crate::physics::{DropOptions, check_placements};
 /// Why an object could not be prepared.
 #[derive(Debug, thiserror::Error)]
 pub enum ObjectError {
+    /// The mesh file could not be read or was refused.
     #[error(transparent)]
     Mesh(#[from] MeshError),
+    /// Neither the mesh nor its convex hull has a volume, so it has no mass properties.
     #[error("{path}: the mesh encloses no volume, even as a convex hull")]
-    NoVolume { path: PathBuf },
+    NoVolume {
+        /// The mesh file.
+        path: PathBuf,
+    },
+    /// The density is zero, negative or not finite.
     #[error("{path}: density must be positive, got {density}")]
-    Density { path: PathBuf, density: f64 },
+    Density {
+        /// The mesh file.
+        path: PathBuf,
+        /// The density given, kg/m^3.
+        density: f64,
+    },
 }
 
 /// A loaded object.
 #[derive(Debug, Clone)]
 pub struct ObjectModel {
+    /// The mesh file it was read from; warnings name it.
     pub path: PathBuf,
+    /// The mesh in the object frame, metres.
     pub mesh: TriMesh,
+    /// Its mass properties in the object frame.
     pub mass: MassProperties,
     /// What the mesh check found; `warning()` gives a line for the user.
     pub report: MeshReport,
@@ -89,18 +103,24 @@ impl ObjectModel {
 pub struct PlacementEntry {
     /// Mesh frame to world, `[x, y, z, qx, qy, qz, qw]`, table top at z = 0.
     pub pose: [f64; 7],
+    /// Probability of coming to rest here from a random orientation, in [0, 1].
     pub probability: f64,
+    /// Tangent of the tilt that would topple it (see `Placement::margin`).
     pub margin: f64,
+    /// Whether the object, dropped in rapier, settled within the tolerance of this placement.
     pub physics_ok: bool,
     /// Why the drop failed, when it did.
     pub reason: Option<String>,
+    /// How many raw placements this one stands for (1 unless rolls were merged).
     pub merged: usize,
 }
 
 /// The placements of an object, each with its drop test.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PlacementReport {
+    /// The centre of mass in the object frame, metres.
     pub com: [f64; 3],
+    /// The placements, most probable first.
     pub placements: Vec<PlacementEntry>,
 }
 

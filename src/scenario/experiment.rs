@@ -57,7 +57,9 @@ impl Default for ExperimentOptions {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NamedObject {
+    /// The object's short key in Table IV, such as `Bn`, as `train_combos` name it.
     pub name: String,
+    /// Its `object` section: mesh, scale, density, placements.
     pub object: ObjectSpec,
 }
 
