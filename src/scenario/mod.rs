@@ -23,11 +23,15 @@ use crate::validate::{self, FieldError};
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// The arm: its URDF, chain, IK and limits.
     pub robot: RobotSpec,
+    /// The gripper and its mount (default: the WRS preset).
     #[serde(default)]
     pub gripper: GripperSpec,
+    /// The table and the obstacles.
     #[serde(default)]
     pub scene: SceneSpec,
+    /// The collision margin and the allowed-collision sampling.
     #[serde(default)]
     pub collision: CollisionSpec,
     /// The object to grasp, when the scenario has one.
@@ -71,8 +75,11 @@ pub struct RobotSpec {
     /// ROS packages for `package://` mesh names, folders relative to the scenario.
     #[serde(default)]
     pub packages: PackageMap,
+    /// The chain's base link (default: the SRDF group's, else the URDF tree's root).
     #[serde(default)]
     pub base: Option<String>,
+    /// The chain's tip link, the flange (default: the SRDF group's, else the last link of the
+    /// longest chain from the base).
     #[serde(default)]
     pub tip: Option<String>,
     /// MoveIt SRDF file, relative to the scenario: its planning group's chain gives `base` and
@@ -84,8 +91,10 @@ pub struct RobotSpec {
     /// The SRDF's planning group (default: its only group with a chain).
     #[serde(default)]
     pub group: Option<String>,
+    /// Which IK solver (default: `auto`, closed form where the chain allows it).
     #[serde(default)]
     pub ik: IkKind,
+    /// The numeric solver's settings.
     #[serde(default)]
     pub numeric: NumericOptions,
     /// Accuracy of closed-form solutions, (metres, radians), each >= 0: unpolished solutions are
@@ -125,7 +134,9 @@ fn yes() -> bool {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(untagged)]
 pub enum ConfigSpec {
+    /// One value per joint, chain order.
     Values(Vec<f64>),
+    /// The name of a group state of the SRDF.
     Named(String),
 }
 
@@ -187,6 +198,7 @@ impl std::str::FromStr for ConfigSpec {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GripperSpec {
+    /// A named gripper model (default: `wrs`).
     #[serde(default)]
     pub preset: Option<GripperPreset>,
     /// Overrides the preset when given.
@@ -215,13 +227,16 @@ impl Default for GripperSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseSpec {
+    /// Translation, metres (default: zero).
     #[serde(default)]
     pub xyz: [f64; 3],
+    /// Roll, pitch and yaw about the fixed x, y and z axes, radians (default: zero).
     #[serde(default)]
     pub rpy: [f64; 3],
 }
 
 impl PoseSpec {
+    /// The pose as an isometry.
     pub fn iso(&self) -> Iso {
         iso_from_xyz_rpy(self.xyz, self.rpy)
     }
@@ -235,8 +250,10 @@ impl PoseSpec {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneSpec {
+    /// The table the object stands on (default: the default table; `None`: no table).
     #[serde(default = "default_table")]
     pub table: Option<Table>,
+    /// The fixed obstacles.
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
 }
@@ -258,8 +275,11 @@ impl Default for SceneSpec {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleSpec {
+    /// The obstacle's body name in the collision world, as collision reports name it.
     pub name: String,
+    /// Its shape, in its own frame.
     pub shape: ObstacleShape,
+    /// Its pose in the world frame (default: the world origin).
     #[serde(default)]
     pub pose: PoseSpec,
 }
@@ -305,7 +325,9 @@ fn water() -> f64 {
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PoseSampling {
+    /// The ranges of x, y (metres, world frame) and yaw (radians) poses are drawn from.
     pub workspace: crate::geometry::poses::Workspace,
+    /// How poses are spread over the workspace.
     pub method: crate::geometry::poses::SampleMethod,
     /// Poses the `poses` stage draws (before those that overlap an obstacle are dropped), 0 to
     /// [`MAX_POSES`].
@@ -372,6 +394,7 @@ pub struct CollisionSpec {
     /// Safety margin, metres: closer than this counts as a collision.
     #[serde(default)]
     pub margin: f64,
+    /// How the allowed-collision matrix of the robot's bodies is sampled.
     #[serde(default)]
     pub acm: AcmOptions,
 }
@@ -380,8 +403,10 @@ pub struct CollisionSpec {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TargetSpec {
+    /// The target's label in reports (default: `target<index>`).
     #[serde(default)]
     pub name: Option<String>,
+    /// The TCP pose, world frame.
     pub pose: PoseSpec,
     /// Jaw opening, metres, within the gripper's `[jaw_min, jaw_max]`; default: fully open.
     #[serde(default)]
@@ -403,22 +428,35 @@ pub fn check_jaw(params: &GripperParams, w: f64) -> Result<(), String> {
 /// Why a scenario could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
+    /// The scenario file could not be read.
     #[error("{path}: cannot read: {source}")]
     Io {
+        /// The scenario file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// The file is not valid RON for the schema: a syntax error, an unknown or missing field,
+    /// a value of the wrong type.
     #[error("{path}:{line}:{col}: {message}")]
     Syntax {
+        /// The scenario file.
         path: PathBuf,
+        /// The 1-based line of the error.
         line: usize,
+        /// The 1-based column of the error.
         col: usize,
+        /// The RON parser's message.
         message: String,
     },
+    /// A field's value is out of range or does not fit the rest of the scenario.
     #[error("{path}: {field}: {message}")]
     Invalid {
+        /// The scenario file.
         path: PathBuf,
+        /// The field's dotted path in the scenario, such as `sampling.count`.
         field: String,
+        /// What is wrong with its value.
         message: String,
     },
 }
@@ -426,7 +464,9 @@ pub enum ScenarioError {
 /// A scenario and the file it came from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadedScenario {
+    /// The parsed, validated scenario.
     pub scenario: Scenario,
+    /// The file it was read from; relative paths inside resolve against its folder.
     pub path: PathBuf,
 }
 
