@@ -5,7 +5,7 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{field}: {message}")]
 pub struct FieldError {
-    /// The field's dotted path inside its struct, such as `cone.friction`; `within` prefixes it.
+    /// The field's dotted path inside its struct, such as `workspace.x`; `within` prefixes it.
     pub field: String,
     /// What is wrong with its value.
     pub message: String,

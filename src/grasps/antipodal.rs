@@ -174,12 +174,13 @@ pub struct AntipodalStats {
     /// as the pair says (another surface first, or one outside the friction cone); each would
     /// have given one sweep of poses.
     pub bad_contacts: usize,
-    pub in_collision: usize,
     /// Poses where the gripper touches the object.
+    pub in_collision: usize,
+    /// Poses dropped as duplicates of an already kept grasp (within `dedup_distance` and
+    /// `dedup_angle_deg`).
     pub merged: usize,
-    /// Poses dropped as duplicates of an already kept grasp (within `dedup_distance` and `dedup_angle_deg`).
+    /// Grasps in the returned set.
     pub kept: usize,
-/// Grasps in the returned set.
 }
 
 /// Why sampling failed.
@@ -190,7 +191,12 @@ pub enum SampleError {
     Mesh(String),
     /// A `count` larger than the candidates found after the densest resampling.
     #[error("only {found} candidates exist even at the densest sampling, {wanted} were asked for")]
-    TooFew { found: usize, wanted: usize },
+    TooFew {
+        /// Candidates found at the densest sampling.
+        found: usize,
+        /// The `count` asked for.
+        wanted: usize,
+    },
     /// An option is out of range.
     #[error(transparent)]
     Options(#[from] AntipodalOptionsError),

@@ -50,14 +50,14 @@ pub struct ModelMeta {
     pub encoding: Encoding,
     /// Layer widths, inputs first.
     pub sizes: Vec<usize>,
-    pub grasp_hash: String,
     /// Hash of the grasp set the model was trained on (16 hex digits, see `GraspSet::hash_hex`).
-    pub grasps: usize,
+    pub grasp_hash: String,
     /// Size of that grasp set.
-    pub thresholds: Thresholds,
+    pub grasps: usize,
     /// The thresholds picked on the validation split.
-    pub epochs: Vec<EpochFigures>,
+    pub thresholds: Thresholds,
     /// The training figures, one per epoch run.
+    pub epochs: Vec<EpochFigures>,
     /// Training samples ((pose, grasp) rows) and throughput.
     pub samples: usize,
     /// Training throughput, samples per second of training.

@@ -8,15 +8,15 @@ pub struct Scores {
     pub tp: usize,
     /// False positives: predicted positive, labelled negative.
     pub fp: usize,
+    /// False negatives: predicted negative, labelled positive (`fn` in JSON).
     #[serde(rename = "fn")]
     pub fn_: usize,
-    /// False negatives: predicted negative, labelled positive (`fn` in JSON).
-    pub precision: f64,
     /// tp / (tp + fp), in [0, 1].
-    pub recall: f64,
+    pub precision: f64,
     /// tp / (tp + fn), in [0, 1].
+    pub recall: f64,
+    /// Harmonic mean of precision and recall, in [0, 1].
     pub f1: f64,
-/// Harmonic mean of precision and recall, in [0, 1].
 }
 
 impl Scores {

@@ -19,18 +19,18 @@ pub struct TrainOptions {
     /// two fifths of 128 x 3's arithmetic, which J's speed target against method A needs (see
     /// EXPERIMENTS.md and BENCHMARKS.md).
     pub hidden: Vec<usize>,
-    pub learning_rate: f64,
     /// AdamW's initial learning rate.
-    pub weight_decay: f64,
+    pub learning_rate: f64,
     /// AdamW's decoupled weight decay.
-    pub batch: usize,
+    pub weight_decay: f64,
     /// Rows per batch.
+    pub batch: usize,
     /// The most epochs; training stops earlier when the score stalls for `patience` epochs.
     pub epochs: usize,
-    pub temperature: f64,
     /// The loss temperature t (see `loss`).
-    pub alpha: f64,
+    pub temperature: f64,
     /// Weight of L_reg in the loss.
+    pub alpha: f64,
     /// Dropout after each hidden layer while training (none at inference).
     pub dropout: f64,
     /// The fewest batches an epoch trains: a training set smaller than this many batches is
@@ -58,8 +58,8 @@ pub struct TrainOptions {
     /// With `world_grasp`, encode the TCP's approach axis in the world as well (see
     /// `encoding`).
     pub world_approach: bool,
+    /// Seeds the weights, the shuffles and dropout.
     pub seed: u64,
-/// Seeds the weights, the shuffles and dropout.
 }
 
 impl Default for TrainOptions {

@@ -139,7 +139,7 @@ pub struct PickPlacePlan {
     pub trajectory: Trajectory,
     /// The configurations at the grasp, at the initial and at the goal pose.
     pub grasp_q_init: Vec<f64>,
-    /// The configuration at the grasp at the initial pose (radians, chain order).
+    /// The configuration at the grasp at the goal pose (radians, chain order).
     pub grasp_q_goal: Vec<f64>,
 }
 

@@ -54,7 +54,7 @@ pub struct Inputs<'a> {
     pub data: Option<&'a Path>,
     /// Table I or `bench shared` JSON files.
     pub table1: &'a [PathBuf],
-    /// The energy map's grid: grasp, placement, yaw and cell size.
+    /// The energy map's slice: grasp, placement, yaw and cell count.
     pub grid: GridSpec,
 }
 

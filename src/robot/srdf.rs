@@ -74,9 +74,9 @@ pub struct GroupState {
 /// A `<disable_collisions>` pair, as written.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct DisabledPair {
-    /// The `link1` attribute.
+    /// The first link's name (`link1`).
     pub link1: String,
-    /// The `link2` attribute.
+    /// The second link's name (`link2`).
     pub link2: String,
     /// `reason`, when given (`Adjacent`, `Never`, `Default`, `User`, ...).
     pub reason: Option<String>,
