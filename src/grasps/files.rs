@@ -200,7 +200,8 @@ impl GraspSet {
         s
     }
 
-    /// Parses the paper's CSV format (header, then one row per grasp); `path` names the source in errors.
+    /// Parses the paper's CSV format (header, then one row per grasp); `path` names the source in
+    /// errors.
     pub fn from_csv(text: &str, path: &Path) -> Result<Self, GraspFileError> {
         let bad = |line: usize, message: String| GraspFileError::Bad {
             path: path.to_path_buf(),

@@ -31,7 +31,8 @@ pub enum EvaluateError {
     /// The network does not fit the grasp set's encoding.
     #[error("{0}")]
     Scorer(#[from] super::predict::ScorerError),
-    /// The model's kind does not fit the evaluation: holds the kind given, `"feasibility"` or `"pair"`.
+    /// The model's kind does not fit the evaluation: holds the kind given, `"feasibility"` or
+    /// `"pair"`.
     #[error("the {0} model has the wrong encoding for this evaluation")]
     Kind(&'static str),
 }

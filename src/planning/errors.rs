@@ -114,7 +114,8 @@ pub enum PlanError {
         pose: &'static str,
     },
     #[error("the grasp at the {pose} pose is unusable: {blocked}")]
-    /// Every IK solution for the grasp at the initial or goal pose is out of limits or in collision.
+    /// Every IK solution for the grasp at the initial or goal pose is out of limits or in
+    /// collision.
     GraspInvalid {
         /// Which object pose: `"initial"` or `"goal"`.
         pose: &'static str,

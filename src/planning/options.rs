@@ -192,7 +192,8 @@ impl Default for PlanningOptions {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("planning option '{field}' {message}")]
 pub struct OptionsError {
-    /// The option's name as written in the scenario's `planning` section, such as `"cartesian_resolution"`.
+    /// The option's name as written in the scenario's `planning` section, such as
+    /// `"cartesian_resolution"`.
     pub field: &'static str,
     /// What is wrong with its value, such as "must be > 0, got -1".
     pub message: String,

@@ -70,6 +70,7 @@ pub enum GripperAction {
 pub struct GripperEvent {
     /// Time of the event from the trajectory's start, seconds.
     pub t: f64,
+    /// What happens.
     pub action: GripperAction,
     /// Jaw opening (m) commanded (`open`, `close`) or held at (`attach`, `detach`).
     pub width: f64,

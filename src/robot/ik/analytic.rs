@@ -45,7 +45,8 @@ pub enum UrMismatch {
     /// These two parallel axes (1-based) coincide, leaving no elbow link between them.
     #[error("axes {0} and {1} coincide, so the arm has no elbow")]
     NoElbow(usize, usize),
-    /// The closed form's FK differs from the chain's: worst position error plus 0.1 m/rad times the worst rotation error, metres.
+    /// The closed form's FK differs from the chain's: worst position error plus 0.1 m/rad times the
+    /// worst rotation error, metres.
     #[error("the closed form disagrees with the chain by {0:.3e} m")]
     Disagrees(f64),
 }
