@@ -5,7 +5,7 @@
 //! random sample of configurations (they are built into each other). Unlike the setup assistant,
 //! a pair is exempt as never touching only when it is proven so: the sample picks the candidates
 //! (never closer than a clearance), and a branch-and-bound over the joints between the two bodies
-//! ([`CollisionWorld::proven_apart`]) must show that their enclosing shapes cannot touch anywhere
+//! (`CollisionWorld::proven_apart`) must show that their enclosing shapes cannot touch anywhere
 //! within the joint limits, at any jaw opening. A sample alone can miss a sliver of joint space.
 //!
 //! A MoveIt SRDF's `disable_collisions` pairs are combined with the sampled matrix
@@ -79,7 +79,7 @@ pub enum Reason {
     Adjacent,
     /// Touching in every sampled configuration, so a contact says nothing.
     Always,
-    /// Proven never to touch (see [`CollisionWorld::proven_apart`]).
+    /// Proven never to touch (see `CollisionWorld::proven_apart`).
     Never,
     /// Disabled by the robot's SRDF (and by none of ours).
     Srdf,

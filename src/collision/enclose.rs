@@ -189,7 +189,7 @@ fn split(c: &[Point3<f64>; 3]) -> Option<[[Point3<f64>; 3]; 4]> {
 
 /// Grows `prims` until every triangle of `mesh` (in the same frame) lies inside their union.
 /// A triangle held by no single primitive is split at its edges' mid-points, down to pieces of
-/// [`SMALLEST_PIECE`], so that the pieces can be held by different primitives; a piece no
+/// `SMALLEST_PIECE` (0.5 mm), so that the pieces can be held by different primitives; a piece no
 /// primitive holds widens the nearest one. Pieces tile their triangle, so a
 /// triangle whose every piece is held lies in the union. Returns whether anything grew; fails
 /// only when no primitive can grow (an empty list, or meshes only).

@@ -102,7 +102,7 @@ const ROTATION_GRID: f64 = 1.0 / (1u64 << 45) as f64;
 
 /// The rotation as files carry it and [`GraspSet::hash`] reads it: `q` scaled so that its
 /// largest component (the first of equals) is 1, the others rounded to multiples of
-/// [`ROTATION_GRID`], back to unit length (within 5e-14 rad of `q`).
+/// `ROTATION_GRID` (2^-45), back to unit length (within 5e-14 rad of `q`).
 ///
 /// Reading the rows of the result gives a quaternion whose scaled components are within ~1e-15
 /// of the same grid points, so they round to them again: `stored_rotation` of what is read is

@@ -88,7 +88,8 @@ pub fn distinct(waypoints: &[Vec<f64>]) -> Vec<Vec<f64>> {
 impl BlendedPath {
     /// The path through `waypoints` (distinct consecutive points, at least two), each interior
     /// corner `k` (at `waypoints[k + 1]`) blended to within `deviation[k]` (radians, > 0) of it.
-    /// A corner turning more than [`MAX_TURN`] must not be asked for: it cannot be blended.
+    /// A corner turning more than `MAX_TURN` (pi - 1e-3 rad) must not be asked for: it cannot be
+    /// blended.
     pub fn new(waypoints: &[Vec<f64>], deviation: &[f64]) -> Self {
         assert!(waypoints.len() >= 2 && deviation.len() == waypoints.len() - 2);
         let edges: Vec<(Vec<f64>, f64)> =

@@ -98,10 +98,10 @@ pub const MAX_SEARCH_DEPTH: usize = 4;
 /// The ROS search paths for packages, as the environment gives them.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct PackageSearch {
-    /// `ROS_PACKAGE_PATH`: folders that are, or hold (down to [`MAX_SEARCH_DEPTH`]), packages. A
-    /// folder is package NAME when its `package.xml` says `<name>NAME</name>`, or, lacking a
-    /// readable one, when the folder is named NAME. Packages do not nest: the search does not
-    /// enter a folder with a readable `package.xml`, nor hidden folders.
+    /// `ROS_PACKAGE_PATH`: folders that are, or hold (down to `MAX_SEARCH_DEPTH`, 4 levels),
+    /// packages. A folder is package NAME when its `package.xml` says `<name>NAME</name>`, or,
+    /// lacking a readable one, when the folder is named NAME. Packages do not nest: the search
+    /// does not enter a folder with a readable `package.xml`, nor hidden folders.
     pub ros_package_path: Vec<PathBuf>,
     /// `AMENT_PREFIX_PATH`: install prefixes; package NAME is the folder `PREFIX/share/NAME`.
     pub ament_prefix_path: Vec<PathBuf>,

@@ -17,11 +17,11 @@ pub struct NumericOptions {
     pub position_tolerance: f64,
     /// Orientation tolerance, radians, in (0, pi].
     pub orientation_tolerance: f64,
-    /// Iterations per attempt, 1 to [`MAX_IK_ITERATIONS`].
+    /// Iterations per attempt, 1 to `MAX_IK_ITERATIONS` (1000).
     pub max_iterations: usize,
-    /// Random restarts after the attempt from the seed, 0 to [`MAX_IK_RESTARTS`].
+    /// Random restarts after the attempt from the seed, 0 to `MAX_IK_RESTARTS` (1000).
     pub restarts: usize,
-    /// Stop after this many distinct solutions, 1 to [`MAX_IK_RESTARTS`] + 1 (one per attempt).
+    /// Stop after this many distinct solutions, 1 to `MAX_IK_RESTARTS` + 1 (one per attempt).
     pub max_solutions: usize,
     /// Seed of the restart sampler; mixed with the target so each pose has its own stream.
     pub seed: u64,
