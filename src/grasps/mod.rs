@@ -15,21 +15,26 @@ use crate::math::Iso;
 /// and the jaw opening in metres (contact distance plus a margin).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grasp {
+    /// The TCP frame in the object frame.
     pub pose: Iso,
+    /// The jaw opening, metres.
     pub width: f64,
 }
 
 /// An ordered candidate set; a grasp's id is its index.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct GraspSet {
+    /// The grasps; a grasp's id is its index here.
     pub grasps: Vec<Grasp>,
 }
 
 impl GraspSet {
+    /// How many grasps the set holds.
     pub fn len(&self) -> usize {
         self.grasps.len()
     }
 
+    /// Whether the set holds no grasp.
     pub fn is_empty(&self) -> bool {
         self.grasps.is_empty()
     }
@@ -97,7 +102,7 @@ const ROTATION_GRID: f64 = 1.0 / (1u64 << 45) as f64;
 
 /// The rotation as files carry it and [`GraspSet::hash`] reads it: `q` scaled so that its
 /// largest component (the first of equals) is 1, the others rounded to multiples of
-/// [`ROTATION_GRID`], back to unit length (within 5e-14 rad of `q`).
+/// `ROTATION_GRID` (2^-45), back to unit length (within 5e-14 rad of `q`).
 ///
 /// Reading the rows of the result gives a quaternion whose scaled components are within ~1e-15
 /// of the same grid points, so they round to them again: `stored_rotation` of what is read is

@@ -19,12 +19,17 @@ pub struct TrainOptions {
     /// two fifths of 128 x 3's arithmetic, which J's speed target against method A needs (see
     /// EXPERIMENTS.md and BENCHMARKS.md).
     pub hidden: Vec<usize>,
+    /// AdamW's initial learning rate.
     pub learning_rate: f64,
+    /// AdamW's decoupled weight decay.
     pub weight_decay: f64,
+    /// Rows per batch.
     pub batch: usize,
     /// The most epochs; training stops earlier when the score stalls for `patience` epochs.
     pub epochs: usize,
+    /// The loss temperature t (see `loss`).
     pub temperature: f64,
+    /// Weight of L_reg in the loss.
     pub alpha: f64,
     /// Dropout after each hidden layer while training (none at inference).
     pub dropout: f64,
@@ -53,6 +58,7 @@ pub struct TrainOptions {
     /// With `world_grasp`, encode the TCP's approach axis in the world as well (see
     /// `encoding`).
     pub world_approach: bool,
+    /// Seeds the weights, the shuffles and dropout.
     pub seed: u64,
 }
 
