@@ -6,10 +6,7 @@
 
 use std::path::PathBuf;
 
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
-use sharedgrasp::shared::TaskSpec;
+use sharedgrasp::{LoadedScenario, Method, Setup, TaskSpec};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);

@@ -11,9 +11,7 @@ use std::path::{Path, PathBuf};
 
 use sharedgrasp::math::iso_from_xyz_rpy;
 use sharedgrasp::robot::{ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, UrdfRobot};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
+use sharedgrasp::{LoadedScenario, Method, Setup};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));

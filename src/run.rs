@@ -22,9 +22,11 @@ use crate::systems::SharedGraspPlugin;
 /// One target's outcome.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TargetReport {
+    /// The target's `name` in the scenario (`target<i>` when it has none).
     pub name: String,
     /// TCP pose `[x, y, z, qx, qy, qz, qw]`, world frame.
     pub tcp: [f64; 7],
+    /// The jaw opening it was checked with, metres.
     pub jaw: f64,
     /// `feasible`, `unreachable`, `in_collision` or `gripper_blocked`.
     pub status: &'static str,
@@ -39,7 +41,9 @@ pub struct TargetReport {
 /// The grasp candidate set a run made or loaded.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct GraspSummary {
+    /// Candidates in the set.
     pub count: usize,
+    /// The set's content hash (see `GraspSet::hash`), as hex.
     pub hash: String,
     /// Sampler statistics, when the set was sampled.
     pub stats: Option<AntipodalStats>,
@@ -48,15 +52,20 @@ pub struct GraspSummary {
 /// The object poses a run drew.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PoseSummary {
+    /// Poses drawn (`sampling.count`).
     pub drawn: usize,
+    /// Poses kept: on the table and clear of every obstacle.
     pub kept: usize,
+    /// Poses dropped because the object would overlap an obstacle.
     pub overlapping_obstacles: usize,
+    /// Poses dropped because they lie off the table.
     pub off_the_table: usize,
 }
 
 /// One object pose, as `poses.json` lists it.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PoseEntry {
+    /// The placement and its SE(2) shift and turn on the table.
     #[serde(flatten)]
     pub table: TablePose,
     /// The object's pose in the world, `[x, y, z, qx, qy, qz, qw]`.
@@ -66,27 +75,38 @@ pub struct PoseEntry {
 /// What a run reports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RunReport {
+    /// The scenario file, as given.
     pub scenario: String,
+    /// The robot's name in its URDF.
     pub robot: String,
+    /// The chain's joint names, in the order of every configuration.
     pub joints: Vec<String>,
+    /// The IK solver in use (`analytic` or `numeric`).
     pub ik_solver: &'static str,
     /// Robot body pairs the allowed-collision matrix leaves to check.
     pub checked_self_pairs: usize,
+    /// The placements stage: every stable placement with its drop test.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub placements: Option<PlacementReport>,
+    /// The grasps stage: the candidate set.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grasps: Option<GraspSummary>,
+    /// The poses stage: what was drawn and kept.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub poses: Option<PoseSummary>,
+    /// The label stage: feasible (pose, grasp) pairs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub labelled: Option<LabelSummary>,
+    /// The shared stage: each pose pair's answer (method A).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub pairs: Vec<PairReport>,
     /// The plan stage's outcome per pair (the trajectories are in `plans.json`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub plans: Vec<PlanSummary>,
+    /// The dataset stage: what was labelled and assembled.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dataset: Option<crate::dataset::GenerateReport>,
+    /// The targets stage: each TCP target's outcome.
     pub targets: Vec<TargetReport>,
     /// What the user should know about the inputs (mesh defects, hulls standing in).
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -122,7 +142,9 @@ struct Products {
 /// What the label stage found.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LabelSummary {
+    /// Poses labelled.
     pub poses: usize,
+    /// Grasp candidates per pose.
     pub grasps: usize,
     /// Feasible (pose, grasp) pairs.
     pub feasible: usize,
@@ -131,27 +153,40 @@ pub struct LabelSummary {
 /// One pair's pick and place in a report.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PlanSummary {
+    /// Whether a pick and place was planned.
     pub success: bool,
+    /// Grasps tried, in the method's order, until one planned (or the limit).
     pub attempts: u32,
+    /// The grasp the plan uses.
     pub grasp: Option<u32>,
     /// Duration of the timed trajectory (s) and its points.
     pub duration_s: Option<f64>,
+    /// Points in the timed trajectory (0 when none).
     pub points: usize,
+    /// Why no plan was found, when none was.
     pub reason: Option<String>,
 }
 
 /// One pair of the shared stage.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PairReport {
+    /// The initial object pose `[x, y, z, qx, qy, qz, qw]`, world frame.
     pub init: [f64; 7],
+    /// The goal object pose, world frame.
     pub goal: [f64; 7],
+    /// Grasps feasible at the initial pose.
     pub feasible_init: usize,
+    /// Grasps feasible at the goal pose.
     pub feasible_goal: usize,
+    /// The shared grasps' ids.
     pub shared: Vec<u32>,
     /// Method A's pick and its configurations at both poses.
     pub selected: Option<u32>,
+    /// The pick's configuration at the initial pose.
     pub init_q: Option<Vec<f64>>,
+    /// The pick's configuration at the goal pose.
     pub goal_q: Option<Vec<f64>>,
+    /// Time to the answer, milliseconds.
     pub time_ms: f64,
 }
 

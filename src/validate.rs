@@ -38,13 +38,6 @@ fn require(ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<()
     }
 }
 
-/// `v` finite and > 0.
-pub fn positive(field: &str, v: f64) -> Result<(), FieldError> {
-    require(v.is_finite() && v > 0.0, field, || {
-        format!("must be positive and finite, got {v}")
-    })
-}
-
 /// `v` finite and >= 0.
 pub fn non_negative(field: &str, v: f64) -> Result<(), FieldError> {
     require(v.is_finite() && v >= 0.0, field, || {
@@ -79,8 +72,8 @@ mod tests {
 
     #[test]
     fn checks_refuse_nan_and_name_the_field() {
-        assert!(positive("a", f64::NAN).is_err());
-        assert!(positive("a", 0.0).is_err());
+        assert!(positive_at_most("a", f64::NAN, 1.0).is_err());
+        assert!(positive_at_most("a", 0.0, 1.0).is_err());
         assert!(non_negative("a", -0.0).is_ok());
         assert!(non_negative("a", f64::INFINITY).is_err());
         assert!(within("a", f64::NAN, 0.0, 1.0).is_err());

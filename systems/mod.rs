@@ -59,6 +59,35 @@ impl SharedGraspPlugin {
     /// [`SharedGraspSystems`] sets, into `schedule`: all an embedding program needs before it
     /// spawns `GraspCandidate`, `ObjectPose` and `PickPlaceTask` entities (or bare `WorldGrasp`
     /// queries) and runs the schedule.
+    ///
+    /// ```
+    /// use bevy_ecs::prelude::*;
+    /// use sharedgrasp::components::{ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps};
+    /// use sharedgrasp::{LoadedScenario, Method, Setup, SharedGraspPlugin, spawn_grasps};
+    ///
+    /// let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/bottle_57.ron");
+    /// let setup = Setup::build(&LoadedScenario::load(scenario.as_ref())?, &Default::default())?;
+    /// // the host's own world and schedule
+    /// let (mut world, mut schedule) = (World::new(), Schedule::default());
+    /// let (kinematics, scene) = setup.ecs_resources();
+    /// SharedGraspPlugin { kinematics, scene }.install(&mut world, &mut schedule);
+    /// spawn_grasps(&mut world, setup.grasps()?);
+    /// let poses = setup.draw("host", 2)?;
+    /// let init = world.spawn(ObjectPose(poses[0].1)).id();
+    /// let goal = world.spawn(ObjectPose(poses[1].1)).id();
+    /// let task = world
+    ///     .spawn((
+    ///         PickPlaceTask { init, goal, method: Method::A, seed: 0 },
+    ///         SharedGrasps::default(),
+    ///         SelectedGrasp::default(),
+    ///     ))
+    ///     .id();
+    /// schedule.run(&mut world);
+    /// let shared = &world.get::<SharedGrasps>(task).unwrap().0;
+    /// let pick = world.get::<SelectedGrasp>(task).unwrap().id;
+    /// assert_eq!(pick.is_some(), !shared.is_empty());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn install(self, world: &mut World, schedule: &mut Schedule) {
         use SharedGraspSystems as S;
         world.insert_resource(self.kinematics);

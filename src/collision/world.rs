@@ -21,7 +21,9 @@ pub use motion::{EdgeRates, ElementReach};
 pub enum BodyKind {
     /// A chain link (index into `Chain::links`).
     Link(usize),
+    /// A part of the gripper (palm or a finger).
     Gripper(GripperPart),
+    /// The table top, its surface at z = 0.
     Table,
     /// An obstacle (index in the scene's obstacle list).
     Obstacle(usize),
@@ -34,7 +36,10 @@ pub enum BodyKind {
 /// A named collision body.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Body {
+    /// The link's, gripper part's or obstacle's name (`table`, `object`, `held_object` for the
+    /// others): what hits and the allowed-collision matrix name.
     pub name: String,
+    /// What it is.
     pub kind: BodyKind,
 }
 
@@ -45,6 +50,7 @@ pub struct Element {
     pub body: usize,
     /// Transform from the body frame to the shape.
     pub local: Iso,
+    /// The parry3d shape, in its own frame.
     pub shape: SharedShape,
     /// Bounding sphere in the body frame (centre, radius), for the early out.
     center: Vector3<f64>,
@@ -324,8 +330,11 @@ impl Default for Table {
 /// A named obstacle at a fixed world pose.
 #[derive(Clone)]
 pub struct Obstacle {
+    /// Its name, as hits report it.
     pub name: String,
+    /// Its frame in the world.
     pub pose: Iso,
+    /// Its shape in its frame.
     pub shape: PlacedShape,
 }
 
@@ -365,7 +374,9 @@ impl<'a> CollisionQuery<'a> {
 /// Two bodies in contact (indices into `CollisionWorld::bodies`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Hit {
+    /// The first body (the moving one, for a robot-scene contact).
     pub a: usize,
+    /// The second body.
     pub b: usize,
 }
 
@@ -382,7 +393,9 @@ pub struct Scratch {
 /// Robot, gripper and scene as parry3d shapes. Cloning shares the shapes.
 #[derive(Clone)]
 pub struct CollisionWorld {
+    /// The robot's chain, whose configurations the queries give.
     pub chain: Chain,
+    /// The gripper on the flange, when the world has one.
     pub gripper: Option<Gripper>,
     bodies: Vec<Body>,
     /// Link and gripper primitives, gripper last.

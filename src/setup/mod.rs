@@ -112,8 +112,20 @@ pub struct Setup {
 
 impl Setup {
     /// Builds the set-up of `loaded`, with `packages` (from the command line) overriding the
-    /// scenario's own package folders. Warnings (a default limit used, primitives grown to cover
-    /// their meshes, SRDF pairs that touch) go to stderr, one line each, naming the file.
+    /// scenario's own package folders. Warnings (primitives grown to cover their meshes, SRDF
+    /// pairs that touch) go to stderr, one line each, naming the file.
+    ///
+    /// ```
+    /// use sharedgrasp::{LoadedScenario, Setup};
+    ///
+    /// let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/quickstart.ron");
+    /// let setup = Setup::build(&LoadedScenario::load(scenario.as_ref())?, &Default::default())?;
+    /// assert_eq!(setup.robot.chain.dof(), 6);
+    /// // made on first use, then kept
+    /// assert_eq!(setup.grasps()?.len(), 109);
+    /// assert!(!setup.placements()?.is_empty());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn build(loaded: &LoadedScenario, packages: &PackageMap) -> Result<Self, SetupError> {
         let srdf = match &loaded.scenario.robot.srdf {
             Some(f) => Some(Srdf::from_file(&loaded.resolve(f))?),
