@@ -41,9 +41,7 @@ use sharedgrasp::learning::mlp::Mlp;
 use sharedgrasp::learning::model::{EnergyModel, MODEL_FORMAT, ModelMeta, Thresholds};
 use sharedgrasp::math::iso_from_xyz_rpy;
 use sharedgrasp::planning::PlanningOptions;
-use sharedgrasp::robot::{
-    ChainSpec, MoveitLimits, PackageMap, PackageSearch, Srdf, UrdfRobot, joint_limits,
-};
+use sharedgrasp::robot::{ChainSpec, MoveitLimits, PackageMap, PackageSearch, Srdf, UrdfRobot};
 
 /// How long one case may take: generous, as the machine may be loaded; a reader that hangs or
 /// goes quadratic on a small file misses it by far.
@@ -1213,7 +1211,7 @@ fn load_limits(text: String) -> Result<MoveitLimits, String> {
 /// A file that loads resolves for our Nova2 into positive, finite limits and factors in (0, 1].
 fn usable_limits(y: &MoveitLimits) -> Result<(), TestCaseError> {
     let chain = common::nova2().chain;
-    let r = joint_limits::resolve(&chain, Some(y), &PlanningOptions::default())
+    let r = sharedgrasp::planning::limits::resolve(&chain, Some(y), &PlanningOptions::default())
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     for k in [&r.velocity, &r.acceleration] {
         prop_assert!(k.limits.iter().all(|v| v.is_finite() && *v > 0.0), "{r:?}");

@@ -7,10 +7,10 @@ mod common;
 use std::path::Path;
 
 use common::{nova2, repo};
-use sharedgrasp::planning::{JointLimit, PlanningOptions};
-use sharedgrasp::robot::joint_limits::{
+use sharedgrasp::planning::limits::{
     DEFAULT_ACCELERATION, DEFAULT_VELOCITY, LimitSource, ScalingSource, resolve,
 };
+use sharedgrasp::planning::{JointLimit, PlanningOptions};
 use sharedgrasp::robot::{Chain, MoveitLimits};
 use sharedgrasp::scenario::LoadedScenario;
 use sharedgrasp::setup::Setup;

@@ -8,7 +8,7 @@ use common::{nova2, official_nova2, random_q, rng};
 use sharedgrasp::collision::{MeshMode, enclose, shapes};
 use sharedgrasp::math::pose_error;
 use sharedgrasp::planning::PlanningOptions;
-use sharedgrasp::robot::joint_limits::{self, DEFAULT_ACCELERATION, DEFAULT_VELOCITY, LimitSource};
+use sharedgrasp::planning::limits::{self, DEFAULT_ACCELERATION, DEFAULT_VELOCITY, LimitSource};
 use sharedgrasp::robot::{IkKind, IkSolver, MoveitLimits, NumericOptions};
 
 fn shared_dir() -> std::path::PathBuf {
@@ -43,8 +43,7 @@ fn the_official_joint_limits_give_the_defaults_and_a_tenth() {
     )
     .unwrap();
     assert!(yaml.warnings.is_empty(), "{:?}", yaml.warnings);
-    let r =
-        joint_limits::resolve(&official.chain, Some(&yaml), &PlanningOptions::default()).unwrap();
+    let r = limits::resolve(&official.chain, Some(&yaml), &PlanningOptions::default()).unwrap();
     assert_eq!(r.velocity.limits, vec![DEFAULT_VELOCITY; 6]);
     assert_eq!(r.acceleration.limits, vec![DEFAULT_ACCELERATION; 6]);
     assert_eq!(r.velocity.sources, vec![LimitSource::Default; 6]);

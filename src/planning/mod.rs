@@ -11,6 +11,7 @@
 mod blend;
 mod cartesian;
 mod errors;
+pub mod limits;
 mod options;
 mod pick_place;
 mod rrt;
@@ -22,6 +23,7 @@ mod validity;
 pub use blend::{BlendedPath, distance_to_polyline};
 pub use cartesian::cartesian_line;
 pub use errors::{Blocked, PlanError};
+pub use limits::ResolvedLimits;
 pub use options::{JointLimit, OptionsError, PlanningOptions};
 pub use pick_place::{
     Load, PickPlacePlan, PickPlaceRequest, Planner, Segment, SegmentKind, Setting, plan_pick_place,

@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::limits::{DEFAULT_ACCELERATION, DEFAULT_VELOCITY};
 use super::timing::JointLimits;
-use crate::robot::joint_limits::{DEFAULT_ACCELERATION, DEFAULT_VELOCITY};
 
 /// A limit for every joint: one value for all, or one per joint in chain order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -118,7 +118,7 @@ pub struct PlanningOptions {
     pub max_deviation: f64,
     /// Joint velocity limits (rad/s), each positive and finite: one value for all joints or one
     /// per joint, overriding the robot's. `None` (the default): from the robot
-    /// ([`crate::robot::joint_limits::resolve`]: the `joint_limits.yaml`, the URDF, a default).
+    /// ([`crate::planning::limits::resolve`]: the `joint_limits.yaml`, the URDF, a default).
     pub velocity: Option<JointLimit>,
     /// Joint acceleration limits (rad/s^2), each positive and finite, as `velocity`.
     pub acceleration: Option<JointLimit>,
@@ -202,7 +202,7 @@ pub struct OptionsError {
 impl PlanningOptions {
     /// The limits a trajectory keeps, for a chain of `dof` joints: `velocity` and
     /// `acceleration` (a scenario fills them with the robot's, from
-    /// [`crate::robot::joint_limits::resolve`]), else the stated defaults
+    /// [`crate::planning::limits::resolve`]), else the stated defaults
     /// ([`DEFAULT_VELOCITY`], [`DEFAULT_ACCELERATION`]); times the scaling factors (1 when not
     /// given).
     pub fn joint_limits(&self, dof: usize) -> Result<JointLimits, OptionsError> {

@@ -13,7 +13,7 @@ mod urdf;
 pub use chain::{Chain, ChainLink, Joint, JointKind};
 pub use errors::RobotError;
 pub use ik::{IkKind, IkSolver, NumericOptions, Solutions};
-pub use joint_limits::{MoveitLimits, ResolvedLimits};
+pub use joint_limits::MoveitLimits;
 pub use packages::{PackageMap, PackageSearch};
 pub use srdf::{DisabledPair, GroupState, Srdf, SrdfChain, SrdfGroup};
 pub use urdf::{ChainSpec, GeometrySpec, LinkCollision, UrdfRobot};

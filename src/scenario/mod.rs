@@ -107,7 +107,7 @@ pub struct RobotSpec {
     pub seed_config: Option<ConfigSpec>,
     /// MoveIt's `joint_limits.yaml` for the robot, relative to the scenario: velocity and
     /// acceleration limits and default scaling factors, below `planning.velocity` and
-    /// `planning.acceleration` and above the URDF (see [`crate::robot::joint_limits::resolve`]).
+    /// `planning.acceleration` and above the URDF (see [`crate::planning::limits::resolve`]).
     #[serde(default)]
     pub joint_limits: Option<PathBuf>,
     /// How URDF collision meshes become shapes (`primitives`: boxes and cylinders fitted to hold

@@ -27,12 +27,9 @@ use crate::learning::fit::{FitError, Planned};
 use crate::learning::model::{EnergyModel, ModelError};
 use crate::math::Iso;
 use crate::objects::{ObjectModel, PlacementReport};
-use crate::planning::{JointLimit, PlanningOptions};
+use crate::planning::{JointLimit, PlanningOptions, ResolvedLimits, limits};
 use crate::resources::{CollisionScene, Kinematics};
-use crate::robot::{
-    ChainSpec, IkSolver, MoveitLimits, PackageMap, ResolvedLimits, RobotError, Srdf, UrdfRobot,
-    joint_limits,
-};
+use crate::robot::{ChainSpec, IkSolver, MoveitLimits, PackageMap, RobotError, Srdf, UrdfRobot};
 use crate::scenario::{ConfigSpec, GraspSource, LoadedScenario, ScenarioError};
 use crate::shared::SharedSearch;
 
@@ -550,7 +547,7 @@ fn named_config(
 
 /// The robot's joint velocity and acceleration limits and scaling factors, from
 /// `planning.velocity` / `planning.acceleration`, `robot.joint_limits`, the URDF and the stated
-/// defaults, in that order (see [`joint_limits::resolve`]).
+/// defaults, in that order (see [`limits::resolve`]).
 fn resolve_limits(
     loaded: &LoadedScenario,
     robot: &UrdfRobot,
@@ -559,7 +556,7 @@ fn resolve_limits(
         Some(p) => Some(MoveitLimits::from_file(&loaded.resolve(p))?),
         None => None,
     };
-    joint_limits::resolve(&robot.chain, yaml.as_ref(), &loaded.scenario.planning).map_err(|e| {
+    limits::resolve(&robot.chain, yaml.as_ref(), &loaded.scenario.planning).map_err(|e| {
         loaded
             .invalid_field(&format!("planning.{}", e.field), e.message)
             .into()
