@@ -43,7 +43,7 @@
 //!    placements, pose sampling), [`collision`] (parry3d scenes), [`physics`] (rapier drops),
 //!    [`grasps`], [`objects`].
 //! 3. [`planning`] (RRT-Connect, Cartesian segments, timing), [`feasibility`] (one grasp at one
-//!    pose), [`selection`] and [`pick_planner`] (the methods' picks and attempt loop),
+//!    pose), [`selection`] (the methods' picks; their attempt loop is the systems'),
 //!    [`learning`] (the energy models), [`dataset`] (planned data).
 //! 4. The ECS: [`components`], [`resources`], [`systems`]; [`shared`] and [`tasks`] drive them.
 //! 5. [`scenario`] (the file's schema and its checks) and [`setup`] (what it builds).
@@ -67,7 +67,7 @@ pub mod robot;
 pub mod dataset;
 pub mod feasibility;
 pub mod learning;
-pub mod pick_planner;
+mod pick_planner;
 pub mod planning;
 pub mod selection;
 

@@ -1,7 +1,7 @@
 //! The ECS systems: a thin layer that moves component data through the logic in `src/`.
 //!
 //! Each system gathers the entities it works on, calls the domain functions on them in parallel
-//! with rayon ([`crate::feasibility`], [`crate::selection`], [`crate::pick_planner`], ...) and
+//! with rayon ([`crate::feasibility`], [`crate::selection`], `pick_planner`, ...) and
 //! writes the answers back; every entity's result depends on its own data alone, so the output is
 //! the same for any thread count. The systems run in the order of [`SharedGraspSystems`];
 //! [`SharedGraspPlugin`] installs them, with their resources, into a host's `World` and

@@ -1,5 +1,5 @@
 //! Motion planning over task entities: each task with a `PlanMotion` request and a selection
-//! gets its candidates planned in order by [`crate::pick_planner`].
+//! gets its candidates planned in order by `pick_planner`.
 
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
