@@ -131,7 +131,7 @@ pub fn energy_grid(
             )));
         }
         Some(g) => g,
-        None => favourite(model, &grasps, &poses, &xs, &ys, &workspace)?,
+        None => favourite(model, grasps, &poses, &xs, &ys, &workspace)?,
     };
     let grasp = grasps.grasps[id].clone();
     let one = GraspSet {
