@@ -52,7 +52,7 @@ pub struct SharedAnswer {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SearchError {
     /// A J method was asked for without an energy model.
-    #[error("method {0:?} needs an energy model: give --model (or `with_model`)")]
+    #[error("method {0:?} needs an energy model (a search made with `SharedSearch::with_model`)")]
     NoModel(Method),
     /// A J method's pose rests in no stable placement, so the model cannot score it.
     #[error(

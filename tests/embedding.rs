@@ -252,7 +252,7 @@ fn pose_requests_become_labelled_object_poses() {
         workspace: Workspace::default(),
         method: SampleMethod::Uniform,
     });
-    spawn_grasps(&mut world, &grasps);
+    spawn_grasps(&mut world, grasps);
     world.spawn(PoseRequest { count: 40, seed: 9 });
     schedule.run(&mut world);
     let mut got: Vec<(f64, f64, usize)> = world

@@ -26,3 +26,14 @@ pub mod train;
 /// How a task picks its grasp, imported here alone so that the commands do not depend on which
 /// library module holds it.
 pub use sharedgrasp::selection::Method;
+
+/// A search error as the command line says it: a J method without a model is told the flag that
+/// loads one.
+pub fn search_error(e: &sharedgrasp::SearchError) -> String {
+    match e {
+        sharedgrasp::SearchError::NoModel(m) => {
+            format!("method {m:?} needs an energy model: give --model")
+        }
+        e => e.to_string(),
+    }
+}

@@ -122,7 +122,7 @@ impl<W: Write> Batch<'_, W> {
         for ((n, spec), a) in self.pending.drain(..).zip(answers) {
             let line = match a {
                 Ok(a) => PlanLine::new(spec.method, &a),
-                Err(e) => PlanLine::refused(spec.method, e.to_string()),
+                Err(e) => PlanLine::refused(spec.method, super::search_error(&e)),
             };
             if let (Some(dir), Some(t)) = (self.csv, &line.trajectory) {
                 let mut text = Vec::new();

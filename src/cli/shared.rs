@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, anyhow};
 use sharedgrasp::math::iso_from_array;
 use sharedgrasp::scenario::LoadedScenario;
 use sharedgrasp::setup::Setup;
@@ -100,7 +100,9 @@ pub fn run(args: Args) -> Result<()> {
             serde_json::from_str(line).with_context(|| format!("expected {TASK_FIELDS}"))?;
         let init = iso_from_array(&p.init).context("init")?;
         let goal = iso_from_array(&p.goal).context("goal")?;
-        let a = search.query(&init, &goal, p.method, seed ^ n as u64)?;
+        let a = search
+            .query(&init, &goal, p.method, seed ^ n as u64)
+            .map_err(|e| anyhow!(super::search_error(&e)))?;
         if common.json {
             // sorted_json: keys alphabetical at every level, as this line has always had them
             return sorted_json(&SharedLine::new(&a, p.method));
