@@ -141,39 +141,17 @@ pub struct SharedGrasps(pub Vec<u32>);
 #[derive(Component, Debug, Clone, Default, PartialEq)]
 pub struct GraspOrder(pub Vec<u32>);
 
-/// The task's chosen grasp and its two configurations (when the grasp is truly shared).
-///
-/// For A the choice is shared by construction; R's is unchecked (`shared` says whether it is);
-/// J^R and J^O verify their candidates in order and choose the first that passes.
+/// The task's chosen grasp and its two configurations (when the grasp is truly shared): the
+/// method's [`Pick`], written by the select systems.
 #[derive(Component, Debug, Clone, Default, PartialEq)]
-pub struct SelectedGrasp {
-    /// The chosen grasp id.
-    pub id: Option<u32>,
-    /// Whether the choice is feasible at both poses.
-    pub shared: bool,
-    /// Its configuration at the initial pose (joint values, chain order).
-    pub init_q: Option<Vec<f64>>,
-    /// Its configuration at the goal pose.
-    pub goal_q: Option<Vec<f64>>,
-    /// The method's first pick.
-    pub first: Option<u32>,
-    /// Whether the first pick is truly shared (the paper's S_G).
-    pub first_shared: bool,
-    /// Candidates verified with IK and collision before the answer (J methods).
-    pub verified: u32,
-}
+pub struct SelectedGrasp(pub Pick);
 
-impl From<Pick> for SelectedGrasp {
-    fn from(p: Pick) -> Self {
-        Self {
-            id: p.id,
-            shared: p.shared,
-            init_q: p.init_q,
-            goal_q: p.goal_q,
-            first: p.first,
-            first_shared: p.first_shared,
-            verified: p.verified,
-        }
+// the component is the selection's `Pick` on a task entity: its fields read through
+impl std::ops::Deref for SelectedGrasp {
+    type Target = Pick;
+
+    fn deref(&self) -> &Pick {
+        &self.0
     }
 }
 

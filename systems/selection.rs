@@ -27,7 +27,7 @@ fn write_back(
     selected: &mut Mut<SelectedGrasp>,
     order: Option<&mut Mut<GraspOrder>>,
 ) {
-    let sel = SelectedGrasp::from(new.pick);
+    let sel = SelectedGrasp(new.pick);
     // write only what changed, so hosts watching for changes see real ones
     if **selected != sel {
         **selected = sel;
