@@ -7,7 +7,7 @@ use sharedgrasp::learning::fit::ModelKind;
 use sharedgrasp::scenario::LoadedScenario;
 use sharedgrasp::setup::Setup;
 
-use super::args::set_threads;
+use super::args::{PackageArgs, set_threads};
 use super::lines::say;
 
 /// `sharedgrasp train`.
@@ -34,13 +34,16 @@ pub struct Args {
     /// Print the model's metadata as JSON instead of a summary.
     #[arg(long)]
     json: bool,
+    // the set-up that gives the grasp set loads the robot too, which may need packages
+    #[command(flatten)]
+    packages: PackageArgs,
 }
 
 /// Trains the model and writes it to `--out` (safetensors).
 pub fn run(args: Args) -> Result<()> {
     set_threads(args.threads)?;
     let loaded = LoadedScenario::load(&args.scenario)?;
-    let planned = Setup::build(&loaded, &Default::default())?.planned(&args.data)?;
+    let planned = Setup::build(&loaded, &args.packages.map())?.planned(&args.data)?;
     let model = sharedgrasp::learning::fit::fit(
         &planned,
         args.model,
