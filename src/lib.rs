@@ -65,6 +65,7 @@ pub mod physics;
 pub mod robot;
 
 pub mod dataset;
+pub mod execution;
 pub mod feasibility;
 pub mod learning;
 mod pick_planner;

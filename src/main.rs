@@ -42,6 +42,9 @@ enum Command {
     /// Gather the experiments' results into one Markdown report (EXPERIMENTS.md), each table
     /// beside the paper's with a line on each difference.
     Report(cli::report::Args),
+    /// Execute plans in rapier physics: JSON lines of plans (as `plan --json` writes them) or of
+    /// tasks (planned first) on stdin, one outcome line per line.
+    Execute(cli::execute::Args),
     /// Plan pick-and-place motions: JSON lines of tasks on stdin
     /// ({"init": pose, "goal": pose, "method": "A"|"R"|"JR"|"JO"}), one result line per task.
     Plan(cli::plan::Args),
@@ -101,6 +104,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         Command::Experiment(args) => cli::experiment::run(args),
         Command::Report(args) => cli::report::run(args),
         Command::Plan(args) => cli::plan::run(args),
+        Command::Execute(args) => cli::execute::run(args),
         Command::Bench(args) => cli::bench::run(args),
         Command::Render(args) => cli::render::run(args),
         Command::Plot(args) => cli::plot::run(args),

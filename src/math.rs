@@ -95,6 +95,12 @@ pub fn to_parry(p: &Iso) -> parry3d::math::Pose {
     f.into()
 }
 
+/// Converts parry's (and rapier's) `f32` pose type back to a kinematic pose.
+pub fn from_parry(p: &parry3d::math::Pose) -> Iso {
+    let f: Isometry3<f32> = (*p).into();
+    f.cast::<f64>()
+}
+
 /// Position and orientation distance between two poses: metres, and radians of the relative rotation.
 pub fn pose_error(a: &Iso, b: &Iso) -> (f64, f64) {
     let dp = (a.translation.vector - b.translation.vector).norm();

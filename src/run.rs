@@ -381,9 +381,9 @@ pub fn run(
                     })
                     .collect();
                 let mut lines = Vec::new();
-                for a in search.run_tasks(&specs, Some(&start)) {
+                for (spec, a) in specs.iter().zip(search.run_tasks(&specs, Some(&start))) {
                     let a = a.map_err(|e| setup.invalid("sampling.pairs", e.to_string()))?;
-                    let line = crate::tasks::PlanLine::new(Method::A, &a);
+                    let line = crate::tasks::PlanLine::new(spec, &a);
                     report.plans.push(PlanSummary {
                         success: line.success,
                         attempts: line.attempts,

@@ -3,7 +3,7 @@
 //! qw]`, world frame; `method` defaults to A; an optional `"seed"`), one result out per line.
 
 use crate::components::MotionPlan;
-use crate::math::iso_from_array;
+use crate::math::{iso_from_array, iso_to_array};
 use crate::selection::Method;
 use crate::shared::{TaskAnswer, TaskSpec};
 
@@ -53,13 +53,20 @@ pub struct PlanLine {
     pub reason: Option<String>,
     /// The method's first pick was truly shared (the paper's S_G).
     pub first_shared: bool,
+    /// The object's initial pose, world frame, `[x, y, z, qx, qy, qz, qw]`.
+    pub init: [f64; 7],
+    /// The object's goal pose, world frame.
+    pub goal: [f64; 7],
     /// The planned motion.
     pub trajectory: Option<crate::planning::Trajectory>,
+    /// The plan executed in physics, when asked for (`plan --execute`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub execution: Option<crate::execution::Execution>,
 }
 
 impl PlanLine {
-    /// The line for a task of `method` from its answer (a task never planned: "not planned").
-    pub fn new(method: Method, answer: &TaskAnswer) -> Self {
+    /// The line for `task` from its answer (a task never planned: "not planned").
+    pub fn new(task: &TaskSpec, answer: &TaskAnswer) -> Self {
         let plan = answer.plan.clone().unwrap_or(MotionPlan {
             success: false,
             attempts: 0,
@@ -71,23 +78,29 @@ impl PlanLine {
             success: plan.success,
             attempts: plan.attempts,
             grasp: plan.grasp,
-            method,
+            method: task.method,
             reason: plan.reason,
             first_shared: answer.answer.first_shared,
+            init: iso_to_array(&task.init),
+            goal: iso_to_array(&task.goal),
             trajectory: plan.trajectory,
+            execution: None,
         }
     }
 
     /// A failed line for a task that could not even be searched.
-    pub fn refused(method: Method, reason: String) -> Self {
+    pub fn refused(task: &TaskSpec, reason: String) -> Self {
         Self {
             success: false,
             attempts: 0,
             grasp: None,
-            method,
+            method: task.method,
             reason: Some(reason),
             first_shared: false,
+            init: iso_to_array(&task.init),
+            goal: iso_to_array(&task.goal),
             trajectory: None,
+            execution: None,
         }
     }
 }

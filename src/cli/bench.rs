@@ -42,6 +42,9 @@ pub struct Args {
     /// Methods `bench plan` runs, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "A,JO")]
     methods: Vec<String>,
+    /// `bench plan` without executing the plans in physics (no S_E).
+    #[arg(long)]
+    no_execute: bool,
 }
 
 /// Measures the figure over `--pairs` pose pairs drawn from the scenario.
@@ -114,13 +117,29 @@ pub fn run(args: Args) -> Result<()> {
             if methods.iter().any(|m| m.predicts()) && args.model.is_none() {
                 bail!("--methods: JR and JO need --model");
             }
-            let b = measure::plan(&setup, args.model.as_deref(), pairs, &methods)?;
+            let b = measure::plan(
+                &setup,
+                args.model.as_deref(),
+                pairs,
+                &methods,
+                !args.no_execute,
+            )?;
             if common.json {
                 return say(serde_json::to_string(&b)?);
             }
             for m in &b.methods {
+                let executed = match (m.s_e, m.s_e_planned, m.execute_ms_per_plan) {
+                    (Some(all), Some(planned), Some(ms)) => format!(
+                        "; S_E {:.1} % ({:.1} % of the plans; failures {:?}), {:.1} ms per execution",
+                        100.0 * all,
+                        100.0 * planned,
+                        m.execution_failures,
+                        ms
+                    ),
+                    _ => String::new(),
+                };
                 say(format!(
-                    "{:?}: S_M {:.1} % ({:.1} % of the {} tasks with a shared grasp), N {:.2}, {:.1} ms per task",
+                    "{:?}: S_M {:.1} % ({:.1} % of the {} tasks with a shared grasp), N {:.2}, {:.1} ms per task{executed}",
                     m.method,
                     100.0 * m.s_m,
                     100.0 * m.s_m_possible,

@@ -9,6 +9,7 @@ pub mod args;
 pub mod bench;
 pub mod check_collision;
 pub mod dataset;
+pub mod execute;
 pub mod experiment;
 pub mod fk;
 pub mod grasps;

@@ -4,6 +4,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
+use rayon::prelude::*;
+use sharedgrasp::execution::ExecutionScene;
 use sharedgrasp::scenario::{ConfigSpec, LoadedScenario};
 use sharedgrasp::setup::Setup;
 use sharedgrasp::shared::{SharedSearch, TaskSpec};
@@ -35,6 +37,10 @@ pub struct Args {
     /// The share of the acceleration limits, in (0, 1], as `--velocity-scaling`.
     #[arg(long)]
     acceleration_scaling: Option<f64>,
+    /// Also execute each plan in rapier physics (the scenario's `execution` section) and add
+    /// its outcome to the line as `execution` (see `sharedgrasp execute`).
+    #[arg(long)]
+    execute: bool,
     /// Also write each planned trajectory as CSV (the JSON point fields: `t,time_from_start.sec,..,positions.J..,velocities.J..,accelerations.J..,gripper`) to DIR/task-LINE.csv.
     #[arg(long)]
     csv: Option<PathBuf>,
@@ -47,33 +53,20 @@ pub fn run(args: Args) -> Result<()> {
     if args.batch == 0 {
         bail!("--batch must be at least 1");
     }
-    let mut loaded = LoadedScenario::load(&common.scenario)?;
-    // the request's factors over the scenario's, in the range the options state
-    let planning = &mut loaded.scenario.planning;
-    planning.velocity_scaling = args.velocity_scaling.or(planning.velocity_scaling);
-    planning.acceleration_scaling = args.acceleration_scaling.or(planning.acceleration_scaling);
-    planning
-        .validate()
-        .map_err(|e| anyhow!("--{}: {}", e.field.replace('_', "-"), e.message))?;
-    let packages = common.packages.map();
-    let setup = Setup::build(&loaded, &packages)?;
-    let start = match &args.start {
-        Some(q) => setup.config(q, "--start")?,
-        None => setup.seed_config.clone(),
+    let scaling = (args.velocity_scaling, args.acceleration_scaling);
+    let mut session = Session::open(
+        common,
+        args.model.as_deref(),
+        args.start.as_ref(),
+        Some(scaling),
+    )?;
+    let scene = match args.execute {
+        true => Some(session.setup.execution_scene()?),
+        false => None,
     };
-    setup
-        .robot
-        .chain
-        .check_config(&start)
-        .map_err(|e| anyhow!("--start: {e}"))?;
-    let mut search = match &args.model {
-        Some(m) => setup.shared_search_with_model(m)?,
-        None => setup.shared_search()?,
-    };
-    let seed = sharedgrasp::hash::stage_seed(loaded.scenario.seed, "plan");
     let mut batch = Batch {
-        search: &mut search,
-        start: &start,
+        session: &mut session,
+        scene: scene.as_ref(),
         csv: args.csv.as_deref(),
         json: common.json,
         out: std::io::BufWriter::new(std::io::stdout().lock()),
@@ -84,14 +77,7 @@ pub fn run(args: Args) -> Result<()> {
         if line.trim().is_empty() {
             continue;
         }
-        // the task seed stays the 0-based line index it always was
-        let spec = expect_object(&line, TASK_FIELDS)
-            .map_err(|e| e.to_string())
-            .and_then(|()| sharedgrasp::tasks::parse(&line, seed ^ (n - 1) as u64))
-            .map_err(|e| anyhow!("<stdin>:{n}: {e}"))?;
-        if spec.method.predicts() && args.model.is_none() {
-            bail!("<stdin>:{n}: method {:?} needs --model", spec.method);
-        }
+        let spec = parse_task(batch.session, n, &line, args.model.is_some())?;
         batch.pending.push((n, spec));
         if batch.pending.len() == args.batch {
             batch.flush()?;
@@ -102,10 +88,89 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// What planning stdin's tasks needs: the set-up, the search over its grasps (with the model,
+/// when given), the start configuration and the tasks' seed.
+pub struct Session {
+    /// The scenario's set-up.
+    pub setup: Setup,
+    search: SharedSearch,
+    start: Vec<f64>,
+    seed: u64,
+}
+
+impl Session {
+    /// Loads the scenario of `common` with `model` for the J methods, from `start` (default the
+    /// seed configuration); `scaling` gives `plan`'s velocity and acceleration scaling factors
+    /// over the scenario's.
+    pub fn open(
+        common: &ScenarioArgs,
+        model: Option<&Path>,
+        start: Option<&ConfigSpec>,
+        scaling: Option<(Option<f64>, Option<f64>)>,
+    ) -> Result<Self> {
+        let mut loaded = LoadedScenario::load(&common.scenario)?;
+        if let Some((velocity, acceleration)) = scaling {
+            // the request's factors over the scenario's, in the range the options state
+            let planning = &mut loaded.scenario.planning;
+            planning.velocity_scaling = velocity.or(planning.velocity_scaling);
+            planning.acceleration_scaling = acceleration.or(planning.acceleration_scaling);
+            planning
+                .validate()
+                .map_err(|e| anyhow!("--{}: {}", e.field.replace('_', "-"), e.message))?;
+        }
+        let setup = Setup::build(&loaded, &common.packages.map())?;
+        let start = match start {
+            Some(q) => setup.config(q, "--start")?,
+            None => setup.seed_config.clone(),
+        };
+        setup
+            .robot
+            .chain
+            .check_config(&start)
+            .map_err(|e| anyhow!("--start: {e}"))?;
+        let search = match model {
+            Some(m) => setup.shared_search_with_model(m)?,
+            None => setup.shared_search()?,
+        };
+        let seed = sharedgrasp::hash::stage_seed(loaded.scenario.seed, "plan");
+        Ok(Self {
+            setup,
+            search,
+            start,
+            seed,
+        })
+    }
+
+    /// Plans `tasks` together, one line each, in order.
+    pub fn plan(&mut self, tasks: &[TaskSpec]) -> Vec<PlanLine> {
+        let answers = self.search.run_tasks(tasks, Some(&self.start));
+        (tasks.iter().zip(answers))
+            .map(|(spec, a)| match a {
+                Ok(a) => PlanLine::new(spec, &a),
+                Err(e) => PlanLine::refused(spec, super::search_error(&e)),
+            })
+            .collect()
+    }
+}
+
+/// Reads the task on stdin line `n` (its seed is the 0-based line index unless it gives one);
+/// refuses a J method without a model.
+pub fn parse_task(session: &Session, n: usize, line: &str, has_model: bool) -> Result<TaskSpec> {
+    let spec = expect_object(line, TASK_FIELDS)
+        .map_err(|e| e.to_string())
+        .and_then(|()| sharedgrasp::tasks::parse(line, session.seed ^ (n - 1) as u64))
+        .map_err(|e| anyhow!("<stdin>:{n}: {e}"))?;
+    if spec.method.predicts() && !has_model {
+        bail!("<stdin>:{n}: method {:?} needs --model", spec.method);
+    }
+    Ok(spec)
+}
+
 /// The tasks read and not yet planned, with what planning them needs.
 struct Batch<'a, W> {
-    search: &'a mut SharedSearch,
-    start: &'a [f64],
+    session: &'a mut Session,
+    /// The physics scene, with `--execute`.
+    scene: Option<&'a ExecutionScene>,
     /// The `--csv` folder.
     csv: Option<&'a Path>,
     json: bool,
@@ -115,15 +180,31 @@ struct Batch<'a, W> {
 }
 
 impl<W: Write> Batch<'_, W> {
-    /// Plans the pending tasks together and writes their lines (and CSV files), in input order.
+    /// Plans the pending tasks together (and executes their plans, in parallel, with
+    /// `--execute`), and writes their lines (and CSV files), in input order.
     fn flush(&mut self) -> Result<()> {
         let specs: Vec<_> = self.pending.iter().map(|(_, t)| *t).collect();
-        let answers = self.search.run_tasks(&specs, Some(self.start));
-        for ((n, spec), a) in self.pending.drain(..).zip(answers) {
-            let line = match a {
-                Ok(a) => PlanLine::new(spec.method, &a),
-                Err(e) => PlanLine::refused(spec.method, super::search_error(&e)),
-            };
+        let mut lines = self.session.plan(&specs);
+        if let Some(scene) = self.scene {
+            lines
+                .par_iter_mut()
+                .zip(&specs)
+                .zip(&self.pending)
+                .try_for_each(|((line, spec), (n, _))| -> Result<()> {
+                    line.execution = Some(match &line.trajectory {
+                        Some(t) => scene
+                            .execute(t, &spec.init, &spec.goal)
+                            .map_err(|e| anyhow!("<stdin>:{n}: {e}"))?,
+                        None => scene.not_planned(
+                            &spec.init,
+                            &spec.goal,
+                            line.reason.as_deref().unwrap_or("no plan"),
+                        ),
+                    });
+                    Ok(())
+                })?;
+        }
+        for ((n, _), line) in self.pending.drain(..).zip(lines) {
             if let (Some(dir), Some(t)) = (self.csv, &line.trajectory) {
                 let mut text = Vec::new();
                 t.write_csv(&mut text)?;
@@ -143,7 +224,7 @@ impl<W: Write> Batch<'_, W> {
 
 /// A task's outcome in words.
 fn summary(line: &PlanLine) -> String {
-    match (&line.trajectory, line.grasp) {
+    let planned = match (&line.trajectory, line.grasp) {
         (Some(t), Some(g)) => format!(
             "planned with grasp {g} after {} attempt(s): {} points, {:.2} s",
             line.attempts,
@@ -155,5 +236,11 @@ fn summary(line: &PlanLine) -> String {
             line.attempts,
             line.reason.as_deref().unwrap_or("no reason given")
         ),
+    };
+    match &line.execution {
+        Some(e) if line.trajectory.is_some() => {
+            format!("{planned}; {}", super::execute::summary(e))
+        }
+        _ => planned,
     }
 }

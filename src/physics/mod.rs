@@ -17,7 +17,8 @@ use nalgebra::{Isometry3, Vector3};
 use rapier3d::math::Pose;
 use rapier3d::parry::shape::ConvexPolyhedron;
 use rapier3d::prelude::{
-    ColliderBuilder, MassProperties as RapierMass, PhysicsWorld, RigidBodyBuilder, SharedShape,
+    ColliderBuilder, MassProperties as RapierMass, PhysicsWorld, RigidBody, RigidBodyBuilder,
+    SharedShape,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -50,6 +51,9 @@ pub enum ColliderKind {
     /// Parry's VHACD convex decomposition (rapier's `ColliderBuilder::convex_decomposition`):
     /// closer to a concave object, much slower to build.
     Decomposition,
+    /// The triangle mesh itself: exact, for a body that touches only convex shapes (fingers, a
+    /// table).
+    Mesh,
 }
 
 /// Options of [`drop_test`].
@@ -155,27 +159,53 @@ fn failed(pose: &Iso, why: &str) -> DropResult {
     }
 }
 
-/// The object's collision shape: the base shape plus "feet" (see [`feet`]).
+/// The object's collision shape: the base shape plus "feet" (see [`feet`]) under every hull face
+/// of more than four corners.
 fn collider_shape(mesh: &TriMesh, kind: ColliderKind) -> Option<SharedShape> {
+    collider_shape_on(mesh, kind, &|_| true)
+}
+
+/// [`collider_shape`] with feet only under the faces whose outward normal (object frame) is
+/// within a degree of one of `support` (the faces the object is put down on): each foot is a
+/// shape of its own in contact, and feet on faces the table never meets only cost contact points
+/// wherever a finger touches the face.
+pub(crate) fn collider_shape_resting_on(
+    mesh: &TriMesh,
+    kind: ColliderKind,
+    support: &[Vector3<f64>],
+) -> Option<SharedShape> {
+    let cos = 1f64.to_radians().cos();
+    let keep = |n: Vector3<f64>| support.iter().any(|s| s.normalize().dot(&n) >= cos);
+    collider_shape_on(mesh, kind, &keep)
+}
+
+/// The collision shape with feet under the hull faces whose outward normal `keep` accepts.
+fn collider_shape_on(
+    mesh: &TriMesh,
+    kind: ColliderKind,
+    keep: &dyn Fn(Vector3<f64>) -> bool,
+) -> Option<SharedShape> {
     let v = mesh.parry_vertices();
     let hull = SharedShape::convex_hull(&v)?;
-    let feet = feet(hull.as_convex_polyhedron()?);
-    let mut parts: Vec<(Pose, SharedShape)> = match kind {
-        ColliderKind::Hull => {
-            if feet.is_empty() {
-                return Some(hull);
-            }
-            vec![(Pose::IDENTITY, hull)]
+    if kind == ColliderKind::Mesh {
+        // contacts come triangle by triangle, so a face of many corners needs no feet
+        let flags = rapier3d::parry::shape::TriMeshFlags::FIX_INTERNAL_EDGES;
+        return SharedShape::trimesh_with_flags(v, mesh.triangles.clone(), flags).ok();
+    }
+    let feet = feet(hull.as_convex_polyhedron()?, keep);
+    let mut parts: Vec<(Pose, SharedShape)> = if kind == ColliderKind::Hull {
+        if feet.is_empty() {
+            return Some(hull);
         }
-        ColliderKind::Decomposition => {
-            if mesh.triangles.is_empty() {
-                return None;
-            }
-            let d = SharedShape::convex_decomposition(&v, &mesh.triangles);
-            match d.as_compound() {
-                Some(c) => c.shapes().to_vec(),
-                None => vec![(Pose::IDENTITY, d)],
-            }
+        vec![(Pose::IDENTITY, hull)]
+    } else {
+        if mesh.triangles.is_empty() {
+            return None;
+        }
+        let d = SharedShape::convex_decomposition(&v, &mesh.triangles);
+        match d.as_compound() {
+            Some(c) => c.shapes().to_vec(),
+            None => vec![(Pose::IDENTITY, d)],
         }
     };
     parts.extend(feet.into_iter().map(|f| (Pose::IDENTITY, f)));
@@ -191,7 +221,7 @@ fn collider_shape(mesh: &TriMesh, kind: ColliderKind) -> Option<SharedShape> {
 /// supported on a sliver at one side of it and rocks without end. With the feet, the contact
 /// points span the whole face. They lie inside the hull, so the shape the table can touch is
 /// unchanged (the mass properties are set explicitly, so they do not count either).
-fn feet(hull: &ConvexPolyhedron) -> Vec<SharedShape> {
+fn feet(hull: &ConvexPolyhedron, keep: &dyn Fn(Vector3<f64>) -> bool) -> Vec<SharedShape> {
     let pts = hull.points();
     let interior = pts.iter().copied().sum::<rapier3d::math::Vector>() / pts.len() as f32;
     let adj = hull.vertices_adj_to_face();
@@ -201,7 +231,8 @@ fn feet(hull: &ConvexPolyhedron) -> Vec<SharedShape> {
             face.first_vertex_or_edge as usize,
             face.num_vertices_or_edges as usize,
         );
-        if n <= 4 {
+        let normal = face.normal;
+        if n <= 4 || !keep(Vector3::new(normal.x, normal.y, normal.z).cast::<f64>()) {
             continue;
         }
         // the face's corners, without vertices in the middle of a side
@@ -279,6 +310,58 @@ fn bounds(mesh: &TriMesh, pose: &Iso) -> (Vector3<f64>, Vector3<f64>) {
     )
 }
 
+/// Watches a body come to rest: its speeds below [`REST_LINEAR`] and [`REST_ANGULAR`] for
+/// [`REST_TIME`], or its pose within those speeds times [`REST_TIME`] of where it was
+/// [`REST_TIME`] ago, throughout (contact jitter of a tall object on a small face can keep the
+/// speeds just above the thresholds while it goes nowhere).
+pub(crate) struct RestWatch {
+    /// Steps the speeds have stayed below the thresholds.
+    calm: usize,
+    /// Steps the pose has stayed within the ball around `anchor`.
+    still: usize,
+    anchor: Pose,
+    /// Steps in [`REST_TIME`].
+    need: usize,
+    /// The body's centre of mass in its frame.
+    com: rapier3d::math::Vector,
+}
+
+impl RestWatch {
+    /// Starts watching `body`, whose centre of mass in its own frame is `com`, stepped `rate`
+    /// times a second.
+    pub(crate) fn new(body: &RigidBody, com: Vector3<f64>, rate: f64) -> Self {
+        let c = com.cast::<f32>();
+        Self {
+            calm: 0,
+            still: 0,
+            anchor: *body.position(),
+            need: (REST_TIME * rate).ceil() as usize,
+            com: rapier3d::math::Vector::new(c.x, c.y, c.z),
+        }
+    }
+
+    /// Takes the body after one more step; true once it has come to rest.
+    pub(crate) fn update(&mut self, b: &RigidBody) -> bool {
+        let (v, w) = (b.linvel().length() as f64, b.angvel().length() as f64);
+        self.calm = if v < REST_LINEAR && w < REST_ANGULAR {
+            self.calm + 1
+        } else {
+            0
+        };
+        let (ball_lin, ball_ang) = (REST_LINEAR * REST_TIME, REST_ANGULAR * REST_TIME);
+        let pos = *b.position();
+        let moved = ((pos * self.com) - (self.anchor * self.com)).length() as f64;
+        let turned = pos.rotation.angle_between(self.anchor.rotation) as f64;
+        if moved < ball_lin && turned < ball_ang {
+            self.still += 1;
+        } else {
+            self.anchor = pos;
+            self.still = 0;
+        }
+        self.calm >= self.need || self.still >= self.need
+    }
+}
+
 fn simulate(
     shape: &SharedShape,
     mesh: &TriMesh,
@@ -344,16 +427,7 @@ fn simulate(
     );
 
     let steps = (opts.max_time * RATE).ceil().max(0.0) as usize;
-    let need = (REST_TIME * RATE).ceil() as usize;
-    // speeds below the thresholds for REST_TIME ...
-    let mut calm = 0;
-    // ... or the pose within REST_LINEAR * REST_TIME and REST_ANGULAR * REST_TIME of where it was
-    // REST_TIME ago, throughout (contact jitter of a tall object on a small face can keep the
-    // speeds just above the thresholds while it goes nowhere)
-    let com = rapier3d::math::Vector::new(c.x, c.y, c.z);
-    let (ball_lin, ball_ang) = (REST_LINEAR * REST_TIME, REST_ANGULAR * REST_TIME);
-    let mut anchor = *world.bodies[body].position();
-    let mut still = 0;
+    let mut rest = RestWatch::new(&world.bodies[body], mass.com, RATE);
     let mut settled = false;
     let mut diverged = false;
     for _ in 0..steps {
@@ -364,21 +438,7 @@ fn simulate(
             diverged = true;
             break;
         }
-        calm = if v < REST_LINEAR && w < REST_ANGULAR {
-            calm + 1
-        } else {
-            0
-        };
-        let pos = *b.position();
-        let moved = ((pos * com) - (anchor * com)).length() as f64;
-        let turned = pos.rotation.angle_between(anchor.rotation) as f64;
-        if moved < ball_lin && turned < ball_ang {
-            still += 1;
-        } else {
-            anchor = pos;
-            still = 0;
-        }
-        if calm >= need || still >= need {
+        if rest.update(b) {
             settled = true;
             break;
         }

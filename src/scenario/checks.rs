@@ -158,6 +158,7 @@ impl LoadedScenario {
         if e.trials == 0 {
             return Err(self.invalid("experiment.trials", "must be at least 1"));
         }
+        self.options("execution", self.scenario.execution.validate())?;
         self.scenario
             .planning
             .validate()

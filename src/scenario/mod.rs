@@ -55,6 +55,9 @@ pub struct Scenario {
     /// The motion planner's settings (RRT-Connect, Cartesian segments, timing, attempts).
     #[serde(default)]
     pub planning: crate::planning::PlanningOptions,
+    /// How plans are executed in physics: grip force, friction, density, tolerance.
+    #[serde(default)]
+    pub execution: crate::execution::ExecutionOptions,
     /// What `run` does, in order (default: `[targets]`).
     #[serde(default = "default_stages")]
     pub stages: Vec<StageName>,

@@ -17,9 +17,10 @@ use crate::collision::{CollisionError, CollisionWorld, Obstacle, PlacedShape};
 use crate::dataset::{
     DatasetSpec, GenerateError, GenerateOptions, GenerateReport, Labelling, PoseSource,
 };
-use crate::geometry::Gripper;
+use crate::execution::{ExecutionScene, ObjectBody};
 use crate::geometry::placement::Placement;
 use crate::geometry::poses::TablePose;
+use crate::geometry::{Gripper, MassProperties};
 use crate::grasps::GraspSet;
 use crate::grasps::antipodal::AntipodalStats;
 use crate::hash::stage_seed;
@@ -358,6 +359,24 @@ impl Setup {
                 margin: self.loaded.scenario.collision.margin,
             },
         )
+    }
+
+    /// What executing the scenario's plans in physics needs: the collision world and the object
+    /// as a rapier body, with the scenario's `execution` options (the object's density unless
+    /// they give one). The object's convex decomposition is made here, once.
+    pub fn execution_scene(&self) -> Result<ExecutionScene, SetupError> {
+        let model = self.require_object("executing a plan")?;
+        let opts = self.loaded.scenario.execution.clone();
+        let bad = |e: String| self.invalid("object.mesh", format!("{}: {e}", model.path.display()));
+        let mass = match opts.density {
+            Some(d) => MassProperties::of(&model.mesh, d)
+                .ok_or_else(|| bad("the mesh encloses no volume".into()))?,
+            None => model.mass.clone(),
+        };
+        let support: Vec<_> = self.placements()?.iter().map(|p| p.normal).collect();
+        let body =
+            ObjectBody::new(&model.mesh, mass, &support, &opts).map_err(|e| bad(e.to_string()))?;
+        Ok(ExecutionScene::new(self.world.clone(), body, opts))
     }
 
     /// A shared-grasp search session over the scenario's grasp set.

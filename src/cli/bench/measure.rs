@@ -3,8 +3,12 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use crate::cli::Method;
+use sharedgrasp::execution::{Execution, ExecutionScene};
 use sharedgrasp::math::Iso;
+use sharedgrasp::planning::Trajectory;
 use sharedgrasp::setup::{Setup, SetupError};
 use sharedgrasp::shared::TaskSpec;
 
@@ -158,6 +162,15 @@ pub struct MethodPlanning {
     pub ms_per_task: f64,
     /// Failed tasks by the reason their last attempt failed (its first clause).
     pub failures: std::collections::BTreeMap<String, usize>,
+    /// Tasks whose plan, executed in rapier physics, put the object down within the
+    /// scenario's `execution.tolerance` of its goal, of all tasks (`None` with `--no-execute`).
+    pub s_e: Option<f64>,
+    /// The same, of the tasks the method planned: how many plans worked in physics.
+    pub s_e_planned: Option<f64>,
+    /// Executed plans that failed, by the reason (`dropped`, `slipped`, ...).
+    pub execution_failures: std::collections::BTreeMap<String, usize>,
+    /// Mean wall time per executed plan (plans run in parallel), ms.
+    pub execute_ms_per_plan: Option<f64>,
 }
 
 /// A failure's category: the reason without the grasp id and the details after its first
@@ -174,13 +187,19 @@ fn category(reason: &str) -> String {
 }
 
 /// Draws `tasks` pose pairs (stream `bench/plan`) and plans each with every method in
-/// `methods` from the scenario's seed configuration.
+/// `methods` from the scenario's seed configuration; with `execute`, also executes every plan in
+/// physics (S_E).
 pub fn plan(
     setup: &Setup,
     model: Option<&Path>,
     tasks: usize,
     methods: &[Method],
+    execute: bool,
 ) -> Result<PlanBench, SetupError> {
+    let scene = match execute {
+        true => Some(setup.execution_scene()?),
+        false => None,
+    };
     let mut search = match model {
         Some(m) => setup.shared_search_with_model(m)?,
         None => setup.shared_search()?,
@@ -206,25 +225,51 @@ pub fn plan(
         let (mut ok, mut ok_possible, mut attempts) = (0usize, 0usize, 0u64);
         let mut failures = std::collections::BTreeMap::new();
         let answers = search.run_batched(&all, Some(&start), |n| bar.inc(n as u64));
-        for (a, &could) in answers.into_iter().zip(&possible) {
+        let ms_per_task = t.elapsed().as_secs_f64() * 1e3 / tasks.max(1) as f64;
+        let mut plans = Vec::new();
+        for ((a, &could), spec) in answers.into_iter().zip(&possible).zip(&all) {
             let a = a.map_err(|e| setup.invalid("bench", e.to_string()))?;
             let Some(p) = a.plan else { continue };
             if p.success {
                 ok += 1;
                 ok_possible += could as usize;
                 attempts += p.attempts as u64;
+                plans.extend(p.trajectory.map(|t| (t, spec.init, spec.goal)));
             } else {
                 let why = category(p.reason.as_deref().unwrap_or("no reason"));
                 *failures.entry(why).or_insert(0) += 1;
             }
+        }
+        let executed = scene
+            .as_ref()
+            .map(|scene| execute_all(setup, scene, &plans))
+            .transpose()?;
+        let mut execution_failures = std::collections::BTreeMap::new();
+        let (mut s_e, mut s_e_planned, mut execute_ms_per_plan) = (None, None, None);
+        if let Some((outcomes, ms)) = executed {
+            let good = outcomes.iter().filter(|e| e.executed).count();
+            for why in outcomes.iter().filter_map(|e| e.reason) {
+                let name = serde_json::to_value(why).map_or_else(
+                    |_| format!("{why:?}"),
+                    |v| v.as_str().unwrap_or_default().to_string(),
+                );
+                *execution_failures.entry(name).or_insert(0) += 1;
+            }
+            s_e = Some(good as f64 / tasks.max(1) as f64);
+            s_e_planned = Some(good as f64 / plans.len().max(1) as f64);
+            execute_ms_per_plan = Some(ms);
         }
         out.push(MethodPlanning {
             method,
             s_m: ok as f64 / tasks.max(1) as f64,
             s_m_possible: ok_possible as f64 / n_possible.max(1) as f64,
             n: attempts as f64 / ok.max(1) as f64,
-            ms_per_task: t.elapsed().as_secs_f64() * 1e3 / tasks.max(1) as f64,
+            ms_per_task,
             failures,
+            s_e,
+            s_e_planned,
+            execution_failures,
+            execute_ms_per_plan,
         });
     }
     bar.finish_and_clear();
@@ -235,6 +280,33 @@ pub fn plan(
         methods: out,
         threads: rayon::current_num_threads(),
     })
+}
+
+/// Executes `plans` (trajectory, initial and goal pose) in parallel; their outcomes and the
+/// mean wall time per plan, ms.
+fn execute_all(
+    setup: &Setup,
+    scene: &ExecutionScene,
+    plans: &[(Trajectory, Iso, Iso)],
+) -> Result<(Vec<Execution>, f64), SetupError> {
+    let bar = sharedgrasp::progress::bar(
+        plans.len() as u64,
+        "executing {bar:40} {pos}/{len} plans, eta {eta}",
+        true,
+    );
+    let t = std::time::Instant::now();
+    let outcomes = plans
+        .par_iter()
+        .map(|(traj, init, goal)| {
+            let e = scene.execute(traj, init, goal);
+            bar.inc(1);
+            e
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| setup.invalid("bench", e.to_string()))?;
+    bar.finish_and_clear();
+    let ms = t.elapsed().as_secs_f64() * 1e3 / plans.len().max(1) as f64;
+    Ok((outcomes, ms))
 }
 
 /// Blended time-optimal timing against stopping at every waypoint, over the same tasks.
