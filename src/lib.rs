@@ -81,12 +81,14 @@ pub mod tasks;
 pub mod scenario;
 pub mod setup;
 
+mod cli;
 pub mod experiment;
 pub mod plots;
 pub mod render;
 pub mod report;
 pub mod run;
 
+pub use cli::run_command_line;
 pub use learning::model::EnergyModel;
 pub use nalgebra;
 pub use parry3d;

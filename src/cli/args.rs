@@ -4,9 +4,9 @@ use std::marker::PhantomData;
 use std::path::PathBuf;
 use std::str::FromStr;
 
+use crate::robot::{ChainSpec, PackageMap, UrdfRobot};
 use anyhow::{Context, Result, bail};
 use clap::builder::{PossibleValue, StringValueParser, TypedValueParser};
-use sharedgrasp::robot::{ChainSpec, PackageMap, UrdfRobot};
 
 /// What every scenario command takes: the scenario, worker threads, JSON output and ROS packages.
 #[derive(clap::Args)]

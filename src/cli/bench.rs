@@ -5,9 +5,9 @@ mod measure;
 
 use std::path::PathBuf;
 
+use crate::scenario::LoadedScenario;
+use crate::setup::Setup;
 use anyhow::{Context, Result, anyhow, bail};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
 
 use super::Method;
 use super::args::ScenarioArgs;
@@ -49,7 +49,7 @@ pub fn run(args: Args) -> Result<()> {
     let common = &args.common;
     common.start_threads()?;
     let loaded = LoadedScenario::load(&common.scenario)?;
-    let most = sharedgrasp::geometry::poses::MAX_POSES / 2;
+    let most = crate::geometry::poses::MAX_POSES / 2;
     let pairs = args.pairs;
     if !(1..=most).contains(&pairs) {
         bail!("--pairs must lie in [1, {most}], got {pairs}");

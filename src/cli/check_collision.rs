@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
+use crate::collision::CollisionQuery;
+use crate::scenario::LoadedScenario;
+use crate::setup::Setup;
 use anyhow::{Context, Result, anyhow};
-use sharedgrasp::collision::CollisionQuery;
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
 
 use super::args::PackageArgs;
 use super::lines::{each_line, parse_numbers, sorted_json};
@@ -56,7 +56,7 @@ pub fn run(args: Args) -> Result<()> {
             (parse_numbers(line)?, params.jaw_max)
         };
         robot.chain.check_config(&q)?;
-        sharedgrasp::scenario::check_jaw(&params, jaw).map_err(|m| anyhow!(m))?;
+        crate::scenario::check_jaw(&params, jaw).map_err(|m| anyhow!(m))?;
         let hit = world.check(&CollisionQuery {
             margin,
             object,

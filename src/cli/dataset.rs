@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
+use crate::dataset::{GenerateOptions, Shard};
+use crate::scenario::LoadedScenario;
+use crate::setup::Setup;
 use anyhow::{Result, bail};
-use sharedgrasp::dataset::{GenerateOptions, Shard};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
 
 use super::args::ScenarioArgs;
 use super::lines::say;

@@ -2,9 +2,9 @@
 
 use std::path::PathBuf;
 
+use crate::experiment::Which;
+use crate::scenario::LoadedScenario;
 use anyhow::Result;
-use sharedgrasp::experiment::Which;
-use sharedgrasp::scenario::LoadedScenario;
 
 use super::args::ScenarioArgs;
 use super::lines::say;
@@ -63,8 +63,8 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(d) = &args.mesh_dir {
         loaded = loaded.with_mesh_dir(d);
     }
-    let out = sharedgrasp::experiment::out_dir(&loaded, args.out.as_deref());
-    let r = sharedgrasp::experiment::run(
+    let out = crate::experiment::out_dir(&loaded, args.out.as_deref());
+    let r = crate::experiment::run(
         args.which.into(),
         &loaded,
         &common.packages.map(),

@@ -1,7 +1,7 @@
 //! `sharedgrasp fk`: forward kinematics, a tip pose per stdin line of joint values.
 
+use crate::math::iso_to_array;
 use anyhow::Result;
-use sharedgrasp::math::iso_to_array;
 
 use super::args::RobotArgs;
 use super::lines::{each_line, fmt_numbers, parse_numbers, sorted_json};

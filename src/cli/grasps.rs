@@ -2,12 +2,12 @@
 
 use std::path::PathBuf;
 
+use crate::geometry::{Gripper, GripperPreset};
+use crate::grasps::AntipodalOptions;
+use crate::grasps::antipodal::AntipodalStats;
+use crate::math::iso_to_array;
+use crate::scenario::{GraspSource, LoadedScenario};
 use anyhow::{Context, Result, bail};
-use sharedgrasp::geometry::{Gripper, GripperPreset};
-use sharedgrasp::grasps::AntipodalOptions;
-use sharedgrasp::grasps::antipodal::AntipodalStats;
-use sharedgrasp::math::iso_to_array;
-use sharedgrasp::scenario::{GraspSource, LoadedScenario};
 
 use super::args::{Listed, MeshArgs};
 use super::lines::{say, sorted_json};
@@ -91,11 +91,11 @@ pub fn run(args: Args) -> Result<()> {
         (None, None) => Gripper::new(GripperPreset::Wrs.params(), Default::default())?,
     };
     let mesh = &args.mesh.mesh;
-    let object = sharedgrasp::objects::ObjectModel::load(mesh, args.mesh.scale, None, 1000.0)?;
+    let object = crate::objects::ObjectModel::load(mesh, args.mesh.scale, None, 1000.0)?;
     for w in object.warnings() {
         eprintln!("warning: {w}");
     }
-    let (set, stats) = sharedgrasp::grasps::antipodal::sample(&object.mesh, &g, &opts)
+    let (set, stats) = crate::grasps::antipodal::sample(&object.mesh, &g, &opts)
         .with_context(|| format!("{}", mesh.display()))?;
     if let Some(p) = &args.out {
         set.save(p)?;

@@ -1,8 +1,8 @@
 //! `sharedgrasp ik`: inverse kinematics, the joint solutions per stdin line of tip poses.
 
+use crate::math::iso_from_array;
+use crate::robot::{IkKind, IkSolver, NumericOptions};
 use anyhow::{Context, Result};
-use sharedgrasp::math::iso_from_array;
-use sharedgrasp::robot::{IkKind, IkSolver, NumericOptions};
 
 use super::args::{Listed, RobotArgs};
 use super::lines::{each_line, fmt_numbers, parse_numbers, sorted_json};

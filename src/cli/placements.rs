@@ -2,8 +2,8 @@
 
 use std::path::PathBuf;
 
+use crate::scenario::LoadedScenario;
 use anyhow::Result;
-use sharedgrasp::scenario::LoadedScenario;
 
 use super::args::MeshArgs;
 use super::lines::{fmt_numbers, say};
@@ -36,11 +36,11 @@ pub fn run(args: Args) -> Result<()> {
     };
     let density = if spec.is_some() { density } else { 1000.0 };
     let object =
-        sharedgrasp::objects::ObjectModel::load(&args.mesh.mesh, args.mesh.scale, None, density)?;
+        crate::objects::ObjectModel::load(&args.mesh.mesh, args.mesh.scale, None, density)?;
     for w in object.warnings() {
         eprintln!("warning: {w}");
     }
-    let (_, report) = sharedgrasp::objects::placements(&object, &opts, &drop);
+    let (_, report) = crate::objects::placements(&object, &opts, &drop);
     if args.json {
         return say(serde_json::to_string(&report)?);
     }

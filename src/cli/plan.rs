@@ -3,11 +3,11 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::scenario::{ConfigSpec, LoadedScenario};
+use crate::setup::Setup;
+use crate::shared::{SharedSearch, TaskSpec};
+use crate::tasks::PlanLine;
 use anyhow::{Context, Result, anyhow, bail};
-use sharedgrasp::scenario::{ConfigSpec, LoadedScenario};
-use sharedgrasp::setup::Setup;
-use sharedgrasp::shared::{SharedSearch, TaskSpec};
-use sharedgrasp::tasks::PlanLine;
 
 use super::args::ScenarioArgs;
 use super::lines::{TASK_FIELDS, expect_object, stdin_lines};
@@ -70,7 +70,7 @@ pub fn run(args: Args) -> Result<()> {
         Some(m) => setup.shared_search_with_model(m)?,
         None => setup.shared_search()?,
     };
-    let seed = sharedgrasp::hash::stage_seed(loaded.scenario.seed, "plan");
+    let seed = crate::hash::stage_seed(loaded.scenario.seed, "plan");
     let mut batch = Batch {
         search: &mut search,
         start: &start,
@@ -87,7 +87,7 @@ pub fn run(args: Args) -> Result<()> {
         // the task seed stays the 0-based line index it always was
         let spec = expect_object(&line, TASK_FIELDS)
             .map_err(|e| e.to_string())
-            .and_then(|()| sharedgrasp::tasks::parse(&line, seed ^ (n - 1) as u64))
+            .and_then(|()| crate::tasks::parse(&line, seed ^ (n - 1) as u64))
             .map_err(|e| anyhow!("<stdin>:{n}: {e}"))?;
         if spec.method.predicts() && args.model.is_none() {
             bail!("<stdin>:{n}: method {:?} needs --model", spec.method);
@@ -128,7 +128,7 @@ impl<W: Write> Batch<'_, W> {
                 let mut text = Vec::new();
                 t.write_csv(&mut text)?;
                 let p = dir.join(format!("task-{n}.csv"));
-                sharedgrasp::output::write_atomic(&p, &text)
+                crate::output::write_atomic(&p, &text)
                     .with_context(|| format!("{}", p.display()))?;
             }
             if self.json {

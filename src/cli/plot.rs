@@ -2,11 +2,11 @@
 
 use std::path::PathBuf;
 
+use crate::plots::data::grid::GridSpec;
+use crate::plots::make::{Inputs, What};
+use crate::scenario::LoadedScenario;
+use crate::setup::Setup;
 use anyhow::Result;
-use sharedgrasp::plots::data::grid::GridSpec;
-use sharedgrasp::plots::make::{Inputs, What};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
 
 use super::args::{PackageArgs, set_threads};
 use super::lines::say;
@@ -104,7 +104,7 @@ pub fn run(args: Args) -> Result<()> {
             cells: args.cells,
         },
     };
-    let r = sharedgrasp::plots::make::make(args.what.into(), &inputs, &args.out)?;
+    let r = crate::plots::make::make(args.what.into(), &inputs, &args.out)?;
     if args.json {
         return say(serde_json::to_string(&r)?);
     }

@@ -2,11 +2,11 @@
 
 use std::path::PathBuf;
 
+use crate::math::{Iso, iso_from_array, iso_to_array};
+use crate::render::{Content, RenderRequest, glb, raster};
+use crate::scenario::LoadedScenario;
+use crate::setup::Setup;
 use anyhow::{Context, Result, anyhow, bail};
-use sharedgrasp::math::{Iso, iso_from_array, iso_to_array};
-use sharedgrasp::render::{Content, RenderRequest, glb, raster};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
 
 use super::args::PackageArgs;
 use super::lines::{say, sorted_json};
@@ -103,13 +103,13 @@ pub fn run(args: Args) -> Result<()> {
     let content = args.what.into();
     let request = RenderRequest { content, poses };
     let setup = Setup::build(&loaded, &args.packages.map())?;
-    let p = sharedgrasp::render::render(&setup, &request)
+    let p = crate::render::render(&setup, &request)
         .with_context(|| format!("{}", args.scenario.display()))?;
-    sharedgrasp::output::write_atomic(out, &glb::write(&p.scene))
+    crate::output::write_atomic(out, &glb::write(&p.scene))
         .with_context(|| format!("cannot write {}", out.display()))?;
     let image = raster::render_png(&p.scene, width, height)
         .with_context(|| format!("cannot encode {}", png.display()))?;
-    sharedgrasp::output::write_atomic(&png, &image)
+    crate::output::write_atomic(&png, &image)
         .with_context(|| format!("cannot write {}", png.display()))?;
     let seconds = p.scene.animation.as_ref().map(|a| a.duration());
     if args.json {

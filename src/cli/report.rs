@@ -28,9 +28,9 @@ pub struct Args {
 
 /// Builds the report and writes it to `--out`.
 pub fn run(args: Args) -> Result<()> {
-    let r = sharedgrasp::report::build(&args.results, Some(&args.notes), &args.docs)?;
+    let r = crate::report::build(&args.results, Some(&args.notes), &args.docs)?;
     let out = &args.out;
-    sharedgrasp::output::write_atomic(out, r.markdown.as_bytes())
+    crate::output::write_atomic(out, r.markdown.as_bytes())
         .with_context(|| out.display().to_string())?;
     if args.json {
         return say(serde_json::to_string(&r)?);

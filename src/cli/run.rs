@@ -3,9 +3,9 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use crate::run::RunReport;
+use crate::scenario::LoadedScenario;
 use anyhow::{Context, Result};
-use sharedgrasp::run::RunReport;
-use sharedgrasp::scenario::LoadedScenario;
 
 use super::args::{PackageArgs, set_threads};
 use super::lines::say;
@@ -33,11 +33,11 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     set_threads(args.threads)?;
     let loaded = LoadedScenario::load(&args.scenario)?;
-    let report = sharedgrasp::run::run(&loaded, &args.packages.map(), args.out.as_deref())?;
+    let report = crate::run::run(&loaded, &args.packages.map(), args.out.as_deref())?;
     let text = serde_json::to_string_pretty(&report)?;
     if let Some(dir) = args.out {
         let p = dir.join("report.json");
-        sharedgrasp::output::write_atomic(&p, text.as_bytes())
+        crate::output::write_atomic(&p, text.as_bytes())
             .with_context(|| format!("cannot write {}", p.display()))?;
     }
     if args.json {

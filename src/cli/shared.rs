@@ -3,11 +3,11 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+use crate::math::iso_from_array;
+use crate::scenario::LoadedScenario;
+use crate::setup::Setup;
+use crate::shared::SharedAnswer;
 use anyhow::{Context, Result, anyhow};
-use sharedgrasp::math::iso_from_array;
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
-use sharedgrasp::shared::SharedAnswer;
 
 use super::Method;
 use super::args::ScenarioArgs;
@@ -93,7 +93,7 @@ pub fn run(args: Args) -> Result<()> {
         Some(m) => setup.shared_search_with_model(m)?,
         None => setup.shared_search()?,
     };
-    let seed = sharedgrasp::hash::stage_seed(loaded.scenario.seed, "select");
+    let seed = crate::hash::stage_seed(loaded.scenario.seed, "select");
     each_line(|n, line| {
         expect_object(line, TASK_FIELDS)?;
         let p: Pair =

@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
+use crate::learning::fit::ModelKind;
+use crate::scenario::LoadedScenario;
+use crate::setup::Setup;
 use anyhow::Result;
-use sharedgrasp::learning::fit::ModelKind;
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
 
 use super::args::{PackageArgs, set_threads};
 use super::lines::say;
@@ -44,7 +44,7 @@ pub fn run(args: Args) -> Result<()> {
     set_threads(args.threads)?;
     let loaded = LoadedScenario::load(&args.scenario)?;
     let planned = Setup::build(&loaded, &args.packages.map())?.planned(&args.data)?;
-    let model = sharedgrasp::learning::fit::fit(
+    let model = crate::learning::fit::fit(
         &planned,
         args.model,
         args.fraction,

@@ -4,9 +4,9 @@
 use std::path::Path;
 
 use crate::cli::Method;
-use sharedgrasp::math::Iso;
-use sharedgrasp::setup::{Setup, SetupError};
-use sharedgrasp::shared::TaskSpec;
+use crate::math::Iso;
+use crate::setup::{Setup, SetupError};
+use crate::shared::TaskSpec;
 
 /// Method A against J^O on the same pose pairs.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -37,7 +37,7 @@ pub struct SharedBench {
 }
 
 /// The poses `pairs` pairs need; a count past `usize` asks for more than any draw gives, which
-/// [`sharedgrasp::dataset::draw`] refuses with its limit.
+/// [`crate::dataset::draw`] refuses with its limit.
 fn pose_count(pairs: usize) -> usize {
     pairs.saturating_mul(2)
 }
@@ -50,7 +50,7 @@ fn draw_tasks(
     tasks: usize,
 ) -> Result<Vec<(Iso, Iso, u64)>, SetupError> {
     let poses = setup.draw(stream, pose_count(tasks))?;
-    let seed = sharedgrasp::hash::stage_seed(setup.loaded.scenario.seed, stream);
+    let seed = crate::hash::stage_seed(setup.loaded.scenario.seed, stream);
     Ok((0..tasks)
         .map(|k| (poses[2 * k].1, poses[2 * k + 1].1, seed ^ k as u64))
         .collect())
@@ -74,7 +74,7 @@ fn specs(drawn: &[(Iso, Iso, u64)], method: Method) -> Vec<TaskSpec> {
 pub fn shared(setup: &Setup, model: &Path, pairs: usize) -> Result<SharedBench, SetupError> {
     let mut search = setup.shared_search_with_model(model)?;
     let poses = setup.draw("bench/shared", pose_count(pairs))?;
-    let bad = |e: sharedgrasp::shared::SearchError| setup.invalid("bench", e.to_string());
+    let bad = |e: crate::shared::SearchError| setup.invalid("bench", e.to_string());
     let (first, second) = (&poses[0].1, &poses[1.min(poses.len() - 1)].1);
     // warm both paths (allocations, caches) before timing
     for m in [Method::A, Method::JO] {
@@ -194,7 +194,7 @@ pub fn plan(
         .map(|a| a.is_ok_and(|a| !a.answer.shared.is_empty()))
         .collect();
     let n_possible = possible.iter().filter(|&&p| p).count();
-    let bar = sharedgrasp::progress::bar(
+    let bar = crate::progress::bar(
         (tasks * methods.len()) as u64,
         "planning {bar:40} {pos}/{len} tasks, eta {eta}",
         true,
@@ -271,7 +271,7 @@ pub struct TimingBench {
 /// (see [`TimingBench`]). Path planning does not depend on the blends, and the reduced lines
 /// keep their IK solves' ends, so the RRT queries are the same in all three runs.
 pub fn timing(setup: &Setup, tasks: usize) -> Result<TimingBench, SetupError> {
-    use sharedgrasp::planning::PlanningOptions;
+    use crate::planning::PlanningOptions;
     let mut search = setup.shared_search()?;
     let opts = search.planning().clone();
     let stops = PlanningOptions {
@@ -284,7 +284,7 @@ pub fn timing(setup: &Setup, tasks: usize) -> Result<TimingBench, SetupError> {
     };
     let start = search.seed_config().to_vec();
     let specs = specs(&draw_tasks(setup, "bench/timing", tasks)?, Method::A);
-    let bar = sharedgrasp::progress::bar(
+    let bar = crate::progress::bar(
         3 * tasks as u64,
         "timing {bar:40} {pos}/{len} plans, eta {eta}",
         true,
@@ -292,7 +292,7 @@ pub fn timing(setup: &Setup, tasks: usize) -> Result<TimingBench, SetupError> {
     let mut runs = Vec::new();
     for o in [opts.clone(), stops, before] {
         search = search.with_planning(o);
-        let plans: Vec<Option<(u32, sharedgrasp::planning::Trajectory)>> = search
+        let plans: Vec<Option<(u32, crate::planning::Trajectory)>> = search
             .run_batched(&specs, Some(&start), |n| bar.inc(n as u64))
             .into_iter()
             .map(|a| {
