@@ -55,6 +55,8 @@ pub mod hash;
 pub mod math;
 pub mod output;
 pub mod progress;
+#[cfg(test)]
+mod test_support;
 mod validate;
 
 pub mod collision;

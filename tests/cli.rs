@@ -1223,28 +1223,6 @@ fn stdin_that_is_not_utf8_names_its_line() {
     bad_input(&out, &["<stdin>:2", "longer than 1048576 bytes"]);
 }
 
-/// The PID of a process that has ended.
-fn dead_pid() -> u32 {
-    let mut c = Command::new("true").spawn().expect("true runs");
-    c.wait().expect("true ends");
-    c.id()
-}
-
-#[test]
-fn a_run_removes_the_temporary_files_a_killed_run_left() {
-    let p = scenario_file("stale-tmp", "(robot: (urdf: \"arm.urdf\"))");
-    let out = p.parent().unwrap().join("out");
-    std::fs::create_dir_all(&out).unwrap();
-    let stale = sharedgrasp::output::temp_path(&out.join("report.json"), dead_pid()).unwrap();
-    std::fs::write(&stale, b"half a report").unwrap();
-    let unrelated = out.join(".notes.txt");
-    std::fs::write(&unrelated, b"ours to keep").unwrap();
-    ok(sg(&["run", s(&p), "--out", s(&out), "--json"], ""));
-    assert!(!stale.exists(), "{} is left", stale.display());
-    assert!(unrelated.exists(), "a file not of ours is kept");
-    assert!(out.join("report.json").exists());
-}
-
 #[test]
 fn grasps_and_placements_refuse_bad_count_and_scale_flags() {
     let mesh = repo().join("assets/objects/bottle.obj");

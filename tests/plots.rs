@@ -1,6 +1,6 @@
-//! Figures: each kind drawn from hand-made data gives a PNG of its size that is not blank and an
-//! SVG holding its series, the same bytes every time; `sharedgrasp plot` draws them from a small
-//! dataset and models, with the numbers `evaluate` gives, and refuses missing inputs.
+//! `sharedgrasp plot` draws the figures from a small dataset and models, with the numbers
+//! `evaluate` gives, and refuses missing inputs. (The figures drawn from hand-made data are the
+//! unit tests of `src/plots/tests.rs`.)
 
 mod common;
 
@@ -8,16 +8,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use sharedgrasp::learning::evaluate::{self, Predictor};
+use sharedgrasp::learning::evaluate;
 use sharedgrasp::learning::fit::{ModelKind, fit};
 use sharedgrasp::learning::model::EnergyModel;
 use sharedgrasp::learning::thresholds::Scores;
-use sharedgrasp::plots::canvas::{Figure, render};
-use sharedgrasp::plots::data::sweep::sweep;
-use sharedgrasp::plots::energy::EnergyGrid;
-use sharedgrasp::plots::pr::{PrCurve, PrFigure};
-use sharedgrasp::plots::thresholds::{ThresholdCurve, ThresholdsFigure};
-use sharedgrasp::plots::timing::{TimingFigure, TimingSeries};
 use sharedgrasp::setup::Setup;
 
 fn temp(name: &str) -> PathBuf {
@@ -64,150 +58,6 @@ fn assert_svg(path: &Path, texts: &[&str]) -> String {
         assert!(s.contains(t), "{} lacks {t:?}", path.display());
     }
     s
-}
-
-/// Renders `fig` twice: checks both outputs and that they are byte for byte the same.
-fn check_figure(fig: &impl Figure, stem: &str, texts: &[&str]) -> String {
-    let dir = temp(stem);
-    let files = render(fig, &dir, stem).unwrap();
-    assert_eq!(
-        files,
-        [
-            dir.join(format!("{stem}.png")),
-            dir.join(format!("{stem}.svg"))
-        ]
-    );
-    assert_drawn(&files[0], fig.size());
-    let svg = assert_svg(&files[1], texts);
-    let png = std::fs::read(&files[0]).unwrap();
-    let again = temp(&format!("{stem}-again"));
-    render(fig, &again, stem).unwrap();
-    assert_eq!(
-        std::fs::read(again.join(format!("{stem}.png"))).unwrap(),
-        png
-    );
-    assert_eq!(
-        std::fs::read_to_string(again.join(format!("{stem}.svg"))).unwrap(),
-        svg
-    );
-    let leftovers = std::fs::read_dir(&dir).unwrap().count();
-    assert_eq!(leftovers, 2, "no temporary file left behind");
-    svg
-}
-
-fn scored(n: usize, shift: f32) -> (Vec<f32>, Vec<bool>) {
-    let e: Vec<f32> = (0..n)
-        .map(|i| ((i * 37 % 101) as f32) / 25.0 - 2.0 + shift)
-        .collect();
-    let l: Vec<bool> = (0..n).map(|i| (i * 37 % 101) < 45 + (i % 9) * 4).collect();
-    (e, l)
-}
-
-#[test]
-fn a_thresholds_figure_draws_both_panels() {
-    let curve = |symbol: &str, shift| {
-        let (e, l) = scored(400, shift);
-        let points = sweep(&e, &l);
-        let (h, s) = sharedgrasp::learning::thresholds::best_f1(&e, &l);
-        ThresholdCurve {
-            symbol: symbol.into(),
-            what: format!("{symbol} on a test mix"),
-            points,
-            chosen: h as f64,
-            at_chosen: s,
-            best: None,
-            samples: e.len(),
-        }
-    };
-    let fig = ThresholdsFigure {
-        curves: vec![curve("h_f", 0.0), curve("h_s", 1.0)],
-    };
-    let svg = check_figure(
-        &fig,
-        "thresholds",
-        &["h_f on a test mix", "precision", "recall"],
-    );
-    assert!(
-        svg.matches("<polyline").count() >= 6,
-        "three curves a panel"
-    );
-}
-
-#[test]
-fn a_pr_figure_draws_every_predictor_with_its_operating_point() {
-    let curves = [Predictor::J, Predictor::D, Predictor::L, Predictor::F]
-        .into_iter()
-        .enumerate()
-        .map(|(k, p)| {
-            let (e, l) = scored(300, 0.3 * k as f32);
-            let s = sweep(&e, &l);
-            PrCurve {
-                predictor: p,
-                points: sharedgrasp::plots::data::sweep::pr_points(&s),
-                auc: sharedgrasp::plots::data::sweep::average_precision(&s),
-                threshold: 0.0,
-                operating: Scores::at(&e, &l, 0.0),
-                samples: e.len(),
-            }
-        })
-        .collect();
-    let svg = check_figure(
-        &PrFigure { curves },
-        "pr",
-        &["J: AUC", "D: AUC", "L: AUC", "F: AUC", "recall"],
-    );
-    assert!(
-        svg.matches("<circle").count() >= 4,
-        "an operating point each"
-    );
-}
-
-#[test]
-fn an_energy_map_draws_energy_and_truth_side_by_side() {
-    let (nx, ny) = (12, 9);
-    let xs: Vec<f64> = (0..nx).map(|i| -0.5 + 0.1 * i as f64).collect();
-    let ys: Vec<f64> = (0..ny).map(|i| 0.1 * i as f64).collect();
-    let mut energy = Vec::new();
-    let mut feasible = Vec::new();
-    for y in &ys {
-        for x in &xs {
-            let r = (x * x + (y - 0.4) * (y - 0.4)).sqrt();
-            energy.push((4.0 * r - 1.0) as f32);
-            feasible.push(r < 0.3);
-        }
-    }
-    let grid = EnergyGrid {
-        grasp: 3,
-        placement: 1,
-        yaw: 0.5,
-        xs,
-        ys,
-        cell: 0.1,
-        energy,
-        feasible,
-        h_f: 0.0,
-        workspace: [-0.3, 0.3, 0.1, 0.6],
-        table: Some([-0.55, 0.65, -0.05, 0.85]),
-    };
-    assert!(grid.agreement() > 0.8);
-    check_figure(&grid, "energy", &["grasp 3, placement 1", "h_f", "x (m)"]);
-}
-
-#[test]
-fn a_timing_figure_draws_each_method() {
-    let fig = TimingFigure {
-        series: vec![
-            TimingSeries {
-                method: "A".into(),
-                points: vec![(57, 3.0), (109, 6.1), (352, 19.5)],
-            },
-            TimingSeries {
-                method: "J^O".into(),
-                points: vec![(57, 0.8), (109, 1.0), (352, 1.9)],
-            },
-        ],
-    };
-    check_figure(&fig, "timing", &["J^O", "grasp candidates", "time (ms)"]);
 }
 
 fn run(args: &[&str], envs: &[(&str, &str)]) -> std::process::Output {
@@ -538,66 +388,4 @@ fn plot_energy_maps_one_grasp_against_its_true_feasibility() {
     let o = run(&bad, &[]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--grasp 57"));
-}
-
-#[test]
-fn the_energy_maps_truth_is_the_labelling_of_the_same_poses() {
-    use sharedgrasp::geometry::poses::TablePose;
-    use sharedgrasp::plots::data::grid::{GridSpec, energy_grid};
-    let f = fixture();
-    let model = EnergyModel::load(&f.model, None).unwrap();
-    // the grasp feasible most often in the training split
-    let planned = f.setup.planned(&f.data).unwrap();
-    let train = &planned.data.sets["train"];
-    let g = (0..57)
-        .max_by_key(|&j| {
-            (0..train.len())
-                .filter(|&i| train.mask(i, 57)[j] == 1)
-                .count()
-        })
-        .unwrap();
-    let spec = GridSpec {
-        grasp: Some(g),
-        placement: 0,
-        yaw: 1.0,
-        cells: 9,
-    };
-    let grid = energy_grid(&f.setup, &model, &spec).unwrap();
-    assert_eq!(grid.grasp, g);
-    assert_eq!(grid.energy.len(), grid.xs.len() * grid.ys.len());
-    assert_eq!(grid.feasible.len(), grid.energy.len());
-    let placements = f.setup.placements().unwrap();
-    let poses: Vec<_> = grid
-        .ys
-        .iter()
-        .flat_map(|&y| grid.xs.iter().map(move |&x| (x, y)))
-        .map(|(x, y)| {
-            TablePose {
-                placement: 0,
-                x,
-                y,
-                yaw: 1.0,
-            }
-            .iso(&placements[0].pose)
-        })
-        .collect();
-    let mut search = f.setup.shared_search().unwrap();
-    let labels = search.label(&poses);
-    let truth: Vec<bool> = labels.iter().map(|l| l.feasible[g]).collect();
-    assert_eq!(grid.feasible, truth);
-    assert!(
-        truth.contains(&true) && truth.contains(&false),
-        "grasp {g}: a map with both answers"
-    );
-    // and the map's energies are the scorer's at those poses
-    let scorer = sharedgrasp::learning::predict::EnergyScorer::new(
-        model.mlp.clone(),
-        model.meta.encoding.clone(),
-        &planned.grasps,
-    )
-    .unwrap();
-    let e = scorer.energies(&poses.iter().map(|p| (*p, 0)).collect::<Vec<_>>());
-    for (i, v) in grid.energy.iter().enumerate() {
-        assert!((v - e[i * 57 + g]).abs() < 1e-4, "cell {i}");
-    }
 }

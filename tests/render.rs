@@ -257,69 +257,6 @@ fn trajectory_animates_the_planned_pick_and_place() {
 }
 
 #[test]
-fn the_animation_follows_the_plan() {
-    let setup = Setup::build(&quickstart(), &PackageMap::default()).unwrap();
-    let p = sharedgrasp::render::render(
-        &setup,
-        &sharedgrasp::render::RenderRequest {
-            content: sharedgrasp::render::Content::Trajectory,
-            poses: None,
-        },
-    )
-    .unwrap();
-    let plan = p.plan.as_ref().expect("a plan");
-    let a = p.scene.animation.as_ref().expect("an animation");
-    assert_eq!(a.times[0], 0.0);
-    assert_eq!(a.duration(), plan.trajectory.duration());
-    assert!(a.times.windows(2).all(|w| w[1] > w[0]));
-    // the palm at the first and last keyframe is where the plan's first and last
-    // configuration put it
-    let (gripper, world) = (&setup.gripper, &setup.world);
-    let palm = p
-        .scene
-        .nodes
-        .iter()
-        .position(|n| n.name == "gripper_palm")
-        .unwrap();
-    let track = a.tracks.iter().find(|t| t.node == palm).unwrap();
-    let (first, last) = (
-        &plan.trajectory.points[0],
-        plan.trajectory.points.last().unwrap(),
-    );
-    let at = |q: &[f64], jaw: f64| {
-        world.tcp_pose(q)
-            * sharedgrasp::math::Iso::translation(0.0, 0.0, -gripper.params.tcp_offset)
-            * gripper.part_pose(sharedgrasp::geometry::GripperPart::Palm, jaw)
-    };
-    for (pose, q) in [
-        (&track.poses[0], &first.positions),
-        (track.poses.last().unwrap(), &last.positions),
-    ] {
-        let (dp, dr) = sharedgrasp::math::pose_error(pose, &at(q, gripper.params.jaw_max));
-        assert!(dp < 1e-5 && dr < 1e-5, "{dp} {dr}");
-    }
-    // the object rests at the initial pose until the grasp and at the goal after the release
-    let object = p
-        .scene
-        .nodes
-        .iter()
-        .position(|n| n.name == "object")
-        .unwrap();
-    let track = a.tracks.iter().find(|t| t.node == object).unwrap();
-    assert_eq!(track.poses[0], p.init);
-    assert_eq!(*track.poses.last().unwrap(), p.goal);
-    let grasp_end = plan
-        .segments
-        .iter()
-        .find(|s| s.kind == sharedgrasp::planning::SegmentKind::Lift)
-        .unwrap()
-        .t_end;
-    let carried = track.poses[a.frame_at(grasp_end)];
-    let (dp, _) = sharedgrasp::math::pose_error(&carried, &p.init);
-    assert!(dp > 0.01, "the object is lifted: {dp}");
-}
-
-#[test]
 fn given_poses_are_checked() {
     let dir = tmp_dir("bad");
     let out = dir.join("x.glb");

@@ -157,3 +157,52 @@ fn summary(report: &RunReport) -> String {
     s += &format!("time: {}\n", times.join(", "));
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+    use std::process::Command;
+
+    use clap::Parser;
+
+    use super::super::{Cli, dispatch};
+
+    /// A fresh folder holding a copy of the Nova2 URDF and `text` as the scenario beside it.
+    fn scenario_file(name: &str, text: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("sharedgrasp-cli-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("temp folder");
+        let urdf = crate::test_support::repo().join("assets/robots/nova2/nova2.urdf");
+        std::fs::copy(urdf, dir.join("arm.urdf")).unwrap();
+        let p = dir.join("scene.ron");
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    /// The PID of a process that has ended.
+    fn dead_pid() -> u32 {
+        let mut c = Command::new("true").spawn().expect("true runs");
+        c.wait().expect("true ends");
+        c.id()
+    }
+
+    /// `sharedgrasp run --out` in this process (the temporary file's name is the library's
+    /// business, not the binary's).
+    #[test]
+    fn a_run_removes_the_temporary_files_a_killed_run_left() {
+        let p = scenario_file("stale-tmp", "(robot: (urdf: \"arm.urdf\"))");
+        let out = p.parent().unwrap().join("out");
+        std::fs::create_dir_all(&out).unwrap();
+        let stale = crate::output::temp_path(&out.join("report.json"), dead_pid()).unwrap();
+        std::fs::write(&stale, b"half a report").unwrap();
+        let unrelated = out.join(".notes.txt");
+        std::fs::write(&unrelated, b"ours to keep").unwrap();
+        let (p, o) = (p.to_str().unwrap(), out.to_str().unwrap());
+        let cli = Cli::try_parse_from(["sharedgrasp", "run", p, "--out", o, "--json"]).unwrap();
+        dispatch(cli.command).expect("the run succeeds");
+        assert!(!stale.exists(), "{} is left", stale.display());
+        assert!(unrelated.exists(), "a file not of ours is kept");
+        assert!(out.join("report.json").exists());
+    }
+}

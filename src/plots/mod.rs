@@ -14,6 +14,8 @@ pub mod data;
 pub mod energy;
 pub mod make;
 pub mod pr;
+#[cfg(test)]
+mod tests;
 pub mod thresholds;
 pub mod timing;
 

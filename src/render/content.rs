@@ -525,6 +525,9 @@ fn trajectory_scene(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::robot::PackageMap;
+    use crate::scenario::LoadedScenario;
+
     #[test]
     fn a_ray_leaves_a_box_through_its_far_face() {
         let cube = Mesh::cuboid(Vector3::new(0.5, 0.25, 0.1));
@@ -535,5 +538,73 @@ mod tests {
         // from outside, looking away: no exit
         let away = Vector3::new(2.0, 0.0, 0.0);
         assert_eq!(exit_distance(&cube, &away, &Vector3::x()), 0.0);
+    }
+
+    #[test]
+    fn the_animation_follows_the_plan() {
+        let setup = Setup::build(
+            &LoadedScenario::load(&crate::test_support::repo().join("scenarios/quickstart.ron"))
+                .unwrap(),
+            &PackageMap::default(),
+        )
+        .unwrap();
+        let p = render(
+            &setup,
+            &RenderRequest {
+                content: Content::Trajectory,
+                poses: None,
+            },
+        )
+        .unwrap();
+        let plan = p.plan.as_ref().expect("a plan");
+        let a = p.scene.animation.as_ref().expect("an animation");
+        assert_eq!(a.times[0], 0.0);
+        assert_eq!(a.duration(), plan.trajectory.duration());
+        assert!(a.times.windows(2).all(|w| w[1] > w[0]));
+        // the palm at the first and last keyframe is where the plan's first and last
+        // configuration put it
+        let (gripper, world) = (&setup.gripper, &setup.world);
+        let palm = p
+            .scene
+            .nodes
+            .iter()
+            .position(|n| n.name == "gripper_palm")
+            .unwrap();
+        let track = a.tracks.iter().find(|t| t.node == palm).unwrap();
+        let (first, last) = (
+            &plan.trajectory.points[0],
+            plan.trajectory.points.last().unwrap(),
+        );
+        let at = |q: &[f64], jaw: f64| {
+            world.tcp_pose(q)
+                * crate::math::Iso::translation(0.0, 0.0, -gripper.params.tcp_offset)
+                * gripper.part_pose(crate::geometry::GripperPart::Palm, jaw)
+        };
+        for (pose, q) in [
+            (&track.poses[0], &first.positions),
+            (track.poses.last().unwrap(), &last.positions),
+        ] {
+            let (dp, dr) = crate::math::pose_error(pose, &at(q, gripper.params.jaw_max));
+            assert!(dp < 1e-5 && dr < 1e-5, "{dp} {dr}");
+        }
+        // the object rests at the initial pose until the grasp and at the goal after the release
+        let object = p
+            .scene
+            .nodes
+            .iter()
+            .position(|n| n.name == "object")
+            .unwrap();
+        let track = a.tracks.iter().find(|t| t.node == object).unwrap();
+        assert_eq!(track.poses[0], p.init);
+        assert_eq!(*track.poses.last().unwrap(), p.goal);
+        let grasp_end = plan
+            .segments
+            .iter()
+            .find(|s| s.kind == crate::planning::SegmentKind::Lift)
+            .unwrap()
+            .t_end;
+        let carried = track.poses[a.frame_at(grasp_end)];
+        let (dp, _) = crate::math::pose_error(&carried, &p.init);
+        assert!(dp > 0.01, "the object is lifted: {dp}");
     }
 }
