@@ -10,11 +10,9 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::collision::{CollisionQuery, CollisionWorld, Scratch};
-use sharedgrasp::math::Iso;
-use sharedgrasp::robot::{Chain, PackageMap};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
+use sharedgrasp::{
+    Chain, CollisionQuery, CollisionWorld, Iso, LoadedScenario, PackageMap, Scratch, Setup,
+};
 
 /// Configurations per bench; the timed loops cycle through them.
 const N: usize = 1024;

@@ -9,12 +9,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sharedgrasp::grasps::{Grasp, GraspSet};
-use sharedgrasp::learning::encoding::Encoding;
-use sharedgrasp::learning::mlp::Mlp;
-use sharedgrasp::learning::predict::EnergyScorer;
-use sharedgrasp::learning::train::{TrainOptions, train};
-use sharedgrasp::math::iso_from_xyz_rpy;
+use sharedgrasp::{
+    Encoding, EnergyScorer, Grasp, GraspSet, Mlp, TrainOptions, iso_from_xyz_rpy, train,
+};
 
 fn grasps(n: usize) -> GraspSet {
     GraspSet {

@@ -10,9 +10,9 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::math::{Iso, pose_error};
-use sharedgrasp::robot::{
-    Chain, ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, Solutions, UrdfRobot,
+use sharedgrasp::{
+    Chain, ChainSpec, IkKind, IkSolver, Iso, NumericOptions, PackageMap, Solutions, UrdfRobot,
+    pose_error,
 };
 
 /// Configurations and targets per bench; the timed loops cycle through them.

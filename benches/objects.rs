@@ -8,11 +8,10 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sharedgrasp::geometry::placement::PlacementOptions;
-use sharedgrasp::geometry::{Gripper, GripperPreset};
-use sharedgrasp::grasps::{AntipodalOptions, antipodal};
-use sharedgrasp::objects::{ObjectModel, placements};
-use sharedgrasp::physics::DropOptions;
+use sharedgrasp::{
+    AntipodalOptions, DropOptions, Gripper, GripperPreset, ObjectModel, PlacementOptions,
+    placements, sample_antipodal,
+};
 
 fn bottle() -> ObjectModel {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/objects/bottle.obj");
@@ -42,9 +41,7 @@ fn bench_objects(c: &mut Criterion) {
             ..Default::default()
         };
         g.bench_function(format!("bottle_grasps_{n}"), |b| {
-            b.iter(|| {
-                black_box(antipodal::sample(&o.mesh, &gripper, &opts).expect("enough grasps"))
-            })
+            b.iter(|| black_box(sample_antipodal(&o.mesh, &gripper, &opts).expect("enough grasps")))
         });
     }
     g.finish();

@@ -17,16 +17,11 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::collision::{CollisionQuery, CollisionWorld};
-use sharedgrasp::grasps::Grasp;
-use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
-use sharedgrasp::planning::{
-    PickPlaceRequest, Planner, PlanningOptions, Validity, plan_pick_place, rrt_connect,
+use sharedgrasp::{
+    CollisionQuery, CollisionWorld, Grasp, IkSolver, Iso, LoadedScenario, Method, PackageMap,
+    PickPlaceRequest, Planner, PlanningOptions, Setup, Validity, iso_from_xyz_rpy, plan_pick_place,
+    rrt_connect,
 };
-use sharedgrasp::robot::{IkSolver, PackageMap};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
 
 /// RRT queries in the printed statistics.
 const QUERIES: usize = 500;

@@ -11,15 +11,12 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::shared::SharedSearch;
+use sharedgrasp::{Iso, LoadedScenario, Method, SharedSearch, iso_from_xyz_rpy};
 
 fn search(n: usize) -> SharedSearch {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/bottle_{n}.ron"));
     let l = LoadedScenario::load(&p).expect("bundled scenario");
-    sharedgrasp::setup::Setup::build(&l, &Default::default())
+    sharedgrasp::Setup::build(&l, &Default::default())
         .and_then(|s| s.shared_search())
         .expect("the scenario builds")
 }

@@ -9,9 +9,10 @@
 
 use std::path::{Path, PathBuf};
 
-use sharedgrasp::math::iso_from_xyz_rpy;
-use sharedgrasp::robot::{ChainSpec, IkKind, IkSolver, NumericOptions, PackageMap, UrdfRobot};
-use sharedgrasp::{LoadedScenario, Method, Setup};
+use sharedgrasp::{
+    ChainSpec, IkKind, IkSolver, LoadedScenario, Method, NumericOptions, PackageMap, Setup,
+    UrdfRobot, iso_from_xyz_rpy,
+};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -46,7 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         solutions.len()
     );
     if let Some(q) = solutions.first() {
-        let (dp, dr) = sharedgrasp::math::pose_error(&chain.tip_pose(q), &target);
+        let (dp, dr) = sharedgrasp::pose_error(&chain.tip_pose(q), &target);
         println!("nearest to zero: {q:.3?} (FK error {dp:.1e} m, {dr:.1e} rad)");
     }
 

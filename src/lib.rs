@@ -90,13 +90,141 @@ pub mod render;
 pub mod report;
 pub mod run;
 
-pub use cli::run_command_line;
-pub use learning::model::EnergyModel;
+// The libraries whose types the API carries: poses and vectors, collision shapes.
 pub use nalgebra;
 pub use parry3d;
-pub use scenario::LoadedScenario;
-pub use selection::Method;
-pub use setup::{Setup, SetupError};
-pub use shared::{SearchError, SharedAnswer, SharedSearch, TaskAnswer, TaskSpec};
-pub use systems::{SharedGraspPlugin, SharedGraspSystems, spawn_grasps};
+
+// The command line: the whole `sharedgrasp` binary.
+pub use cli::run_command_line;
+
+// Scenario and set-up: the file's schema (what a host writes in code or RON), the loaded file,
+// and what it builds once.
+pub use scenario::{
+    CollisionSpec, ConfigSpec, ExperimentOptions, GraspSource, GripperSpec, LoadedScenario,
+    NamedObject, ObjectSpec, ObstacleSpec, PoseSampling, PoseSpec, RobotSpec, Scenario,
+    ScenarioError, SceneSpec, StageName, TargetSpec,
+};
+pub use setup::{Setup, SetupError, cached_or_sampled as cached_or_sampled_acm};
 pub use validate::FieldError;
+
+// Running a scenario: its stages (what `sharedgrasp run` does) and the experiment of the paper
+// its `experiment` section describes (what `sharedgrasp experiment` does), each with its report.
+pub use experiment::{Outcome as ExperimentOutcome, Which as Experiment, run as run_experiment};
+pub use run::{
+    GraspSummary, LabelSummary, PairReport, PlanSummary, PoseEntry, PoseSummary, RunReport,
+    TargetReport, run as run_scenario,
+};
+
+// The search: shared grasps of pose pairs and pick-and-place tasks, with their answers, the
+// methods' picks, and the feasibility check of one grasp at one pose.
+pub use feasibility::{Checker, RobotVerdict};
+pub use selection::{Method, Pick, Selection};
+pub use shared::{SearchError, SharedAnswer, SharedSearch, TaskAnswer, TaskSpec};
+
+// The ECS: every component, the resources, the system sets and their installer.
+pub use components::{
+    ClearGrasp, Feasibility, GraspCandidate, GraspClearance, GraspOrder, IkSolutions, InFlight,
+    Label, Labels, MotionPlan, ObjectAt, ObjectPose, OnTable, PickPlaceTask, PlanMotion,
+    PoseEnergies, PoseRequest, QueryOf, RobotState, ScoreOnly, SelectedGrasp, SharedGrasps,
+    WorldGrasp,
+};
+pub use resources::{
+    CollisionScene, EnergyModelResource, Kinematics, Planning, StageTimes, TablePlacements,
+};
+pub use systems::{SharedGraspPlugin, SharedGraspSystems, spawn_grasps};
+
+// The robot: URDF loading with ROS packages, the kinematic chain, IK, SRDF and MoveIt joint
+// limits.
+pub use robot::ik::{IkError, UrGeometry, UrMismatch};
+pub use robot::joint_limits::YamlJoint;
+pub use robot::{
+    Chain, ChainLink, ChainSpec, DisabledPair, GeometrySpec, GroupState, IkKind, IkSolver, Joint,
+    JointKind, LinkCollision, MoveitLimits, NumericOptions, PackageMap, PackageSearch,
+    ResolveError, RobotError, Solutions, Srdf, SrdfChain, SrdfGroup, UrdfRobot,
+};
+
+// Geometry: meshes, the gripper, stable placements, object poses on the table, and an object
+// with its mass properties and drop-tested placements.
+pub use geometry::mesh::{MAX_COORDINATE, MIN_EXTENT, MIN_THICKNESS};
+pub use geometry::placement::{Placement, PlacementOptions, stable_placements};
+pub use geometry::poses::{MAX_POSES, SampleMethod, TablePose, Workspace, sample_poses};
+pub use geometry::{
+    Gripper, GripperError, GripperParams, GripperPart, GripperPreset, MassProperties, MeshError,
+    MeshReport, TriMesh,
+};
+pub use objects::{
+    ObjectError, ObjectModel, PlacementEntry, PlacementReport, kept_placements, placements,
+};
+
+// Physics: an object dropped on the table in rapier.
+pub use physics::{ColliderKind, DropOptions, DropResult, check_placements, drop_test};
+
+// Collision: the world of robot, gripper, table, obstacles and object; queries; shapes; the
+// allowed-collision matrix; primitives that enclose a link's meshes.
+pub use collision::acm::{MAX_ACM_SAMPLES, Reason as AcmReason};
+pub use collision::enclose::{
+    LinkEnclosure, covers as primitives_cover, excursion as primitives_excursion,
+    fitted as fitted_primitives, link_mesh, substitute as substitute_primitives,
+};
+pub use collision::shapes::{cuboid, cylinder_z, from_spec as shape_from_spec};
+pub use collision::{
+    AcmOptions, AllowedCollisions, Body, BodyKind, CollisionError, CollisionQuery, CollisionWorld,
+    EdgeRates, ElementReach, Hit, MeshMode, NamedMatrix, Obstacle, ObstacleShape, PlacedShape,
+    Scratch, Table,
+};
+
+// Grasps: candidates and their files, antipodal sampling, and how well one set covers another.
+pub use grasps::antipodal::{
+    AntipodalStats, MAX_SURFACE_SAMPLES, SampleError, sample as sample_antipodal,
+};
+pub use grasps::{
+    AntipodalOptions, AntipodalOptionsError, ConeSpec, Grasp, GraspFileError, GraspSet,
+    coverage as grasp_coverage, grasp_angle,
+};
+
+// Planning: the pick-and-place planner and its request, plan and errors; the trajectory it
+// returns; and the pieces it is built from (RRT-Connect, Cartesian lines, validity checks,
+// blending and timing, joint limits).
+pub use planning::limits::{
+    DEFAULT_ACCELERATION, DEFAULT_VELOCITY, LimitSource, Resolved as ResolvedLimit, ScalingSource,
+    resolve as resolve_limits,
+};
+pub use planning::{
+    BlendedPath, Blocked, GripperAction, GripperEvent, JointLimit, JointLimits, JointPath, Load,
+    OptionsError, PickPlacePlan, PickPlaceRequest, PlanError, Planner, PlanningOptions, Profile,
+    ResolvedLimits, RosDuration, RrtStats, Segment, SegmentKind, Setting, Timing, TrajPoint,
+    Trajectory, Validity, cartesian_line, distance_to_polyline, plan_pick_place, rrt_connect,
+    segments, time_optimal, time_path,
+};
+
+// Learning: the energy model and its file, fitting one on a dataset, the encoding, the network,
+// the scorer, training, thresholds by F1, and the predictors' figures on held-out data.
+pub use learning::encoding::{Encoding, encode_set};
+pub use learning::evaluate::{
+    EvaluateError, Predictor, Scored, direct as evaluate_direct,
+    feasibility as evaluate_feasibility, joint_and_conjunction as evaluate_joint_and_conjunction,
+    per_pose_energies,
+};
+pub use learning::fit::{FitError, ModelKind, fit};
+pub use learning::mlp::{Dense as DenseLayer, Mlp};
+pub use learning::model::{
+    EnergyModel, EpochFigures, MODEL_FORMAT, ModelError, ModelMeta, Thresholds,
+};
+pub use learning::predict::{EnergyScorer, ScorerError};
+pub use learning::thresholds::{Scores, best_f1};
+pub use learning::train::{Epoch, TrainOptions, train};
+
+// Datasets: planned data on disk, generating it (resumable, shardable), and reading it back
+// with its grasp set.
+pub use dataset::{
+    Dataset, DatasetError, DatasetSpec, FORMAT as DATASET_FORMAT, GRASPS_FILE, GenerateError,
+    GenerateOptions, GenerateReport, Header, MAX_PLACEMENTS, MAX_SAMPLES, PoseSet, PoseSource,
+    Shard, write_npy,
+};
+pub use learning::fit::{Planned, pose_of as dataset_pose};
+
+// Poses: the transform type and its conversions (arrays, URDF origins, parry3d) and distances.
+pub use math::{
+    Iso, PoseError, iso_from_array, iso_from_xyz_rpy, iso_is_finite, iso_to_array, pose_error,
+    rotation_from_rpy, to_parry,
+};

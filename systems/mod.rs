@@ -62,8 +62,10 @@ impl SharedGraspPlugin {
     ///
     /// ```
     /// use bevy_ecs::prelude::*;
-    /// use sharedgrasp::components::{ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps};
-    /// use sharedgrasp::{LoadedScenario, Method, Setup, SharedGraspPlugin, spawn_grasps};
+    /// use sharedgrasp::{
+    ///     LoadedScenario, Method, ObjectPose, PickPlaceTask, SelectedGrasp, Setup, SharedGrasps,
+    ///     SharedGraspPlugin, spawn_grasps,
+    /// };
     ///
     /// let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/bottle_57.ron");
     /// let setup = Setup::build(&LoadedScenario::load(scenario.as_ref())?, &Default::default())?;

@@ -9,11 +9,10 @@ use std::process::{Command, Stdio};
 
 use common::{nova2, repo};
 use serde_json::Value;
-use sharedgrasp::collision::CollisionQuery;
-use sharedgrasp::math::{iso_from_array, iso_to_array, pose_error};
-use sharedgrasp::robot::{IkKind, IkSolver, NumericOptions, PackageMap};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
+use sharedgrasp::{
+    CollisionQuery, IkKind, IkSolver, LoadedScenario, NumericOptions, PackageMap, Setup,
+    iso_from_array, iso_to_array, pose_error,
+};
 
 /// What one run of the binary left behind.
 #[derive(Debug)]

@@ -4,12 +4,10 @@ mod common;
 
 use common::{nova2, random_q, repo, rng};
 use rand::Rng;
-use sharedgrasp::collision::{
-    AcmOptions, AllowedCollisions, CollisionQuery, CollisionWorld, MeshMode, Obstacle,
-    ObstacleShape, Table, shapes,
+use sharedgrasp::{
+    AcmOptions, AllowedCollisions, CollisionQuery, CollisionWorld, Gripper, GripperPreset, Iso,
+    MeshMode, Obstacle, ObstacleShape, Table, cylinder_z, iso_from_xyz_rpy,
 };
-use sharedgrasp::geometry::{Gripper, GripperPreset};
-use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
 
 fn world_with_object() -> CollisionWorld {
     let robot = nova2();
@@ -36,7 +34,7 @@ fn world_with_object() -> CollisionWorld {
         },
     ];
     // a bottle-sized cylinder standing on its base, frame at the bottom centre
-    let mut bottle = shapes::cylinder_z(0.0375, 0.168);
+    let mut bottle = cylinder_z(0.0375, 0.168);
     bottle.local = Iso::translation(0.0, 0.0, 0.084) * bottle.local;
     CollisionWorld::new(
         &robot,
@@ -45,7 +43,7 @@ fn world_with_object() -> CollisionWorld {
         Some(&Table::default()),
         obstacles,
         Some(bottle),
-        |w| sharedgrasp::setup::cached_or_sampled(w, &AcmOptions::default()),
+        |w| sharedgrasp::cached_or_sampled_acm(w, &AcmOptions::default()),
     )
     .unwrap()
 }
@@ -186,14 +184,14 @@ fn gripper_screen_agrees_with_the_full_check_on_the_gripper() {
 fn acm_exempts_adjacent_links_and_checks_the_rest() {
     let world = world_with_object();
     let idx = |n: &str| world.bodies().iter().position(|b| b.name == n).unwrap();
-    use sharedgrasp::collision::acm::Reason;
+    use sharedgrasp::AcmReason;
     assert_eq!(
         world.acm().reason(idx("Link1"), idx("Link2")),
-        Some(Reason::Adjacent)
+        Some(AcmReason::Adjacent)
     );
     assert_eq!(
         world.acm().reason(idx("Link6"), idx("gripper_palm")),
-        Some(Reason::Adjacent)
+        Some(AcmReason::Adjacent)
     );
     // the gripper can swing into the upper arm and the base
     assert_eq!(world.acm().reason(idx("Link2"), idx("gripper_palm")), None);
@@ -217,12 +215,12 @@ fn acm_is_deterministic_and_the_cache_returns_what_sampling_gives() {
     // SAFETY of the test: no other test in this binary reads SHAREDGRASP_CACHE concurrently in a
     // way that matters; both paths give identical matrices anyway.
     unsafe { std::env::set_var("SHAREDGRASP_CACHE", &dir) };
-    let first = sharedgrasp::setup::cached_or_sampled(&a, &AcmOptions::default());
+    let first = sharedgrasp::cached_or_sampled_acm(&a, &AcmOptions::default());
     assert!(
         std::fs::read_dir(&dir).unwrap().count() == 1,
         "the matrix was cached"
     );
-    let second = sharedgrasp::setup::cached_or_sampled(&a, &AcmOptions::default());
+    let second = sharedgrasp::cached_or_sampled_acm(&a, &AcmOptions::default());
     assert_eq!(first, fresh);
     assert_eq!(second, fresh);
 }

@@ -5,11 +5,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use sharedgrasp::dataset::{Dataset, GenerateOptions, Shard};
-use sharedgrasp::math::iso_from_array;
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
+use sharedgrasp::{Dataset, GenerateOptions, LoadedScenario, Method, Setup, Shard, iso_from_array};
 
 /// The bundled 57-grasp bottle scenario with a small dataset (100 / 30 / 20 poses, 10-pose D sets).
 fn scenario(seed: u64) -> LoadedScenario {
@@ -49,11 +45,7 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         .collect()
 }
 
-fn run(
-    l: &LoadedScenario,
-    dir: &Path,
-    opts: &GenerateOptions,
-) -> sharedgrasp::dataset::generate::GenerateReport {
+fn run(l: &LoadedScenario, dir: &Path, opts: &GenerateOptions) -> sharedgrasp::GenerateReport {
     Setup::build(l, &Default::default())
         .unwrap()
         .generate_dataset(&l.scenario.dataset, dir, opts)
@@ -98,8 +90,7 @@ fn labels_match_the_shared_search_and_threads_do_not_matter() {
         assert_eq!(mask, ans.feasible_init, "row {i}");
     }
     // the grasp set lies beside the masks: column j is its grasp j, and it is the set labelled
-    let set =
-        sharedgrasp::grasps::GraspSet::load(&a.join(sharedgrasp::dataset::GRASPS_FILE)).unwrap();
+    let set = sharedgrasp::GraspSet::load(&a.join(sharedgrasp::GRASPS_FILE)).unwrap();
     assert_eq!(set.len(), n);
     assert_eq!(set.hash_hex(), ds.header.grasp_hash);
     let scenario = Setup::build(&l, &Default::default()).unwrap();

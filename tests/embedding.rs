@@ -4,13 +4,11 @@
 mod common;
 
 use bevy_ecs::prelude::*;
-use sharedgrasp::collision::{CollisionQuery, Scratch};
-use sharedgrasp::components::{Feasibility, IkSolutions, ObjectAt, RobotState, WorldGrasp};
-use sharedgrasp::math::iso_from_xyz_rpy;
-use sharedgrasp::resources::{CollisionScene, Kinematics};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
-use sharedgrasp::systems::{SharedGraspPlugin, SharedGraspSystems, spawn_grasps};
+use sharedgrasp::{
+    CollisionQuery, CollisionScene, Feasibility, IkSolutions, Kinematics, LoadedScenario, ObjectAt,
+    RobotState, Scratch, Setup, SharedGraspPlugin, SharedGraspSystems, WorldGrasp,
+    iso_from_xyz_rpy, spawn_grasps,
+};
 
 /// The host's own state: how far its conveyor has moved.
 #[derive(Resource, Default)]
@@ -141,7 +139,7 @@ fn one_thread_and_two_threads_agree() {
     let run = |threads: usize| {
         common::on_threads(threads, || {
             let (loaded, _, _) = load();
-            sharedgrasp::run::run(&loaded, &Default::default(), None)
+            sharedgrasp::run_scenario(&loaded, &Default::default(), None)
                 .unwrap()
                 .targets
         })
@@ -150,7 +148,7 @@ fn one_thread_and_two_threads_agree() {
 }
 
 /// The host's conveyor for object poses: slides the goal pose 3 cm along y each tick.
-fn move_goal(mut q: Query<(&mut sharedgrasp::components::ObjectPose, &Goal)>) {
+fn move_goal(mut q: Query<(&mut sharedgrasp::ObjectPose, &Goal)>) {
     for (mut p, _) in &mut q {
         p.0.translation.vector.y += 0.03;
     }
@@ -161,8 +159,7 @@ struct Goal;
 
 #[test]
 fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
-    use sharedgrasp::components::{ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps};
-    use sharedgrasp::selection::Method;
+    use sharedgrasp::{Method, ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps};
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
     let setup = Setup::build(&loaded, &Default::default()).unwrap();
     let grasps = setup.grasps().unwrap().clone();
@@ -211,20 +208,16 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
     // the answers changed as the object moved, so they were recomputed
     assert!(seen.windows(2).any(|w| w[0] != w[1]), "{seen:?}");
     // no query entities are left behind
-    let left = world
-        .query::<&sharedgrasp::components::QueryOf>()
-        .iter(&world)
-        .count();
+    let left = world.query::<&sharedgrasp::QueryOf>().iter(&world).count();
     assert_eq!(left, 0);
 }
 
 #[test]
 fn pose_requests_become_labelled_object_poses() {
-    use sharedgrasp::components::{Labels, ObjectPose, OnTable, PoseRequest};
-    use sharedgrasp::geometry::placement::PlacementOptions;
-    use sharedgrasp::geometry::poses::{SampleMethod, Workspace, sample_poses};
-    use sharedgrasp::objects::{kept_placements, placements};
-    use sharedgrasp::resources::TablePlacements;
+    use sharedgrasp::{
+        Labels, ObjectPose, OnTable, PlacementOptions, PoseRequest, SampleMethod, TablePlacements,
+        Workspace, kept_placements, placements, sample_poses,
+    };
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap();
     let setup = Setup::build(&loaded, &Default::default()).unwrap();
     let object = setup.object().unwrap();
@@ -300,13 +293,10 @@ fn pose_requests_become_labelled_object_poses() {
 
 #[test]
 fn energies_are_scored_in_one_batch_and_rescored_when_a_pose_moves() {
-    use sharedgrasp::components::{ObjectPose, OnTable, PoseEnergies};
-    use sharedgrasp::geometry::poses::TablePose;
-    use sharedgrasp::learning::encoding::Encoding;
-    use sharedgrasp::learning::mlp::Mlp;
-    use sharedgrasp::learning::model::Thresholds;
-    use sharedgrasp::learning::predict::EnergyScorer;
-    use sharedgrasp::resources::EnergyModelResource;
+    use sharedgrasp::{
+        Encoding, EnergyModelResource, EnergyScorer, Mlp, ObjectPose, OnTable, PoseEnergies,
+        TablePose, Thresholds,
+    };
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
     let setup = Setup::build(&loaded, &Default::default()).unwrap();
     let gripper = setup.gripper.clone();

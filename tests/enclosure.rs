@@ -8,10 +8,11 @@ use common::enclosure::{cross_check, quickstart_world as world, scene};
 use common::rng;
 use nalgebra::Point3;
 use rand::Rng;
-use sharedgrasp::collision::{AcmOptions, AllowedCollisions, CollisionWorld, MeshMode, enclose};
-use sharedgrasp::geometry::{Gripper, GripperPreset, TriMesh};
-use sharedgrasp::math::Iso;
-use sharedgrasp::robot::{ChainSpec, GeometrySpec, PackageMap, UrdfRobot};
+use sharedgrasp::{
+    AcmOptions, AllowedCollisions, ChainSpec, CollisionWorld, GeometrySpec, Gripper, GripperPreset,
+    Iso, MeshMode, PackageMap, TriMesh, UrdfRobot, fitted_primitives, link_mesh, primitives_cover,
+    primitives_excursion, substitute_primitives,
+};
 
 /// A closed cylinder along z with `n` sides and `rings` rings, each vertex pushed out by up to a
 /// fifth of the radius: a link shape no primitive matches.
@@ -102,16 +103,16 @@ fn fitted_primitives_hold_every_triangle_of_each_link() {
     let dir = tempdir("fit");
     let robot = mesh_robot(&dir);
     for lc in &robot.collision {
-        let mesh = enclose::link_mesh(&lc.elements).unwrap().expect("a mesh");
-        let prims = enclose::fitted(&lc.elements).unwrap();
+        let mesh = link_mesh(&lc.elements).unwrap().expect("a mesh");
+        let prims = fitted_primitives(&lc.elements).unwrap();
         assert!(!prims.is_empty());
         assert!(
-            enclose::covers(&prims, &mesh, 1e-9),
+            primitives_cover(&prims, &mesh, 1e-9),
             "link {}: {prims:?} excursion {}",
             lc.link,
-            enclose::excursion(&prims, &mesh)
+            primitives_excursion(&prims, &mesh)
         );
-        assert!(enclose::excursion(&prims, &mesh) <= 1e-9);
+        assert!(primitives_excursion(&prims, &mesh) <= 1e-9);
     }
 }
 
@@ -153,18 +154,18 @@ fn given_primitives_are_measured_and_grown_to_cover_the_meshes() {
     let mut meshes = mesh_robot(&dir);
     // our Nova2's primitives, which the bumps (up to a fifth of each radius) stick out of
     let given = common::nova2();
-    let report = enclose::substitute(&mut meshes.clone(), &given, false).unwrap();
+    let report = substitute_primitives(&mut meshes.clone(), &given, false).unwrap();
     assert_eq!(report.len(), given.collision.len());
     assert!(
         report.iter().all(|r| r.excursion_m > 1e-3 && !r.grown),
         "{report:?}"
     );
-    let grown = enclose::substitute(&mut meshes, &given, true).unwrap();
+    let grown = substitute_primitives(&mut meshes, &given, true).unwrap();
     assert!(grown.iter().all(|r| r.grown));
     let originals = mesh_robot(&dir);
     for (lc, orig) in meshes.collision.iter().zip(&originals.collision) {
-        let mesh = enclose::link_mesh(&orig.elements).unwrap().unwrap();
-        assert!(enclose::covers(&lc.elements, &mesh, 1e-9));
+        let mesh = link_mesh(&orig.elements).unwrap().unwrap();
+        assert!(primitives_cover(&lc.elements, &mesh, 1e-9));
     }
 }
 
@@ -174,10 +175,10 @@ fn the_matrix_exempts_a_never_touching_pair_only_when_proven() {
     let nova = common::nova2();
     let w = world(&nova, MeshMode::ConvexHull);
     let id = |n: &str| w.bodies().iter().position(|b| b.name == n).unwrap();
-    use sharedgrasp::collision::acm::Reason;
+    use sharedgrasp::AcmReason;
     assert_eq!(
         w.acm().reason(id("Link4"), id("gripper_palm")),
-        Some(Reason::Never)
+        Some(AcmReason::Never)
     );
     // A pair that touches only in a sliver of joint space: with a sample far too small to meet
     // it and no clearance margin, the sample alone would call it never touching; the proof
@@ -203,7 +204,11 @@ fn the_matrix_exempts_a_never_touching_pair_only_when_proven() {
     let (a, b) = (id("Link2"), id("gripper_palm"));
     assert_eq!(w.acm().reason(a, b), None, "Link2 and the gripper can meet");
     for (x, y) in [("base_link", "Link3"), ("Link1", "gripper_palm")] {
-        assert_ne!(w.acm().reason(id(x), id(y)), Some(Reason::Never), "{x}-{y}");
+        assert_ne!(
+            w.acm().reason(id(x), id(y)),
+            Some(AcmReason::Never),
+            "{x}-{y}"
+        );
     }
 }
 
@@ -218,7 +223,7 @@ fn tempdir(tag: &str) -> std::path::PathBuf {
 
 #[test]
 fn a_scenario_checks_a_mesh_urdf_on_given_primitives_grown_to_cover_it() {
-    use sharedgrasp::scenario::LoadedScenario;
+    use sharedgrasp::LoadedScenario;
     let dir = tempdir("scenario");
     mesh_robot(&dir);
     let nova = common::repo().join("assets/robots/nova2/nova2.urdf");
@@ -230,7 +235,7 @@ fn a_scenario_checks_a_mesh_urdf_on_given_primitives_grown_to_cover_it() {
     let meshes = mesh_robot(&dir);
     for grow in [true, false] {
         let l = LoadedScenario::parse(&text(grow), &dir.join("s.ron")).unwrap();
-        let robot = sharedgrasp::setup::Setup::build(&l, &PackageMap::default())
+        let robot = sharedgrasp::Setup::build(&l, &PackageMap::default())
             .unwrap()
             .robot;
         for (lc, m) in robot.collision.iter().zip(&meshes.collision) {
@@ -239,9 +244,9 @@ fn a_scenario_checks_a_mesh_urdf_on_given_primitives_grown_to_cover_it() {
                     .iter()
                     .all(|(_, s)| !matches!(s, GeometrySpec::Mesh { .. }))
             );
-            let mesh = enclose::link_mesh(&m.elements).unwrap().unwrap();
+            let mesh = link_mesh(&m.elements).unwrap().unwrap();
             // grown, they hold the bumps; as given, they do not
-            assert_eq!(enclose::covers(&lc.elements, &mesh, 1e-9), grow);
+            assert_eq!(primitives_cover(&lc.elements, &mesh, 1e-9), grow);
         }
     }
 }

@@ -3,8 +3,7 @@
 
 mod common;
 
-use sharedgrasp::experiment::{self, Which};
-use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::{Experiment, LoadedScenario, run_experiment};
 
 fn out_dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("sg-{name}-{}", std::process::id()));
@@ -42,7 +41,15 @@ fn table3_scores_each_model_on_the_unseen_set_and_the_report_shows_it() {
     let l = table3_scenario();
     let results = out_dir("table3");
     let out = results.join("table3_test");
-    let r = experiment::run(Which::Table3, &l, &Default::default(), &out, None, false).unwrap();
+    let r = run_experiment(
+        Experiment::Table3,
+        &l,
+        &Default::default(),
+        &out,
+        None,
+        false,
+    )
+    .unwrap();
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("table3.json")).unwrap()).unwrap();
     assert_eq!(v, r.json);
@@ -147,7 +154,15 @@ fn table4_trains_on_object_combinations_and_marks_the_seen_ones() {
         ),
     ]);
     let out = out_dir("table4");
-    let r = experiment::run(Which::Table4, &l, &Default::default(), &out, None, false).unwrap();
+    let r = run_experiment(
+        Experiment::Table4,
+        &l,
+        &Default::default(),
+        &out,
+        None,
+        false,
+    )
+    .unwrap();
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("table4.json")).unwrap()).unwrap();
     assert_eq!(v, r.json);
@@ -176,8 +191,8 @@ fn table4_refuses_names_that_are_not_its_objects() {
         r#"test_objects: ["Bn", "Mg", "Pd"]"#,
         r#"test_objects: ["Xx"]"#,
     )]);
-    let e = experiment::run(
-        Which::Table4,
+    let e = run_experiment(
+        Experiment::Table4,
         &l,
         &Default::default(),
         &out_dir("table4-bad"),

@@ -34,7 +34,7 @@ use std::time::{Duration, Instant};
 use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::scenario::{ConfigSpec, LoadedScenario, Scenario, TargetSpec};
+use sharedgrasp::{ConfigSpec, LoadedScenario, Scenario, TargetSpec};
 
 /// Cases for one reader: `SHAREDGRASP_FUZZ_CASES`, else `default`.
 fn cases(default: usize) -> usize {

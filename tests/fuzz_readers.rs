@@ -33,15 +33,11 @@ use common::repo;
 use proptest::prelude::*;
 use proptest::sample::Index;
 use proptest::test_runner::RngSeed;
-use sharedgrasp::dataset::{Dataset, FORMAT, Header, write_npy};
-use sharedgrasp::geometry::TriMesh;
-use sharedgrasp::grasps::{Grasp, GraspSet};
-use sharedgrasp::learning::encoding::Encoding;
-use sharedgrasp::learning::mlp::Mlp;
-use sharedgrasp::learning::model::{EnergyModel, MODEL_FORMAT, ModelMeta, Thresholds};
-use sharedgrasp::math::iso_from_xyz_rpy;
-use sharedgrasp::planning::PlanningOptions;
-use sharedgrasp::robot::{ChainSpec, MoveitLimits, PackageMap, PackageSearch, Srdf, UrdfRobot};
+use sharedgrasp::{
+    ChainSpec, DATASET_FORMAT, Dataset, Encoding, EnergyModel, Grasp, GraspSet, Header,
+    MODEL_FORMAT, Mlp, ModelMeta, MoveitLimits, PackageMap, PackageSearch, PlanningOptions, Srdf,
+    Thresholds, TriMesh, UrdfRobot, iso_from_xyz_rpy, write_npy,
+};
 
 /// How long one case may take: generous, as the machine may be loaded; a reader that hangs or
 /// goes quadratic on a small file misses it by far.
@@ -915,7 +911,7 @@ fn write_dataset(dir: &Path) {
     write_npy(&dir.join("train_placement.npy"), &[m], &placement).unwrap();
     write_npy(&dir.join("train_feasible.npy"), &[m, n], &feasible).unwrap();
     let header = Header {
-        format: FORMAT.into(),
+        format: DATASET_FORMAT.into(),
         grasp_hash: "0123456789abcdef".into(),
         grasps: GRASPS,
         robot: "r".into(),
@@ -1008,7 +1004,7 @@ proptest! {
                 prop_assert_eq!(set.poses.len(), 7 * set.len());
                 prop_assert_eq!(set.feasible.len(), d.header.grasps * set.len());
                 for i in 0..set.len() {
-                    let _ = sharedgrasp::learning::fit::pose_of(set, i);
+                    let _ = sharedgrasp::dataset_pose(set, i);
                 }
             }
         }
@@ -1111,7 +1107,7 @@ fn usable_grasps(g: &GraspSet) -> Result<(), TestCaseError> {
     prop_assert!(!g.is_empty());
     for x in &g.grasps {
         prop_assert!(
-            sharedgrasp::math::iso_is_finite(&x.pose) && x.width >= 0.0,
+            sharedgrasp::iso_is_finite(&x.pose) && x.width >= 0.0,
             "{x:?}"
         );
         prop_assert!((x.pose.rotation.norm() - 1.0).abs() < 1e-9);
@@ -1211,7 +1207,7 @@ fn load_limits(text: String) -> Result<MoveitLimits, String> {
 /// A file that loads resolves for our Nova2 into positive, finite limits and factors in (0, 1].
 fn usable_limits(y: &MoveitLimits) -> Result<(), TestCaseError> {
     let chain = common::nova2().chain;
-    let r = sharedgrasp::planning::limits::resolve(&chain, Some(y), &PlanningOptions::default())
+    let r = sharedgrasp::resolve_limits(&chain, Some(y), &PlanningOptions::default())
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     for k in [&r.velocity, &r.acceleration] {
         prop_assert!(k.limits.iter().all(|v| v.is_finite() && *v > 0.0), "{r:?}");

@@ -7,10 +7,9 @@ use std::path::Path;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rand::Rng;
-use sharedgrasp::geometry::{Gripper, GripperPreset};
-use sharedgrasp::grasps::{AntipodalOptions, Grasp, GraspSet, antipodal};
-use sharedgrasp::math::Iso;
-use sharedgrasp::objects::ObjectModel;
+use sharedgrasp::{
+    AntipodalOptions, Grasp, GraspSet, Gripper, GripperPreset, Iso, ObjectModel, sample_antipodal,
+};
 
 /// Writes `set` to `name` (its extension picks the format) and reads it back: the same hash,
 /// positions and widths bit for bit, rotation matrices within 1e-12, and a file written from
@@ -70,7 +69,7 @@ fn sampled_sets_on_every_bundled_object_round_trip() {
             seed,
             ..Default::default()
         };
-        let (set, _) = antipodal::sample(&mesh, &gripper, &opts).unwrap();
+        let (set, _) = sample_antipodal(&mesh, &gripper, &opts).unwrap();
         assert!(!set.is_empty(), "{object}");
         let stem = format!("{object}-{count:?}-{seed}");
         assert_round_trip(&set, &dir, &format!("{stem}.ron"));

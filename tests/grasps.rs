@@ -5,10 +5,10 @@
 mod common;
 
 use nalgebra::{Point3, Vector3};
-use sharedgrasp::geometry::{Gripper, GripperPreset, TriMesh};
-use sharedgrasp::grasps::antipodal::{self, AntipodalStats, SampleError};
-use sharedgrasp::grasps::{AntipodalOptions, ConeSpec, Grasp, GraspSet};
-use sharedgrasp::objects::ObjectModel;
+use sharedgrasp::{
+    AntipodalOptions, AntipodalStats, ConeSpec, Grasp, GraspSet, Gripper, GripperPreset,
+    ObjectModel, SampleError, TriMesh, sample_antipodal,
+};
 
 fn wrs() -> Gripper {
     Gripper::new(GripperPreset::Wrs.params(), Default::default()).unwrap()
@@ -161,7 +161,7 @@ fn finger_fault(mesh: &TriMesh, gripper: &Gripper, g: &Grasp, cone: f64) -> Opti
 }
 
 fn sample(mesh: &TriMesh, opts: &AntipodalOptions) -> (GraspSet, AntipodalStats) {
-    antipodal::sample(mesh, &wrs(), opts).unwrap()
+    sample_antipodal(mesh, &wrs(), opts).unwrap()
 }
 
 /// Every grasp in `set` passes the finger test; the number that do.
@@ -271,7 +271,7 @@ fn dropping_grasps_keeps_the_set_the_same_on_one_and_two_threads() {
 
 fn refusal(opts: AntipodalOptions) -> (String, String) {
     let err = opts.validate().expect_err("refused");
-    let via_sample = antipodal::sample(&punted_bottle(), &wrs(), &opts).expect_err("refused");
+    let via_sample = sample_antipodal(&punted_bottle(), &wrs(), &opts).expect_err("refused");
     assert!(matches!(&via_sample, SampleError::Options(e) if *e == err));
     (err.field.to_string(), err.to_string())
 }

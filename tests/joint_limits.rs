@@ -7,13 +7,10 @@ mod common;
 use std::path::Path;
 
 use common::{nova2, repo};
-use sharedgrasp::planning::limits::{
-    DEFAULT_ACCELERATION, DEFAULT_VELOCITY, LimitSource, ScalingSource, resolve,
+use sharedgrasp::{
+    Chain, DEFAULT_ACCELERATION, DEFAULT_VELOCITY, JointLimit, LimitSource, LoadedScenario,
+    MoveitLimits, PlanningOptions, ScalingSource, Setup, resolve_limits,
 };
-use sharedgrasp::planning::{JointLimit, PlanningOptions};
-use sharedgrasp::robot::{Chain, MoveitLimits};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
 
 /// Our URDF's `<limit velocity>` for every joint: 3.14 as written, not pi.
 #[allow(clippy::approx_constant)]
@@ -66,7 +63,7 @@ joint_limits:
 
 #[test]
 fn without_a_yaml_the_urdf_gives_velocity_and_the_default_acceleration() {
-    let r = resolve(&chain(), None, &PlanningOptions::default()).unwrap();
+    let r = resolve_limits(&chain(), None, &PlanningOptions::default()).unwrap();
     assert_eq!(r.velocity.limits, vec![URDF_VELOCITY; 6]);
     assert_eq!(r.velocity.sources, vec![LimitSource::Urdf; 6]);
     assert_eq!(r.acceleration.limits, vec![DEFAULT_ACCELERATION; 6]);
@@ -85,7 +82,7 @@ fn without_a_yaml_the_urdf_gives_velocity_and_the_default_acceleration() {
 #[test]
 fn the_yaml_wins_over_the_urdf_where_it_sets_a_limit() {
     let y = yaml(PARTIAL);
-    let r = resolve(&chain(), Some(&y), &PlanningOptions::default()).unwrap();
+    let r = resolve_limits(&chain(), Some(&y), &PlanningOptions::default()).unwrap();
     // joint1 from the yaml; joint2's has_velocity_limits: false leaves the URDF's
     assert_eq!(
         r.velocity.limits,
@@ -131,7 +128,7 @@ fn the_scenario_override_wins_over_everything() {
         acceleration: Some(JointLimit::Each(vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0])),
         ..Default::default()
     };
-    let r = resolve(&chain(), Some(&y), &opts).unwrap();
+    let r = resolve_limits(&chain(), Some(&y), &opts).unwrap();
     assert_eq!(r.velocity.limits, vec![1.5; 6]);
     assert_eq!(r.velocity.sources, vec![LimitSource::Scenario; 6]);
     assert_eq!(r.acceleration.limits, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
@@ -149,7 +146,7 @@ fn an_override_of_the_wrong_length_or_range_names_the_option() {
         velocity: Some(JointLimit::Each(vec![1.0, 2.0])),
         ..Default::default()
     };
-    let e = resolve(&chain(), None, &opts).unwrap_err();
+    let e = resolve_limits(&chain(), None, &opts).unwrap_err();
     assert_eq!(e.field, "velocity");
     assert!(e.message.contains("2 values"), "{e}");
     let opts = PlanningOptions {
@@ -157,7 +154,7 @@ fn an_override_of_the_wrong_length_or_range_names_the_option() {
         ..Default::default()
     };
     assert_eq!(
-        resolve(&chain(), None, &opts).unwrap_err().field,
+        resolve_limits(&chain(), None, &opts).unwrap_err().field,
         "acceleration_scaling"
     );
 }
@@ -166,7 +163,7 @@ fn an_override_of_the_wrong_length_or_range_names_the_option() {
 fn a_urdf_velocity_of_zero_gets_the_default_and_a_warning() {
     let mut c = chain();
     c.joints[2].velocity = 0.0;
-    let r = resolve(&c, None, &PlanningOptions::default()).unwrap();
+    let r = resolve_limits(&c, None, &PlanningOptions::default()).unwrap();
     assert_eq!(r.velocity.limits[2], DEFAULT_VELOCITY);
     assert_eq!(r.velocity.sources[2], LimitSource::Default);
     assert_eq!(r.velocity.sources[1], LimitSource::Urdf);
@@ -186,7 +183,7 @@ fn a_urdf_velocity_of_zero_gets_the_default_and_a_warning() {
 #[test]
 fn the_official_style_file_gives_defaults_warnings_and_its_factors() {
     let y = yaml(&official_style());
-    let r = resolve(
+    let r = resolve_limits(
         &chain_without_velocities(),
         Some(&y),
         &PlanningOptions::default(),
@@ -217,7 +214,7 @@ fn a_request_factor_wins_over_the_files_and_scales_the_limits() {
         velocity_scaling: Some(0.5),
         ..Default::default()
     };
-    let r = resolve(&chain(), Some(&y), &opts).unwrap();
+    let r = resolve_limits(&chain(), Some(&y), &opts).unwrap();
     assert_eq!(r.velocity.scaling, 0.5);
     assert_eq!(r.velocity.scaling_source, ScalingSource::Request);
     // acceleration keeps the file's
@@ -250,7 +247,7 @@ fn unknown_keys_and_ignored_maxima_are_warnings_naming_file_and_line() {
     // as MoveIt, a maximum without has_velocity_limits: true is not a limit
     assert_eq!(j.velocity(), None);
     assert!(j.warnings.iter().any(|w| w.contains("max_velocity")));
-    let r = resolve(&chain(), Some(&y), &PlanningOptions::default()).unwrap();
+    let r = resolve_limits(&chain(), Some(&y), &PlanningOptions::default()).unwrap();
     assert_eq!(r.velocity.sources[0], LimitSource::Urdf);
     assert!(r.warnings.iter().any(|w| w.contains("colour")));
 }
@@ -328,7 +325,7 @@ fn bad_files_name_the_file_the_line_and_the_key() {
 #[test]
 fn our_nova2_file_sets_every_limit_so_nothing_is_defaulted() {
     let y = MoveitLimits::from_file(&repo().join("assets/robots/nova2/joint_limits.yaml")).unwrap();
-    let r = resolve(&chain(), Some(&y), &PlanningOptions::default()).unwrap();
+    let r = resolve_limits(&chain(), Some(&y), &PlanningOptions::default()).unwrap();
     assert_eq!(r.velocity.sources, vec![LimitSource::Yaml; 6]);
     assert_eq!(r.acceleration.sources, vec![LimitSource::Yaml; 6]);
     assert!(r.warnings.is_empty(), "{:?}", r.warnings);
@@ -338,7 +335,7 @@ fn our_nova2_file_sets_every_limit_so_nothing_is_defaulted() {
 #[test]
 fn the_quickstart_scenario_resolves_its_limits_without_warnings() {
     let s = LoadedScenario::load(&repo().join("scenarios/quickstart.ron")).unwrap();
-    let setup = sharedgrasp::setup::Setup::build(&s, &Default::default()).unwrap();
+    let setup = sharedgrasp::Setup::build(&s, &Default::default()).unwrap();
     let (robot, r) = (&setup.robot, &setup.limits);
     assert_eq!(r.joints, robot.chain.joint_names());
     assert!(r.warnings.is_empty(), "{:?}", r.warnings);
@@ -402,13 +399,12 @@ fn plans_keep_the_robots_own_limits_scaled_per_request() {
     assert_eq!(limits.velocity[0], 0.5);
     assert_eq!(limits.velocity[1], URDF_VELOCITY);
     assert_eq!(limits.acceleration, vec![3.0; 6], "6 rad/s^2 scaled by 0.5");
-    let upright = |x: f64, y: f64, yaw: f64| {
-        sharedgrasp::math::iso_from_xyz_rpy([x, y, 0.0], [0.0, 0.0, yaw])
-    };
-    let task = sharedgrasp::shared::TaskSpec {
+    let upright =
+        |x: f64, y: f64, yaw: f64| sharedgrasp::iso_from_xyz_rpy([x, y, 0.0], [0.0, 0.0, yaw]);
+    let task = sharedgrasp::TaskSpec {
         init: upright(0.25, 0.35, 0.3),
         goal: upright(-0.2, 0.3, 1.2),
-        method: sharedgrasp::selection::Method::A,
+        method: sharedgrasp::Method::A,
         seed: 3,
     };
     let start = search.seed_config().to_vec();

@@ -11,8 +11,7 @@ fn same_up_to_turns(a: &[f64], b: &[f64], tol: f64) -> bool {
         d.min(std::f64::consts::TAU - d) < tol
     })
 }
-use sharedgrasp::math::pose_error;
-use sharedgrasp::robot::{IkKind, IkSolver, NumericOptions};
+use sharedgrasp::{IkKind, IkSolver, NumericOptions, pose_error};
 
 #[test]
 fn nova2_is_detected_as_ur_family() {
@@ -123,7 +122,7 @@ fn numeric_agrees_with_closed_form() {
 fn unreachable_pose_has_no_solution() {
     let r = nova2();
     let s = IkSolver::new(&r.chain, IkKind::Auto, NumericOptions::default()).unwrap();
-    let far = sharedgrasp::math::iso_from_xyz_rpy([2.0, 0.0, 0.5], [0.0; 3]);
+    let far = sharedgrasp::iso_from_xyz_rpy([2.0, 0.0, 0.5], [0.0; 3]);
     assert!(s.solve(&r.chain, &far, &[0.0; 6]).is_empty());
     let n = IkSolver::new(&r.chain, IkKind::Numeric, NumericOptions::default()).unwrap();
     assert!(n.solve(&r.chain, &far, &[0.0; 6]).is_empty());
@@ -158,7 +157,7 @@ fn ur5_text() -> String {
 
 #[test]
 fn ur5_in_ros_industrial_style_is_solved_in_closed_form() {
-    use sharedgrasp::robot::{ChainSpec, PackageMap, UrdfRobot};
+    use sharedgrasp::{ChainSpec, PackageMap, UrdfRobot};
     let r = UrdfRobot::from_str(
         &ur5_text(),
         std::path::Path::new("ur5.urdf"),
@@ -197,7 +196,7 @@ fn ur5_in_ros_industrial_style_is_solved_in_closed_form() {
 
 #[test]
 fn analytic_on_a_non_ur_chain_is_an_error() {
-    use sharedgrasp::robot::{ChainSpec, PackageMap, UrdfRobot};
+    use sharedgrasp::{ChainSpec, PackageMap, UrdfRobot};
     // drop the last joint: five joints
     let five = ur5_text().replace(
         r#"type="revolute"><parent link="wrist_2_link"/>"#,

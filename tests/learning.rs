@@ -4,12 +4,10 @@
 
 mod common;
 
-use sharedgrasp::dataset::{Dataset, GenerateOptions};
-use sharedgrasp::learning::encoding::{Encoding, encode_set};
-use sharedgrasp::learning::fit::ModelKind;
-use sharedgrasp::learning::thresholds::{Scores, best_f1};
-use sharedgrasp::learning::train::{TrainOptions, train};
-use sharedgrasp::setup::Setup;
+use sharedgrasp::{
+    Dataset, Encoding, GenerateOptions, ModelKind, Scores, Setup, TrainOptions, best_f1,
+    encode_set, train,
+};
 
 #[test]
 fn training_on_planned_data_beats_chance_on_the_test_split() {
@@ -71,7 +69,7 @@ fn training_on_planned_data_beats_chance_on_the_test_split() {
 
 #[test]
 fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
-    use sharedgrasp::learning::model::EnergyModel;
+    use sharedgrasp::EnergyModel;
     let l = common::edited_scenario(
         "bottle_57.ron",
         &[(
@@ -92,7 +90,7 @@ fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
         .unwrap();
     let planned = setup.planned(&dir.join("data")).unwrap();
     let fit = |fraction| {
-        sharedgrasp::learning::fit::fit(
+        sharedgrasp::fit(
             &planned,
             ModelKind::Feasibility,
             fraction,

@@ -6,9 +6,7 @@ mod common;
 use std::path::Path;
 
 use proptest::prelude::*;
-use sharedgrasp::geometry::TriMesh;
-use sharedgrasp::robot::{ChainSpec, MoveitLimits, PackageMap, UrdfRobot};
-use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::{ChainSpec, LoadedScenario, MoveitLimits, PackageMap, TriMesh, UrdfRobot};
 
 fn nova2_text() -> String {
     std::fs::read_to_string(common::repo().join("assets/robots/nova2/nova2.urdf")).unwrap()
@@ -28,7 +26,7 @@ fn tetra_stl() -> Vec<u8> {
     ])
 }
 
-fn urdf(text: &str) -> Result<UrdfRobot, sharedgrasp::robot::RobotError> {
+fn urdf(text: &str) -> Result<UrdfRobot, sharedgrasp::RobotError> {
     UrdfRobot::from_str(
         text,
         Path::new("mut.urdf"),
@@ -137,7 +135,7 @@ fn nan_in_a_joint_origin_is_refused_with_the_joint_name() {
 
 #[test]
 fn objects_with_a_bad_scale_or_no_volume_are_errors_naming_the_file() {
-    use sharedgrasp::objects::ObjectModel;
+    use sharedgrasp::ObjectModel;
     let dir = std::env::temp_dir().join(format!("sg-malformed-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let stl = dir.join("tetra.stl");
@@ -173,13 +171,13 @@ fn an_srdf_nested_20000_deep_is_an_error_not_a_stack_overflow() {
         "<robot name=\"x\">\n<group name=\"g\">{}",
         "<chain>".repeat(20_000)
     );
-    let e = sharedgrasp::robot::Srdf::from_str(&t, Path::new("mut.srdf"))
+    let e = sharedgrasp::Srdf::from_str(&t, Path::new("mut.srdf"))
         .unwrap_err()
         .to_string();
     assert!(e.starts_with("mut.srdf:2:") && e.contains("<chain>"), "{e}");
     // inside a skipped element, the depth is only counted
     let t = format!("<robot name=\"x\"><end_effector>{}", "<a>".repeat(20_000));
-    let e = sharedgrasp::robot::Srdf::from_str(&t, Path::new("mut.srdf"))
+    let e = sharedgrasp::Srdf::from_str(&t, Path::new("mut.srdf"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("mut.srdf") && e.contains("never closed"), "{e}");
@@ -197,7 +195,7 @@ fn a_scenario_naming_a_damaged_srdf_is_an_error_naming_the_srdf() {
     let loaded = LoadedScenario::load(&dir.join("s.ron")).unwrap();
     for cut in 0..good.len() {
         std::fs::write(dir.join("bad.srdf"), &good[..cut]).unwrap();
-        let e = sharedgrasp::setup::Setup::build(&loaded, &PackageMap::default())
+        let e = sharedgrasp::Setup::build(&loaded, &PackageMap::default())
             .map(|_| ())
             .expect_err("a cut SRDF loaded")
             .to_string();

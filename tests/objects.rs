@@ -4,16 +4,15 @@
 mod common;
 
 use common::repo;
-use sharedgrasp::collision::shapes;
-use sharedgrasp::geometry::placement::{PlacementOptions, stable_placements};
-use sharedgrasp::geometry::{Gripper, GripperPreset, TriMesh};
-use sharedgrasp::grasps::{AntipodalOptions, antipodal};
-use sharedgrasp::objects::{ObjectModel, placements};
-use sharedgrasp::parry3d::math::{Pose, Vector};
+use sharedgrasp::parry3d::math::Pose;
+use sharedgrasp::parry3d::math::Vector;
 use sharedgrasp::parry3d::query::Ray;
-use sharedgrasp::parry3d::shape::{SharedShape, TriMeshFlags};
-use sharedgrasp::physics::DropOptions;
-use sharedgrasp::scenario::LoadedScenario;
+use sharedgrasp::parry3d::shape::SharedShape;
+use sharedgrasp::parry3d::shape::TriMeshFlags;
+use sharedgrasp::{
+    AntipodalOptions, DropOptions, Gripper, GripperPreset, LoadedScenario, ObjectModel,
+    PlacementOptions, TriMesh, cuboid, placements, sample_antipodal, stable_placements,
+};
 
 fn object(name: &str) -> ObjectModel {
     ObjectModel::load(
@@ -85,7 +84,7 @@ fn bottle_grasps_touch_the_surface_antipodally_and_miss_the_gripper() {
         count: Some(352),
         ..Default::default()
     };
-    let (set, _) = antipodal::sample(&o.mesh, &g, &opts).unwrap();
+    let (set, _) = sample_antipodal(&o.mesh, &g, &opts).unwrap();
     assert_eq!(set.len(), 352);
     let shape = SharedShape::trimesh_with_flags(
         o.mesh.parry_vertices(),
@@ -117,10 +116,10 @@ fn bottle_grasps_touch_the_surface_antipodally_and_miss_the_gripper() {
         }
         // the gripper's boxes at this width miss the object
         let frame = gr.pose * nalgebra::Translation3::new(0.0, 0.0, -g.params.tcp_offset);
-        for part in sharedgrasp::geometry::GripperPart::ALL {
+        for part in sharedgrasp::GripperPart::ALL {
             let he = g.half_extents(part);
-            let b = shapes::cuboid([2.0 * he.x, 2.0 * he.y, 2.0 * he.z]);
-            let p = sharedgrasp::math::to_parry(&(frame * g.part_pose(part, gr.width)));
+            let b = cuboid([2.0 * he.x, 2.0 * he.y, 2.0 * he.z]);
+            let p = sharedgrasp::to_parry(&(frame * g.part_pose(part, gr.width)));
             let hit = sharedgrasp::parry3d::query::intersection_test(
                 &p,
                 &*b.shape.0,
@@ -133,10 +132,10 @@ fn bottle_grasps_touch_the_surface_antipodally_and_miss_the_gripper() {
     }
 }
 
-fn run_on(threads: usize, scenario: &str) -> sharedgrasp::run::RunReport {
+fn run_on(threads: usize, scenario: &str) -> sharedgrasp::RunReport {
     let loaded = LoadedScenario::load(&repo().join(scenario)).unwrap();
     common::on_threads(threads, || {
-        sharedgrasp::run::run(&loaded, &Default::default(), None).unwrap()
+        sharedgrasp::run_scenario(&loaded, &Default::default(), None).unwrap()
     })
 }
 
@@ -173,7 +172,7 @@ fn poses_that_overlap_an_obstacle_are_dropped() {
         "obstacle.ron",
     );
     let dir = std::env::temp_dir().join(format!("sg-poses-{}", std::process::id()));
-    let report = sharedgrasp::run::run(&loaded, &Default::default(), Some(&dir)).unwrap();
+    let report = sharedgrasp::run_scenario(&loaded, &Default::default(), Some(&dir)).unwrap();
     let p = report.poses.unwrap();
     assert_eq!(p.drawn, 1000);
     // the crate covers about 0.08 of the 0.45 m^2 workspace, more with the bottle's own size

@@ -5,19 +5,12 @@ mod common;
 
 use std::sync::OnceLock;
 
-use sharedgrasp::collision::CollisionWorld;
-use sharedgrasp::grasps::Grasp;
-use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
-use sharedgrasp::planning::{
-    Blocked, JointPath, PickPlacePlan, PickPlaceRequest, PlanError, Planner, PlanningOptions,
-    Segment, SegmentKind, Trajectory, Validity, distance_to_polyline, plan_pick_place, rrt_connect,
-    segments,
+use sharedgrasp::{
+    Blocked, CollisionWorld, Grasp, GripperAction, IkSolver, Iso, JointLimits, JointPath,
+    LoadedScenario, Method, PackageMap, PickPlacePlan, PickPlaceRequest, PlanError, Planner,
+    PlanningOptions, Segment, SegmentKind, Setup, Trajectory, Validity, distance_to_polyline,
+    iso_from_xyz_rpy, plan_pick_place, rrt_connect, segments,
 };
-use sharedgrasp::planning::{GripperAction, JointLimits};
-use sharedgrasp::robot::{IkSolver, PackageMap};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
 
 /// A shared grasp of a pose pair with its configurations at both poses.
 struct SharedGrasp {
@@ -408,7 +401,7 @@ fn across_the_post(f: &Fixture) -> (Vec<f64>, Vec<f64>) {
     let tcp_in_flange = f.world.gripper.as_ref().unwrap().tcp_in_flange();
     let mut v = Validity::new(
         &f.world,
-        &sharedgrasp::collision::CollisionQuery::robot(&f.start, 0.104),
+        &sharedgrasp::CollisionQuery::robot(&f.start, 0.104),
     );
     let bearing = 0.45f64.atan2(-0.35);
     let mut free = |da: f64| {
@@ -444,10 +437,7 @@ fn rrt_goes_around_the_post_deterministically() {
     let f = fixture();
     let opts = PlanningOptions::default();
     let (a, b) = across_the_post(f);
-    let mut v = Validity::new(
-        &f.world,
-        &sharedgrasp::collision::CollisionQuery::robot(&a, 0.104),
-    );
+    let mut v = Validity::new(&f.world, &sharedgrasp::CollisionQuery::robot(&a, 0.104));
     let (path, stats) = rrt_connect(&mut v, &opts, &a, &b, 1).unwrap();
     assert!(stats.iterations > 0 && path.len() > 2);
     // what the query promises: free at the planning resolution (a plan is re-checked finer)
@@ -464,10 +454,7 @@ fn impossible_time_limit_fails_cleanly() {
         ..Default::default()
     };
     let (a, b) = across_the_post(f);
-    let mut v = Validity::new(
-        &f.world,
-        &sharedgrasp::collision::CollisionQuery::robot(&a, 0.104),
-    );
+    let mut v = Validity::new(&f.world, &sharedgrasp::CollisionQuery::robot(&a, 0.104));
     let e = rrt_connect(&mut v, &opts, &a, &b, 1).unwrap_err();
     assert!(matches!(e, PlanError::TimeLimit { .. }), "{e}");
     let few = PlanningOptions {
@@ -487,10 +474,7 @@ fn start_in_collision_names_the_pair() {
     let tcp = iso_from_xyz_rpy([0.0, 0.4, -0.05], [std::f64::consts::PI, 0.0, 0.0]);
     let flange = tcp * f.world.gripper.as_ref().unwrap().tcp_in_flange().inverse();
     let bad = f.ik.solve(&f.world.chain, &flange, &f.start).remove(0);
-    let mut v = Validity::new(
-        &f.world,
-        &sharedgrasp::collision::CollisionQuery::robot(&bad, 0.104),
-    );
+    let mut v = Validity::new(&f.world, &sharedgrasp::CollisionQuery::robot(&bad, 0.104));
     let e = rrt_connect(&mut v, &opts, &bad, &b, 1).unwrap_err();
     let PlanError::StartInvalid(blocked) = &e else {
         panic!("{e}")
@@ -512,8 +496,8 @@ fn start_in_collision_names_the_pair() {
 /// the two queries' placements, metres.
 fn largest_displacement(
     world: &CollisionWorld,
-    a: &sharedgrasp::collision::CollisionQuery,
-    b: &sharedgrasp::collision::CollisionQuery,
+    a: &sharedgrasp::CollisionQuery,
+    b: &sharedgrasp::CollisionQuery,
 ) -> f64 {
     use parry3d::math::Vector;
     let mut dirs = Vec::new();
@@ -531,7 +515,7 @@ fn largest_displacement(
     for ((body, p0, shape), (_, p1, _)) in pa.iter().zip(&pb) {
         // the fixed scene and the object on the table do not move
         if !world.robot_bodies().any(|r| r == *body)
-            && world.bodies()[*body].kind != sharedgrasp::collision::BodyKind::HeldObject
+            && world.bodies()[*body].kind != sharedgrasp::BodyKind::HeldObject
         {
             continue;
         }
@@ -548,7 +532,7 @@ fn largest_displacement(
 /// A random edge from `a` to `b`: between two random configurations when `long`, else to within
 /// `spread` of `a` on every joint.
 fn random_edge(
-    chain: &sharedgrasp::robot::Chain,
+    chain: &sharedgrasp::Chain,
     rng: &mut rand_chacha::ChaCha8Rng,
     long: bool,
     spread: f64,
@@ -573,10 +557,10 @@ fn joint_reach_bounds_every_points_displacement() {
     let chain = &f.world.chain;
     let held = iso_from_xyz_rpy([0.01, -0.02, 0.04], [0.3, -0.2, 0.5]);
     let settings = [
-        sharedgrasp::collision::CollisionQuery::robot(&f.start, 0.104),
-        sharedgrasp::collision::CollisionQuery {
+        sharedgrasp::CollisionQuery::robot(&f.start, 0.104),
+        sharedgrasp::CollisionQuery {
             held: Some(held),
-            ..sharedgrasp::collision::CollisionQuery::robot(&f.start, 0.03)
+            ..sharedgrasp::CollisionQuery::robot(&f.start, 0.03)
         },
     ];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
@@ -595,8 +579,8 @@ fn joint_reach_bounds_every_points_displacement() {
             random_edge(chain, &mut rng, k % 2 == 0, 0.05, &mut a, &mut b);
             let moved = largest_displacement(
                 &f.world,
-                &sharedgrasp::collision::CollisionQuery { q: &a, ..template },
-                &sharedgrasp::collision::CollisionQuery { q: &b, ..template },
+                &sharedgrasp::CollisionQuery { q: &a, ..template },
+                &sharedgrasp::CollisionQuery { q: &b, ..template },
             );
             let bound = v.sweep(&a, &b);
             assert!(moved <= bound + 1e-5, "moved {moved} m, bound {bound} m");
@@ -614,7 +598,7 @@ fn reach_scaled_edges_move_no_point_farther_per_joint_than_the_shoulder_step() {
     let chain = &f.world.chain;
     let v = Validity::new(
         &f.world,
-        &sharedgrasp::collision::CollisionQuery::robot(&f.start, 0.104),
+        &sharedgrasp::CollisionQuery::robot(&f.start, 0.104),
     );
     let (r, top) = (0.02, v.max_reach());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -654,8 +638,8 @@ fn reach_scaled_edges_move_no_point_farther_per_joint_than_the_shoulder_step() {
         step[j] += 0.5 / n as f64;
         let moved = largest_displacement(
             &f.world,
-            &sharedgrasp::collision::CollisionQuery::robot(&f.start, 0.104),
-            &sharedgrasp::collision::CollisionQuery::robot(&step, 0.104),
+            &sharedgrasp::CollisionQuery::robot(&f.start, 0.104),
+            &sharedgrasp::CollisionQuery::robot(&step, 0.104),
         );
         assert!(
             moved <= r * top + 1e-5,
@@ -671,10 +655,7 @@ fn reach_scaled_edges_move_no_point_farther_per_joint_than_the_shoulder_step() {
 fn swept_edges_meet_their_distance_and_plan_around_the_post() {
     let f = fixture();
     let (a, b) = across_the_post(f);
-    let mut v = Validity::new(
-        &f.world,
-        &sharedgrasp::collision::CollisionQuery::robot(&a, 0.104),
-    );
+    let mut v = Validity::new(&f.world, &sharedgrasp::CollisionQuery::robot(&a, 0.104));
     let d = 0.01;
     let n = v.swept_segments(&a, &b, d);
     assert!(v.sweep(&a, &b) / n as f64 <= d);
@@ -694,7 +675,7 @@ fn swept_edges_meet_their_distance_and_plan_around_the_post() {
 
 #[test]
 fn a_fast_but_continuous_cartesian_step_is_halved_and_a_jump_is_refused() {
-    use sharedgrasp::planning::{Load, Setting, cartesian_line};
+    use sharedgrasp::{Load, Setting, cartesian_line};
     let f = fixture();
     let task = &f.tasks[0];
     let g = &task.shared[0];
@@ -754,7 +735,7 @@ fn a_fast_but_continuous_cartesian_step_is_halved_and_a_jump_is_refused() {
 
 #[test]
 fn a_reduced_line_keeps_the_tcp_on_it() {
-    use sharedgrasp::planning::{Load, Setting, cartesian_line};
+    use sharedgrasp::{Load, Setting, cartesian_line};
     let f = fixture();
     let opts = PlanningOptions::default();
     let up = nalgebra::Vector3::new(0.0, 0.0, 0.07);
@@ -810,8 +791,8 @@ fn a_reduced_line_keeps_the_tcp_on_it() {
 }
 
 /// Random configurations with the robot alone, with the bottle on the table, and holding it.
-fn clearance_settings(f: &Fixture) -> Vec<sharedgrasp::collision::CollisionQuery<'_>> {
-    use sharedgrasp::collision::CollisionQuery;
+fn clearance_settings(f: &Fixture) -> Vec<sharedgrasp::CollisionQuery<'_>> {
+    use sharedgrasp::CollisionQuery;
     let held = iso_from_xyz_rpy([0.0, 0.0, 0.06], [0.0, 0.0, 0.4]);
     vec![
         CollisionQuery::robot(&f.start, 0.104),
@@ -829,7 +810,7 @@ fn clearance_settings(f: &Fixture) -> Vec<sharedgrasp::collision::CollisionQuery
 #[test]
 fn clearance_is_a_stretch_of_the_edge_free_of_collision() {
     use rand::SeedableRng;
-    use sharedgrasp::collision::{CollisionQuery, EdgeRates, Scratch};
+    use sharedgrasp::{CollisionQuery, EdgeRates, Scratch};
     let f = fixture();
     let chain = &f.world.chain;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -878,8 +859,7 @@ fn clearance_is_a_stretch_of_the_edge_free_of_collision() {
 
 #[test]
 fn certified_edges_are_free_when_sampled_finely_and_cost_fewer_checks() {
-    use sharedgrasp::collision::CollisionQuery;
-    use sharedgrasp::planning::segments;
+    use sharedgrasp::{CollisionQuery, segments};
     let f = fixture();
     let mut rng = common::rng(5);
     let mut free = Vec::new();
@@ -956,7 +936,7 @@ fn a_pre_grasp_beyond_reach_is_tried_closer() {
 /// Whether a dense scan of the edge (2,000 configurations) meets a configuration where some pair
 /// the world checks is in contact by parry's distance query as well as by its intersection test.
 fn blocked_and_confirmed(world: &CollisionWorld, a: &[f64], b: &[f64], jaw: f64) -> bool {
-    use sharedgrasp::collision::CollisionQuery;
+    use sharedgrasp::CollisionQuery;
     (0..=2_000).any(|k| {
         let t = k as f64 / 2_000.0;
         let q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + (y - x) * t).collect();
@@ -977,8 +957,7 @@ fn blocked_and_confirmed(world: &CollisionWorld, a: &[f64], b: &[f64], jaw: f64)
 
 #[test]
 fn blends_that_would_hit_the_post_are_shrunk() {
-    use sharedgrasp::collision::CollisionQuery;
-    use sharedgrasp::planning::{BlendedPath, Load, Setting, Timing, time_path};
+    use sharedgrasp::{BlendedPath, CollisionQuery, Load, Setting, Timing, time_path};
     let f = fixture();
     let opts = PlanningOptions::default();
     let (a, b) = across_the_post(f);

@@ -4,15 +4,11 @@
 mod common;
 
 use bevy_ecs::prelude::*;
-use sharedgrasp::components::{
-    GraspOrder, MotionPlan, ObjectPose, PickPlaceTask, PlanMotion, SelectedGrasp, SharedGrasps,
+use sharedgrasp::{
+    GraspOrder, LoadedScenario, Method, MotionPlan, ObjectPose, PickPlaceTask, PlanMotion,
+    SelectedGrasp, Setup, SharedGraspPlugin, SharedGrasps, TaskSpec, iso_from_xyz_rpy,
+    spawn_grasps,
 };
-use sharedgrasp::math::iso_from_xyz_rpy;
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
-use sharedgrasp::shared::TaskSpec;
-use sharedgrasp::systems::{SharedGraspPlugin, spawn_grasps};
 
 fn quickstart() -> LoadedScenario {
     LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).unwrap()

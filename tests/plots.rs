@@ -8,11 +8,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use sharedgrasp::learning::evaluate;
-use sharedgrasp::learning::fit::{ModelKind, fit};
-use sharedgrasp::learning::model::EnergyModel;
-use sharedgrasp::learning::thresholds::Scores;
-use sharedgrasp::setup::Setup;
+use sharedgrasp::{
+    EnergyModel, GenerateOptions, ModelKind, Scores, Setup, evaluate_direct, evaluate_feasibility,
+    evaluate_joint_and_conjunction, fit,
+};
 
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sg-plots-{}-{name}", std::process::id()));
@@ -194,7 +193,8 @@ fn fixture() -> &'static Fixture {
         let scenario = common::repo().join("scenarios/table2_quick.ron");
         let data = dir.join("data");
         let setup = Setup::build(&loaded, &Default::default()).unwrap();
-        sharedgrasp::experiment::ensure_dataset(&setup, &data, false).unwrap();
+        let opts = GenerateOptions::default();
+        setup.generate_dataset(&loaded.scenario.dataset, &data, &opts).unwrap();
         let planned = setup.planned(&data).unwrap();
         let fit = |kind, name: &str| {
             let m = fit(&planned, kind, 1.0, &loaded.scenario.learning, false).unwrap();
@@ -259,9 +259,9 @@ fn plot_pr_scores_each_predictor_as_evaluate_does() {
     let fm = EnergyModel::load(&f.model, None).unwrap();
     let dm = EnergyModel::load(&f.pair, None).unwrap();
     let g = &planned.grasps;
-    let (j, l) = evaluate::joint_and_conjunction(&fm, g, &planned.data.sets["d_test"]).unwrap();
-    let d = evaluate::direct(&dm, g, &planned.data.sets["d_test"]).unwrap();
-    let fe = evaluate::feasibility(&fm, g, &planned.data.sets["test"]).unwrap();
+    let (j, l) = evaluate_joint_and_conjunction(&fm, g, &planned.data.sets["d_test"]).unwrap();
+    let d = evaluate_direct(&dm, g, &planned.data.sets["d_test"]).unwrap();
+    let fe = evaluate_feasibility(&fm, g, &planned.data.sets["test"]).unwrap();
     let curves = v["curves"].as_array().unwrap();
     let names: Vec<&str> = curves
         .iter()

@@ -6,13 +6,10 @@ mod common;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use sharedgrasp::experiment::{self, Which};
-use sharedgrasp::learning::fit::{ModelKind, fit};
-use sharedgrasp::learning::model::EnergyModel;
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
-use sharedgrasp::shared::SearchError;
+use sharedgrasp::{
+    EnergyModel, Experiment, GenerateOptions, LoadedScenario, Method, ModelKind, SearchError,
+    Setup, fit, run_experiment,
+};
 
 /// A small bottle-57 experiment: every split, tiny networks, few epochs.
 fn scenario() -> LoadedScenario {
@@ -48,7 +45,10 @@ fn fixture() -> &'static Fixture {
         let dir = std::env::temp_dir().join(format!("sg-predictors-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let setup = Setup::build(&loaded, &Default::default()).unwrap();
-        experiment::ensure_dataset(&setup, &dir.join("data"), false).unwrap();
+        let opts = GenerateOptions::default();
+        setup
+            .generate_dataset(&loaded.scenario.dataset, &dir.join("data"), &opts)
+            .unwrap();
         let planned = setup.planned(&dir.join("data")).unwrap();
         let m = fit(
             &planned,
@@ -83,7 +83,7 @@ fn the_pair_model_learns_shared_grasps_better_than_chance() {
     .unwrap();
     assert!(d.meta.encoding.pair);
     let pairs = &planned.data.sets["d_test"];
-    let s = sharedgrasp::learning::evaluate::direct(&d, &planned.grasps, pairs).unwrap();
+    let s = sharedgrasp::evaluate_direct(&d, &planned.grasps, pairs).unwrap();
     let p = (s.tp + s.fn_) as f64 / (pairs.len() / 2 * planned.grasps.len()) as f64;
     let chance = 2.0 * p / (1.0 + p);
     eprintln!(
@@ -93,16 +93,13 @@ fn the_pair_model_learns_shared_grasps_better_than_chance() {
     assert!(s.f1 > chance + 0.1, "D F1 {} vs chance {chance}", s.f1);
     // a pose model cannot stand in for D, nor D for J
     let fm = EnergyModel::load(&f.model, None).unwrap();
-    assert!(sharedgrasp::learning::evaluate::direct(&fm, &planned.grasps, pairs).is_err());
-    assert!(
-        sharedgrasp::learning::evaluate::joint_and_conjunction(&d, &planned.grasps, pairs).is_err()
-    );
+    assert!(sharedgrasp::evaluate_direct(&fm, &planned.grasps, pairs).is_err());
+    assert!(sharedgrasp::evaluate_joint_and_conjunction(&d, &planned.grasps, pairs).is_err());
 }
 
 #[test]
 fn h_s_is_the_best_f1_threshold_over_every_pair_of_validation_poses() {
-    use sharedgrasp::learning::evaluate::per_pose_energies;
-    use sharedgrasp::learning::thresholds::best_f1;
+    use sharedgrasp::{best_f1, per_pose_energies};
     let f = fixture();
     let planned = f.setup.planned(&f.dir.join("data")).unwrap();
     let m = EnergyModel::load(&f.model, None).unwrap();
@@ -122,7 +119,7 @@ fn h_s_is_the_best_f1_threshold_over_every_pair_of_validation_poses() {
     let t = &m.meta.thresholds;
     // the scorer's energies and training's forward pass round alike to within a few ulps, so
     // the picked threshold can differ only inside a gap between two joint energies
-    let at = sharedgrasp::learning::thresholds::Scores::at(&joint, &shared, t.h_s as f32);
+    let at = sharedgrasp::Scores::at(&joint, &shared, t.h_s as f32);
     assert!(
         (at.f1 - best.f1).abs() < 1e-4,
         "h_s {} gives F1 {} over all {} pairs; the best, at {h}, is {}",
@@ -141,7 +138,7 @@ fn j_methods_answer_with_verified_shared_grasps() {
     let set = &planned.data.sets["d_test"];
     let (mut answered, mut first_ok, mut both, mut possible) = (0, 0, 0, 0);
     for k in 0..set.len() / 2 {
-        let pose = |i| sharedgrasp::learning::fit::pose_of(set, i).0;
+        let pose = |i| sharedgrasp::dataset_pose(set, i).0;
         let (a, b) = (pose(2 * k), pose(2 * k + 1));
         let truth = search.query(&a, &b, Method::A, k as u64).unwrap();
         possible += 2 * !truth.shared.is_empty() as usize;
@@ -190,7 +187,7 @@ fn j_methods_answer_with_verified_shared_grasps() {
 fn j_methods_refuse_what_they_cannot_answer() {
     let f = fixture();
     let mut plain = f.setup.shared_search().unwrap();
-    let up = sharedgrasp::math::iso_from_xyz_rpy([0.1, 0.4, 0.0], [0.0; 3]);
+    let up = sharedgrasp::iso_from_xyz_rpy([0.1, 0.4, 0.0], [0.0; 3]);
     let placements = f.setup.placements().unwrap();
     let upright = placements[0].pose;
     let pose = up * upright;
@@ -199,7 +196,7 @@ fn j_methods_refuse_what_they_cannot_answer() {
         SearchError::NoModel(Method::JO)
     );
     let mut search = f.setup.shared_search_with_model(&f.model).unwrap();
-    let tipped = sharedgrasp::math::iso_from_xyz_rpy([0.1, 0.4, 0.1], [0.3, 0.0, 0.0]) * upright;
+    let tipped = sharedgrasp::iso_from_xyz_rpy([0.1, 0.4, 0.1], [0.3, 0.0, 0.0]) * upright;
     assert!(matches!(
         search.query(&pose, &tipped, Method::JR, 0),
         Err(SearchError::NotResting { which: "goal" })
@@ -216,8 +213,8 @@ fn j_methods_refuse_what_they_cannot_answer() {
 fn table2_reports_every_predictor_with_scores_that_match_their_counts() {
     let f = fixture();
     let out = f.dir.join("table2");
-    let r = experiment::run(
-        Which::Table2,
+    let r = run_experiment(
+        Experiment::Table2,
         &f.loaded,
         &Default::default(),
         &out,
@@ -345,7 +342,15 @@ fn table1_gives_every_method_and_a_is_always_shared() {
     );
     let out = std::env::temp_dir().join(format!("sg-table1-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let r = experiment::run(Which::Table1, &l, &Default::default(), &out, None, false).unwrap();
+    let r = run_experiment(
+        Experiment::Table1,
+        &l,
+        &Default::default(),
+        &out,
+        None,
+        false,
+    )
+    .unwrap();
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("table1.json")).unwrap()).unwrap();
     assert_eq!(v, r.json);
@@ -377,10 +382,10 @@ fn j_answers_do_not_depend_on_the_thread_count() {
     let run = |threads: usize| {
         common::on_threads(threads, || {
             let mut search = f.setup.shared_search_with_model(&f.model).unwrap();
-            let specs: Vec<sharedgrasp::shared::TaskSpec> = (0..set.len() / 2)
-                .map(|k| sharedgrasp::shared::TaskSpec {
-                    init: sharedgrasp::learning::fit::pose_of(set, 2 * k).0,
-                    goal: sharedgrasp::learning::fit::pose_of(set, 2 * k + 1).0,
+            let specs: Vec<sharedgrasp::TaskSpec> = (0..set.len() / 2)
+                .map(|k| sharedgrasp::TaskSpec {
+                    init: sharedgrasp::dataset_pose(set, 2 * k).0,
+                    goal: sharedgrasp::dataset_pose(set, 2 * k + 1).0,
                     method: if k % 2 == 0 { Method::JO } else { Method::JR },
                     seed: k as u64,
                 })

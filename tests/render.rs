@@ -10,12 +10,7 @@ use std::process::Command;
 
 use common::repo;
 use serde_json::Value;
-use sharedgrasp::collision::BodyKind;
-use sharedgrasp::math::iso_from_array;
-use sharedgrasp::robot::PackageMap;
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
+use sharedgrasp::{BodyKind, LoadedScenario, Method, PackageMap, Setup, iso_from_array};
 
 struct Out {
     code: Option<i32>,

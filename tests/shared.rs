@@ -4,11 +4,7 @@ mod common;
 
 use common::repo;
 use rand::Rng;
-use sharedgrasp::collision::{CollisionQuery, Scratch};
-use sharedgrasp::math::{Iso, iso_from_xyz_rpy};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
+use sharedgrasp::{CollisionQuery, Iso, LoadedScenario, Method, Scratch, Setup, iso_from_xyz_rpy};
 
 fn scenario() -> LoadedScenario {
     LoadedScenario::load(&repo().join("scenarios/bottle_57.ron")).unwrap()
@@ -100,11 +96,11 @@ fn ecs_labels_agree_with_direct_calls_and_a_picks_a_shared_grasp() {
         for (g, (qi, qg)) in &ans.configs {
             let want = a * grasps.grasps[*g as usize].pose;
             let got = robot.chain.tip_pose(qi) * gripper.tcp_in_flange();
-            let (dp, dr) = sharedgrasp::math::pose_error(&want, &got);
+            let (dp, dr) = sharedgrasp::pose_error(&want, &got);
             assert!(dp < 1e-6 && dr < 1e-6);
             let want = b * grasps.grasps[*g as usize].pose;
             let got = robot.chain.tip_pose(qg) * gripper.tcp_in_flange();
-            assert!(sharedgrasp::math::pose_error(&want, &got).0 < 1e-6);
+            assert!(sharedgrasp::pose_error(&want, &got).0 < 1e-6);
         }
     }
     assert!(
@@ -158,7 +154,7 @@ fn one_and_two_threads_give_identical_answers() {
 
 #[test]
 fn a_grasp_whose_gripper_meets_the_object_is_never_feasible() {
-    use sharedgrasp::grasps::Grasp;
+    use sharedgrasp::Grasp;
     let l = scenario();
     let setup = Setup::build(&l, &Default::default()).unwrap();
     let mut grasps = setup.grasps().unwrap().clone();

@@ -5,11 +5,11 @@
 mod common;
 
 use common::{nova2, official_nova2, random_q, rng};
-use sharedgrasp::collision::{MeshMode, enclose, shapes};
-use sharedgrasp::math::pose_error;
-use sharedgrasp::planning::PlanningOptions;
-use sharedgrasp::planning::limits::{self, DEFAULT_ACCELERATION, DEFAULT_VELOCITY, LimitSource};
-use sharedgrasp::robot::{IkKind, IkSolver, MoveitLimits, NumericOptions};
+use sharedgrasp::{
+    DEFAULT_ACCELERATION, DEFAULT_VELOCITY, IkKind, IkSolver, LimitSource, MeshMode, MoveitLimits,
+    NumericOptions, PlanningOptions, link_mesh, pose_error, primitives_cover, resolve_limits,
+    sample_antipodal, shape_from_spec, substitute_primitives,
+};
 
 fn shared_dir() -> std::path::PathBuf {
     common::shared().unwrap_or_else(|| common::repo().join("../shared"))
@@ -26,7 +26,7 @@ fn official_urdf_loads_with_its_stl_meshes() {
     for c in &official.collision {
         for (_, spec) in &c.elements {
             for mode in [MeshMode::ConvexHull, MeshMode::Exact] {
-                shapes::from_spec(spec, mode).expect("every official mesh becomes a shape");
+                shape_from_spec(spec, mode).expect("every official mesh becomes a shape");
             }
         }
     }
@@ -43,7 +43,7 @@ fn the_official_joint_limits_give_the_defaults_and_a_tenth() {
     )
     .unwrap();
     assert!(yaml.warnings.is_empty(), "{:?}", yaml.warnings);
-    let r = limits::resolve(&official.chain, Some(&yaml), &PlanningOptions::default()).unwrap();
+    let r = resolve_limits(&official.chain, Some(&yaml), &PlanningOptions::default()).unwrap();
     assert_eq!(r.velocity.limits, vec![DEFAULT_VELOCITY; 6]);
     assert_eq!(r.acceleration.limits, vec![DEFAULT_ACCELERATION; 6]);
     assert_eq!(r.velocity.sources, vec![LimitSource::Default; 6]);
@@ -90,7 +90,7 @@ fn our_primitives_enclose_the_official_meshes() {
     let mut official = official_nova2(&shared_dir());
     let meshes = official.clone();
     // measured as a user's mesh URDF with our primitives as its collision model, kept as given
-    let report = enclose::substitute(&mut official, &ours, false).unwrap();
+    let report = substitute_primitives(&mut official, &ours, false).unwrap();
     assert_eq!(report.len(), 7, "every official link has a mesh");
     for r in &report {
         eprintln!(
@@ -107,9 +107,9 @@ fn our_primitives_enclose_the_official_meshes() {
     }
     // and every triangle, not only every vertex
     for (lc, m) in official.collision.iter().zip(&meshes.collision) {
-        let mesh = enclose::link_mesh(&m.elements).unwrap().unwrap();
+        let mesh = link_mesh(&m.elements).unwrap().unwrap();
         assert!(
-            enclose::covers(&lc.elements, &mesh, 1e-9),
+            primitives_cover(&lc.elements, &mesh, 1e-9),
             "{}: a triangle leaves our shapes",
             official.chain.links[lc.link].name
         );
@@ -167,9 +167,7 @@ fn official_chain_gets_the_closed_form_too() {
 #[test]
 #[ignore = "reads ../shared"]
 fn paper_meshes_have_placements_that_pass_physics() {
-    use sharedgrasp::geometry::placement::PlacementOptions;
-    use sharedgrasp::objects::{ObjectModel, placements};
-    use sharedgrasp::physics::DropOptions;
+    use sharedgrasp::{DropOptions, ObjectModel, PlacementOptions, placements};
     let dir = shared_dir().join("assets/paper_objects");
     for name in ["bottle.stl", "bunny.stl", "mug.stl", "power_drill.obj"] {
         let object = ObjectModel::load(&dir.join(name), 1.0, None, 1000.0).unwrap();
@@ -191,8 +189,9 @@ fn paper_meshes_have_placements_that_pass_physics() {
 #[test]
 #[ignore = "reads ../shared"]
 fn our_sampler_covers_the_papers_bottle_grasps() {
-    use sharedgrasp::geometry::{Gripper, GripperPreset, TriMesh};
-    use sharedgrasp::grasps::{AntipodalOptions, GraspSet, antipodal, coverage};
+    use sharedgrasp::{
+        AntipodalOptions, GraspSet, Gripper, GripperPreset, TriMesh, grasp_coverage,
+    };
     let shared = shared_dir();
     let paper = GraspSet::load(&shared.join("assets/paper_grasps/bottle_grasp_352.csv")).unwrap();
     assert_eq!(paper.len(), 352);
@@ -206,8 +205,8 @@ fn our_sampler_covers_the_papers_bottle_grasps() {
         rotation_step_deg: 15.0,
         ..Default::default()
     };
-    let (pool, _) = antipodal::sample(&mesh, &g, &dense).unwrap();
-    let (ours, _) = antipodal::sample(
+    let (pool, _) = sample_antipodal(&mesh, &g, &dense).unwrap();
+    let (ours, _) = sample_antipodal(
         &mesh,
         &g,
         &AntipodalOptions {
@@ -217,8 +216,8 @@ fn our_sampler_covers_the_papers_bottle_grasps() {
     )
     .unwrap();
     let tol = (0.005, 15f64.to_radians());
-    let c_pool = coverage(&paper, &pool, tol.0, tol.1);
-    let c_352 = coverage(&paper, &ours, tol.0, tol.1);
+    let c_pool = grasp_coverage(&paper, &pool, tol.0, tol.1);
+    let c_352 = grasp_coverage(&paper, &ours, tol.0, tol.1);
     eprintln!(
         "paper bottle grasps covered within 5 mm / 15 deg: {:.1} % by our {} candidates, {:.1} % by our 352",
         100.0 * c_pool,
@@ -231,14 +230,14 @@ fn our_sampler_covers_the_papers_bottle_grasps() {
 #[test]
 #[ignore = "reads ../shared"]
 fn the_paper_table4_scenario_gets_180_candidates_on_each_paper_mesh() {
-    use sharedgrasp::scenario::LoadedScenario;
+    use sharedgrasp::LoadedScenario;
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/paper/paper_table4.ron"))
         .unwrap()
         .with_mesh_dir(&shared_dir().join("assets/paper_objects"));
     for named in &loaded.scenario.experiment.objects {
         let mut l = loaded.clone();
         l.scenario.object = Some(named.object.clone());
-        let setup = sharedgrasp::setup::Setup::build(&l, &Default::default()).unwrap();
+        let setup = sharedgrasp::Setup::build(&l, &Default::default()).unwrap();
         assert_eq!(setup.grasps().unwrap().len(), 180, "{}", named.name);
         assert!(!setup.placements().unwrap().is_empty(), "{}", named.name);
     }
@@ -248,8 +247,7 @@ fn the_paper_table4_scenario_gets_180_candidates_on_each_paper_mesh() {
 #[ignore = "reads ../shared"]
 fn official_srdf_gives_the_chain_the_home_state_and_pairs_we_model() {
     use common::enclosure::quickstart_world;
-    use sharedgrasp::collision::acm::Reason;
-    use sharedgrasp::robot::Srdf;
+    use sharedgrasp::{AcmReason, Srdf};
     let file = shared_dir().join("assets/nova2_official/nova2_moveit/config/nova2_robot.srdf");
     let srdf = Srdf::from_file(&file).expect("the official SRDF reads");
     let group = srdf
@@ -293,13 +291,13 @@ fn official_srdf_gives_the_chain_the_home_state_and_pairs_we_model() {
         let ours = world.acm().reason(a, b);
         assert_eq!(
             acm.reason(a, b),
-            ours.or(Some(Reason::Srdf)),
+            ours.or(Some(AcmReason::Srdf)),
             "{}-{}",
             p.link1,
             p.link2
         );
         if p.reason.as_deref() == Some("Adjacent") {
-            assert_eq!(ours, Some(Reason::Adjacent), "{}-{}", p.link1, p.link2);
+            assert_eq!(ours, Some(AcmReason::Adjacent), "{}-{}", p.link1, p.link2);
         }
     }
 }
@@ -307,7 +305,7 @@ fn official_srdf_gives_the_chain_the_home_state_and_pairs_we_model() {
 #[test]
 #[ignore = "reads ../shared"]
 fn official_packages_resolve_through_ros_package_path() {
-    use sharedgrasp::robot::{ChainSpec, PackageMap, PackageSearch, UrdfRobot};
+    use sharedgrasp::{ChainSpec, PackageMap, PackageSearch, UrdfRobot};
     let root = shared_dir().join("assets/nova2_official");
     let search = PackageSearch {
         ros_package_path: vec![root.clone()],

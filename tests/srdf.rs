@@ -8,11 +8,10 @@ use std::path::{Path, PathBuf};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::collision::acm::Reason;
-use sharedgrasp::collision::{CollisionQuery, CollisionWorld};
-use sharedgrasp::robot::{PackageMap, UrdfRobot};
-use sharedgrasp::scenario::{ConfigSpec, LoadedScenario};
-use sharedgrasp::setup::Setup;
+use sharedgrasp::{
+    AcmReason, CollisionQuery, CollisionWorld, ConfigSpec, LoadedScenario, PackageMap, Setup,
+    UrdfRobot,
+};
 
 /// A fresh scratch folder for one test.
 fn scratch(name: &str) -> PathBuf {
@@ -218,9 +217,9 @@ fn an_srdf_exemption_is_honoured_on_top_of_ours() {
     ];
     std::fs::write(dir.join("r.srdf"), srdf("base_link", "Link6", &pairs)).unwrap();
     let with = world(&scenario(&dir, "srdf: \"r.srdf\"", acm).unwrap());
-    assert_eq!(with.acm().reason(a, b), Some(Reason::Srdf));
+    assert_eq!(with.acm().reason(a, b), Some(AcmReason::Srdf));
     let (l1, l2) = (body(&with, "Link1"), body(&with, "Link2"));
-    assert_eq!(with.acm().reason(l1, l2), Some(Reason::Adjacent));
+    assert_eq!(with.acm().reason(l1, l2), Some(AcmReason::Adjacent));
     // a configuration where that pair is the only contact: colliding without, free with
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let mut q = vec![0.0; plain.chain.dof()];
@@ -243,7 +242,7 @@ fn an_srdf_exemption_is_honoured_on_top_of_ours() {
     assert_eq!(found, 1, "a configuration where only {na}-{nb} collides");
     // the warnings: the unknown link, and the pair our sample saw touching
     let mut acm = plain.acm().clone();
-    let srdf = sharedgrasp::robot::Srdf::from_file(&dir.join("r.srdf")).unwrap();
+    let srdf = sharedgrasp::Srdf::from_file(&dir.join("r.srdf")).unwrap();
     let warnings = acm.apply_srdf(&plain, &srdf);
     assert!(
         plain.acm().partial_contact(a, b).is_some(),
@@ -290,14 +289,14 @@ fn the_matrix_cache_does_not_mix_runs_with_and_without_an_srdf() {
         "the SRDF's pair did not leak into the cache"
     );
     assert_eq!(again.acm().reason(a, b), None);
-    assert_eq!(with.acm().reason(a, b), Some(Reason::Srdf));
+    assert_eq!(with.acm().reason(a, b), Some(AcmReason::Srdf));
     // what the warnings rest on survives the cache
     assert_eq!(
         again.acm().partial_contact(a, b),
         fresh_plain.acm().partial_contact(a, b)
     );
     let mut expected = fresh_plain.acm().clone();
-    let srdf = sharedgrasp::robot::Srdf::from_file(&dir.join("r.srdf")).unwrap();
+    let srdf = sharedgrasp::Srdf::from_file(&dir.join("r.srdf")).unwrap();
     expected.apply_srdf(&fresh_plain, &srdf);
     assert_eq!(with.acm(), &expected);
     std::fs::remove_dir_all(&dir).unwrap();

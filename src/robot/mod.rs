@@ -14,6 +14,6 @@ pub use chain::{Chain, ChainLink, Joint, JointKind};
 pub use errors::RobotError;
 pub use ik::{IkKind, IkSolver, NumericOptions, Solutions};
 pub use joint_limits::MoveitLimits;
-pub use packages::{PackageMap, PackageSearch};
+pub use packages::{PackageMap, PackageSearch, ResolveError};
 pub use srdf::{DisabledPair, GroupState, Srdf, SrdfChain, SrdfGroup};
 pub use urdf::{ChainSpec, GeometrySpec, LinkCollision, UrdfRobot};

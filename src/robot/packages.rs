@@ -23,7 +23,12 @@ pub struct PackageMap {
 pub enum ResolveError {
     /// `package://NAME/...` with a NAME neither the map nor the search paths have; `searched` says
     /// where the search looked ([`PackageSearch::describe`]).
-    UnknownPackage { package: String, searched: String },
+    UnknownPackage {
+        /// The package NAME.
+        package: String,
+        /// Where the search looked.
+        searched: String,
+    },
 }
 
 impl PackageMap {

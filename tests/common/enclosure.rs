@@ -3,13 +3,10 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::collision::{
-    AcmOptions, AllowedCollisions, CollisionQuery, CollisionWorld, MeshMode, Obstacle, Table,
-    shapes,
+use sharedgrasp::{
+    AcmOptions, AllowedCollisions, CollisionQuery, CollisionWorld, Gripper, GripperPreset, Iso,
+    MeshMode, Obstacle, Table, UrdfRobot, cylinder_z,
 };
-use sharedgrasp::geometry::{Gripper, GripperPreset};
-use sharedgrasp::math::Iso;
-use sharedgrasp::robot::UrdfRobot;
 
 /// What a cross-check found.
 #[derive(Debug, Default)]
@@ -177,7 +174,7 @@ pub fn scene() -> (Table, Obstacle) {
     let post = Obstacle {
         name: "post".into(),
         pose: Iso::translation(-0.35, 0.45, 0.2),
-        shape: shapes::cylinder_z(0.04, 0.4),
+        shape: cylinder_z(0.04, 0.4),
     };
     (table, post)
 }

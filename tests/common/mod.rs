@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::robot::{Chain, ChainSpec, PackageMap, UrdfRobot};
+use sharedgrasp::{Chain, ChainSpec, PackageMap, UrdfRobot};
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -85,7 +85,7 @@ pub fn edited_scenario(
     file: &str,
     edits: &[(&str, &str)],
     as_name: &str,
-) -> sharedgrasp::scenario::LoadedScenario {
+) -> sharedgrasp::LoadedScenario {
     let mut text = std::fs::read_to_string(repo().join("scenarios").join(file)).unwrap();
     for (from, to) in edits {
         assert!(
@@ -94,8 +94,7 @@ pub fn edited_scenario(
         );
         text = text.replacen(from, to, 1);
     }
-    sharedgrasp::scenario::LoadedScenario::parse(&text, &repo().join("scenarios").join(as_name))
-        .unwrap()
+    sharedgrasp::LoadedScenario::parse(&text, &repo().join("scenarios").join(as_name)).unwrap()
 }
 
 /// Runs `f` on a rayon pool of `threads` threads (for the same-output-at-any-thread-count tests).
