@@ -8,15 +8,30 @@
 //!
 //! # Entry points
 //!
-//! - [`LoadedScenario`] reads a scenario file (RON) and checks it; [`Setup::build`] turns it,
-//!   once, into the robot, the gripper, the object with its placements and grasp set, and the
-//!   collision world.
-//! - [`SharedSearch`] (from [`Setup::shared_search`]) answers shared-grasp queries and plans
-//!   pick-and-place motions, one at a time or in batches.
-//! - [`SharedGraspPlugin`] installs the same systems into a host program's own bevy_ecs `World`
-//!   and `Schedule`; the components it works on are in [`components`].
-//! - [`planning::Planner`] plans a pick and place for one grasp; [`EnergyModel`] is a trained
-//!   feasibility model.
+//! Every public item is re-exported here at the root; the modules themselves are private.
+//!
+//! - **Scenario and set-up.** [`LoadedScenario`] reads a scenario file (RON) and checks it;
+//!   a host may also write a [`Scenario`] in code. [`Setup::build`] turns it, once, into the
+//!   robot, the gripper, the object with its placements and grasp set, and the collision world.
+//!   [`run_scenario`] runs the scenario's stages and [`run_experiment`] the paper's experiment
+//!   its `experiment` section describes, as the `run` and `experiment` commands do.
+//! - **The search.** [`SharedSearch`] (from [`Setup::shared_search`]) answers shared-grasp
+//!   queries ([`SharedAnswer`]) and plans pick-and-place tasks ([`TaskSpec`], [`TaskAnswer`]),
+//!   one at a time or in batches, by a [`Method`].
+//! - **The ECS.** [`SharedGraspPlugin`] installs the same systems, ordered by
+//!   [`SharedGraspSystems`], into a host program's own bevy_ecs `World` and `Schedule`;
+//!   [`spawn_grasps`] adds the grasp candidates. The components (the query entities'
+//!   [`WorldGrasp`], [`Feasibility`], the tasks' [`PickPlaceTask`], [`SelectedGrasp`],
+//!   [`MotionPlan`], ...) and resources ([`Kinematics`], [`CollisionScene`], ...) are all here.
+//! - **The building blocks**, each usable alone: the robot ([`UrdfRobot`], [`Chain`],
+//!   [`IkSolver`], [`Srdf`], [`MoveitLimits`]); geometry ([`TriMesh`], [`Gripper`],
+//!   [`stable_placements`], [`ObjectModel`]); collision ([`CollisionWorld`], [`CollisionQuery`],
+//!   [`AllowedCollisions`]); physics ([`drop_test`]); grasps ([`GraspSet`],
+//!   [`sample_antipodal`]); planning ([`Planner`], [`PickPlaceRequest`], [`Trajectory`]);
+//!   learning ([`EnergyModel`], [`fit`], [`train`], [`best_f1`], [`evaluate_feasibility`]);
+//!   datasets ([`Dataset`],
+//!   [`GenerateOptions`]); and pose helpers ([`Iso`], [`iso_from_xyz_rpy`]).
+//! - **The command line.** [`run_command_line`] is the `sharedgrasp` binary.
 //!
 //! ```
 //! use sharedgrasp::{LoadedScenario, Method, Setup};
@@ -36,59 +51,64 @@
 //!
 //! # Layers
 //!
-//! Each layer imports only the ones above it in this list:
+//! Inside, each layer imports only the ones above it in this list:
 //!
-//! 1. [`math`], [`hash`]: poses, FNV-1a and derived seeds.
-//! 2. [`robot`] (URDF, chains, IK, SRDF, joint limits), [`geometry`] (meshes, the gripper,
-//!    placements, pose sampling), [`collision`] (parry3d scenes), [`physics`] (rapier drops),
-//!    [`grasps`], [`objects`].
-//! 3. [`planning`] (RRT-Connect, Cartesian segments, timing), [`feasibility`] (one grasp at one
-//!    pose), [`selection`] (the methods' picks; their attempt loop is the systems'),
-//!    [`learning`] (the energy models), [`dataset`] (planned data).
-//! 4. The ECS: [`components`], [`resources`], [`systems`]; [`shared`] and [`tasks`] drive them.
-//! 5. [`scenario`] (the file's schema and its checks) and [`setup`] (what it builds).
-//! 6. Applications over a set-up: [`run`] (a scenario's stages), [`experiment`] and [`report`]
-//!    (the paper's tables), [`render`] and [`plots`] (pictures).
+//! 1. Poses ([`Iso`] and its helpers), FNV-1a hashes and derived seeds.
+//! 2. The robot (URDF, chains, IK, SRDF, joint limits), geometry (meshes, the gripper,
+//!    placements, pose sampling), collision (parry3d scenes, the allowed-collision matrix,
+//!    enclosing primitives), physics (rapier drops), grasps (antipodal sampling, grasp files)
+//!    and objects (a mesh with its mass and placements).
+//! 3. Planning (RRT-Connect, Cartesian segments, timing: [`Planner`]), feasibility (one grasp at
+//!    one pose: [`Checker`]), the methods' selections ([`Selection`]), learning (the energy
+//!    models) and datasets (planned data).
+//! 4. The ECS: components, resources and systems ([`SharedGraspPlugin`]); [`SharedSearch`] and
+//!    the task lines drive them.
+//! 5. The scenario (the file's schema and its checks: [`Scenario`]) and what it builds
+//!    ([`Setup`]).
+//! 6. Applications over a set-up: a scenario's run ([`run_scenario`]) and the paper's
+//!    experiments ([`run_experiment`]); and, for the command line alone, the experiments'
+//!    report, renders and plots.
+//! 7. The command line ([`run_command_line`]), one module per command.
 #![warn(missing_docs)]
 
-pub mod hash;
-pub mod math;
-pub mod output;
-pub mod progress;
+mod hash;
+mod math;
+mod output;
+mod progress;
 #[cfg(test)]
 mod test_support;
 mod validate;
 
-pub mod collision;
-pub mod geometry;
-pub mod grasps;
-pub mod objects;
-pub mod physics;
-pub mod robot;
+mod collision;
+mod geometry;
+mod grasps;
+mod objects;
+mod physics;
+mod robot;
 
-pub mod dataset;
-pub mod feasibility;
-pub mod learning;
+mod dataset;
+mod feasibility;
+mod learning;
 mod pick_planner;
-pub mod planning;
-pub mod selection;
+mod planning;
+mod selection;
 
-pub mod components;
-pub mod resources;
-pub mod shared;
+mod components;
+mod resources;
+mod shared;
 #[path = "../systems/mod.rs"]
-pub mod systems;
-pub mod tasks;
+mod systems;
+mod tasks;
 
-pub mod scenario;
-pub mod setup;
+mod scenario;
+mod setup;
 
 mod cli;
-pub mod experiment;
-pub mod plots;
-pub mod render;
-pub mod report;
-pub mod run;
+mod experiment;
+mod plots;
+mod render;
+mod report;
+mod run;
 
 // The libraries whose types the API carries: poses and vectors, collision shapes.
 pub use nalgebra;

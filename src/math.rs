@@ -71,14 +71,6 @@ pub fn iso_from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Iso {
     )
 }
 
-/// The transform taking `z` onto a unit direction `dir` (any roll about it).
-pub fn rotation_z_to(dir: &Vector3<f64>) -> UnitQuaternion<f64> {
-    UnitQuaternion::rotation_between(&Vector3::z(), dir).unwrap_or_else(|| {
-        // `dir` is -z: any half turn about a horizontal axis.
-        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
-    })
-}
-
 /// Builds a rotation from three orthonormal columns (x, y, z axes of the rotated frame).
 pub fn rotation_from_columns(
     x: &Vector3<f64>,
@@ -103,6 +95,7 @@ pub fn pose_error(a: &Iso, b: &Iso) -> (f64, f64) {
 }
 
 /// Wraps an angle into (-pi, pi].
+#[cfg(test)]
 pub fn wrap_pi(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
     let mut r = a % two_pi;

@@ -43,7 +43,7 @@ pub struct AcmOptions {
     /// Seed of the sampler.
     pub seed: u64,
     /// Let the application keep the result in the user's cache folder, keyed by the geometry and
-    /// these options ([`geometry_key`]), so the sampling runs once per robot set-up rather than
+    /// these options (`geometry_key`), so the sampling runs once per robot set-up rather than
     /// once per process.
     pub cache: bool,
 }

@@ -62,7 +62,7 @@ pub fn excursion(prims: &[Primitive], mesh: &TriMesh) -> f64 {
 }
 
 /// Whether every triangle lies inside the union of the primitives (each piece of it, split as
-/// [`grow_to_cover`] splits, inside one primitive with its corners at most `tol` outside).
+/// `grow_to_cover` splits, inside one primitive with its corners at most `tol` outside).
 pub fn covers(prims: &[Primitive], mesh: &TriMesh, tol: f64) -> bool {
     let mut stack = Vec::new();
     for t in &mesh.triangles {
@@ -417,7 +417,7 @@ pub fn link_mesh(elements: &[Primitive]) -> Result<Option<TriMesh>, CollisionErr
     Ok(out)
 }
 
-/// A link's elements with each mesh replaced by the primitives [`fit`] makes for it.
+/// A link's elements with each mesh replaced by the primitives `fit` makes for it.
 pub fn fitted(elements: &[Primitive]) -> Result<Vec<Primitive>, CollisionError> {
     let mut out = Vec::new();
     for e in elements {

@@ -20,7 +20,7 @@ pub enum MeshMode {
     /// The exact triangle mesh (slower; surface only, so a shape wholly inside is not a hit).
     Exact,
     /// Boxes and cylinders fitted to each mesh so that they hold its every triangle
-    /// ([`super::enclose::fit`]): as fast as hand-written primitives and as safe as the hull.
+    /// (`enclose::fit`): as fast as hand-written primitives and as safe as the hull.
     /// For a robot's links only; other meshes take the convex hull.
     Primitives,
 }

@@ -10,7 +10,6 @@ pub mod widths;
 
 use std::path::{Path, PathBuf};
 
-pub use crate::scenario::{ExperimentOptions, NamedObject};
 use crate::scenario::{GraspSource, LoadedScenario, ScenarioError};
 use crate::setup::{Setup, SetupError};
 

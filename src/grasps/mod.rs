@@ -40,7 +40,7 @@ impl GraspSet {
     }
 
     /// A content hash that survives a round trip through either file format: FNV-1a over every
-    /// number rounded to 1e-9 (positions in metres, the rows of the [`stored_rotation`], widths),
+    /// number rounded to 1e-9 (positions in metres, the rows of the `stored_rotation`, widths),
     /// in order. Files carry positions and widths bit for bit and the stored rotation's rows,
     /// from which reading gets the stored rotation again bit for bit, so the hash of a set read
     /// back is the hash of the set written.

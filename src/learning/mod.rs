@@ -4,7 +4,8 @@
 pub mod encoding;
 pub mod evaluate;
 pub mod fit;
-pub mod loss;
+#[cfg(test)]
+mod loss;
 pub mod mlp;
 pub mod model;
 pub mod pairs;

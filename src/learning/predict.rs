@@ -1,9 +1,6 @@
 //! Scoring grasp candidates with an energy model: per-pose energies (F, L), the joint energy of a
 //! pose pair (J: one batched pass of 2N rows), and the picks J^R and J^O.
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-
 use super::encoding::Encoding;
 use super::mlp::{Mlp, matmul_t};
 use crate::grasps::GraspSet;
@@ -191,9 +188,12 @@ pub fn predicted_shared(joint: &[f32], h_s: f32) -> Vec<u32> {
 }
 
 /// J^R: a random grasp among the predicted shared ones.
+#[cfg(test)]
 pub fn pick_random(predicted: &[u32], seed: u64) -> Option<u32> {
-    (!predicted.is_empty())
-        .then(|| predicted[ChaCha8Rng::seed_from_u64(seed).random_range(0..predicted.len())])
+    use rand::{Rng, SeedableRng};
+    (!predicted.is_empty()).then(|| {
+        predicted[rand_chacha::ChaCha8Rng::seed_from_u64(seed).random_range(0..predicted.len())]
+    })
 }
 
 /// J^O's order: the predicted shared grasps by joint energy, lowest first (ties by id). The

@@ -89,7 +89,7 @@ pub fn for_each_threshold(energies: &[f32], labels: &[bool], mut f: impl FnMut(f
 }
 
 /// The threshold with the best F1 on (`energies`, `labels`), and its scores, among the
-/// thresholds of [`for_each_threshold`]; ties in F1 go to the lower threshold.
+/// thresholds of `for_each_threshold`; ties in F1 go to the lower threshold.
 pub fn best_f1(energies: &[f32], labels: &[bool]) -> (f32, Scores) {
     let mut best: Option<(f32, Scores)> = None;
     for_each_threshold(energies, labels, |h, s| {

@@ -148,7 +148,7 @@ impl BlendedPath {
     }
 
     /// The pieces, each with its range of `s` and its origin.
-    pub fn pieces(&self) -> impl Iterator<Item = (&Piece, Range<f64>, Origin)> {
+    pub(crate) fn pieces(&self) -> impl Iterator<Item = (&Piece, Range<f64>, Origin)> {
         self.pieces
             .iter()
             .zip(self.starts.windows(2))

@@ -28,8 +28,8 @@ pub use options::{JointLimit, OptionsError, PlanningOptions};
 pub use pick_place::{
     Load, PickPlacePlan, PickPlaceRequest, Planner, Segment, SegmentKind, Setting, plan_pick_place,
 };
-pub use rrt::{JointPath, RrtStats, drop_redundant, rrt_connect};
-pub use timeline::{MIN_DEVIATION, Timing, time_path};
+pub use rrt::{JointPath, RrtStats, rrt_connect};
+pub use timeline::{Timing, time_path};
 pub use timing::{GripperAction, GripperEvent, JointLimits, RosDuration, TrajPoint, Trajectory};
 pub use toppra::{Profile, time_optimal};
 pub use validity::{Validity, segments};

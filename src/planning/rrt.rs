@@ -411,15 +411,6 @@ fn point_at(path: &JointPath, lengths: &[f64], t: f64, out: &mut Vec<f64>) -> us
     i
 }
 
-/// Drops each waypoint whose neighbours see each other along an edge free at `resolution` (rad).
-pub fn drop_redundant(v: &mut Validity, resolution: f64, path: &mut JointPath) {
-    let edges = Edges {
-        spacing: Spacing::Joint(resolution),
-        certified: false,
-    };
-    drop_redundant_with(v, edges, path);
-}
-
 fn drop_redundant_with(v: &mut Validity, edges: Edges, path: &mut JointPath) {
     let mut i = 1;
     while i + 1 < path.len() {

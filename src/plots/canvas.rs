@@ -278,8 +278,6 @@ pub enum Corner {
     UpperLeft,
     /// Bottom left.
     LowerLeft,
-    /// Bottom right.
-    LowerRight,
 }
 
 /// Draws a legend box of (label, line style) entries in a corner of `area` (a chart's plotting
@@ -302,12 +300,10 @@ pub fn legend<DB: DrawingBackend>(
         3 * pad + line + text_w,
         2 * pad + row * entries.len() as i32,
     );
-    let (aw, ah) = area.dim_in_pixel();
-    let (aw, ah) = (aw as i32, ah as i32);
+    let ah = area.dim_in_pixel().1 as i32;
     let (x0, y0) = match corner {
         Corner::UpperLeft => (10, 10),
         Corner::LowerLeft => (10, ah - bh - 10),
-        Corner::LowerRight => (aw - bw - 10, ah - bh - 10),
     };
     area.draw(&Rectangle::new(
         [(x0, y0), (x0 + bw, y0 + bh)],

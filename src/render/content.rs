@@ -70,7 +70,9 @@ pub struct Pictures {
     pub shared: Vec<u32>,
     /// The grasp the trajectory uses; `None` for the other pictures.
     pub grasp: Option<u32>,
-    /// The planned pick and place the trajectory shows; `None` for the other pictures.
+    /// The planned pick and place the trajectory shows; `None` for the other pictures. Only the
+    /// tests read it (they check the animation against it).
+    #[cfg(test)]
     pub plan: Option<PickPlacePlan>,
 }
 
@@ -148,7 +150,9 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
     let world = &search.scene().world;
     let seed_q = search.seed_config().to_vec();
     let jaw = gripper.params.jaw_max;
-    let (mut grasp, mut planned) = (None, None);
+    let mut grasp = None;
+    #[cfg(test)]
+    let mut planned = None;
     let scene = match req.content {
         Content::Scene => {
             let mut s = Scene::default();
@@ -165,7 +169,11 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
         Content::Trajectory => {
             let (g, plan) = plan_first(&search, grasps, (init, goal), &answer, seed)?;
             let s = trajectory_scene(world, &object_mesh, (init, goal), &plan);
-            (grasp, planned) = (Some(g), Some(plan));
+            grasp = Some(g);
+            #[cfg(test)]
+            {
+                planned = Some(plan);
+            }
             s
         }
     };
@@ -176,6 +184,7 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
         candidates: grasps.len(),
         shared: answer.shared,
         grasp,
+        #[cfg(test)]
         plan: planned,
     })
 }

@@ -13,7 +13,7 @@ pub mod raster;
 
 use crate::math::Iso;
 
-pub use content::{Content, Pictures, RenderError, RenderRequest, render};
+pub use content::{Content, RenderRequest, render};
 pub use mesh::Mesh;
 
 /// An RGBA colour, each channel 0 to 1.

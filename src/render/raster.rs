@@ -43,6 +43,7 @@ impl Canvas {
     }
 
     /// The pixel at column `x`, row `y` (from the top).
+    #[cfg(test)]
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
         let i = 3 * (y as usize * self.width as usize + x as usize);
         [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]

@@ -237,7 +237,7 @@ impl Setup {
     }
 
     /// `m` object poses of stream `set`, standing on the table clear of obstacles (see
-    /// [`crate::dataset::draw`]).
+    /// `dataset::draw`).
     pub fn draw(&self, set: &str, m: usize) -> Result<Vec<(TablePose, Iso)>, SetupError> {
         crate::dataset::draw(&self.pose_source()?, set, m).map_err(|e| self.dataset_error(e))
     }
