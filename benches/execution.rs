@@ -11,13 +11,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sharedgrasp::execution::ExecutionScene;
-use sharedgrasp::math::Iso;
-use sharedgrasp::planning::Trajectory;
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
-use sharedgrasp::shared::TaskSpec;
+use sharedgrasp::{ExecutionScene, Iso, LoadedScenario, Method, Setup, TaskSpec, Trajectory};
 
 /// Tasks timed in the printed figures.
 const TASKS: usize = 20;

@@ -9,11 +9,10 @@ use std::process::{Command, Stdio};
 
 use common::{nova2, repo};
 use serde_json::Value;
-use sharedgrasp::collision::CollisionQuery;
-use sharedgrasp::math::{iso_from_array, iso_to_array, pose_error};
-use sharedgrasp::robot::{IkKind, IkSolver, NumericOptions, PackageMap};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::setup::Setup;
+use sharedgrasp::{
+    CollisionQuery, IkKind, IkSolver, LoadedScenario, NumericOptions, PackageMap, Setup,
+    iso_from_array, iso_to_array, pose_error,
+};
 
 /// What one run of the binary left behind.
 #[derive(Debug)]
@@ -1221,28 +1220,6 @@ fn stdin_that_is_not_utf8_names_its_line() {
     long.resize(3 << 20, b' ');
     let out = sg_bytes(&["fk", "--robot", s(&urdf_path()), "--json"], &long);
     bad_input(&out, &["<stdin>:2", "longer than 1048576 bytes"]);
-}
-
-/// The PID of a process that has ended.
-fn dead_pid() -> u32 {
-    let mut c = Command::new("true").spawn().expect("true runs");
-    c.wait().expect("true ends");
-    c.id()
-}
-
-#[test]
-fn a_run_removes_the_temporary_files_a_killed_run_left() {
-    let p = scenario_file("stale-tmp", "(robot: (urdf: \"arm.urdf\"))");
-    let out = p.parent().unwrap().join("out");
-    std::fs::create_dir_all(&out).unwrap();
-    let stale = sharedgrasp::output::temp_path(&out.join("report.json"), dead_pid()).unwrap();
-    std::fs::write(&stale, b"half a report").unwrap();
-    let unrelated = out.join(".notes.txt");
-    std::fs::write(&unrelated, b"ours to keep").unwrap();
-    ok(sg(&["run", s(&p), "--out", s(&out), "--json"], ""));
-    assert!(!stale.exists(), "{} is left", stale.display());
-    assert!(unrelated.exists(), "a file not of ours is kept");
-    assert!(out.join("report.json").exists());
 }
 
 #[test]

@@ -7,13 +7,10 @@ mod common;
 
 use std::sync::OnceLock;
 
-use sharedgrasp::execution::{ExecutionError, ExecutionScene, Failure};
-use sharedgrasp::math::Iso;
-use sharedgrasp::planning::{GripperAction, Trajectory};
-use sharedgrasp::scenario::LoadedScenario;
-use sharedgrasp::selection::Method;
-use sharedgrasp::setup::Setup;
-use sharedgrasp::shared::TaskSpec;
+use sharedgrasp::{
+    ExecutionError, ExecutionScene, Failure, GripperAction, Iso, LoadedScenario, Method, Setup,
+    TaskSpec, Trajectory,
+};
 
 /// A planned task: its trajectory and the object's initial and goal poses.
 type Planned = (Trajectory, Iso, Iso);

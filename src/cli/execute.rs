@@ -6,15 +6,15 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use crate::execution::{Execution, ExecutionScene};
+use crate::math::iso_from_array;
+use crate::planning::Trajectory;
+use crate::scenario::ConfigSpec;
+use crate::shared::TaskSpec;
+use crate::tasks::PlanLine;
 use anyhow::{Result, anyhow, bail};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use sharedgrasp::execution::{Execution, ExecutionScene};
-use sharedgrasp::math::iso_from_array;
-use sharedgrasp::planning::Trajectory;
-use sharedgrasp::scenario::ConfigSpec;
-use sharedgrasp::shared::TaskSpec;
-use sharedgrasp::tasks::PlanLine;
 
 use super::Method;
 use super::args::ScenarioArgs;
@@ -71,8 +71,8 @@ enum Pending {
     Plan {
         /// The line number.
         n: usize,
-        init: sharedgrasp::math::Iso,
-        goal: sharedgrasp::math::Iso,
+        init: crate::math::Iso,
+        goal: crate::math::Iso,
         trajectory: Option<Trajectory>,
         method: Option<Method>,
         grasp: Option<u32>,
