@@ -114,6 +114,7 @@ mod run;
 // The libraries whose types the API carries: poses and vectors, collision shapes.
 pub use nalgebra;
 pub use parry3d;
+pub use rapier3d;
 
 // The command line: the whole `sharedgrasp` binary.
 pub use cli::run_command_line;
@@ -253,6 +254,6 @@ pub use learning::fit::{Planned, pose_of as dataset_pose};
 
 // Poses: the transform type and its conversions (arrays, URDF origins, parry3d) and distances.
 pub use math::{
-    Iso, PoseError, iso_from_array, iso_from_xyz_rpy, iso_is_finite, iso_to_array, pose_error,
-    rotation_from_rpy, to_parry,
+    Iso, PoseError, from_parry, iso_from_array, iso_from_xyz_rpy, iso_is_finite, iso_to_array,
+    pose_error, rotation_from_rpy, to_parry,
 };

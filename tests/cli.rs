@@ -996,6 +996,70 @@ fn plan_refuses_bad_lines_and_j_without_a_model() {
     bad_input(&nan, &["--start"]);
 }
 
+/// `execute` takes a plan line as `plan --json` writes it, or a task it plans first; both give
+/// the same outcome as `plan --execute`, in the fields the issue names. A plan line that is not
+/// one is refused naming its line.
+#[test]
+fn execute_runs_plan_lines_and_task_lines_alike() {
+    let task = r#"{"init": [0.2, 0.35, 0, 0, 0, 0, 1], "goal": [-0.2, 0.4, 0, 0, 0, 0.3826834, 0.9238795]}"#;
+    let placed = ok(sg(
+        &[
+            "plan",
+            "--scenario",
+            s(&quickstart()),
+            "--json",
+            "--execute",
+        ],
+        &format!("{task}\n"),
+    ));
+    let planned = &json_lines(&placed)[0];
+    assert_eq!(planned["success"], true, "{planned}");
+    let outcome = &planned["execution"];
+    for field in [
+        "executed",
+        "final_pose",
+        "position_error_m",
+        "angle_error_deg",
+        "slip_m",
+        "reason",
+    ] {
+        assert!(
+            outcome.get(field).is_some(),
+            "{field} missing from {outcome}"
+        );
+    }
+    let mut plan_only = planned.clone();
+    plan_only.as_object_mut().unwrap().remove("execution");
+    // the task first: a task's seed is its line's index, as in `plan`
+    let input = format!("{task}\n{plan_only}\n");
+    let out = ok(sg(
+        &["execute", "--scenario", s(&quickstart()), "--json"],
+        &input,
+    ));
+    let lines = json_lines(&out);
+    assert_eq!(lines.len(), 2);
+    for l in &lines {
+        for (k, v) in outcome.as_object().unwrap() {
+            assert_eq!(&l[k], v, "{k}: {l} against {outcome}");
+        }
+    }
+    let text = ok(sg(&["execute", "--scenario", s(&quickstart())], &input));
+    assert_eq!(text.lines().count(), 2, "{text}");
+
+    let mut broken = plan_only.clone();
+    broken["trajectory"]["joint_names"][0] = "elbow".into();
+    let bad = sg(
+        &["execute", "--scenario", s(&quickstart())],
+        &format!("{task}\n{broken}\n"),
+    );
+    bad_input(&bad, &["<stdin>:2", "joints"]);
+    let nothing = sg(
+        &["execute", "--scenario", s(&quickstart())],
+        "{\"trajectory\": null}\n",
+    );
+    bad_input(&nothing, &["<stdin>:1"]);
+}
+
 /// Runs `sharedgrasp ARGS` with raw bytes on stdin (for input that is not UTF-8).
 fn sg_bytes(args: &[&str], stdin: &[u8]) -> Out {
     let out = run_binary(args, stdin);

@@ -6,7 +6,7 @@
 //!   duplicated, parsed in-process with `LoadedScenario::parse`: never a panic. Values out of
 //!   range by construction (a NaN, a negative, a reversed range, a count past its limit, written
 //!   into a parsed scenario and serialised back) are errors naming the file and the field.
-//! - The JSON-lines stdin of `fk`, `ik`, `check-collision`, `shared` and `plan`, through the
+//! - The JSON-lines stdin of `fk`, `ik`, `check-collision`, `shared`, `plan` and `execute`, through the
 //!   binary: valid lines, lines invalid by construction and randomly damaged ones, many fed to
 //!   one process. A command stops at its first bad line, so the next process starts after it.
 //!   Each must exit 0 or 2 (never a panic or a signal) within a time limit, answer each line
@@ -14,7 +14,8 @@
 //!   valid by construction.
 //!
 //! Cases: `SHAREDGRASP_FUZZ_CASES` per reader when set; by default 2000 scenarios, and 200 lines
-//! each for fk, ik and check-collision, 40 for shared and 20 for plan (about 30 s on 2 cores).
+//! each for fk, ik and check-collision, 40 for shared, 20 for plan and 12 for execute (about 40 s
+//! on 2 cores).
 //! A deeper run:
 //!
 //! ```text
@@ -302,6 +303,18 @@ fn breakers() -> Vec<Breaker> {
         |s, r| {
             s.learning.dropout = any_of(r, &[1.0, -0.1, f64::NAN]);
             "learning.dropout"
+        },
+        |s, r| {
+            s.execution.grip_force = any_of(r, &NEGATIVE);
+            "execution.grip_force"
+        },
+        |s, r| {
+            s.execution.rate = any_of(r, &[0.0, 1e9, f64::NAN]);
+            "execution.rate"
+        },
+        |s, r| {
+            s.execution.tolerance.angle_deg = any_of(r, &[0.0, 200.0, f64::INFINITY]);
+            "execution.tolerance.angle_deg"
         },
     ]
 }
@@ -754,6 +767,24 @@ fn shared_stdin_fuzz() {
         invalid: invalid_task,
     };
     fuzz_reader(&reader, cases(40), 40);
+}
+
+#[test]
+fn execute_stdin_fuzz() {
+    let reader = Reader {
+        // one line a batch: every line before a refused one is answered
+        args: vec![
+            "execute".into(),
+            "--scenario".into(),
+            quickstart(),
+            "--batch".into(),
+            "1".into(),
+            "--json".into(),
+        ],
+        valid: TASKS.iter().map(|s| s.to_string()).collect(),
+        invalid: invalid_task,
+    };
+    fuzz_reader(&reader, cases(12), 60);
 }
 
 #[test]

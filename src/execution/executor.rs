@@ -119,6 +119,11 @@ impl Executor {
         &self.rig
     }
 
+    /// Gives the rig back (to take it out of the world, say).
+    pub fn into_rig(self) -> ArmRig {
+        self.rig
+    }
+
     /// Seconds of trajectory played so far.
     pub fn time(&self) -> f64 {
         self.t

@@ -276,6 +276,14 @@ impl ArmRig {
         y(l) - y(r) - 2.0 * finger_half_extents(&self.gripper).y
     }
 
+    /// Takes the arm out of `pw`: its bodies, their colliders and the pads' joints.
+    pub fn remove(self, pw: &mut PhysicsWorld) {
+        let pads = self.jaw.pads.iter().map(|&(b, ..)| b);
+        for body in self.driven.iter().map(|&(_, b)| b).chain(pads) {
+            pw.remove_body(body);
+        }
+    }
+
     /// The two pads' colliders.
     pub fn finger_colliders(&self) -> [ColliderHandle; 2] {
         [self.jaw.pads[0].1, self.jaw.pads[1].1]
