@@ -27,7 +27,7 @@ impl Default for Tolerance {
     }
 }
 
-/// Options of a physics execution (see [`super::execute`]).
+/// Options of a physics execution (see [`super::ExecutionScene::execute`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExecutionOptions {

@@ -4,8 +4,10 @@
 //! it is sent to where forward kinematics puts it at the end of the step, and rapier gives it the
 //! velocity that takes it there, so it pushes whatever it meets as the real arm would, with no
 //! limit on force. The fingers are dynamic bodies on prismatic joints to the palm, each closed by
-//! a force-limited position drive: a finger follows its commanded opening until it meets the
-//! object, then presses with at most the grip force.
+//! a stiff, force-limited position drive: a pad follows its commanded opening until it meets
+//! the object, then presses with at most the grip force. While gripping, both drives aim just
+//! inside the opening the pads have now, symmetrically about the palm, which keeps the pair
+//! centred as a parallel gripper's linkage does.
 //!
 //! The collision groups keep the robot's own bodies from touching each other (the collision
 //! world's allowed-collision matrix already vouches for the plan there) and the arm from
@@ -226,7 +228,8 @@ impl ArmRig {
 
     /// Sends the arm to `q` by the end of the next step, and the pads towards an opening of
     /// `width` metres; `gripping`, no wider than just inside the opening they have now, so that
-    /// they press on what they hold with the grip force (see [`Jaw`]).
+    /// they press on what they hold with the grip force, centred on the palm (see the module
+    /// documentation).
     pub fn drive(&mut self, pw: &mut PhysicsWorld, q: &[f64], width: f64, gripping: bool) {
         let placed = placed_robot(&self.world, q);
         for &(i, h) in &self.driven {
