@@ -63,21 +63,41 @@ struct ExecuteLine {
     execution: Execution,
 }
 
+/// A plan to execute (or a line without one, with the planner's reason).
+struct Job {
+    /// The stdin line number.
+    n: usize,
+    init: crate::math::Iso,
+    goal: crate::math::Iso,
+    trajectory: Option<Trajectory>,
+    method: Option<Method>,
+    grasp: Option<u32>,
+    reason: Option<String>,
+}
+
 /// A line read and not yet executed.
 enum Pending {
     /// A task to plan first, with its line number.
     Task(usize, TaskSpec),
-    /// A plan (or a plan line that failed, with its reason).
-    Plan {
-        /// The line number.
-        n: usize,
-        init: crate::math::Iso,
-        goal: crate::math::Iso,
-        trajectory: Option<Trajectory>,
-        method: Option<Method>,
-        grasp: Option<u32>,
-        reason: Option<String>,
-    },
+    /// A plan.
+    Plan(Job),
+}
+
+/// The outcome of stdin line `n`'s plan, or of its having none (`reason` says why).
+pub fn execute_line(
+    scene: &ExecutionScene,
+    n: usize,
+    trajectory: Option<&Trajectory>,
+    init: &crate::math::Iso,
+    goal: &crate::math::Iso,
+    reason: Option<&str>,
+) -> Result<Execution> {
+    match trajectory {
+        Some(t) => scene
+            .execute(t, init, goal)
+            .map_err(|e| anyhow!("<stdin>:{n}: {e}")),
+        None => Ok(scene.not_planned(init, goal, reason.unwrap_or("no plan"))),
+    }
 }
 
 /// Executes the stdin lines in batches of `--batch`.
@@ -119,7 +139,7 @@ fn read_line(session: &Session, n: usize, line: &str, has_model: bool) -> Result
     let pose = |v: &[f64], which: &str| {
         iso_from_array(v).map_err(|e| anyhow!("<stdin>:{n}: {which}: {e}"))
     };
-    Ok(Pending::Plan {
+    Ok(Pending::Plan(Job {
         n,
         init: pose(&p.init, "init")?,
         goal: pose(&p.goal, "goal")?,
@@ -127,7 +147,7 @@ fn read_line(session: &Session, n: usize, line: &str, has_model: bool) -> Result
         method: p.method,
         grasp: p.grasp,
         reason: p.reason,
-    })
+    }))
 }
 
 /// Plans the pending tasks, executes every plan in parallel, and writes the lines in input
@@ -143,16 +163,16 @@ fn flush(
         .iter()
         .filter_map(|p| match p {
             Pending::Task(_, t) => Some(*t),
-            Pending::Plan { .. } => None,
+            Pending::Plan(_) => None,
         })
         .collect();
     let mut planned = session.plan(&specs).into_iter();
-    let jobs: Vec<Pending> = pending
+    let jobs: Vec<Job> = pending
         .drain(..)
         .map(|p| match p {
             Pending::Task(n, spec) => {
                 let line: PlanLine = planned.next().expect("one plan line per task");
-                Pending::Plan {
+                Job {
                     n,
                     init: spec.init,
                     goal: spec.goal,
@@ -162,33 +182,18 @@ fn flush(
                     reason: line.reason,
                 }
             }
-            plan => plan,
+            Pending::Plan(job) => job,
         })
         .collect();
     let lines: Vec<Result<ExecuteLine>> = jobs
         .into_par_iter()
         .map(|job| {
-            let Pending::Plan {
-                n,
-                init,
-                goal,
-                trajectory,
-                method,
-                grasp,
-                reason,
-            } = job
-            else {
-                unreachable!("every task was planned above")
-            };
-            let execution = match &trajectory {
-                Some(t) => scene
-                    .execute(t, &init, &goal)
-                    .map_err(|e| anyhow!("<stdin>:{n}: {e}"))?,
-                None => scene.not_planned(&init, &goal, reason.as_deref().unwrap_or("no plan")),
-            };
+            let t = job.trajectory.as_ref();
+            let reason = job.reason.as_deref();
+            let execution = execute_line(scene, job.n, t, &job.init, &job.goal, reason)?;
             Ok(ExecuteLine {
-                method,
-                grasp,
+                method: job.method,
+                grasp: job.grasp,
                 execution,
             })
         })
@@ -215,8 +220,8 @@ pub fn summary(e: &Execution) -> String {
     match e.reason {
         None => format!("executed: came to rest {at}"),
         Some(r) => format!(
-            "not executed ({}): {}; {at}",
-            serde_json::to_value(r).map_or_else(|_| format!("{r:?}"), |v| v.to_string()),
+            "not executed ({:?}): {}; {at}",
+            r.name(),
             e.detail.as_deref().unwrap_or("")
         ),
     }

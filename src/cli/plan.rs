@@ -12,6 +12,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use rayon::prelude::*;
 
 use super::args::ScenarioArgs;
+use super::execute::execute_line;
 use super::lines::{TASK_FIELDS, expect_object, stdin_lines};
 
 /// `sharedgrasp plan`.
@@ -60,10 +61,9 @@ pub fn run(args: Args) -> Result<()> {
         args.start.as_ref(),
         Some(scaling),
     )?;
-    let scene = match args.execute {
-        true => Some(session.setup.execution_scene()?),
-        false => None,
-    };
+    let scene = (args.execute)
+        .then(|| session.setup.execution_scene())
+        .transpose()?;
     let mut batch = Batch {
         session: &mut session,
         scene: scene.as_ref(),
@@ -191,16 +191,9 @@ impl<W: Write> Batch<'_, W> {
                 .zip(&specs)
                 .zip(&self.pending)
                 .try_for_each(|((line, spec), (n, _))| -> Result<()> {
-                    line.execution = Some(match &line.trajectory {
-                        Some(t) => scene
-                            .execute(t, &spec.init, &spec.goal)
-                            .map_err(|e| anyhow!("<stdin>:{n}: {e}"))?,
-                        None => scene.not_planned(
-                            &spec.init,
-                            &spec.goal,
-                            line.reason.as_deref().unwrap_or("no plan"),
-                        ),
-                    });
+                    let (t, why) = (line.trajectory.as_ref(), line.reason.as_deref());
+                    let e = execute_line(scene, *n, t, &spec.init, &spec.goal, why)?;
+                    line.execution = Some(e);
                     Ok(())
                 })?;
         }

@@ -10,6 +10,7 @@ use rapier3d::prelude::{ColliderHandle, PhysicsWorld, RigidBodyHandle};
 
 use super::outcome::{Observed, Touch};
 use super::rig::{ArmRig, SQUEEZE};
+use crate::geometry::GripperPart;
 use crate::math::{Iso, from_parry};
 use crate::planning::{GripperAction, Trajectory};
 
@@ -162,7 +163,8 @@ impl Executor {
             let fingers = self.rig.finger_colliders();
             let finger = (!gripping)
                 .then(|| {
-                    ["gripper_finger_left", "gripper_finger_right"]
+                    [GripperPart::FingerLeft, GripperPart::FingerRight]
+                        .map(GripperPart::name)
                         .into_iter()
                         .zip(fingers)
                         .find(|&(_, c)| touching(c))

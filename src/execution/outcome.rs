@@ -53,6 +53,32 @@ pub struct Execution {
     pub simulated_s: f64,
 }
 
+impl Failure {
+    /// The failure's name as the JSON output writes it (`dropped`, `pushed_by_arm`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Dropped => "dropped",
+            Self::Slipped => "slipped",
+            Self::KnockedOver => "knocked_over",
+            Self::PushedByArm => "pushed_by_arm",
+            Self::DidNotSettle => "did_not_settle",
+            Self::OffGoal => "off_goal",
+            Self::Diverged => "diverged",
+            Self::NotPlanned => "not_planned",
+        }
+    }
+}
+
+/// How far `pose` is from `goal`: the distance between the centres of mass (`com` in the object
+/// frame), metres, and the rotation between them, degrees.
+fn errors(pose: &Iso, goal: &Iso, com: &nalgebra::Vector3<f64>) -> (f64, f64) {
+    let c = nalgebra::Point3::from(*com);
+    (
+        ((pose * c) - (goal * c)).norm(),
+        pose.rotation.angle_to(&goal.rotation).to_degrees(),
+    )
+}
+
 /// A robot body touching the object where it should not.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Touch {
@@ -145,12 +171,12 @@ impl Execution {
     /// The line of a task that has no plan (`why` says why not): the object stays at `init`, and
     /// its errors are `init`'s from `goal` (`com`: the centre of mass in the object frame).
     pub fn not_planned(init: &Iso, goal: &Iso, com: &nalgebra::Vector3<f64>, why: &str) -> Self {
-        let c = nalgebra::Point3::from(*com);
+        let (position_error_m, angle_error_deg) = errors(init, goal, com);
         Self {
             executed: false,
             final_pose: iso_to_array(init),
-            position_error_m: ((init * c) - (goal * c)).norm(),
-            angle_error_deg: init.rotation.angle_to(&goal.rotation).to_degrees(),
+            position_error_m,
+            angle_error_deg,
             slip_m: 0.0,
             reason: Some(Failure::NotPlanned),
             detail: Some(why.to_string()),
@@ -174,6 +200,23 @@ mod tests {
             touch: None,
             slip: 0.0,
             simulated_s: 3.0,
+        }
+    }
+
+    #[test]
+    fn names_are_the_json_names() {
+        use Failure::*;
+        for f in [
+            Dropped,
+            Slipped,
+            KnockedOver,
+            PushedByArm,
+            DidNotSettle,
+            OffGoal,
+            Diverged,
+            NotPlanned,
+        ] {
+            assert_eq!(serde_json::to_value(f).unwrap(), f.name());
         }
     }
 

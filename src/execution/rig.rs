@@ -82,10 +82,13 @@ struct Jaw {
     /// The drives' last target (opening between the pads' faces, metres), to touch the joints
     /// only on change.
     target: f64,
-    /// The grip force (N), the drives' spring (N/m) and damper (N s/m).
+    /// The grip force, N.
     force: f64,
-    stiffness: f64,
-    damping: f64,
+}
+
+/// The drives' damper, N s/m: critical for a pad's mass on the drive's spring.
+fn drive_damping() -> f64 {
+    2.0 * (DRIVE_STIFFNESS * FINGER_MASS as f64).sqrt()
 }
 
 /// The drives' spring, N/m: stiff, so that the force limit, not the spring, sets the grip.
@@ -111,7 +114,7 @@ impl Jaw {
         let (anchor, centre) = finger_anchor(gripper);
         let coordinate = finger_coordinate(gripper, jaw);
         let he = finger_half_extents(gripper).cast::<f32>();
-        let damping = 2.0 * (DRIVE_STIFFNESS * FINGER_MASS as f64).sqrt();
+        let damping = drive_damping();
         let p = &gripper.params;
         let mut pad = |side: f64| {
             let pose = frame * Translation3::new(0.0, side * coordinate, centre);
@@ -141,8 +144,6 @@ impl Jaw {
             pads: [pad(1.0), pad(-1.0)],
             target: jaw,
             force: grip_force,
-            stiffness: DRIVE_STIFFNESS,
-            damping,
         }
     }
 }
@@ -237,7 +238,7 @@ impl ArmRig {
         }
         let jaw = &self.jaw;
         let target = if gripping {
-            let inside = 2.0 * SQUEEZE_DEPTH * jaw.force / jaw.stiffness;
+            let inside = 2.0 * SQUEEZE_DEPTH * jaw.force / DRIVE_STIFFNESS;
             width.max(self.opening(pw) - inside)
         } else {
             width
@@ -251,8 +252,8 @@ impl ArmRig {
                     j.data.set_motor_position(
                         JointAxis::LinX,
                         coordinate as f32,
-                        jaw.stiffness as f32,
-                        jaw.damping as f32,
+                        DRIVE_STIFFNESS as f32,
+                        drive_damping() as f32,
                     );
                 }
             }

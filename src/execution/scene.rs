@@ -14,7 +14,9 @@ use super::rig::{ArmRig, RigError, groups};
 use crate::collision::{BodyKind, CollisionQuery, CollisionWorld};
 use crate::geometry::{MassProperties, TriMesh};
 use crate::math::{Iso, to_parry};
-use crate::physics::{RestWatch, collider_shape_resting_on};
+use crate::physics::{
+    RestWatch, bounds, collider_shape_resting_on, has_diverged, object_world, rapier_mass,
+};
 use crate::planning::Trajectory;
 
 /// Seconds the object rests on the table alone before the arm starts, so that the contact
@@ -67,13 +69,7 @@ impl ObjectBody {
         }
         let shape = collider_shape_resting_on(mesh, opts.collider, support)
             .ok_or_else(|| ExecutionError::Object("the mesh is degenerate".into()))?;
-        let (lo, hi) = mesh.vertices.iter().fold(
-            (
-                Vector3::repeat(f64::INFINITY),
-                Vector3::repeat(f64::NEG_INFINITY),
-            ),
-            |(lo, hi), v| (lo.inf(&v.coords), hi.sup(&v.coords)),
-        );
+        let (lo, hi) = bounds(mesh, &Iso::identity());
         let size = (hi - lo).norm();
         if !(size.is_finite() && size > 0.0) {
             return Err(ExecutionError::Object("the mesh has no extent".into()));
@@ -104,14 +100,6 @@ impl ObjectBody {
     /// Adds the object to `pw` at `pose` (world frame) as a dynamic body, with friction 1: each
     /// contact's coefficient is then the other body's (see [`ExecutionOptions`]).
     pub fn insert(&self, pw: &mut PhysicsWorld, pose: &Iso) -> PlacedObject {
-        let m = &self.mass;
-        let c = m.com.cast::<f32>();
-        let inertia: [f32; 9] = std::array::from_fn(|i| m.inertia.as_slice()[i] as f32);
-        let props = RapierMass::with_inertia_matrix(
-            rapier3d::math::Vector::new(c.x, c.y, c.z),
-            m.mass as f32,
-            rapier3d::math::Matrix::from_cols_array(&inertia),
-        );
         let (body, collider) = pw.insert(
             RigidBodyBuilder::dynamic()
                 .pose(to_parry(pose))
@@ -123,28 +111,23 @@ impl ObjectBody {
                 .friction_combine_rule(CoefficientCombineRule::Multiply)
                 .restitution(0.0)
                 .collision_groups(groups::OBJECT_BODY)
-                .mass_properties(props),
+                .mass_properties(rapier_mass(&self.mass)),
         );
         PlacedObject {
             body,
             collider,
-            com: m.com,
+            com: self.mass.com,
             corners: self.corners,
         }
     }
 }
 
 /// A rapier world with gravity along -z, stepped `rate` times a second, its tolerances scaled to
-/// an object `size` metres across (the settings the placement drops use: no contact clustering,
-/// 8 solver iterations; and no contact recycling).
+/// an object `size` metres across: the placement drops' world, with no contact recycling, no
+/// CCD and stiff contacts.
 pub fn physics_world(rate: f64, size: f64) -> PhysicsWorld {
-    let mut pw = PhysicsWorld::new();
-    pw.gravity = rapier3d::math::Vector::new(0.0, 0.0, -9.81);
+    let mut pw = object_world(rate, size);
     let ip = &mut pw.integration_parameters;
-    ip.dt = (1.0 / rate) as f32;
-    ip.length_unit = size.clamp(0.02, 1.0) as f32;
-    ip.contact_clustering = false;
-    ip.num_solver_iterations = 8;
     // Recycled contacts (kept from the last step while the bodies moved little) let a held
     // object creep through the grasp: on a quickstart transfer it slid 23 mm along the pads with
     // recycling and 1 mm without.
@@ -253,11 +236,11 @@ impl ExecutionScene {
             ex.before_step(&mut pw);
             pw.step();
             ex.after_step(&pw);
-            let b = &pw.bodies[object.body];
-            if !(pw.quarantine().is_empty() && b.linvel().is_finite() && b.angvel().is_finite()) {
+            if has_diverged(&pw, object.body) {
                 diverged = true;
                 break;
             }
+            let b = &pw.bodies[object.body];
             if !ex.finished() {
                 continue;
             }

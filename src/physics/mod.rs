@@ -18,7 +18,7 @@ use rapier3d::math::Pose;
 use rapier3d::parry::shape::ConvexPolyhedron;
 use rapier3d::prelude::{
     ColliderBuilder, MassProperties as RapierMass, PhysicsWorld, RigidBody, RigidBodyBuilder,
-    SharedShape,
+    RigidBodyHandle, SharedShape,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -297,7 +297,7 @@ pub fn tilt_deg(a: &Iso, b: &Iso) -> f64 {
 }
 
 /// Axis-aligned bounds of the mesh's vertices after `pose`.
-fn bounds(mesh: &TriMesh, pose: &Iso) -> (Vector3<f64>, Vector3<f64>) {
+pub(crate) fn bounds(mesh: &TriMesh, pose: &Iso) -> (Vector3<f64>, Vector3<f64>) {
     mesh.vertices.iter().fold(
         (
             Vector3::repeat(f64::INFINITY),
@@ -308,6 +308,42 @@ fn bounds(mesh: &TriMesh, pose: &Iso) -> (Vector3<f64>, Vector3<f64>) {
             (lo.inf(&p), hi.sup(&p))
         },
     )
+}
+
+/// A rapier world with gravity along -z, stepped `rate` times a second, for one object `size`
+/// metres across on a table.
+pub(crate) fn object_world(rate: f64, size: f64) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = rapier3d::math::Vector::new(0.0, 0.0, -9.81);
+    let ip = &mut world.integration_parameters;
+    ip.dt = (1.0 / rate) as f32;
+    // rapier's tolerances (slop, prediction distance) are tuned for metre-sized bodies: scale
+    // them to the object
+    ip.length_unit = size.clamp(0.02, 1.0) as f32;
+    // Contact clustering (merging a pair's manifolds that share a normal into one of at most four
+    // points) makes a compound collider lying on a narrow facet roll away, even a compound of
+    // the hull alone; a single object on a table gains nothing from it.
+    ip.contact_clustering = false;
+    // the default 4 iterations leave tall objects on small faces jittering, or even toppling
+    ip.num_solver_iterations = 8;
+    world
+}
+
+/// Our mass properties (mass, centre of mass and inertia in the body frame) as rapier's.
+pub(crate) fn rapier_mass(mass: &MassProperties) -> RapierMass {
+    let c = mass.com.cast::<f32>();
+    let inertia: [f32; 9] = std::array::from_fn(|i| mass.inertia.as_slice()[i] as f32);
+    RapierMass::with_inertia_matrix(
+        rapier3d::math::Vector::new(c.x, c.y, c.z),
+        mass.mass as f32,
+        rapier3d::math::Matrix::from_cols_array(&inertia),
+    )
+}
+
+/// The simulation blew up around `body`: a body was quarantined, or its speeds are not finite.
+pub(crate) fn has_diverged(world: &PhysicsWorld, body: RigidBodyHandle) -> bool {
+    let b = &world.bodies[body];
+    !(world.quarantine().is_empty() && b.linvel().is_finite() && b.angvel().is_finite())
 }
 
 /// Watches a body come to rest: its speeds below [`REST_LINEAR`] and [`REST_ANGULAR`] for
@@ -378,19 +414,7 @@ fn simulate(
         return failed(placement_pose, "the mesh has no vertices");
     }
 
-    let mut world = PhysicsWorld::new();
-    world.gravity = rapier3d::math::Vector::new(0.0, 0.0, -9.81);
-    let ip = &mut world.integration_parameters;
-    ip.dt = (1.0 / RATE) as f32;
-    // rapier's tolerances (slop, prediction distance) are tuned for metre-sized bodies: scale
-    // them to the object
-    ip.length_unit = size.clamp(0.02, 1.0) as f32;
-    // Contact clustering (merging a pair's manifolds that share a normal into one of at most four
-    // points) makes a compound collider lying on a narrow facet roll away, even a compound of
-    // the hull alone; a single object on a table gains nothing from it.
-    ip.contact_clustering = false;
-    // the default 4 iterations leave tall objects on small faces jittering, or even toppling
-    ip.num_solver_iterations = 8;
+    let mut world = object_world(RATE, size);
 
     // the table: a slab whose top is z = 0, wide enough for any topple
     let centre = 0.5 * (lo + hi);
@@ -409,13 +433,6 @@ fn simulate(
 
     let mut start = *placement_pose;
     start.translation.vector.z += opts.drop_height;
-    let c = mass.com.cast::<f32>();
-    let inertia: [f32; 9] = std::array::from_fn(|i| mass.inertia.as_slice()[i] as f32);
-    let mprops = RapierMass::with_inertia_matrix(
-        rapier3d::math::Vector::new(c.x, c.y, c.z),
-        mass.mass as f32,
-        rapier3d::math::Matrix::from_cols_array(&inertia),
-    );
     let (body, _) = world.insert(
         RigidBodyBuilder::dynamic()
             .pose(to_parry(&start))
@@ -423,7 +440,7 @@ fn simulate(
         ColliderBuilder::new(shape.clone())
             .friction(opts.friction as f32)
             .restitution(0.0)
-            .mass_properties(mprops),
+            .mass_properties(rapier_mass(mass)),
     );
 
     let steps = (opts.max_time * RATE).ceil().max(0.0) as usize;
@@ -432,13 +449,11 @@ fn simulate(
     let mut diverged = false;
     for _ in 0..steps {
         world.step();
-        let b = &world.bodies[body];
-        let (v, w) = (b.linvel().length() as f64, b.angvel().length() as f64);
-        if !(world.quarantine().is_empty() && v.is_finite() && w.is_finite()) {
+        if has_diverged(&world, body) {
             diverged = true;
             break;
         }
-        if rest.update(b) {
+        if rest.update(&world.bodies[body]) {
             settled = true;
             break;
         }

@@ -196,10 +196,7 @@ pub fn plan(
     methods: &[Method],
     execute: bool,
 ) -> Result<PlanBench, SetupError> {
-    let scene = match execute {
-        true => Some(setup.execution_scene()?),
-        false => None,
-    };
+    let scene = execute.then(|| setup.execution_scene()).transpose()?;
     let mut search = match model {
         Some(m) => setup.shared_search_with_model(m)?,
         None => setup.shared_search()?,
@@ -249,11 +246,9 @@ pub fn plan(
         if let Some((outcomes, ms)) = executed {
             let good = outcomes.iter().filter(|e| e.executed).count();
             for why in outcomes.iter().filter_map(|e| e.reason) {
-                let name = serde_json::to_value(why).map_or_else(
-                    |_| format!("{why:?}"),
-                    |v| v.as_str().unwrap_or_default().to_string(),
-                );
-                *execution_failures.entry(name).or_insert(0) += 1;
+                *execution_failures
+                    .entry(why.name().to_string())
+                    .or_insert(0) += 1;
             }
             s_e = Some(good as f64 / tasks.max(1) as f64);
             s_e_planned = Some(good as f64 / plans.len().max(1) as f64);
