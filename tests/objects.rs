@@ -29,7 +29,12 @@ fn bundled_objects_have_placements_that_pass_the_drop() {
     for name in ["bottle", "mug", "drill", "organic"] {
         let o = object(name);
         assert!(o.report.watertight, "{name} is closed");
-        let raw = stable_placements(&o.mesh, &o.mass.com, &PlacementOptions::default());
+        // every placement, the fragile ones too
+        let every = PlacementOptions {
+            min_margin: 0.0,
+            ..Default::default()
+        };
+        let raw = stable_placements(&o.mesh, &o.mass.com, &every);
         let total: f64 = raw.iter().map(|p| p.probability).sum();
         assert!(
             (total - 1.0).abs() < 1e-9,
@@ -53,6 +58,40 @@ fn bundled_objects_have_placements_that_pass_the_drop() {
             assert!(p.physics_ok || p.reason.is_some(), "a failed drop says why");
         }
     }
+}
+
+#[test]
+fn placements_a_small_tilt_topples_are_left_out() {
+    let o = object("mug");
+    let placed = |merge_rolls, min_margin| {
+        stable_placements(
+            &o.mesh,
+            &o.mass.com,
+            &PlacementOptions {
+                merge_rolls,
+                min_margin,
+                ..Default::default()
+            },
+        )
+    };
+    // the mug on its side, its handle at a slant, rests on facets that a tilt of a tenth of a
+    // degree topples
+    let every = placed(false, 0.0);
+    assert!(every.iter().any(|p| p.margin < 0.005), "{every:?}");
+    let default = PlacementOptions::default().min_margin;
+    assert!(placed(false, default).iter().all(|p| p.margin > 0.02));
+    // merged, each roll family rests as its most stable member, and keeps its probability
+    let kept = placed(true, default);
+    assert!(kept.iter().all(|p| p.margin > 0.02), "{kept:?}");
+    let p_kept: f64 = kept.iter().map(|p| p.probability).sum();
+    assert!(p_kept > 0.95, "{p_kept}");
+    // the bottle's lying sides (a tilt of 3.7 degrees rolls them) all stay
+    let b = object("bottle");
+    let opts = PlacementOptions {
+        merge_rolls: true,
+        ..Default::default()
+    };
+    assert_eq!(stable_placements(&b.mesh, &b.mass.com, &opts).len(), 3);
 }
 
 #[test]

@@ -19,7 +19,7 @@
 //!    Such a topple always lowers the COM (the projection is beyond the pivot edge), so with exact
 //!    arithmetic the graph has no cycles; should rounding make one, the cycle's facet with the
 //!    lowest COM height takes the cycle's mass and is reported as a placement (with its honest,
-//!    non-positive margin, which the default `min_margin = 0` filters out).
+//!    non-positive margin, which `min_margin` filters out).
 //! 5. Mass flows along the topple edges to the stable facets it reaches.
 //!
 //! Pose convention (see [`Placement::pose`]): the facet's outward normal is turned to world `-z`,
@@ -46,7 +46,7 @@ pub struct PlacementOptions {
     /// one plane are one facet (default `pi / 64`).
     pub merge_angle: f64,
     /// Placements whose margin (see [`Placement::margin`]) is below this are dropped (>= 0,
-    /// default 0).
+    /// default [`DEFAULT_MIN_MARGIN`], the tangent of 2 degrees).
     pub min_margin: f64,
     /// Placements less likely than this are dropped (0 to 1, default 0).
     pub min_probability: f64,
@@ -55,11 +55,19 @@ pub struct PlacementOptions {
     pub merge_rolls: bool,
 }
 
+/// The default `min_margin`: `tan(2 degrees)`. A placement that a tilt of less than 2 degrees
+/// topples is stable on paper only. Executed in physics, a mug put down on such a placement
+/// (margins 0.017, 0.002 and 0.002 among its 24) tipped against a pad on release: 12 of 13
+/// failed plans of a 200-task run began or ended on one. Without them, 97.8 % of 136 mug plans
+/// put the mug down on its goal, against 84.3 % of 115 (`bench plan`, 1,000 and 400 tasks). The
+/// bottle's placements all have margins of 0.065 or more.
+pub const DEFAULT_MIN_MARGIN: f64 = 0.034_920_769_491_747_73;
+
 impl Default for PlacementOptions {
     fn default() -> Self {
         Self {
             merge_angle: PI / 64.0,
-            min_margin: 0.0,
+            min_margin: DEFAULT_MIN_MARGIN,
             min_probability: 0.0,
             merge_rolls: false,
         }
@@ -96,6 +104,11 @@ pub struct Placement {
     pub merged: usize,
 }
 
+/// A facet that a tilt tips onto a neighbour at most this far from it (radians) rolls rather
+/// than topples, when that neighbour holds it or rests just like it (see [`stable_placements`]).
+const ROLL_ON: f64 = 5.0 * PI / 180.0;
+/// A roll family's member rests in its place when its margin beats the leader's by this share.
+const CLEARLY_MORE_STABLE: f64 = 0.05;
 /// Largest angle between the up vectors of two neighbours in one roll family.
 const ROLL_STEP: f64 = 25.0 * PI / 180.0;
 /// How far an up vector may be from the roll plane (the plane normal to the roll axis).
@@ -118,8 +131,14 @@ const ROLL_HEIGHT_TOL: f64 = 1e-3;
 /// steps of at most 25 degrees between up vectors, so a faceted cylinder's sides (11.25 degrees
 /// apart for 32 sides) form one family but a cube's four side faces (90 degrees apart, each resting
 /// differently) do not. The axis is the one, among those through the leader's 8 nearest neighbours,
-/// that gathers the largest family. The family keeps the leader's pose, margin and normal, sums the
-/// probabilities and counts its members in `merged`.
+/// that gathers the largest family. The family keeps the pose, margin and normal of its most stable
+/// member (largest margin; the leader unless another's is 5 % larger), sums the probabilities and counts its members in
+/// `merged`.
+///
+/// `min_margin` spares a placement that a tilt only rolls onto a neighbouring facet within 5
+/// degrees of its own which holds it (its margin is at least `min_margin`) or rests just like it
+/// (margins within 5 %: the sides of a finely faceted cylinder): it rolls a little, it does not
+/// topple.
 pub fn stable_placements(
     mesh: &TriMesh,
     com: &Vector3<f64>,
@@ -184,11 +203,28 @@ pub fn stable_placements(
             }
         })
         .collect();
+    // a small margin is harmless where a tip only rolls the object onto a facet within ROLL_ON
+    // of its own that either holds it (its margin is enough) or is just like it (the sides of a
+    // finely faceted round body, where nothing drives the roll on)
+    let tilt = |f: usize| support[f].margin / height[f];
+    let rolls_on: Vec<Vector3<f64>> = (0..nf)
+        .filter(|&f| {
+            support[f].tips_to.is_some_and(|g| {
+                let near = facets[f].normal.dot(&facets[g].normal) >= ROLL_ON.cos();
+                let alike = (tilt(g) - tilt(f)).abs() <= CLEARLY_MORE_STABLE * tilt(f).abs();
+                near && (tilt(g) >= opts.min_margin || alike)
+            })
+        })
+        .map(|f| facets[f].normal)
+        .collect();
     sort_by_probability(&mut out);
     if opts.merge_rolls {
         out = merge_rolls(out);
     }
-    out.retain(|p| p.margin >= opts.min_margin && p.probability >= opts.min_probability);
+    out.retain(|p| {
+        (p.margin >= opts.min_margin || rolls_on.contains(&p.normal))
+            && p.probability >= opts.min_probability
+    });
     out
 }
 
@@ -482,14 +518,19 @@ struct Support {
     margin: f64,
     /// For an unstable facet, where it topples (none when stable).
     topple_to: Option<usize>,
+    /// The facet across the edge a tilt would tip it over first: for a stable facet the edge
+    /// whose line is nearest the projected COM, for an unstable one `topple_to`.
+    tips_to: Option<usize>,
 }
 
 impl Support {
     fn of(f: &Facet, hull: &Hull, com: &Vector3<f64>) -> Self {
         if f.degenerate {
+            let across = f.boundary.iter().find_map(|e| e.across);
             return Self {
                 margin: f64::NEG_INFINITY,
-                topple_to: f.boundary.iter().find_map(|e| e.across),
+                topple_to: across,
+                tips_to: across,
             };
         }
         let n = f.normal;
@@ -498,6 +539,7 @@ impl Support {
         let c = proj(&f.centroid);
         let len_tol = 1e-12 * hull.size;
         let mut max_s = f64::NEG_INFINITY;
+        let mut binding = None;
         // (segment distance, line distance, across) of the edge nearest to p
         let mut nearest: Option<(f64, f64, Option<usize>)> = None;
         for e in &f.boundary {
@@ -512,7 +554,10 @@ impl Support {
                 out = -out;
             }
             let s = out.dot(&(p - a));
-            max_s = max_s.max(s);
+            if s > max_s {
+                max_s = s;
+                binding = e.across;
+            }
             let t = ((p - a).dot(&d) / (len * len)).clamp(0.0, 1.0);
             let dist = (p - (a + t * d)).norm();
             let better = match nearest {
@@ -524,17 +569,23 @@ impl Support {
             }
         }
         match nearest {
-            None => Self {
-                margin: f64::NEG_INFINITY,
-                topple_to: f.boundary.iter().find_map(|e| e.across),
-            },
+            None => {
+                let across = f.boundary.iter().find_map(|e| e.across);
+                Self {
+                    margin: f64::NEG_INFINITY,
+                    topple_to: across,
+                    tips_to: across,
+                }
+            }
             Some(_) if max_s < 0.0 => Self {
                 margin: -max_s,
                 topple_to: None,
+                tips_to: binding,
             },
             Some((dist, _, across)) => Self {
                 margin: -dist,
                 topple_to: across,
+                tips_to: across,
             },
         }
     }
@@ -664,7 +715,18 @@ fn merge_rolls(v: Vec<Placement>) -> Vec<Placement> {
                 best = family;
             }
         }
-        let mut p = v[i].clone();
+        // the family rests as its most stable member; the leader unless one is clearly more
+        // stable (a mesh's rounded vertices make a regular prism's sides differ by 1e-7)
+        let rep = best.iter().copied().fold(i, |r, j| {
+            if v[j].margin > v[r].margin + CLEARLY_MORE_STABLE * v[r].margin.abs().max(1e-3) {
+                j
+            } else {
+                r
+            }
+        });
+        let mut p = v[rep].clone();
+        p.probability = v[i].probability;
+        p.merged = v[i].merged;
         for &j in &best {
             taken[j] = true;
             p.probability += v[j].probability;
