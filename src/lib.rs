@@ -183,9 +183,9 @@ pub use physics::{ColliderKind, DropOptions, DropResult, check_placements, drop_
 // Execution: a plan played in rapier, the arm kinematic, the pads force-limited, the object
 // dynamic; and the verdict on where the object came to rest.
 pub use execution::{
-    ArmRig, Execution, ExecutionError, ExecutionOptions, ExecutionScene, Executor, Failure,
-    ObjectBody, Observed, PlacedObject, RigError, Tolerance, Touch, insert_fixed_scene, judge,
-    physics_world,
+    ArmRig, Execution, ExecutionError, ExecutionFrame, ExecutionOptions, ExecutionScene, Executor,
+    Failure, ObjectBody, Observed, PlacedObject, RigError, Tolerance, Touch, insert_fixed_scene,
+    judge, physics_world,
 };
 
 // Collision: the world of robot, gripper, table, obstacles and object; queries; shapes; the

@@ -95,6 +95,56 @@ fn the_same_plan_gives_the_same_outcome_on_any_thread_count() {
 }
 
 #[test]
+fn a_recorded_run_is_the_same_run_and_shows_where_the_object_went() {
+    let (_, tasks) = quickstart();
+    let (t, init, goal) = &tasks[0];
+    let (e, frames) = scene()
+        .execute_recorded(t, init, goal, 30.0)
+        .expect("executes");
+    assert_eq!(e, scene().execute(t, init, goal).expect("executes"));
+    assert_eq!(frames[0].t, 0.0);
+    assert!(frames.windows(2).all(|w| w[1].t > w[0].t));
+    assert!(
+        frames
+            .windows(2)
+            .all(|w| w[1].t - w[0].t <= 1.0 / 30.0 + 1e-9)
+    );
+    // through the settling: the last frame is where the outcome says the object came to rest
+    let last = frames.last().unwrap();
+    assert!(
+        (last.t - e.simulated_s).abs() < 1e-9,
+        "{} {}",
+        last.t,
+        e.simulated_s
+    );
+    let rest = sharedgrasp::iso_to_array(&last.object);
+    assert!(
+        rest.iter()
+            .zip(e.final_pose)
+            .all(|(a, b)| (a - b).abs() < 1e-9)
+    );
+    // it starts where it rests at its initial pose, and is carried off the table
+    let (dp, _) = sharedgrasp::pose_error(&frames[0].object, init);
+    assert!(dp < 3e-3, "{dp}");
+    let highest = frames
+        .iter()
+        .map(|f| f.object.translation.z)
+        .fold(f64::MIN, f64::max);
+    assert!(highest > init.translation.z + 0.02, "{highest}");
+    // the pads close on it while it is carried
+    let carried = frames
+        .iter()
+        .max_by(|a, b| a.object.translation.z.total_cmp(&b.object.translation.z))
+        .unwrap();
+    assert!(
+        carried.opening < frames[0].opening,
+        "{} {}",
+        carried.opening,
+        frames[0].opening
+    );
+}
+
+#[test]
 fn a_weak_grip_loses_the_object() {
     let (_, tasks) = quickstart();
     let mut weak = loaded();

@@ -365,6 +365,9 @@ fn table1_gives_every_method_and_a_is_always_shared() {
         if pct("s_m") > 0.0 {
             assert!(pct("n") >= 1.0, "{row}");
         }
+        // executed in physics: only planned tasks can put the object down, in quarters too
+        assert!(pct("s_e") <= pct("s_m"), "{row}");
+        assert!((pct("s_e") / 25.0).fract().abs() < 1e-9, "{row}");
         match m {
             "A" => assert_eq!(pct("s_g"), 100.0, "A picks among the shared: {row}"),
             "R" => assert!(row["t_ms"].is_null()),
@@ -372,6 +375,7 @@ fn table1_gives_every_method_and_a_is_always_shared() {
         }
     }
     assert!(r.markdown.contains("S_G") && r.markdown.contains("20: R"));
+    assert!(r.markdown.contains("| S_E (%) |"), "{}", r.markdown);
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! `sharedgrasp render` on the quickstart scenario: each picture is a GLB the `gltf` crate reads
-//! (nodes, materials, an animation over the plan's time) and a PNG of the asked size that is not
-//! all background; same scenario, same bytes; bad input is exit code 2 with one line.
+//! (nodes, materials, an animation over the plan's time or over its physics run) and a PNG of
+//! the asked size that is not all background; same scenario, same bytes; bad input is exit code
+//! 2 with one line.
 
 mod common;
 
@@ -249,6 +250,72 @@ fn trajectory_animates_the_planned_pick_and_place() {
     let glb = std::fs::read(dir.join("trajectory.glb")).unwrap();
     render("trajectory", &dir, &["--size", "200x150"]);
     assert!(std::fs::read(dir.join("trajectory.glb")).unwrap() == glb);
+}
+
+#[test]
+fn execution_animates_the_physics_run() {
+    let dir = tmp_dir("execution");
+    let planned = render("trajectory", &dir, &["--size", "200x150"]);
+    let j = render("execution", &dir, &["--size", "200x150"]);
+    // the same task and grasp as the plan's picture, played through the settling after it
+    for k in ["init", "goal", "grasp"] {
+        assert_eq!(j[k], planned[k], "{k}");
+    }
+    let e = &j["execution"];
+    assert_eq!(e["executed"], true, "{e}");
+    let seconds = j["animation_seconds"].as_f64().expect("an animation");
+    let simulated = e["simulated_s"].as_f64().unwrap();
+    assert!(
+        (seconds - simulated).abs() < 1e-6,
+        "{seconds} vs {simulated}"
+    );
+    assert!(seconds > planned["animation_seconds"].as_f64().unwrap());
+    // the object's last keyframe is where the simulation left it, near but not at the goal
+    let g = gltf_of(&dir.join("execution.glb"));
+    let blob = g.blob.as_deref().unwrap();
+    let anim = g.animations().next().expect("an animation");
+    let object = anim
+        .channels()
+        .filter(|ch| ch.target().node().name() == Some("object"))
+        .find_map(|ch| match ch.reader(|_| Some(blob)).read_outputs() {
+            Some(gltf::animation::util::ReadOutputs::Translations(t)) => {
+                Some(t.collect::<Vec<_>>())
+            }
+            _ => None,
+        })
+        .expect("the object moves");
+    let rest: Vec<f64> = serde_json::from_value(e["final_pose"].clone()).unwrap();
+    let last = object.last().unwrap();
+    assert!(
+        (0..3).all(|i| (last[i] as f64 - rest[i]).abs() < 1e-5),
+        "{last:?} vs {rest:?}"
+    );
+    let goal: Vec<f64> = serde_json::from_value(j["goal"].clone()).unwrap();
+    assert!(
+        (0..3).any(|i| last[i] as f64 != goal[i]),
+        "the simulation's own pose"
+    );
+    let (w, h, _) = common::png_rgb(&dir.join("execution.png"));
+    assert_eq!((w, h), (200, 150));
+    // the text line says how it went
+    let glb = dir.join("x.glb");
+    let o = sg(&[
+        "render",
+        "--scenario",
+        "scenarios/quickstart.ron",
+        "--what",
+        "execution",
+        "--out",
+        glb.to_str().unwrap(),
+        "--size",
+        "64x48",
+    ]);
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert!(
+        o.stdout.contains("executed: the object rests"),
+        "{}",
+        o.stdout
+    );
 }
 
 #[test]

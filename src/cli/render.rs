@@ -20,6 +20,8 @@ enum What {
     Grasps,
     /// The pick and place of the first shared grasp that plans, animated.
     Trajectory,
+    /// That pick and place executed in rapier physics, animated as simulated.
+    Execution,
 }
 
 impl From<What> for Content {
@@ -28,6 +30,7 @@ impl From<What> for Content {
             What::Scene => Content::Scene,
             What::Grasps => Content::Grasps,
             What::Trajectory => Content::Trajectory,
+            What::Execution => Content::Execution,
         }
     }
 }
@@ -80,6 +83,8 @@ struct RenderOutput<'a> {
     candidates: usize,
     shared: &'a [u32],
     grasp: Option<u32>,
+    /// How the physics run went (`--what execution` only).
+    execution: Option<&'a crate::execution::Execution>,
     size: [u32; 2],
 }
 
@@ -125,6 +130,7 @@ pub fn run(args: Args) -> Result<()> {
             candidates: p.candidates,
             shared: &p.shared,
             grasp: p.grasp,
+            execution: p.execution.as_ref(),
             size: [width, height],
         })?);
     }
@@ -134,12 +140,30 @@ pub fn run(args: Args) -> Result<()> {
         glb::node_count(&p.scene),
         p.scene.triangles(),
         match (seconds, p.grasp) {
-            (Some(t), Some(g)) => format!(", {t:.2} s pick and place with grasp {g}"),
+            (Some(t), Some(g)) => format!(
+                ", {t:.2} s pick and place with grasp {g}{}",
+                p.execution.as_ref().map_or(String::new(), executed)
+            ),
             (Some(t), None) => format!(", {t:.2} s animation"),
             _ => String::new(),
         },
         png.display()
     ))
+}
+
+/// How an execution went, for the text line.
+fn executed(e: &crate::execution::Execution) -> String {
+    match e.reason {
+        None => format!(
+            ", executed: the object rests {:.1} mm and {:.1} degrees from the goal",
+            1e3 * e.position_error_m,
+            e.angle_error_deg
+        ),
+        Some(why) => match &e.detail {
+            Some(d) => format!(", not executed: {} ({d})", why.name()),
+            None => format!(", not executed: {}", why.name()),
+        },
+    }
 }
 
 /// `WIDTHxHEIGHT`, each 16 to 8192 pixels.

@@ -120,6 +120,11 @@ impl Executor {
         &self.rig
     }
 
+    /// The object it watches.
+    pub fn object(&self) -> &PlacedObject {
+        &self.object
+    }
+
     /// Gives the rig back (to take it out of the world, say).
     pub fn into_rig(self) -> ArmRig {
         self.rig
@@ -158,6 +163,13 @@ impl Executor {
                 .contact_pair(c, self.object.collider)
                 .is_some_and(|p| p.has_any_active_contact())
         };
+        // a push is a contact that pressed: speculative contacts within rapier's prediction
+        // distance (millimetres) are active without any force
+        let pushing = |c: ColliderHandle| {
+            pw.narrow_phase
+                .contact_pair(c, self.object.collider)
+                .is_some_and(|p| p.total_impulse_magnitude() > 0.0)
+        };
         if self.touch.is_none() {
             let gripping = (self.schedule.grip.0..self.schedule.grip.1).contains(&t);
             let fingers = self.rig.finger_colliders();
@@ -167,14 +179,14 @@ impl Executor {
                         .map(GripperPart::name)
                         .into_iter()
                         .zip(fingers)
-                        .find(|&(_, c)| touching(c))
+                        .find(|&(_, c)| pushing(c))
                         .map(|(name, _)| name)
                 })
                 .flatten();
             let arm = self
                 .rig
                 .arm_colliders()
-                .find(|&(c, _)| touching(c))
+                .find(|&(c, _)| pushing(c))
                 .map(|(_, name)| name);
             if let Some(body) = arm.or(finger) {
                 self.touch = Some(Touch {

@@ -23,4 +23,6 @@ pub use executor::{Executor, PlacedObject};
 pub use options::{ExecutionOptions, Tolerance};
 pub use outcome::{Execution, Failure, Observed, Touch, judge};
 pub use rig::{ArmRig, RigError};
-pub use scene::{ExecutionError, ExecutionScene, ObjectBody, insert_fixed_scene, physics_world};
+pub use scene::{
+    ExecutionError, ExecutionFrame, ExecutionScene, ObjectBody, insert_fixed_scene, physics_world,
+};

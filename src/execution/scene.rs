@@ -13,7 +13,7 @@ use super::outcome::{Execution, judge};
 use super::rig::{ArmRig, RigError, groups};
 use crate::collision::{BodyKind, CollisionQuery, CollisionWorld};
 use crate::geometry::{MassProperties, TriMesh};
-use crate::math::{Iso, to_parry};
+use crate::math::{Iso, from_parry, to_parry};
 use crate::physics::{
     RestWatch, bounds, collider_shape_resting_on, has_diverged, object_world, rapier_mass,
 };
@@ -38,6 +38,20 @@ pub enum ExecutionError {
     /// The trajectory has no points, or its joints do not match the robot's.
     #[error("the trajectory cannot be executed: {0}")]
     Trajectory(String),
+}
+
+/// One moment of a recorded execution (see [`ExecutionScene::execute_recorded`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExecutionFrame {
+    /// Seconds since the arm started: the trajectory's clock, then the settling after it.
+    pub t: f64,
+    /// The arm's joint values (radians, chain order): the trajectory's at `t`, its last one
+    /// while the object settles.
+    pub q: Vec<f64>,
+    /// The pads' opening as simulated, metres.
+    pub opening: f64,
+    /// The object's pose as simulated, world frame.
+    pub object: Iso,
 }
 
 /// The object as a rapier body: its collision shape, mass properties and bounding box, built
@@ -210,6 +224,52 @@ impl ExecutionScene {
         init: &Iso,
         goal: &Iso,
     ) -> Result<Execution, ExecutionError> {
+        self.run(trajectory, init, goal, |_, _, _| {})
+    }
+
+    /// [`Self::execute`], also sampling what the simulation did about `fps` times a second
+    /// (every `round(rate / fps)` steps, and the last step): the arm, the pads' opening and the
+    /// object's pose, from the arm's start to the end of the settling. The outcome is the same
+    /// as `execute`'s, to the bit.
+    pub fn execute_recorded(
+        &self,
+        trajectory: &Trajectory,
+        init: &Iso,
+        goal: &Iso,
+        fps: f64,
+    ) -> Result<(Execution, Vec<ExecutionFrame>), ExecutionError> {
+        let stride = (self.opts.rate / fps.max(1e-3)).round().max(1.0) as usize;
+        let mut frames = Vec::new();
+        let mut last = None;
+        let outcome = self.run(trajectory, init, goal, |step, ex, pw| {
+            let frame = ExecutionFrame {
+                t: step as f64 / self.opts.rate,
+                q: trajectory.state_at(ex.time()).0,
+                opening: ex.rig().opening(pw),
+                object: from_parry(pw.bodies[ex.object().body].position()),
+            };
+            if step % stride == 0 {
+                frames.push(frame);
+            } else {
+                last = Some(frame);
+            }
+        })?;
+        // the final state, when the run did not end on a sampled step
+        if let Some(f) = last.filter(|f| frames.last().is_none_or(|l| f.t > l.t)) {
+            frames.push(f);
+        }
+        Ok((outcome, frames))
+    }
+
+    /// The run behind [`Self::execute`]; `watch(step, executor, world)` sees the world once
+    /// before the arm's first step (step 0) and after every step (steps from 1).
+    fn run(
+        &self,
+        trajectory: &Trajectory,
+        init: &Iso,
+        goal: &Iso,
+        mut watch: impl FnMut(usize, &Executor, &PhysicsWorld),
+    ) -> Result<Execution, ExecutionError> {
         self.check(trajectory)?;
         let opts = &self.opts;
         let mut pw = physics_world(opts.rate, self.object.size);
@@ -229,13 +289,15 @@ impl ExecutionScene {
             opts.arm_friction,
         )?;
         let mut ex = Executor::new(rig, trajectory.clone(), object, 1.0 / opts.rate);
+        watch(0, &ex, &pw);
         let settle_steps = (opts.settle_time * opts.rate).ceil() as usize;
         let mut rest: Option<(RestWatch, usize)> = None;
         let (mut settled, mut diverged) = (false, false);
-        loop {
+        for step in 1.. {
             ex.before_step(&mut pw);
             pw.step();
             ex.after_step(&pw);
+            watch(step, &ex, &pw);
             if has_diverged(&pw, object.body) {
                 diverged = true;
                 break;
@@ -244,10 +306,10 @@ impl ExecutionScene {
             if !ex.finished() {
                 continue;
             }
-            let (watch, steps) =
+            let (resting, steps) =
                 rest.get_or_insert_with(|| (RestWatch::new(b, object.com, opts.rate), 0));
             *steps += 1;
-            if watch.update(b) {
+            if resting.update(b) {
                 settled = true;
                 break;
             }

@@ -1,14 +1,18 @@
 //! Table I: for each grasp-candidate set, how often each method's first pick is truly shared
-//! (S_G), how long it takes to a verified answer (T), and how often a pick-and-place motion
-//! plans within the attempt limit (S_M) after how many grasps (N); methods R, A, J^R and J^O on
-//! the same pose pairs, A and J timed in the same process.
+//! (S_G), how long it takes to a verified answer (T), how often a pick-and-place motion plans
+//! within the attempt limit (S_M) after how many grasps (N), and how often that plan, executed in
+//! rapier physics, puts the object down on its goal (S_E, ours: the paper ran its plans on a real
+//! robot); methods R, A, J^R and J^O on the same pose pairs, A and J timed in the same process.
 //!
 //! Trials are pose pairs drawn over the workspace that share at least one grasp (by A), so S_G
 //! of A is 100 % by construction and every trial can succeed.
 
 use std::path::Path;
 
+use crate::execution::{ExecutionError, ExecutionScene};
 use crate::learning::fit::{ModelKind, fit};
+use crate::math::Iso;
+use crate::planning::Trajectory;
 use crate::scenario::LoadedScenario;
 use crate::selection::Method;
 use crate::setup::{Setup, SetupError};
@@ -29,6 +33,11 @@ pub struct Row {
     pub s_m: f64,
     /// Mean grasps tried until a plan, over the planned tasks.
     pub n: f64,
+    /// Tasks whose plan, executed in rapier physics, put the object down within the scenario's
+    /// `execution.tolerance` of its goal, percent of all trials (`None` in results made before
+    /// execution was measured).
+    #[serde(default)]
+    pub s_e: Option<f64>,
 }
 
 /// The table, with the J^O / A time ratio per set and the models' test F1.
@@ -84,6 +93,7 @@ pub fn run(
         let path = out.join(format!("model-{n}.safetensors"));
         model.save(&path)?;
         let mut search = setup.shared_search_with_model(&path)?;
+        let scene = setup.execution_scene()?;
         let trials = draw_trials(&setup, &mut search, e.trials)?;
         let bad = |e: crate::shared::SearchError| setup.invalid("experiment", e.to_string());
         let start = search.seed_config().to_vec();
@@ -106,12 +116,20 @@ pub fn run(
                 })
                 .collect();
             let (mut planned_ok, mut attempts) = (0usize, 0u64);
-            for r in search.run_batched(&specs, Some(&start), |_| {}) {
+            let mut plans = Vec::new();
+            for (r, spec) in search
+                .run_batched(&specs, Some(&start), |_| {})
+                .into_iter()
+                .zip(&specs)
+            {
                 if let Some(p) = r.map_err(bad)?.plan.filter(|p| p.success) {
                     planned_ok += 1;
                     attempts += p.attempts as u64;
+                    plans.extend(p.trajectory.map(|t| (t, spec.init, spec.goal)));
                 }
             }
+            let executed =
+                executed(&scene, &plans).map_err(|e| setup.invalid("execution", e.to_string()))?;
             let m = trials.len().max(1) as f64;
             let t_ms = time / m;
             if method == Method::A {
@@ -127,10 +145,25 @@ pub fn run(
                 t_ms: (method != Method::R).then_some(t_ms),
                 s_m: 100.0 * planned_ok as f64 / m,
                 n: attempts as f64 / planned_ok.max(1) as f64,
+                s_e: Some(100.0 * executed as f64 / m),
             });
         }
     }
     Ok(table)
+}
+
+/// How many of `plans` (trajectory, initial and goal pose) put the object down on its goal when
+/// executed, in parallel (each run is deterministic, whichever thread has it).
+fn executed(
+    scene: &ExecutionScene,
+    plans: &[(Trajectory, Iso, Iso)],
+) -> Result<usize, ExecutionError> {
+    use rayon::prelude::*;
+    let outcomes: Vec<bool> = plans
+        .par_iter()
+        .map(|(t, init, goal)| scene.execute(t, init, goal).map(|e| e.executed))
+        .collect::<Result<_, _>>()?;
+    Ok(outcomes.into_iter().filter(|&e| e).count())
 }
 
 /// `count` pose pairs (stream `table1`) with at least one shared grasp.
@@ -183,13 +216,16 @@ impl Table1 {
         s += &"---|---|---|---|".repeat(sizes.len());
         s += "\n";
         type Cell = fn(&Row) -> String;
-        let lines: [(&str, Cell); 4] = [
+        let lines: [(&str, Cell); 5] = [
             ("S_G (%)", |r| format!("{:.1}", r.s_g)),
             ("T (ms)", |r| {
                 r.t_ms.map_or("-".into(), |t| format!("{t:.2}"))
             }),
             ("S_M (%)", |r| format!("{:.1}", r.s_m)),
             ("N", |r| format!("{:.2}", r.n)),
+            ("S_E (%)", |r| {
+                r.s_e.map_or("-".into(), |s| format!("{s:.1}"))
+            }),
         ];
         for (name, cell) in lines {
             s += &format!("| {name} |");

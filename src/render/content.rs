@@ -7,7 +7,11 @@
 //!   feasible at both poses (shared), amber when feasible at that pose only, red when not;
 //! - `trajectory`: the pick and place of the first shared grasp that plans, animated at 30 Hz
 //!   (links and fingers moving, the object carried between grasp and release), the still showing
-//!   the start with the robot at the grasp and at the release, paler, and the TCP's path.
+//!   the start with the robot at the grasp and at the release, paler, and the TCP's path;
+//! - `execution`: the same pick and place played in rapier physics (see
+//!   [`crate::execution::ExecutionScene::execute_recorded`]) and animated as simulated, through
+//!   the settling after the retreat: the object's pose and the pads' opening are the simulation's,
+//!   so a slip, a drop or a push shows as it happened.
 //!
 //! Without given poses, pose pairs are drawn from the scenario's seed with the dataset's sampler
 //! (stream `render`) and the first pair that shares a grasp is shown, so that the three pictures
@@ -21,6 +25,7 @@ use nalgebra::{Point3, Translation3, Vector3};
 use super::mesh::from_parry;
 use super::{Animation, Color, Mesh, Node, Polyline, Scene, Track, bounds};
 use crate::collision::{BodyKind, CollisionQuery, CollisionWorld};
+use crate::execution::{Execution, ExecutionError};
 use crate::geometry::placement::Placement;
 use crate::geometry::poses::TablePose;
 use crate::geometry::{Gripper, GripperPart};
@@ -43,6 +48,9 @@ pub enum Content {
     Grasps,
     /// The pick and place of the first shared grasp that plans, animated.
     Trajectory,
+    /// The same pick and place executed in rapier physics, animated as simulated: the object's
+    /// pose and the pads' opening from the simulation, so that a slip or a drop shows.
+    Execution,
 }
 
 /// What to draw.
@@ -70,6 +78,8 @@ pub struct Pictures {
     pub shared: Vec<u32>,
     /// The grasp the trajectory uses; `None` for the other pictures.
     pub grasp: Option<u32>,
+    /// How the execution went (the execution picture only).
+    pub execution: Option<Execution>,
     /// The planned pick and place the trajectory shows; `None` for the other pictures. Only the
     /// tests read it (they check the animation against it).
     #[cfg(test)]
@@ -97,6 +107,9 @@ pub enum RenderError {
     /// No pose pair drawn shares a grasp; holds how many pairs were drawn.
     #[error("none of the {0} pose pairs drawn from the scenario's seed shares a grasp")]
     NoSharedPair(usize),
+    /// The plan could not be executed in physics.
+    #[error(transparent)]
+    Execution(#[from] ExecutionError),
     /// No shared grasp plans; holds the last grasp's planning error.
     #[error("no pick and place planned: {0}")]
     NotPlanned(String),
@@ -142,7 +155,7 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
             (init, goal, a)
         }
         None => {
-            let need = req.content == Content::Trajectory;
+            let need = matches!(req.content, Content::Trajectory | Content::Execution);
             first_shared_pair(setup, &mut search, seed, need)?
         }
     };
@@ -151,6 +164,7 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
     let seed_q = search.seed_config().to_vec();
     let jaw = gripper.params.jaw_max;
     let mut grasp = None;
+    let mut execution = None;
     #[cfg(test)]
     let mut planned = None;
     let scene = match req.content {
@@ -166,9 +180,17 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
         Content::Grasps => {
             grasps_scene(world, gripper, grasps, &object_mesh, (init, goal), &answer)
         }
-        Content::Trajectory => {
+        Content::Trajectory | Content::Execution => {
             let (g, plan) = plan_first(&search, grasps, (init, goal), &answer, seed)?;
-            let s = trajectory_scene(world, &object_mesh, (init, goal), &plan);
+            let (grasped, released) = hold_window(&plan);
+            let frames = if req.content == Content::Execution {
+                let (frames, outcome) = executed_frames(setup, (init, goal), &plan)?;
+                execution = Some(outcome);
+                frames
+            } else {
+                planned_frames(world, (init, goal), &plan)
+            };
+            let s = motion_scene(world, &object_mesh, goal, &frames, vec![grasped, released]);
             grasp = Some(g);
             #[cfg(test)]
             {
@@ -184,6 +206,7 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
         candidates: grasps.len(),
         shared: answer.shared,
         grasp,
+        execution,
         #[cfg(test)]
         plan: planned,
     })
@@ -444,35 +467,68 @@ fn plan_first(
     })
 }
 
-/// The robot, table, obstacles and object moving through `plan`, keyframed at `FPS`.
-fn trajectory_scene(
+/// One keyframe of a motion: the arm, the jaw opening and the object's pose (world frame).
+struct Frame {
+    t: f64,
+    q: Vec<f64>,
+    jaw: f64,
+    object: Iso,
+}
+
+/// The grasp's end and the release's start in `plan` (the whole duration without them): the
+/// moments a still shows besides the start.
+fn hold_window(plan: &PickPlacePlan) -> (f64, f64) {
+    let seg = |kind| plan.segments.iter().find(|s| s.kind == kind);
+    let duration = plan.trajectory.duration();
+    match (seg(SegmentKind::Grasp), seg(SegmentKind::Release)) {
+        (Some(g), Some(r)) => (g.t_end, r.t_start),
+        _ => (duration, duration),
+    }
+}
+
+/// `plan` keyframed at `FPS`, the object carried rigidly between the grasp and the release as
+/// the planner has it.
+fn planned_frames(
     world: &CollisionWorld,
-    object_mesh: &Mesh,
     (init, goal): (Iso, Iso),
     plan: &PickPlacePlan,
-) -> Scene {
+) -> Vec<Frame> {
     let duration = plan.trajectory.duration();
     let frames = (duration * FPS).ceil() as usize;
     let mut times: Vec<f64> = (0..frames).map(|k| k as f64 / FPS).collect();
     times.push(duration);
-    let seg = |kind| plan.segments.iter().find(|s| s.kind == kind);
-    let (grasped, released) = match (seg(SegmentKind::Grasp), seg(SegmentKind::Release)) {
-        (Some(g), Some(r)) => (g.t_end, r.t_start),
-        _ => (duration, duration),
-    };
+    let (grasped, released) = hold_window(plan);
     // the object rides in the gripper as it was at the grasp
     let hold = world.tcp_pose(&plan.grasp_q_init).inverse() * init;
-    let object_at = |t: f64, q: &[f64]| {
-        if t <= grasped {
-            init
-        } else if t >= released {
-            goal
-        } else {
-            world.tcp_pose(q) * hold
-        }
-    };
-    let (start, start_jaw) = plan.trajectory.state_at(0.0);
+    times
+        .into_iter()
+        .map(|t| {
+            let (q, jaw) = plan.trajectory.state_at(t);
+            let object = if t <= grasped {
+                init
+            } else if t >= released {
+                goal
+            } else {
+                world.tcp_pose(&q) * hold
+            };
+            Frame { t, q, jaw, object }
+        })
+        .collect()
+}
+
+/// The robot, table, obstacles and object moving through `frames`, the goal pose drawn pale,
+/// the TCP's path as a line, and the still's ghosts at `ghosts` (seconds).
+fn motion_scene(
+    world: &CollisionWorld,
+    object_mesh: &Mesh,
+    goal: Iso,
+    frames: &[Frame],
+    ghosts: Vec<f64>,
+) -> Scene {
     let mut s = Scene::default();
+    let Some(start) = frames.first() else {
+        return s;
+    };
     let robot = |b: usize| {
         matches!(
             world.bodies()[b].kind,
@@ -480,14 +536,19 @@ fn trajectory_scene(
         )
     };
     let mut moving: Vec<(usize, usize)> = Vec::new();
-    for (b, n) in body_nodes(world, &CollisionQuery::robot(&start, start_jaw)) {
+    for (b, n) in body_nodes(world, &CollisionQuery::robot(&start.q, start.jaw)) {
         let moves = robot(b);
         let i = s.push(n);
         if moves {
             moving.push((b, i));
         }
     }
-    let object = s.push(object_node("object", object_mesh, OBJECT_INIT, init));
+    let object = s.push(object_node(
+        "object",
+        object_mesh,
+        OBJECT_INIT,
+        start.object,
+    ));
     let mut goal_node = object_node("object_goal", object_mesh, OBJECT_GOAL, goal);
     goal_node.color = super::paler(OBJECT_GOAL, 0.5);
     s.push(goal_node);
@@ -495,26 +556,22 @@ fn trajectory_scene(
         .iter()
         .map(|&(_, node)| Track {
             node,
-            poses: Vec::with_capacity(times.len()),
+            poses: Vec::with_capacity(frames.len()),
         })
         .chain([Track {
             node: object,
-            poses: Vec::with_capacity(times.len()),
+            poses: frames.iter().map(|f| f.object).collect(),
         }])
         .collect();
-    let mut path = Vec::with_capacity(times.len());
-    for &t in &times {
-        let (q, jaw) = plan.trajectory.state_at(t);
-        let poses = body_poses(world, &CollisionQuery::robot(&q, jaw));
+    let mut path = Vec::with_capacity(frames.len());
+    for f in frames {
+        let poses = body_poses(world, &CollisionQuery::robot(&f.q, f.jaw));
         for (track, &(b, _)) in tracks.iter_mut().zip(&moving) {
             track
                 .poses
                 .push(poses.get(&b).copied().unwrap_or_else(Iso::identity));
         }
-        if let Some(last) = tracks.last_mut() {
-            last.poses.push(object_at(t, &q));
-        }
-        let tcp = world.tcp_pose(&q) * Point3::origin();
+        let tcp = world.tcp_pose(&f.q) * Point3::origin();
         path.push([tcp.x, tcp.y, tcp.z]);
     }
     s.lines.push(Polyline {
@@ -524,11 +581,32 @@ fn trajectory_scene(
     });
     s.animation = Some(Animation {
         name: "pick_and_place".into(),
-        times,
+        times: frames.iter().map(|f| f.t).collect(),
         tracks,
     });
-    s.ghosts = vec![grasped, released];
+    s.ghosts = ghosts;
     s
+}
+
+/// `plan` executed in rapier (see [`ExecutionScene::execute_recorded`]), keyframed at `FPS`:
+/// the object where the simulation had it, the pads at their simulated opening; and the outcome.
+fn executed_frames(
+    setup: &Setup,
+    (init, goal): (Iso, Iso),
+    plan: &PickPlacePlan,
+) -> Result<(Vec<Frame>, Execution), RenderError> {
+    let scene = setup.execution_scene()?;
+    let (outcome, recorded) = scene.execute_recorded(&plan.trajectory, &init, &goal, FPS)?;
+    let frames = recorded
+        .into_iter()
+        .map(|f| Frame {
+            t: f.t,
+            q: f.q,
+            jaw: f.opening,
+            object: f.object,
+        })
+        .collect();
+    Ok((frames, outcome))
 }
 
 #[cfg(test)]

@@ -312,6 +312,14 @@ fn table1_differences(t: &table1::Table1) -> Vec<String> {
             jo.n,
             c.n[3]
         ));
+        if let (Some(ea), Some(ej)) = (a.s_e, jo.s_e) {
+            out.push(format!(
+                "{n} candidates, S_E (ours; the paper ran its plans on a real robot and gives no \
+                 rate): A {ea:.1} %, J^O {ej:.1} % of the trials, {:.1} % and {:.1} % of their plans.",
+                100.0 * ea / a.s_m.max(1e-12),
+                100.0 * ej / jo.s_m.max(1e-12)
+            ));
+        }
     }
     if !out.is_empty() {
         out.push(
