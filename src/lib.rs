@@ -196,6 +196,7 @@ pub use collision::enclose::{
     fitted as fitted_primitives, link_mesh, substitute as substitute_primitives,
 };
 pub use collision::shapes::{cuboid, cylinder_z, from_spec as shape_from_spec};
+pub use collision::spheres::{BodySpheres, RobotSpheres, Sphere, cover as sphere_cover};
 pub use collision::{
     AcmOptions, AllowedCollisions, Body, BodyKind, CollisionError, CollisionQuery, CollisionWorld,
     EdgeRates, ElementReach, Hit, MeshMode, NamedMatrix, Obstacle, ObstacleShape, PlacedShape,

@@ -3,6 +3,7 @@
 pub mod acm;
 pub mod enclose;
 pub mod shapes;
+pub mod spheres;
 pub mod world;
 
 pub use acm::{AcmOptions, AllowedCollisions, NamedMatrix, geometry_key};
