@@ -25,6 +25,7 @@ fn spheres_never_call_a_contact_free_and_say_how_often_they_are_cautious() {
         let total: usize = spheres.bodies().iter().map(|b| b.spheres.len()).sum();
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let (mut free, mut cautious, mut contacts) = (0usize, 0usize, 0usize);
+        let mut pairs = std::collections::BTreeMap::new();
         for k in 0..1500 {
             let q: Vec<f64> = world
                 .chain
@@ -46,7 +47,16 @@ fn spheres_never_call_a_contact_free_and_say_how_often_they_are_cautious() {
                     world.body_name(hit.b)
                 ),
                 (Some(_), Some(_)) => contacts += 1,
-                (None, Some(_)) => cautious += 1,
+                (None, Some(h)) => {
+                    cautious += 1;
+                    *pairs
+                        .entry(format!(
+                            "{} - {}",
+                            world.body_name(h.a),
+                            world.body_name(h.b)
+                        ))
+                        .or_insert(0usize) += 1;
+                }
                 (None, None) => free += 1,
             }
         }
@@ -57,6 +67,7 @@ fn spheres_never_call_a_contact_free_and_say_how_often_they_are_cautious() {
             counts.join(", "),
             100.0 * rate
         );
+        eprintln!("cautious pairs: {pairs:?}");
         assert!(free > 0, "some configurations are free");
     }
 }
