@@ -127,3 +127,29 @@ fn awkward_rotations_round_trip() {
     assert_round_trip(&set, &dir, "awkward.csv");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_file_that_cannot_be_written_or_read_says_which() {
+    let dir = std::env::temp_dir().join(format!("sg-grasp-io-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // a path under a regular file can be neither written nor read
+    let blocker = dir.join("not-a-folder");
+    std::fs::write(&blocker, "x").unwrap();
+    let path = blocker.join("grasps.ron");
+    let set = GraspSet {
+        grasps: vec![Grasp {
+            pose: Iso::identity(),
+            width: 0.05,
+        }],
+    };
+    let written = set.save(&path).unwrap_err().to_string();
+    assert!(
+        written.contains("cannot write") && written.contains("grasps.ron"),
+        "{written}"
+    );
+    let read = GraspSet::load(&path).unwrap_err().to_string();
+    assert!(
+        read.contains("cannot read") && read.contains("grasps.ron"),
+        "{read}"
+    );
+}

@@ -14,9 +14,17 @@ use crate::math::Iso;
 /// Why a grasp file was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum GraspFileError {
-    /// The grasp file could not be read or written.
+    /// The grasp file could not be read.
     #[error("{path}: cannot read: {source}")]
     Io {
+        /// The grasp file.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// The grasp file could not be written.
+    #[error("{path}: cannot write: {source}")]
+    Write {
         /// The grasp file.
         path: PathBuf,
         /// The operating system's error.
@@ -127,7 +135,7 @@ impl GraspSet {
                 });
             }
         };
-        crate::output::write_atomic(path, text.as_bytes()).map_err(|source| GraspFileError::Io {
+        crate::output::write_atomic(path, text.as_bytes()).map_err(|source| GraspFileError::Write {
             path: path.to_path_buf(),
             source,
         })
