@@ -179,6 +179,12 @@ pub struct OnTable(pub crate::geometry::poses::TablePose);
 #[derive(Component, Debug, Clone, Default, PartialEq)]
 pub struct PoseEnergies(pub Vec<f32>);
 
+/// Limits an object pose's scoring to these grasp ids: its `PoseEnergies` then holds their
+/// energies, in this order, and no others (a regrasp's intermediate poses, scored only at the
+/// grasps that are promising at the pose they connect to).
+#[derive(Component, Debug, Clone, Default, PartialEq, Eq)]
+pub struct ScoreGrasps(pub Vec<u32>);
+
 /// Asks the planning system for a pick-and-place motion for this task, from `start` (joint
 /// values, chain order).
 #[derive(Component, Debug, Clone, PartialEq)]

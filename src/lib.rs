@@ -18,6 +18,9 @@
 //! - **The search.** [`SharedSearch`] (from [`Setup::shared_search`]) answers shared-grasp
 //!   queries ([`SharedAnswer`]) and plans pick-and-place tasks ([`TaskSpec`], [`TaskAnswer`]),
 //!   one at a time or in batches, by a [`Method`].
+//! - **Regrasping.** [`Regrasper`] plans a task whose poses share no grasp through
+//!   intermediate placements ([`RegraspPlan`]), guided by the energies or analytically
+//!   ([`Guide`]); [`SharedSearch::regrasp`] runs it over a search session's grasps.
 //! - **The ECS.** [`SharedGraspPlugin`] installs the same systems, ordered by
 //!   [`SharedGraspSystems`], into a host program's own bevy_ecs `World` and `Schedule`;
 //!   [`spawn_grasps`] adds the grasp candidates. The components (the query entities'
@@ -59,8 +62,9 @@
 //!    enclosing primitives), physics (rapier drops), grasps (antipodal sampling, grasp files)
 //!    and objects (a mesh with its mass and placements).
 //! 3. Planning (RRT-Connect, Cartesian segments, timing: [`Planner`]), feasibility (one grasp at
-//!    one pose: [`Checker`]), the methods' selections ([`Selection`]), learning (the energy
-//!    models) and datasets (planned data).
+//!    one pose: [`Checker`]), the methods' selections ([`Selection`]), regrasping through
+//!    intermediate placements ([`Regrasper`]), learning (the energy models) and datasets
+//!    (planned data).
 //! 4. The ECS: components, resources and systems ([`SharedGraspPlugin`]); [`SharedSearch`] and
 //!    the task lines drive them.
 //! 5. The scenario (the file's schema and its checks: [`Scenario`]) and what it builds
@@ -92,6 +96,7 @@ mod feasibility;
 mod learning;
 mod pick_planner;
 mod planning;
+mod regrasp;
 mod selection;
 
 mod components;
@@ -143,12 +148,24 @@ pub use feasibility::{Checker, RobotVerdict};
 pub use selection::{Method, Pick, Selection};
 pub use shared::{SearchError, SharedAnswer, SharedSearch, TaskAnswer, TaskSpec};
 
+// Regrasping: tasks with no shared grasp planned through intermediate placements, guided by the
+// energies or analytically, and the pieces of the search.
+pub use regrasp::{
+    Analytic as AnalyticRegraspSearch, Checks, GOAL as REGRASP_GOAL, Guide,
+    Guided as GuidedRegraspSearch, INIT as REGRASP_INIT, MAX_CANDIDATES as MAX_REGRASP_CANDIDATES,
+    MAX_STEPS as MAX_REGRASP_STEPS, Move as RegraspMove, RegraspOptions, RegraspOutcome,
+    RegraspPlan, RegraspTask, Regrasper, Scorer as RegraspScorer, Search as RegraspSearch,
+    Sequence as RegraspSequence, Stage as RegraspStage, Then as RegraspThen,
+    Verifier as RegraspVerifier, fewest_regrasps, intermediate_poses,
+    plan_sequence as plan_regrasp_sequence,
+};
+
 // The ECS: every component, the resources, the system sets and their installer.
 pub use components::{
     ClearGrasp, Feasibility, GraspCandidate, GraspClearance, GraspOrder, IkSolutions, InFlight,
     Label, Labels, MotionPlan, ObjectAt, ObjectPose, OnTable, PickPlaceTask, PlanMotion,
-    PoseEnergies, PoseRequest, QueryOf, RobotState, ScoreOnly, SelectedGrasp, SharedGrasps,
-    WorldGrasp,
+    PoseEnergies, PoseRequest, QueryOf, RobotState, ScoreGrasps, ScoreOnly, SelectedGrasp,
+    SharedGrasps, WorldGrasp,
 };
 pub use resources::{
     CollisionScene, EnergyModelResource, Kinematics, Planning, StageTimes, TablePlacements,

@@ -10,7 +10,7 @@ use bevy_ecs::prelude::*;
 
 use crate::components::{
     GraspCandidate, GraspOrder, Labels, MotionPlan, ObjectPose, OnTable, PickPlaceTask, PlanMotion,
-    ScoreOnly, SelectedGrasp, SharedGrasps,
+    PoseEnergies, ScoreGrasps, ScoreOnly, SelectedGrasp, SharedGrasps,
 };
 use crate::geometry::poses::TablePose;
 use crate::grasps::GraspSet;
@@ -79,6 +79,70 @@ pub struct SharedSearch {
     schedule: Schedule,
     /// The placements' canonical poses, when an energy model is loaded.
     placements: Option<Vec<Iso>>,
+    /// Where poses are scored alone (a regrasp's intermediate poses), when a model is loaded.
+    scoring: Option<Scoring>,
+    /// The grasp candidates by id as a regrasp's checks need them, made on its first use.
+    regrasp_grasps: Option<Vec<crate::selection::Candidate>>,
+}
+
+/// A world of its own with the energy model and the energy system alone, for scoring poses
+/// while the session's world is borrowed by a regrasp's checks.
+struct Scoring {
+    world: World,
+    schedule: Schedule,
+    /// The placements' canonical poses.
+    placements: Vec<Iso>,
+}
+
+impl Scoring {
+    fn new(model: EnergyModelResource, placements: Vec<Iso>) -> Self {
+        let mut world = World::new();
+        world.insert_resource(model);
+        world.insert_resource(crate::resources::StageTimes::default());
+        let mut schedule = Schedule::default();
+        schedule.add_systems(crate::systems::energy::score_energies);
+        Self {
+            world,
+            schedule,
+            placements,
+        }
+    }
+
+    /// See [`SharedSearch::energies`].
+    fn energies(
+        &mut self,
+        poses: &[Iso],
+        grasps: Option<&[u32]>,
+    ) -> Result<Vec<Vec<f32>>, SearchError> {
+        let mut spawned = Vec::with_capacity(poses.len());
+        for p in poses {
+            if !crate::math::iso_is_finite(p) {
+                return Err(SearchError::NotFinite { which: "scored" });
+            }
+            let tp = TablePose::of(p, &self.placements, RESTING_TOLERANCE)
+                .ok_or(SearchError::NotResting { which: "scored" })?;
+            spawned.push((ObjectPose(*p), OnTable(tp), ScoreOnly));
+        }
+        let es: Vec<Entity> = spawned
+            .into_iter()
+            .map(|b| {
+                let mut e = self.world.spawn(b);
+                if let Some(g) = grasps {
+                    e.insert(ScoreGrasps(g.to_vec()));
+                }
+                e.id()
+            })
+            .collect();
+        self.schedule.run(&mut self.world);
+        Ok(es
+            .into_iter()
+            .map(|e| {
+                let v = self.world.entity_mut(e).take::<PoseEnergies>();
+                self.world.despawn(e);
+                v.map(|v| v.0).unwrap_or_default()
+            })
+            .collect())
+    }
 }
 
 impl SharedSearch {
@@ -92,12 +156,15 @@ impl SharedSearch {
             world,
             schedule,
             placements: None,
+            scoring: None,
+            regrasp_grasps: None,
         }
     }
 
     /// Loads an energy model for J^R and J^O; `placements` are the canonical poses of the stable
     /// placements it was trained on (their order is the encoding's one-hot).
     pub fn with_model(mut self, model: EnergyModelResource, placements: Vec<Iso>) -> Self {
+        self.scoring = Some(Scoring::new(model.clone(), placements.clone()));
         self.world.insert_resource(model);
         self.placements = Some(placements);
         self
@@ -167,6 +234,143 @@ impl SharedSearch {
             .collect()
     }
 
+    /// The energy model's energies at object poses (world frame, each resting in a placement),
+    /// one list per pose: of every grasp (id order), or with `grasps` of those alone in that
+    /// order. The poses are entities of the session's scoring world, scored in one batched pass
+    /// of the energy system, then despawned.
+    pub fn energies(
+        &mut self,
+        poses: &[Iso],
+        grasps: Option<&[u32]>,
+    ) -> Result<Vec<Vec<f32>>, SearchError> {
+        let scoring = self
+            .scoring
+            .as_mut()
+            .ok_or(SearchError::NoModel(Method::JO))?;
+        scoring.energies(poses, grasps)
+    }
+
+    /// Plans `task` through intermediate placements (see [`crate::Regrasper`]) over this
+    /// session's grasps, robot and scene: guided by the energy model when `guided` (a session
+    /// made with [`SharedSearch::with_model`]; each search level's intermediate poses scored
+    /// together as entities), else analytically. `placements` are the canonical poses of the
+    /// object's stable placements.
+    pub fn regrasp(
+        &mut self,
+        task: &crate::regrasp::RegraspTask,
+        placements: &[Iso],
+        workspace: &crate::geometry::poses::Workspace,
+        opts: &crate::regrasp::RegraspOptions,
+        guided: bool,
+    ) -> Result<crate::regrasp::RegraspOutcome, SearchError> {
+        if guided && self.scoring.is_none() {
+            return Err(SearchError::NoModel(Method::JO));
+        }
+        let scoring = self.scoring.as_mut().filter(|_| guided);
+        let out = with_regrasper(
+            &self.world,
+            &mut self.regrasp_grasps,
+            (placements, workspace, opts),
+            |r| {
+                let guide = match scoring {
+                    Some(scoring) => {
+                        let score = |p: &[Iso], g: Option<&[u32]>| {
+                            scoring.energies(p, g).map_err(|e| e.to_string())
+                        };
+                        crate::regrasp::Guide::Energies(Box::new(score))
+                    }
+                    None => crate::regrasp::Guide::Analytic,
+                };
+                r.plan(task, guide)
+            },
+        );
+        Ok(out)
+    }
+
+    /// The fewest intermediate placements any sequence over `task`'s candidates needs (those
+    /// [`SharedSearch::regrasp`] draws), every grasp checked at every pose: 0 when the poses
+    /// share a grasp, `None` when no sequence connects them.
+    pub fn fewest_regrasps(
+        &mut self,
+        task: &crate::regrasp::RegraspTask,
+        placements: &[Iso],
+        workspace: &crate::geometry::poses::Workspace,
+        opts: &crate::regrasp::RegraspOptions,
+    ) -> Option<usize> {
+        with_regrasper(
+            &self.world,
+            &mut self.regrasp_grasps,
+            (placements, workspace, opts),
+            |r| crate::regrasp::fewest_regrasps(&mut r.verifier(), &r.poses(task)),
+        )
+    }
+}
+
+/// What a regrasp is given besides the session: the placements' canonical poses, where
+/// intermediate poses go, and the search's settings.
+type RegraspInputs<'a> = (
+    &'a [Iso],
+    &'a crate::geometry::poses::Workspace,
+    &'a crate::regrasp::RegraspOptions,
+);
+
+/// Runs `f` on a regrasper over `world`'s robot, scene, planning settings and grasps (kept in
+/// `grasps`, made on first use).
+fn with_regrasper<R>(
+    world: &World,
+    grasps: &mut Option<Vec<crate::selection::Candidate>>,
+    (placements, workspace, opts): RegraspInputs,
+    f: impl FnOnce(&crate::regrasp::Regrasper) -> R,
+) -> R {
+    let grasps = grasps.get_or_insert_with(|| candidates_by_id(world));
+    let (kin, scene) = (
+        world.resource::<Kinematics>(),
+        world.resource::<CollisionScene>(),
+    );
+    let planning = world
+        .get_resource::<crate::resources::Planning>()
+        .map(|p| p.0.clone())
+        .unwrap_or_default();
+    let regrasper = crate::regrasp::Regrasper {
+        checker: scene.checker(kin),
+        planner: crate::planning::Planner {
+            world: &scene.world,
+            ik: &kin.solver,
+            opts: &planning,
+            margin: scene.margin,
+        },
+        grasps,
+        placements,
+        workspace,
+        opts,
+    };
+    f(&regrasper)
+}
+
+/// The grasp candidates of `world` by id as a regrasp's checks need them.
+fn candidates_by_id(world: &World) -> Vec<crate::selection::Candidate> {
+    let grasps: Vec<GraspCandidate> = world
+        .try_query::<&GraspCandidate>()
+        .map(|mut q| q.iter(world).cloned().collect())
+        .unwrap_or_default();
+    let scene = world.resource::<CollisionScene>();
+    let mut v: Vec<(u32, crate::selection::Candidate)> = grasps
+        .iter()
+        .map(|g| {
+            let clear = !scene.world.gripper_touches_object(&g.pose, g.jaw);
+            let c = crate::selection::Candidate {
+                pose: g.pose,
+                jaw: g.jaw,
+                clear,
+            };
+            (g.id, c)
+        })
+        .collect();
+    v.sort_by_key(|(id, _)| *id);
+    v.into_iter().map(|(_, c)| c).collect()
+}
+
+impl SharedSearch {
     /// Feasible and shared grasps between object poses `init` and `goal` (world frame), and the
     /// pick of `method` (seeded by `seed`).
     pub fn query(

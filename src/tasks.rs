@@ -62,6 +62,90 @@ pub struct PlanLine {
     /// The plan executed in physics, when asked for (`plan --execute`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub execution: Option<crate::execution::Execution>,
+    /// When the poses share no grasp that planned: the regrasp through intermediate
+    /// placements (absent when no regrasp was tried).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub regrasp: Option<RegraspLine>,
+}
+
+/// A task's regrasp: the search and, when one planned, its stages.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RegraspLine {
+    /// Whether the search was guided by the energy model (else analytic only).
+    pub guided: bool,
+    /// Intermediate placements of the plan (absent when none planned).
+    pub regrasps: Option<usize>,
+    /// The pick-and-place stages in order (empty when none planned).
+    pub stages: Vec<StageLine>,
+    /// Time from the search's start to its first verified sequence, ms.
+    pub first_ms: Option<f64>,
+    /// IK solves and collision checks the search spent.
+    pub checks: crate::regrasp::Checks,
+    /// Verified sequences whose stages were planned.
+    pub sequences: u32,
+}
+
+/// One stage of a regrasp plan.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StageLine {
+    /// Where the object rests before the stage, world frame, `[x, y, z, qx, qy, qz, qw]`.
+    pub init: [f64; 7],
+    /// Where the stage puts it, world frame.
+    pub goal: [f64; 7],
+    /// The grasp it carries the object with.
+    pub grasp: u32,
+    /// When the stage starts in the trajectory, seconds.
+    pub t_start: f64,
+    /// When it ends, seconds.
+    pub t_end: f64,
+}
+
+impl RegraspLine {
+    /// The line's form of a regrasp outcome.
+    pub fn new(outcome: &crate::regrasp::RegraspOutcome, guided: bool) -> Self {
+        let stages = outcome.plan.as_ref().map_or_else(Vec::new, |p| {
+            p.stages
+                .iter()
+                .map(|s| StageLine {
+                    init: iso_to_array(&s.init),
+                    goal: iso_to_array(&s.goal),
+                    grasp: s.grasp,
+                    t_start: s.t_start,
+                    t_end: s.t_end,
+                })
+                .collect()
+        });
+        Self {
+            guided,
+            regrasps: outcome.plan.as_ref().map(|p| p.regrasps()),
+            stages,
+            first_ms: outcome.first_ms,
+            checks: outcome.checks,
+            sequences: outcome.sequences,
+        }
+    }
+}
+
+impl PlanLine {
+    /// Takes a regrasp's outcome: its plan, when one planned, becomes the line's (the first
+    /// stage's grasp its `grasp`); else the line keeps failing with both reasons.
+    pub fn regrasped(&mut self, outcome: crate::regrasp::RegraspOutcome, guided: bool) {
+        let line = RegraspLine::new(&outcome, guided);
+        match outcome.plan {
+            Some(p) => {
+                self.success = true;
+                self.grasp = p.stages.first().map(|s| s.grasp);
+                self.reason = None;
+                self.trajectory = Some(p.trajectory);
+            }
+            None => {
+                let why = outcome.reason.unwrap_or_else(|| "no reason given".into());
+                let before = self.reason.take().unwrap_or_default();
+                self.reason = Some(format!("{before}; regrasp: {why}"));
+            }
+        }
+        self.regrasp = Some(line);
+    }
 }
 
 impl PlanLine {
@@ -85,6 +169,7 @@ impl PlanLine {
             goal: iso_to_array(&task.goal),
             trajectory: plan.trajectory,
             execution: None,
+            regrasp: None,
         }
     }
 
@@ -101,6 +186,7 @@ impl PlanLine {
             goal: iso_to_array(&task.goal),
             trajectory: None,
             execution: None,
+            regrasp: None,
         }
     }
 }

@@ -45,6 +45,9 @@ pub struct Args {
     /// `bench plan` without executing the plans in physics (no S_E).
     #[arg(long)]
     no_execute: bool,
+    /// `bench plan` without planning the failed tasks again through intermediate placements.
+    #[arg(long)]
+    no_regrasp: bool,
 }
 
 /// Measures the figure over `--pairs` pose pairs drawn from the scenario.
@@ -123,6 +126,7 @@ pub fn run(args: Args) -> Result<()> {
                 pairs,
                 &methods,
                 !args.no_execute,
+                !args.no_regrasp,
             )?;
             if common.json {
                 return say(serde_json::to_string(&b)?);
@@ -138,8 +142,20 @@ pub fn run(args: Args) -> Result<()> {
                     ),
                     _ => String::new(),
                 };
+                let regrasped = match (m.s_m_with_regrasp, m.regrasp_share) {
+                    (Some(s), Some(share)) => format!(
+                        "; with regrasps S_M {:.1} % ({:.1} % of the tasks through a regrasp{})",
+                        100.0 * s,
+                        100.0 * share,
+                        m.s_e_regrasp.map_or(String::new(), |e| format!(
+                            ", S_E {:.1} % of them",
+                            100.0 * e
+                        ))
+                    ),
+                    _ => String::new(),
+                };
                 say(format!(
-                    "{:?}: S_M {:.1} % ({:.1} % of the {} tasks with a shared grasp), N {:.2}, {:.1} ms per task{executed}",
+                    "{:?}: S_M {:.1} % ({:.1} % of the {} tasks with a shared grasp), N {:.2}, {:.1} ms per task{executed}{regrasped}",
                     m.method,
                     100.0 * m.s_m,
                     100.0 * m.s_m_possible,

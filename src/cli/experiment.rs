@@ -22,6 +22,8 @@ enum Experiment {
     Table4,
     /// Hidden width against F1 and inference time.
     Widths,
+    /// Regrasping through intermediate placements: energy-guided against analytic-only.
+    Regrasp,
 }
 
 impl From<Experiment> for Which {
@@ -32,6 +34,7 @@ impl From<Experiment> for Which {
             Experiment::Table3 => Which::Table3,
             Experiment::Table4 => Which::Table4,
             Experiment::Widths => Which::Widths,
+            Experiment::Regrasp => Which::Regrasp,
         }
     }
 }

@@ -42,6 +42,11 @@ pub struct Args {
     /// its outcome to the line as `execution` (see `sharedgrasp execute`).
     #[arg(long)]
     execute: bool,
+    /// Give up on a task whose poses share no grasp that plans, instead of planning it through
+    /// intermediate placements (the scenario's `regrasp` section; guided by the energies with
+    /// `--model`).
+    #[arg(long)]
+    no_regrasp: bool,
     /// Also write each planned trajectory as CSV (the JSON point fields: `t,time_from_start.sec,..,positions.J..,velocities.J..,accelerations.J..,gripper`) to DIR/task-LINE.csv.
     #[arg(long)]
     csv: Option<PathBuf>,
@@ -60,7 +65,8 @@ pub fn run(args: Args) -> Result<()> {
         args.model.as_deref(),
         args.start.as_ref(),
         Some(scaling),
-    )?;
+    )?
+    .with_regrasp(!args.no_regrasp)?;
     let scene = (args.execute)
         .then(|| session.setup.execution_scene())
         .transpose()?;
@@ -96,6 +102,10 @@ pub struct Session {
     search: SharedSearch,
     start: Vec<f64>,
     seed: u64,
+    /// The placements' canonical poses, when tasks that fail are regrasped.
+    regrasp: Option<Vec<crate::math::Iso>>,
+    /// Whether the session has an energy model (which then guides regrasps).
+    guided: bool,
 }
 
 impl Session {
@@ -138,18 +148,66 @@ impl Session {
             search,
             start,
             seed,
+            regrasp: None,
+            guided: model.is_some(),
         })
     }
 
-    /// Plans `tasks` together, one line each, in order.
+    /// Plans tasks that fail (their poses share no grasp, or none that planned) through
+    /// intermediate placements when `on` and the scenario's `regrasp.max_steps` allows one.
+    pub fn with_regrasp(mut self, on: bool) -> Result<Self> {
+        if on && self.setup.loaded.scenario.regrasp.max_steps > 0 {
+            let placements = self.setup.placements()?;
+            self.regrasp = Some(placements.iter().map(|p| p.pose).collect());
+        }
+        Ok(self)
+    }
+
+    /// Plans `tasks` together, one line each, in order; with regrasping on, each task that
+    /// failed on poses clear of obstacles is then planned through intermediate placements.
     pub fn plan(&mut self, tasks: &[TaskSpec]) -> Vec<PlanLine> {
         let answers = self.search.run_tasks(tasks, Some(&self.start));
-        (tasks.iter().zip(answers))
-            .map(|(spec, a)| match a {
-                Ok(a) => PlanLine::new(spec, &a),
-                Err(e) => PlanLine::refused(spec, super::search_error(&e)),
+        let mut searched = Vec::with_capacity(tasks.len());
+        let mut lines: Vec<PlanLine> = (tasks.iter().zip(answers))
+            .map(|(spec, a)| {
+                searched.push(a.is_ok());
+                match a {
+                    Ok(a) => PlanLine::new(spec, &a),
+                    Err(e) => PlanLine::refused(spec, super::search_error(&e)),
+                }
             })
-            .collect()
+            .collect();
+        let Some(placements) = &self.regrasp else {
+            return lines;
+        };
+        let world = &self.setup.world;
+        let scenario = &self.setup.loaded.scenario;
+        for ((line, spec), searched) in lines.iter_mut().zip(tasks).zip(searched) {
+            let clear = [spec.init, spec.goal]
+                .iter()
+                .all(|p| world.object_blocked(p).is_none());
+            if line.success || !searched || !clear {
+                continue;
+            }
+            let task = crate::regrasp::RegraspTask {
+                start: &self.start,
+                init: spec.init,
+                goal: spec.goal,
+                seed: spec.seed,
+            };
+            let (ws, opts) = (&scenario.sampling.workspace, &scenario.regrasp);
+            match self
+                .search
+                .regrasp(&task, placements, ws, opts, self.guided)
+            {
+                Ok(outcome) => line.regrasped(outcome, self.guided),
+                Err(e) => {
+                    let before = line.reason.take().unwrap_or_default();
+                    line.reason = Some(format!("{before}; regrasp: {}", super::search_error(&e)));
+                }
+            }
+        }
+        lines
     }
 }
 
@@ -217,7 +275,19 @@ impl<W: Write> Batch<'_, W> {
 
 /// A task's outcome in words.
 fn summary(line: &PlanLine) -> String {
+    let stages = line.regrasp.as_ref().map_or(&[][..], |r| &r.stages[..]);
     let planned = match (&line.trajectory, line.grasp) {
+        (Some(t), Some(_)) if !stages.is_empty() => format!(
+            "planned with {} regrasp(s), grasps {}: {} points, {:.2} s",
+            stages.len() - 1,
+            stages
+                .iter()
+                .map(|s| s.grasp.to_string())
+                .collect::<Vec<_>>()
+                .join(" then "),
+            t.points.len(),
+            t.duration()
+        ),
         (Some(t), Some(g)) => format!(
             "planned with grasp {g} after {} attempt(s): {} points, {:.2} s",
             line.attempts,

@@ -32,45 +32,66 @@ pub struct PlacedObject {
     pub corners: [Point3<f64>; 8],
 }
 
-/// When the gripper acts along the trajectory, from its events.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// When the gripper acts along the trajectory, from its events: one window of each kind per
+/// grasp (a regrasp plan grasps once per stage).
+#[derive(Debug, Clone, PartialEq)]
 struct Schedule {
-    /// From the `close` event to the end of the release's opening: the drives are commanded
-    /// [`SQUEEZE`] inside the commanded opening, and the fingers may touch the object.
-    grip: (f64, f64),
-    /// From `attach` to `detach`: the object must stay in the hand.
-    held: (f64, f64),
+    /// From each `close` event to the end of the release's opening after it: the drives are
+    /// commanded [`SQUEEZE`] inside the commanded opening, and the fingers may touch the object.
+    grip: Vec<(f64, f64)>,
+    /// From each `attach` to the `detach` after it: the object must stay in the hand.
+    held: Vec<(f64, f64)>,
 }
 
 impl Schedule {
     /// The gripper's schedule; a trajectory without a close or an attach never grips.
     fn of(t: &Trajectory) -> Self {
-        let at = |a: GripperAction| t.events.iter().find(|e| e.action == a).map(|e| e.t);
-        let never = (f64::INFINITY, f64::INFINITY);
-        let (Some(close), Some(attach)) = (at(GripperAction::Close), at(GripperAction::Attach))
-        else {
-            return Self {
-                grip: never,
-                held: never,
-            };
-        };
-        let detach = at(GripperAction::Detach).unwrap_or(f64::INFINITY);
-        // the release opens after the detach; its opening ends where the commanded opening
-        // reaches the event's width
-        let open = t
-            .events
-            .iter()
-            .find(|e| e.action == GripperAction::Open && e.t >= detach);
-        let opened = open.map_or(f64::INFINITY, |e| {
-            t.points
+        let after = |a: GripperAction, from: f64| {
+            t.events
                 .iter()
-                .find(|p| p.t >= e.t && (p.gripper - e.width).abs() < 1e-9)
-                .map_or(e.t, |p| p.t)
-        });
-        Self {
-            grip: (close, opened),
-            held: (attach, detach),
+                .find(|e| e.action == a && e.t >= from)
+                .map(|e| e.t)
+        };
+        let (mut grip, mut held) = (Vec::new(), Vec::new());
+        let mut from = f64::NEG_INFINITY;
+        while let (Some(close), Some(attach)) = (
+            after(GripperAction::Close, from),
+            after(GripperAction::Attach, from),
+        ) {
+            let detach = after(GripperAction::Detach, attach).unwrap_or(f64::INFINITY);
+            // the release opens after the detach; its opening ends where the commanded opening
+            // reaches the event's width
+            let open = t
+                .events
+                .iter()
+                .find(|e| e.action == GripperAction::Open && e.t >= detach);
+            let opened = open.map_or(f64::INFINITY, |e| {
+                t.points
+                    .iter()
+                    .find(|p| p.t >= e.t && (p.gripper - e.width).abs() < 1e-9)
+                    .map_or(e.t, |p| p.t)
+            });
+            grip.push((close, opened));
+            held.push((attach, detach));
+            // the next grasp closes after this one's release has opened
+            if !opened.is_finite() || opened <= from {
+                break;
+            }
+            from = opened.max(attach.max(close) + f64::EPSILON);
         }
+        Self { grip, held }
+    }
+
+    /// Whether the drives grip at `t`.
+    fn gripping(&self, t: f64) -> bool {
+        self.grip.iter().any(|&(from, to)| (from..to).contains(&t))
+    }
+
+    /// The hold window `t` lies in, if any (its index).
+    fn holding(&self, t: f64) -> Option<usize> {
+        self.held
+            .iter()
+            .position(|&(attach, detach)| (attach..=detach).contains(&t))
     }
 }
 
@@ -87,8 +108,8 @@ pub struct Executor {
     t: f64,
     /// Seconds simulated since the start (the trajectory, then the settling).
     elapsed: f64,
-    /// The object in the TCP frame when it was taken.
-    taken: Option<Iso>,
+    /// The object in the TCP frame when it was taken, with the hold window it was taken in.
+    taken: Option<(usize, Iso)>,
     slip: f64,
     /// Since when the fingers have not touched the held object.
     lost_since: Option<f64>,
@@ -145,8 +166,7 @@ impl Executor {
     pub fn before_step(&mut self, pw: &mut PhysicsWorld) {
         let next = (self.t + self.dt).min(self.trajectory.duration());
         let (q, jaw) = self.trajectory.state_at(next);
-        let (from, to) = self.schedule.grip;
-        let gripping = (from..to).contains(&next);
+        let gripping = self.schedule.gripping(next);
         let width = if gripping { jaw - SQUEEZE } else { jaw };
         self.rig.drive(pw, &q, width, gripping);
     }
@@ -171,7 +191,7 @@ impl Executor {
                 .is_some_and(|p| p.total_impulse_magnitude() > 0.0)
         };
         if self.touch.is_none() {
-            let gripping = (self.schedule.grip.0..self.schedule.grip.1).contains(&t);
+            let gripping = self.schedule.gripping(t);
             let fingers = self.rig.finger_colliders();
             let finger = (!gripping)
                 .then(|| {
@@ -195,12 +215,16 @@ impl Executor {
                 });
             }
         }
-        let (attach, detach) = self.schedule.held;
-        if !(attach..=detach).contains(&t) {
+        let Some(window) = self.schedule.holding(t) else {
             return;
-        }
+        };
         let in_hand = self.rig.tcp_pose(pw).inverse() * object;
-        let taken = *self.taken.get_or_insert(in_hand);
+        if self.taken.is_none_or(|(w, _)| w != window) {
+            // taken again (a regrasp's next stage): slip is measured from the new grasp
+            self.taken = Some((window, in_hand));
+            self.lost_since = None;
+        }
+        let taken = self.taken.expect("just taken").1;
         let moved = (self.object.corners.iter())
             .map(|c| ((in_hand * c) - (taken * c)).norm())
             .fold(0.0, f64::max);
@@ -228,5 +252,54 @@ impl Executor {
             slip: self.slip,
             simulated_s: self.elapsed,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A standing trajectory with one grasp per `(close, open)` pair of times: close, attach,
+    /// detach, open, each jaw move taking 0.1 s.
+    fn grasps(times: &[(f64, f64)]) -> Trajectory {
+        let mut t = Trajectory::new(vec!["j".into()], &[0.0], 0.08);
+        t.event(GripperAction::Open, 0.08);
+        let wait = |t: &mut Trajectory, until: f64| {
+            let w = t.last_gripper();
+            t.move_jaw(w, until - t.duration(), 0.01);
+        };
+        for &(close, open) in times {
+            wait(&mut t, close);
+            t.event(GripperAction::Close, 0.05);
+            t.move_jaw(0.05, 0.1, 0.01);
+            t.event(GripperAction::Attach, 0.05);
+            wait(&mut t, open);
+            t.event(GripperAction::Detach, 0.05);
+            t.event(GripperAction::Open, 0.08);
+            t.move_jaw(0.08, 0.1, 0.01);
+        }
+        t
+    }
+
+    #[test]
+    fn one_grasp_grips_from_the_close_to_the_end_of_the_opening() {
+        let s = Schedule::of(&grasps(&[(1.0, 2.0)]));
+        assert_eq!(s.held.len(), 1);
+        assert!((s.held[0].0 - 1.1).abs() < 1e-9 && (s.held[0].1 - 2.0).abs() < 1e-9);
+        assert!((s.grip[0].0 - 1.0).abs() < 1e-9 && (s.grip[0].1 - 2.1).abs() < 1e-9);
+        assert!(s.gripping(1.5) && !s.gripping(0.5) && !s.gripping(2.5));
+        assert_eq!((s.holding(1.5), s.holding(2.5)), (Some(0), None));
+    }
+
+    #[test]
+    fn a_regrasp_plan_has_a_window_per_grasp_and_none_between() {
+        let s = Schedule::of(&grasps(&[(1.0, 2.0), (3.0, 4.0)]));
+        assert_eq!((s.grip.len(), s.held.len()), (2, 2));
+        assert!(s.gripping(1.5) && !s.gripping(2.5) && s.gripping(3.5));
+        assert_eq!(
+            (s.holding(1.5), s.holding(2.5), s.holding(3.5)),
+            (Some(0), None, Some(1))
+        );
+        assert!(Schedule::of(&grasps(&[])).grip.is_empty());
     }
 }

@@ -2,6 +2,7 @@
 //! into its output folder.
 
 pub mod figures;
+pub mod regrasp;
 pub mod table1;
 pub mod table2;
 pub mod table3;
@@ -92,6 +93,8 @@ pub enum Which {
     Table4,
     /// Hidden width against F1 and inference time.
     Widths,
+    /// Regrasping through intermediate placements, energy-guided against analytic-only.
+    Regrasp,
 }
 
 /// An experiment's results: JSON and Markdown, both also written to the output folder.
@@ -127,6 +130,10 @@ pub fn run(
         Which::Table4 => {
             let t = table4::run(loaded, packages, out, progress)?;
             ("table4", serde_json::to_value(&t), t.markdown())
+        }
+        Which::Regrasp => {
+            let t = regrasp::run(loaded, packages, out, data, progress)?;
+            ("regrasp", serde_json::to_value(&t), t.markdown())
         }
         Which::Table2 | Which::Widths => {
             let data = data.map_or_else(|| out.join("data"), Path::to_path_buf);

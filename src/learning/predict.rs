@@ -95,12 +95,35 @@ impl EnergyScorer {
         })
     }
 
-    /// The first layer's pre-activations (n x h) for one condition: a pose, or a pose pair.
-    fn first_layer(&self, condition: &[(Iso, usize)], out: &mut [f32]) {
+    /// The first layer's pre-activations (one row of h per grasp of `rows`, else of every
+    /// grasp) for one condition: a pose, or a pose pair.
+    fn first_layer(&self, condition: &[(Iso, usize)], rows: Option<&[u32]>, out: &mut [f32]) {
         let e = &self.encoding;
         let l = &self.mlp.layers[0];
         let (h, k) = (l.outputs, l.inputs);
-        out.copy_from_slice(&self.grasp_part);
+        let wl = e.world_len();
+        // the grasps' own parts: every grasp's, or the chosen rows'
+        let picked;
+        let (grasp_world, n) = match rows {
+            None => {
+                out.copy_from_slice(&self.grasp_part);
+                (&self.grasp_world[..], self.grasps)
+            }
+            Some(rows) => {
+                for (o, &g) in out.chunks_exact_mut(h).zip(rows) {
+                    o.copy_from_slice(&self.grasp_part[g as usize * h..(g as usize + 1) * h]);
+                }
+                picked = if e.world_grasp {
+                    rows.iter()
+                        .flat_map(|&g| &self.grasp_world[g as usize * wl..(g as usize + 1) * wl])
+                        .copied()
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                (&picked[..], rows.len())
+            }
+        };
         let mut shift = vec![0.0f32; h];
         let mut enc = Vec::with_capacity(e.pose_len());
         for (s, (pose, placement)) in condition.iter().enumerate() {
@@ -112,7 +135,6 @@ impl EnergyScorer {
                 *v += w.iter().zip(&enc).map(|(a, b)| a * b).sum::<f32>();
             }
             if e.world_grasp {
-                let wl = e.world_len();
                 let col = e.slots() * e.pose_len() + s * wl;
                 let r = pose.rotation.to_rotation_matrix();
                 let r = r.matrix();
@@ -131,8 +153,8 @@ impl EnergyScorer {
                     }
                     shift[o] += (0..3).map(|i| w[i] as f64 * t[i]).sum::<f64>() as f32;
                 }
-                let mut world = vec![0.0f32; self.grasps * h];
-                matmul_t(&self.grasp_world, self.grasps, wl, &m, h, &mut world);
+                let mut world = vec![0.0f32; n * h];
+                matmul_t(grasp_world, n, wl, &m, h, &mut world);
                 out.iter_mut().zip(&world).for_each(|(v, w)| *v += w);
             }
         }
@@ -141,21 +163,35 @@ impl EnergyScorer {
         }
     }
 
-    fn score(&self, conditions: &[&[(Iso, usize)]]) -> Vec<f32> {
+    fn score(&self, conditions: &[&[(Iso, usize)]], rows: Option<&[u32]>) -> Vec<f32> {
         let h = self.mlp.layers[0].outputs;
-        let block = self.grasps * h;
+        let n = rows.map_or(self.grasps, <[u32]>::len);
+        let block = n * h;
         let mut first = vec![0.0; conditions.len() * block];
         for (c, out) in conditions.iter().zip(first.chunks_exact_mut(block.max(1))) {
-            self.first_layer(c, out);
+            self.first_layer(c, rows, out);
         }
-        self.mlp.finish(first, conditions.len() * self.grasps)
+        self.mlp.finish(first, conditions.len() * n)
+    }
+
+    /// Energies of the grasps `grasps` (ids into the set, each below its length) at each
+    /// (pose, placement): `grasps.len()` values per pose, poses one after another. The same
+    /// values as [`EnergyScorer::energies`] gives those grasps, from a pass over only their rows.
+    pub fn energies_of(&self, poses: &[(Iso, usize)], grasps: &[u32]) -> Vec<f32> {
+        assert!(!self.encoding.pair, "a pair model scores pose pairs");
+        assert!(
+            grasps.iter().all(|&g| (g as usize) < self.grasps),
+            "a grasp id past the set"
+        );
+        let conditions: Vec<&[(Iso, usize)]> = poses.chunks(1).collect();
+        self.score(&conditions, Some(grasps))
     }
 
     /// Energies of every grasp at each (pose, placement): poses one after another.
     pub fn energies(&self, poses: &[(Iso, usize)]) -> Vec<f32> {
         assert!(!self.encoding.pair, "a pair model scores pose pairs");
         let conditions: Vec<&[(Iso, usize)]> = poses.chunks(1).collect();
-        self.score(&conditions)
+        self.score(&conditions, None)
     }
 
     /// J's joint energy E(T_init) + E(T_goal) of every grasp, from one pass of 2N rows.
@@ -168,7 +204,7 @@ impl EnergyScorer {
     /// A pair model's (D's) energy of every grasp for one (initial, goal) pair.
     pub fn pair_energies(&self, init: (Iso, usize), goal: (Iso, usize)) -> Vec<f32> {
         assert!(self.encoding.pair, "a pose model scores single poses");
-        self.score(&[&[init, goal]])
+        self.score(&[&[init, goal]], None)
     }
 }
 
@@ -294,6 +330,27 @@ mod tests {
                      {} vs {want}",
                     joint[j]
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn a_subset_of_grasps_scores_as_in_the_whole_pass() {
+        for world in [false, true] {
+            let s = scorer(40, world, false);
+            let poses = [pose(INIT), pose(GOAL)];
+            let all = s.energies(&poses);
+            let rows = [7u32, 0, 39, 7, 12];
+            let some = s.energies_of(&poses, &rows);
+            assert_eq!(some.len(), 2 * rows.len());
+            for (p, chunk) in some.chunks_exact(rows.len()).enumerate() {
+                for (&g, e) in rows.iter().zip(chunk) {
+                    let want = all[p * 40 + g as usize];
+                    assert!(
+                        (e - want).abs() < 1e-5 * want.abs().max(1.0),
+                        "{e} vs {want}"
+                    );
+                }
             }
         }
     }

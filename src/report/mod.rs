@@ -37,7 +37,7 @@ pub enum ReportError {
 /// One experiment's results found under the results folder.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Found {
-    /// `table1` ... `table4`, or `widths`.
+    /// `table1` ... `table4`, `widths` or `regrasp`.
     pub table: String,
     /// The folder (the scenario's name: `table2`, `table2_quick`, ...).
     pub run: String,
@@ -59,12 +59,16 @@ pub struct Report {
     pub markdown: String,
 }
 
-const TABLES: [(&str, &str); 5] = [
+const TABLES: [(&str, &str); 6] = [
     ("table1", "Table I: J against the analytic method"),
     ("table2", "Table II: data efficiency of J, D, L and F"),
     ("table3", "Table III: unseen grasps"),
     ("table4", "Table IV: unseen objects"),
     ("widths", "Hidden width against F1 and inference time"),
+    (
+        "regrasp",
+        "Regrasping through intermediate placements: energy-guided against analytic-only",
+    ),
 ];
 
 /// Builds the report from every `<run>/<table>.json` under `results`; `notes` (a Markdown file,
@@ -121,6 +125,11 @@ pub fn build(results: &Path, notes: Option<&Path>, docs: &Path) -> Result<Report
                 "table4" => {
                     let t: table4::Table4 = serde_json::from_str(&text).map_err(json)?;
                     (t.markdown(), Some(paper_table4()), table4_differences(&t))
+                }
+                "regrasp" => {
+                    let t: crate::experiment::regrasp::RegraspTable =
+                        serde_json::from_str(&text).map_err(json)?;
+                    (t.markdown(), None, Vec::new())
                 }
                 _ => {
                     let v: serde_json::Value = serde_json::from_str(&text).map_err(json)?;

@@ -68,6 +68,7 @@ impl LoadedScenario {
         self.options("collision.acm", s.collision.acm.validate())?;
         self.options("sampling", s.sampling.validate())?;
         self.options("dataset", s.dataset.validate())?;
+        self.options("regrasp", s.regrasp.validate())?;
         self.validate_learning()
     }
 

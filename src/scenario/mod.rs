@@ -58,6 +58,9 @@ pub struct Scenario {
     /// How plans are executed in physics: grip force, friction, density, tolerance.
     #[serde(default)]
     pub execution: crate::execution::ExecutionOptions,
+    /// How tasks with no shared grasp are planned through intermediate placements.
+    #[serde(default)]
+    pub regrasp: crate::regrasp::RegraspOptions,
     /// What `run` does, in order (default: `[targets]`).
     #[serde(default = "default_stages")]
     pub stages: Vec<StageName>,

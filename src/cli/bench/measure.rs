@@ -171,6 +171,14 @@ pub struct MethodPlanning {
     pub execution_failures: std::collections::BTreeMap<String, usize>,
     /// Mean wall time per executed plan (plans run in parallel), ms.
     pub execute_ms_per_plan: Option<f64>,
+    /// With regrasping (`None` with `--no-regrasp`): tasks planned, of all tasks, when those
+    /// that failed on clear poses are planned again through intermediate placements (guided
+    /// by the energies for J^R and J^O, analytic for A and R).
+    pub s_m_with_regrasp: Option<f64>,
+    /// Tasks planned through a regrasp, of all tasks.
+    pub regrasp_share: Option<f64>,
+    /// Regrasp plans that worked in physics, of the regrasp plans (`None` without execution).
+    pub s_e_regrasp: Option<f64>,
 }
 
 /// A failure's category: the reason without the grasp id and the details after its first
@@ -195,6 +203,7 @@ pub fn plan(
     tasks: usize,
     methods: &[Method],
     execute: bool,
+    regrasp: bool,
 ) -> Result<PlanBench, SetupError> {
     let scene = execute.then(|| setup.execution_scene()).transpose()?;
     let mut search = match model {
@@ -224,9 +233,13 @@ pub fn plan(
         let answers = search.run_batched(&all, Some(&start), |n| bar.inc(n as u64));
         let ms_per_task = t.elapsed().as_secs_f64() * 1e3 / tasks.max(1) as f64;
         let mut plans = Vec::new();
+        let mut unplanned = Vec::new();
         for ((a, &could), spec) in answers.into_iter().zip(&possible).zip(&all) {
             let a = a.map_err(|e| setup.invalid("bench", e.to_string()))?;
             let Some(p) = a.plan else { continue };
+            if !p.success {
+                unplanned.push(*spec);
+            }
             if p.success {
                 ok += 1;
                 ok_possible += could as usize;
@@ -237,6 +250,18 @@ pub fn plan(
                 *failures.entry(why).or_insert(0) += 1;
             }
         }
+        let regrasped = if regrasp {
+            Some(regrasp_all(setup, &mut search, &start, &unplanned)?)
+        } else {
+            None
+        };
+        let s_e_regrasp = match (&scene, &regrasped) {
+            (Some(scene), Some(r)) if !r.is_empty() => {
+                let (outcomes, _) = execute_all(setup, scene, r)?;
+                Some(outcomes.iter().filter(|e| e.executed).count() as f64 / r.len() as f64)
+            }
+            _ => None,
+        };
         let executed = scene
             .as_ref()
             .map(|scene| execute_all(setup, scene, &plans))
@@ -265,6 +290,13 @@ pub fn plan(
             s_e_planned,
             execution_failures,
             execute_ms_per_plan,
+            s_m_with_regrasp: regrasped
+                .as_ref()
+                .map(|r| (ok + r.len()) as f64 / tasks.max(1) as f64),
+            regrasp_share: regrasped
+                .as_ref()
+                .map(|r| r.len() as f64 / tasks.max(1) as f64),
+            s_e_regrasp,
         });
     }
     bar.finish_and_clear();
@@ -275,6 +307,40 @@ pub fn plan(
         methods: out,
         threads: rayon::current_num_threads(),
     })
+}
+
+/// Plans each of `tasks` (ones that failed) through intermediate placements as `plan` does
+/// (poses overlapping an obstacle left out): the regrasp plans that planned, each with its
+/// task's initial and goal pose.
+fn regrasp_all(
+    setup: &Setup,
+    search: &mut crate::shared::SharedSearch,
+    start: &[f64],
+    tasks: &[TaskSpec],
+) -> Result<Vec<(Trajectory, Iso, Iso)>, SetupError> {
+    let scenario = &setup.loaded.scenario;
+    let placements: Vec<Iso> = setup.placements()?.iter().map(|p| p.pose).collect();
+    let (ws, opts) = (&scenario.sampling.workspace, &scenario.regrasp);
+    let mut out = Vec::new();
+    for spec in tasks {
+        let clear = [spec.init, spec.goal]
+            .iter()
+            .all(|p| setup.world.object_blocked(p).is_none());
+        if !clear || opts.max_steps == 0 {
+            continue;
+        }
+        let task = crate::regrasp::RegraspTask {
+            start,
+            init: spec.init,
+            goal: spec.goal,
+            seed: spec.seed,
+        };
+        let o = search
+            .regrasp(&task, &placements, ws, opts, spec.method.predicts())
+            .map_err(|e| setup.invalid("bench", e.to_string()))?;
+        out.extend(o.plan.map(|p| (p.trajectory, spec.init, spec.goal)));
+    }
+    Ok(out)
 }
 
 /// Executes `plans` (trajectory, initial and goal pose) in parallel; their outcomes and the
