@@ -42,6 +42,9 @@ pub struct Row {
     pub tasks: usize,
     /// Tasks whose poses share no grasp (method A's labels).
     pub no_shared: usize,
+    /// Tasks with a pose no grasp is feasible at: no plan can move the object, with or
+    /// without regrasps.
+    pub unreachable: usize,
     /// Tasks J^O planned without a regrasp, percent of all.
     pub s_m_plain: f64,
     /// Tasks that failed without a regrasp (each planned again by both searches below).
@@ -223,9 +226,11 @@ fn row(
             })
             .collect()
     };
-    let mut no_shared = 0;
+    let (mut no_shared, mut unreachable) = (0, 0);
     for a in search.run_batched(&specs(Method::A), None, |_| {}) {
-        no_shared += a.map_err(bad)?.answer.shared.is_empty() as usize;
+        let a = a.map_err(bad)?.answer;
+        no_shared += a.shared.is_empty() as usize;
+        unreachable += (a.feasible_init.is_empty() || a.feasible_goal.is_empty()) as usize;
     }
     let mut failed = Vec::new();
     for (a, spec) in search
@@ -318,6 +323,7 @@ fn row(
         distribution: name.into(),
         tasks: tasks.len(),
         no_shared,
+        unreachable,
         s_m_plain: 100.0 * planned_plain as f64 / tasks.len().max(1) as f64,
         regrasp_tasks: failed.len(),
         speedup_median: analytic.first_ms_median / guided.first_ms_median.max(1e-12),
@@ -360,11 +366,18 @@ impl RegraspTable {
         };
         s += &shared("tasks", &|r| r.tasks.to_string());
         s += &shared("no shared grasp", &|r| r.no_shared.to_string());
+        s += &shared("a pose no grasp reaches", &|r| r.unreachable.to_string());
         s += &shared("S_M without regrasp (%)", &|r| {
             format!("{:.1}", r.s_m_plain)
         });
         s += &shared("regrasp tasks", &|r| r.regrasp_tasks.to_string());
         s += &each("**S_M with regrasp (%)**", &|v| format!("**{:.1}**", v.s_m));
+        s += &shared("S_M possible at most (%)", &|r| {
+            format!(
+                "{:.1}",
+                100.0 - 100.0 * r.unreachable as f64 / r.tasks.max(1) as f64
+            )
+        });
         s += &each("regrasp tasks planned (%)", &|v| {
             format!("{:.1}", v.success)
         });

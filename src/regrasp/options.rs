@@ -31,8 +31,9 @@ pub struct RegraspOptions {
     /// `top_grasps` lowest in energy at the initial or at the goal pose, >= 1 (8); a second
     /// intermediate pose is scored at every grasp.
     pub top_grasps: usize,
-    /// Energy-guided search: once its ranked sequences are spent, go on with the analytic
-    /// search over the same candidates (true): misses of the model then cost time, not success.
+    /// Energy-guided search: once its ranked sequences of a length are spent, go on with the
+    /// analytic search over the same candidates at that length before trying more regrasps
+    /// (true): misses of the model then cost time, never success or a regrasp more.
     pub fallback: bool,
     /// Mixed into each task's seed for the candidates' draw and the stages' planning (0).
     pub seed: u64,

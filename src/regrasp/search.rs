@@ -301,14 +301,26 @@ impl Search for Analytic {
     }
 }
 
-/// One search, then another once the first has no sequence left (the energy-guided search,
-/// then the analytic one over what is left: a guided search's misses cost time, not success).
-pub struct Then<A, B>(pub A, pub B, bool);
+/// Two searches level by level: at each number of regrasps the first one's sequences, then the
+/// second one's, before either goes on to more regrasps (the energy-guided search, then the
+/// analytic one over what is left: a guided search's misses cost time, never a regrasp more).
+pub struct Then<A, B> {
+    first: A,
+    second: B,
+    /// The number of regrasps searched now, and whether the second search has taken over.
+    level: usize,
+    second_turn: bool,
+}
 
 impl<A, B> Then<A, B> {
-    /// `first`, then `second`.
+    /// `first`, then `second`, at each number of regrasps.
     pub fn new(first: A, second: B) -> Self {
-        Self(first, second, false)
+        Self {
+            first,
+            second,
+            level: 1,
+            second_turn: false,
+        }
     }
 }
 
@@ -319,13 +331,22 @@ impl<A: Search, B: Search> Search for Then<A, B> {
         poses: &[Iso],
         max_steps: usize,
     ) -> Result<Option<Sequence>, String> {
-        if !self.2 {
-            match self.0.next(v, poses, max_steps)? {
+        while self.level <= max_steps {
+            let found = if self.second_turn {
+                self.second.next(v, poses, self.level)?
+            } else {
+                self.first.next(v, poses, self.level)?
+            };
+            match found {
                 Some(s) => return Ok(Some(s)),
-                None => self.2 = true,
+                None if !self.second_turn => self.second_turn = true,
+                None => {
+                    self.level += 1;
+                    self.second_turn = false;
+                }
             }
         }
-        self.1.next(v, poses, max_steps)
+        Ok(None)
     }
 }
 
