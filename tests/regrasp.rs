@@ -286,3 +286,60 @@ fn plan_regrasps_a_task_with_no_shared_grasp_unless_told_not_to() {
     assert_eq!(first["reason"], "no grasp is feasible at both poses");
     assert!(first.get("regrasp").is_none());
 }
+
+#[test]
+fn the_energy_guided_search_regrasps_as_few_times_as_the_analytic_one() {
+    let l = scenario();
+    let setup = Setup::build(&l, &Default::default()).unwrap();
+    let dir = std::env::temp_dir().join(format!("sg-regrasp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = sharedgrasp::GenerateOptions::default();
+    setup
+        .generate_dataset(&l.scenario.dataset, &dir.join("data"), &opts)
+        .unwrap();
+    let planned = setup.planned(&dir.join("data")).unwrap();
+    let kind = sharedgrasp::ModelKind::Feasibility;
+    let model = sharedgrasp::fit(&planned, kind, 1.0, &l.scenario.learning, false).unwrap();
+    let path = dir.join("model.safetensors");
+    model.save(&path).unwrap();
+    let mut search = setup.shared_search_with_model(&path).unwrap();
+    // the scoring world's batch limited to some grasps gives those grasps' energies
+    let poses: Vec<Iso> = setup
+        .draw("regrasp-energies", 3)
+        .unwrap()
+        .into_iter()
+        .map(|p| p.1)
+        .collect();
+    let all = search.energies(&poses, None).unwrap();
+    let rows = [5u32, 0, 77];
+    let some = search.energies(&poses, Some(&rows)).unwrap();
+    for (a, s) in all.iter().zip(&some) {
+        for (&g, e) in rows.iter().zip(s) {
+            assert!((a[g as usize] - e).abs() < 1e-4, "{} vs {e}", a[g as usize]);
+        }
+    }
+    let start = setup.seed_config.clone();
+    let placements: Vec<Iso> = setup.placements().unwrap().iter().map(|p| p.pose).collect();
+    let ws = &setup.loaded.scenario.sampling.workspace;
+    let ro = &l.scenario.regrasp;
+    for (k, (init, goal)) in unshared_tasks(&setup, &mut search, 3)
+        .into_iter()
+        .enumerate()
+    {
+        let task = RegraspTask {
+            start: &start,
+            init,
+            goal,
+            seed: k as u64,
+        };
+        let guided = search.regrasp(&task, &placements, ws, ro, true).unwrap();
+        let analytic = search.regrasp(&task, &placements, ws, ro, false).unwrap();
+        // with the analytic fall-back at each length, the model's misses cost time only
+        assert_eq!(guided.first_regrasps, analytic.first_regrasps, "task {k}");
+        if let Some(p) = &guided.plan {
+            assert_eq!(p.stages[0].init, init);
+            assert_eq!(p.stages[p.stages.len() - 1].goal, goal);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
