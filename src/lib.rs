@@ -185,7 +185,7 @@ pub use robot::{
 // Geometry: meshes, the gripper, stable placements, object poses on the table, and an object
 // with its mass properties and drop-tested placements.
 pub use geometry::mesh::{MAX_COORDINATE, MIN_EXTENT, MIN_THICKNESS};
-pub use geometry::placement::{Placement, PlacementOptions, stable_placements};
+pub use geometry::placement::{DEFAULT_MIN_MARGIN, Placement, PlacementOptions, stable_placements};
 pub use geometry::poses::{MAX_POSES, SampleMethod, TablePose, Workspace, sample_poses};
 pub use geometry::{
     Gripper, GripperError, GripperParams, GripperPart, GripperPreset, MassProperties, MeshError,
