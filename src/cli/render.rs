@@ -18,7 +18,8 @@ enum What {
     Scene,
     /// Every grasp candidate at both poses, coloured by feasibility (green: shared).
     Grasps,
-    /// The pick and place of the first shared grasp that plans, animated.
+    /// The pick and place of the first shared grasp that plans, animated (through intermediate
+    /// placements when no shared grasp plans and the scenario allows regrasps).
     Trajectory,
     /// That pick and place executed in rapier physics, animated as simulated.
     Execution,
@@ -83,6 +84,10 @@ struct RenderOutput<'a> {
     candidates: usize,
     shared: &'a [u32],
     grasp: Option<u32>,
+    /// Every stage's grasp: one for a plain pick and place, one more per regrasp.
+    grasps: &'a [u32],
+    /// Where a regrasp plan puts the object down between its stages, `[x, y, z, qx, qy, qz, qw]`.
+    intermediate: Vec<[f64; 7]>,
     /// How the physics run went (`--what execution` only).
     execution: Option<&'a crate::execution::Execution>,
     size: [u32; 2],
@@ -130,6 +135,8 @@ pub fn run(args: Args) -> Result<()> {
             candidates: p.candidates,
             shared: &p.shared,
             grasp: p.grasp,
+            grasps: &p.grasps,
+            intermediate: p.intermediate.iter().map(iso_to_array).collect(),
             execution: p.execution.as_ref(),
             size: [width, height],
         })?);
@@ -140,6 +147,12 @@ pub fn run(args: Args) -> Result<()> {
         glb::node_count(&p.scene),
         p.scene.triangles(),
         match (seconds, p.grasp) {
+            (Some(t), Some(_)) if p.grasps.len() > 1 => format!(
+                ", {t:.2} s pick and place with {} regrasp(s), grasps {:?}{}",
+                p.grasps.len() - 1,
+                p.grasps,
+                p.execution.as_ref().map_or(String::new(), executed)
+            ),
             (Some(t), Some(g)) => format!(
                 ", {t:.2} s pick and place with grasp {g}{}",
                 p.execution.as_ref().map_or(String::new(), executed)

@@ -7,7 +7,9 @@
 //!   feasible at both poses (shared), amber when feasible at that pose only, red when not;
 //! - `trajectory`: the pick and place of the first shared grasp that plans, animated at 30 Hz
 //!   (links and fingers moving, the object carried between grasp and release), the still showing
-//!   the start with the robot at the grasp and at the release, paler, and the TCP's path;
+//!   the start with the robot at the grasp and at the release, paler, and the TCP's path. Given
+//!   poses that no shared grasp connects are planned through intermediate placements (the
+//!   scenario's `regrasp` section, analytically), drawn pale, the object carried stage by stage;
 //! - `execution`: the same pick and place played in rapier physics (see
 //!   [`crate::execution::ExecutionScene::execute_recorded`]) and animated as simulated, through
 //!   the settling after the retreat: the object's pose and the pads' opening are the simulation's,
@@ -16,7 +18,7 @@
 //! Without given poses, pose pairs are drawn from the scenario's seed with the dataset's sampler
 //! (stream `render`) and the first pair that shares a grasp is shown, so that the three pictures
 //! of one scenario show the same pair (the scene and the grasps fall back to the first pair when
-//! none shares one; a trajectory cannot).
+//! none shares one; a trajectory regrasps only between given poses).
 
 use std::collections::BTreeMap;
 
@@ -33,7 +35,8 @@ use crate::grasps::GraspSet;
 use crate::hash::stage_seed;
 use crate::math::{Iso, pose_error};
 use crate::pick_planner::{PlanTask, plan_in_order};
-use crate::planning::{PickPlacePlan, Planner, SegmentKind};
+use crate::planning::{PickPlacePlan, Planner, SegmentKind, Trajectory};
+use crate::regrasp::RegraspTask;
 use crate::selection::Method;
 use crate::setup::{Setup, SetupError};
 use crate::shared::{SearchError, SharedAnswer, SharedSearch};
@@ -76,8 +79,13 @@ pub struct Pictures {
     pub candidates: usize,
     /// The ids of the candidates feasible at both poses.
     pub shared: Vec<u32>,
-    /// The grasp the trajectory uses; `None` for the other pictures.
+    /// The grasp the trajectory uses (its first stage's, for a regrasp plan); `None` for the
+    /// other pictures.
     pub grasp: Option<u32>,
+    /// Every stage's grasp, in order: one for a plain pick and place, one more per regrasp.
+    pub grasps: Vec<u32>,
+    /// Where a regrasp plan puts the object down between its stages, world frame, in order.
+    pub intermediate: Vec<Iso>,
     /// How the execution went (the execution picture only).
     pub execution: Option<Execution>,
     /// The planned pick and place the trajectory shows; `None` for the other pictures. Only the
@@ -165,6 +173,8 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
     let jaw = gripper.params.jaw_max;
     let mut grasp = None;
     let mut execution = None;
+    let mut intermediate = Vec::new();
+    let mut sequence = Vec::new();
     #[cfg(test)]
     let mut planned = None;
     let scene = match req.content {
@@ -181,20 +191,30 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
             grasps_scene(world, gripper, grasps, &object_mesh, (init, goal), &answer)
         }
         Content::Trajectory | Content::Execution => {
-            let (g, plan) = plan_first(&search, grasps, (init, goal), &answer, seed)?;
-            let (grasped, released) = hold_window(&plan);
+            let motion = plan_motion(setup, &mut search, grasps, (init, goal), &answer, seed)?;
+            let world = &search.scene().world;
+            let ghosts = motion
+                .stages
+                .iter()
+                .flat_map(|st| {
+                    let (grasped, released) = hold_window(&st.plan);
+                    [grasped, released]
+                })
+                .collect();
             let frames = if req.content == Content::Execution {
-                let (frames, outcome) = executed_frames(setup, (init, goal), &plan)?;
+                let (frames, outcome) = executed_frames(setup, (init, goal), &motion.trajectory)?;
                 execution = Some(outcome);
                 frames
             } else {
-                planned_frames(world, (init, goal), &plan)
+                planned_frames(world, &motion)
             };
-            let s = motion_scene(world, &object_mesh, goal, &frames, vec![grasped, released]);
-            grasp = Some(g);
+            intermediate = motion.stages[1..].iter().map(|st| st.init).collect();
+            let s = motion_scene(world, &object_mesh, goal, &intermediate, &frames, ghosts);
+            sequence = motion.stages.iter().map(|st| st.grasp).collect();
+            grasp = sequence.first().copied();
             #[cfg(test)]
             {
-                planned = Some(plan);
+                planned = motion.stages.into_iter().next().map(|st| st.plan);
             }
             s
         }
@@ -206,6 +226,8 @@ pub fn render(setup: &Setup, req: &RenderRequest) -> Result<Pictures, RenderErro
         candidates: grasps.len(),
         shared: answer.shared,
         grasp,
+        grasps: sequence,
+        intermediate,
         execution,
         #[cfg(test)]
         plan: planned,
@@ -486,28 +508,105 @@ fn hold_window(plan: &PickPlacePlan) -> (f64, f64) {
     }
 }
 
-/// `plan` keyframed at `FPS`, the object carried rigidly between the grasp and the release as
-/// the planner has it.
-fn planned_frames(
-    world: &CollisionWorld,
+/// One pick and place of a motion: where the object rests before and after it, the grasp it is
+/// carried with, and its plan (times on the whole motion's clock).
+struct MotionStage {
+    init: Iso,
+    grasp: u32,
+    plan: PickPlacePlan,
+}
+
+/// What a motion picture shows: one pick and place, or a regrasp plan's stages, and the whole
+/// trajectory.
+struct Motion {
+    stages: Vec<MotionStage>,
+    trajectory: Trajectory,
+    goal: Iso,
+}
+
+/// The first shared grasp that plans (see [`plan_first`]); when none does and the scenario's
+/// `regrasp.max_steps` allows it, a plan through intermediate placements (analytic, as `plan`
+/// without a model).
+fn plan_motion(
+    setup: &Setup,
+    search: &mut SharedSearch,
+    grasps: &GraspSet,
     (init, goal): (Iso, Iso),
-    plan: &PickPlacePlan,
-) -> Vec<Frame> {
-    let duration = plan.trajectory.duration();
+    answer: &SharedAnswer,
+    seed: u64,
+) -> Result<Motion, RenderError> {
+    let why = match plan_first(search, grasps, (init, goal), answer, seed) {
+        Ok((grasp, plan)) => {
+            return Ok(Motion {
+                trajectory: plan.trajectory.clone(),
+                stages: vec![MotionStage { init, grasp, plan }],
+                goal,
+            });
+        }
+        Err(RenderError::NotPlanned(why)) => why,
+        Err(e) => return Err(e),
+    };
+    let scenario = &setup.loaded.scenario;
+    if scenario.regrasp.max_steps == 0 {
+        return Err(RenderError::NotPlanned(why));
+    }
+    let placements: Vec<Iso> = setup.placements()?.iter().map(|p| p.pose).collect();
+    let start = search.seed_config().to_vec();
+    let task = RegraspTask {
+        start: &start,
+        init,
+        goal,
+        seed,
+    };
+    let ws = &scenario.sampling.workspace;
+    let outcome = search.regrasp(&task, &placements, ws, &scenario.regrasp, false)?;
+    let Some(plan) = outcome.plan else {
+        let again = outcome.reason.unwrap_or_default();
+        return Err(RenderError::NotPlanned(format!("{why}; regrasp: {again}")));
+    };
+    Ok(Motion {
+        stages: plan
+            .stages
+            .iter()
+            .zip(plan.plans)
+            .map(|(st, plan)| MotionStage {
+                init: st.init,
+                grasp: st.grasp,
+                plan,
+            })
+            .collect(),
+        trajectory: plan.trajectory,
+        goal,
+    })
+}
+
+/// `motion` keyframed at `FPS`, the object carried rigidly between each stage's grasp and
+/// release as the planner has it, resting where the last stage put it in between.
+fn planned_frames(world: &CollisionWorld, motion: &Motion) -> Vec<Frame> {
+    let duration = motion.trajectory.duration();
     let frames = (duration * FPS).ceil() as usize;
     let mut times: Vec<f64> = (0..frames).map(|k| k as f64 / FPS).collect();
     times.push(duration);
-    let (grasped, released) = hold_window(plan);
-    // the object rides in the gripper as it was at the grasp
-    let hold = world.tcp_pose(&plan.grasp_q_init).inverse() * init;
+    // per stage: its start, grasp and release times, and the object in the TCP frame as it
+    // was at the grasp
+    let stages: Vec<(f64, f64, f64, Iso)> = (motion.stages.iter())
+        .map(|st| {
+            let start = st.plan.segments.first().map_or(0.0, |s| s.t_start);
+            let (grasped, released) = hold_window(&st.plan);
+            let hold = world.tcp_pose(&st.plan.grasp_q_init).inverse() * st.init;
+            (start, grasped, released, hold)
+        })
+        .collect();
     times
         .into_iter()
         .map(|t| {
-            let (q, jaw) = plan.trajectory.state_at(t);
+            let (q, jaw) = motion.trajectory.state_at(t);
+            let k = stages.iter().rposition(|s| s.0 <= t).unwrap_or(0);
+            let (_, grasped, released, hold) = stages[k];
             let object = if t <= grasped {
-                init
+                motion.stages[k].init
             } else if t >= released {
-                goal
+                motion.stages.get(k + 1).map_or(motion.goal, |n| n.init)
             } else {
                 world.tcp_pose(&q) * hold
             };
@@ -516,12 +615,14 @@ fn planned_frames(
         .collect()
 }
 
-/// The robot, table, obstacles and object moving through `frames`, the goal pose drawn pale,
-/// the TCP's path as a line, and the still's ghosts at `ghosts` (seconds).
+/// The robot, table, obstacles and object moving through `frames`, the goal pose and a regrasp
+/// plan's `intermediate` placements drawn pale, the TCP's path as a line, and the still's ghosts
+/// at `ghosts` (seconds).
 fn motion_scene(
     world: &CollisionWorld,
     object_mesh: &Mesh,
     goal: Iso,
+    intermediate: &[Iso],
     frames: &[Frame],
     ghosts: Vec<f64>,
 ) -> Scene {
@@ -552,6 +653,15 @@ fn motion_scene(
     let mut goal_node = object_node("object_goal", object_mesh, OBJECT_GOAL, goal);
     goal_node.color = super::paler(OBJECT_GOAL, 0.5);
     s.push(goal_node);
+    for (k, pose) in intermediate.iter().enumerate() {
+        let name = format!("object_intermediate_{k}");
+        s.push(object_node(
+            &name,
+            object_mesh,
+            super::paler(OBJECT_INIT, 0.6),
+            *pose,
+        ));
+    }
     let mut tracks: Vec<Track> = moving
         .iter()
         .map(|&(_, node)| Track {
@@ -588,15 +698,16 @@ fn motion_scene(
     s
 }
 
-/// `plan` executed in rapier (see [`ExecutionScene::execute_recorded`]), keyframed at `FPS`:
-/// the object where the simulation had it, the pads at their simulated opening; and the outcome.
+/// `trajectory` executed in rapier (see [`crate::execution::ExecutionScene::execute_recorded`]),
+/// keyframed at `FPS`: the object where the simulation had it, the pads at their simulated
+/// opening; and the outcome.
 fn executed_frames(
     setup: &Setup,
     (init, goal): (Iso, Iso),
-    plan: &PickPlacePlan,
+    trajectory: &Trajectory,
 ) -> Result<(Vec<Frame>, Execution), RenderError> {
     let scene = setup.execution_scene()?;
-    let (outcome, recorded) = scene.execute_recorded(&plan.trajectory, &init, &goal, FPS)?;
+    let (outcome, recorded) = scene.execute_recorded(trajectory, &init, &goal, FPS)?;
     let frames = recorded
         .into_iter()
         .map(|f| Frame {
@@ -693,5 +804,59 @@ mod tests {
         let carried = track.poses[a.frame_at(grasp_end)];
         let (dp, _) = crate::math::pose_error(&carried, &p.init);
         assert!(dp > 0.01, "the object is lifted: {dp}");
+    }
+
+    #[test]
+    fn poses_no_grasp_connects_are_drawn_through_their_intermediate_placements() {
+        let setup = Setup::build(
+            &LoadedScenario::load(&crate::test_support::repo().join("scenarios/quickstart.ron"))
+                .unwrap(),
+            &PackageMap::default(),
+        )
+        .unwrap();
+        // the first drawn pair, both poses clear, that shares no grasp
+        let mut search = setup.shared_search().unwrap();
+        let poses = setup.draw("test-render-regrasp", 80).unwrap();
+        let (init, goal) = poses
+            .chunks(2)
+            .map(|p| (p[0].1, p[1].1))
+            .find(|(a, b)| {
+                let clear = [a, b]
+                    .iter()
+                    .all(|p| setup.world.object_blocked(p).is_none());
+                clear && search.query(a, b, Method::A, 0).unwrap().shared.is_empty()
+            })
+            .expect("a pair with no shared grasp");
+        let p = render(
+            &setup,
+            &RenderRequest {
+                content: Content::Trajectory,
+                poses: Some((init, goal)),
+            },
+        )
+        .unwrap();
+        assert!(p.shared.is_empty());
+        assert!(p.grasps.len() >= 2, "{:?}", p.grasps);
+        assert_eq!(p.intermediate.len(), p.grasps.len() - 1);
+        assert_eq!(p.grasp, p.grasps.first().copied());
+        // each intermediate placement is drawn, and the object rests there between its stages
+        let a = p.scene.animation.as_ref().unwrap();
+        let object = p
+            .scene
+            .nodes
+            .iter()
+            .position(|n| n.name == "object")
+            .unwrap();
+        let track = a.tracks.iter().find(|t| t.node == object).unwrap();
+        for (k, pose) in p.intermediate.iter().enumerate() {
+            let name = format!("object_intermediate_{k}");
+            let node = p.scene.nodes.iter().find(|n| n.name == name).unwrap();
+            assert_eq!(node.pose, *pose);
+            assert!(track.poses.contains(pose), "the object rests at {name}");
+        }
+        assert_eq!(track.poses[0], init);
+        assert_eq!(*track.poses.last().unwrap(), goal);
+        // two ghosts per stage: its grasp and its release
+        assert_eq!(p.scene.ghosts.len(), 2 * p.grasps.len());
     }
 }
