@@ -3,8 +3,7 @@
 
 mod common;
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::Rng;
 use sharedgrasp::{CollisionQuery, LoadedScenario, RobotSpheres, Setup};
 
 #[test]
@@ -23,16 +22,11 @@ fn spheres_never_call_a_contact_free_and_say_how_often_they_are_cautious() {
             .map(|b| format!("{} {}", world.body_name(b.body), b.spheres.len()))
             .collect();
         let total: usize = spheres.bodies().iter().map(|b| b.spheres.len()).sum();
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut rng = common::rng(7);
         let (mut free, mut cautious, mut contacts) = (0usize, 0usize, 0usize);
         let mut pairs = std::collections::BTreeMap::new();
         for k in 0..1500 {
-            let q: Vec<f64> = world
-                .chain
-                .joints
-                .iter()
-                .map(|j| rng.random_range(j.lower.max(-3.2)..=j.upper.min(3.2)))
-                .collect();
+            let q = common::random_q(&world.chain, &mut rng);
             let jaw = rng.random_range(0.0..=jaw_max);
             let query = CollisionQuery {
                 object: Some(poses[k % poses.len()].1),

@@ -11,7 +11,7 @@
 //!   `sqrt(r^2 + (s/2)^2)`: a point within `r` of the segment is within `s/2` (along it) of a
 //!   centre;
 //! - a cylinder is spheres centred along its axis, one per slab of height `s`, of radius
-//!   `sqrt(R^2 + (s/2)^2)`;
+//!   `sqrt(R^2 + (s/2)^2)` (a flat one, shorter than its radius, as any other shape);
 //! - a box is a grid of cells, in layers through its thinnest side, each cell's circumscribed
 //!   sphere; any other shape by the cells of its local bounding box that can meet it.
 //!
@@ -65,19 +65,17 @@ pub fn cover(shape: &SharedShape, excess: f64) -> Vec<Sphere> {
     if let Some(c) = shape.as_cylinder() {
         // parry's cylinders stand along their local y
         let (h, r) = (c.half_height as f64, c.radius as f64);
-        if h < r / 2.0 {
-            return cover_disc(h, r, e);
+        // a flat one is covered as any other shape: the cells of its box that can meet it
+        if h >= r / 2.0 {
+            let n = slabs(2.0 * h, r, e);
+            let s = 2.0 * h / n as f64;
+            return (0..n)
+                .map(|k| {
+                    let at = Vector3::new(0.0, -h + s * (k as f64 + 0.5), 0.0);
+                    sphere(at, r.hypot(s / 2.0))
+                })
+                .collect();
         }
-        let n = slabs(2.0 * h, r, e);
-        let s = 2.0 * h / n as f64;
-        return (0..n)
-            .map(|k| {
-                sphere(
-                    Vector3::new(0.0, -h + s * (k as f64 + 0.5), 0.0),
-                    r.hypot(s / 2.0),
-                )
-            })
-            .collect();
     }
     if let Some(c) = shape.as_cuboid() {
         let h = c.half_extents;
@@ -142,29 +140,6 @@ fn cover_box(center: &Vector3<f64>, half: &Vector3<f64>, e: f64) -> Vec<Sphere> 
                     -half.z + cell.z * (2 * k + 1) as f64,
                 );
                 out.push(sphere(center + at, radius));
-            }
-        }
-    }
-    out
-}
-
-/// A flat cylinder (half height `h`, radius `r`, along y): one layer of cells through its
-/// thickness, as a box's, keeping the cells that meet the disc.
-fn cover_disc(h: f64, r: f64, e: f64) -> Vec<Sphere> {
-    let u = ((2.0 * h * e + e * e) / 2.0).sqrt();
-    let m = ((r / u).ceil() as usize).max(1);
-    // m cells of half width w across [-r, r] on x and on z
-    let w = r / m as f64;
-    let radius = (2.0 * w * w + h * h).sqrt();
-    let at = |i: usize| -r + w * (2 * i + 1) as f64;
-    let mut out = Vec::new();
-    for i in 0..m {
-        for k in 0..m {
-            let (x, z) = (at(i), at(k));
-            // the cell's point nearest the axis lies in the disc
-            let near = (x.abs() - w).max(0.0).hypot((z.abs() - w).max(0.0));
-            if near <= r {
-                out.push(sphere(Vector3::new(x, 0.0, z), radius));
             }
         }
     }

@@ -738,14 +738,18 @@ mod tests {
         assert_eq!(exit_distance(&cube, &away, &Vector3::x()), 0.0);
     }
 
-    #[test]
-    fn the_animation_follows_the_plan() {
-        let setup = Setup::build(
-            &LoadedScenario::load(&crate::test_support::repo().join("scenarios/quickstart.ron"))
-                .unwrap(),
+    fn quickstart() -> Setup {
+        let path = crate::test_support::repo().join("scenarios/quickstart.ron");
+        Setup::build(
+            &LoadedScenario::load(&path).unwrap(),
             &PackageMap::default(),
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn the_animation_follows_the_plan() {
+        let setup = quickstart();
         let p = render(
             &setup,
             &RenderRequest {
@@ -808,12 +812,7 @@ mod tests {
 
     #[test]
     fn poses_no_grasp_connects_are_drawn_through_their_intermediate_placements() {
-        let setup = Setup::build(
-            &LoadedScenario::load(&crate::test_support::repo().join("scenarios/quickstart.ron"))
-                .unwrap(),
-            &PackageMap::default(),
-        )
-        .unwrap();
+        let setup = quickstart();
         // the first drawn pair, both poses clear, that shares no grasp
         let mut search = setup.shared_search().unwrap();
         let poses = setup.draw("test-render-regrasp", 80).unwrap();
