@@ -227,6 +227,25 @@ impl ExecutionScene {
         self.run(trajectory, init, goal, |_, _, _| {})
     }
 
+    /// [`Self::execute`] of each of `plans` (trajectory, initial and goal pose), in parallel,
+    /// in order; `done` is called as each one finishes (a progress bar). Each run is a world
+    /// of its own, so the outcomes do not depend on the thread count.
+    pub fn execute_all(
+        &self,
+        plans: &[(Trajectory, Iso, Iso)],
+        done: impl Fn() + Sync,
+    ) -> Result<Vec<Execution>, ExecutionError> {
+        use rayon::prelude::*;
+        plans
+            .par_iter()
+            .map(|(t, init, goal)| {
+                let e = self.execute(t, init, goal);
+                done();
+                e
+            })
+            .collect()
+    }
+
     /// [`Self::execute`], also sampling what the simulation did about `fps` times a second
     /// (every `round(rate / fps)` steps, and the last step): the arm, the pads' opening and the
     /// object's pose, from the arm's start to the end of the settling. The outcome is the same

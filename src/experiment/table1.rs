@@ -9,10 +9,8 @@
 
 use std::path::Path;
 
-use crate::execution::{ExecutionError, ExecutionScene};
 use crate::learning::fit::{ModelKind, fit};
 use crate::math::Iso;
-use crate::planning::Trajectory;
 use crate::scenario::LoadedScenario;
 use crate::selection::Method;
 use crate::setup::{Setup, SetupError};
@@ -128,8 +126,11 @@ pub fn run(
                     plans.extend(p.trajectory.map(|t| (t, spec.init, spec.goal)));
                 }
             }
-            let executed =
-                executed(&scene, &plans).map_err(|e| setup.invalid("execution", e.to_string()))?;
+            let executed = (scene.execute_all(&plans, || {}))
+                .map_err(|e| setup.invalid("execution", e.to_string()))?
+                .iter()
+                .filter(|e| e.executed)
+                .count();
             let m = trials.len().max(1) as f64;
             let t_ms = time / m;
             if method == Method::A {
@@ -152,26 +153,12 @@ pub fn run(
     Ok(table)
 }
 
-/// How many of `plans` (trajectory, initial and goal pose) put the object down on its goal when
-/// executed, in parallel (each run is deterministic, whichever thread has it).
-fn executed(
-    scene: &ExecutionScene,
-    plans: &[(Trajectory, Iso, Iso)],
-) -> Result<usize, ExecutionError> {
-    use rayon::prelude::*;
-    let outcomes: Vec<bool> = plans
-        .par_iter()
-        .map(|(t, init, goal)| scene.execute(t, init, goal).map(|e| e.executed))
-        .collect::<Result<_, _>>()?;
-    Ok(outcomes.into_iter().filter(|&e| e).count())
-}
-
 /// `count` pose pairs (stream `table1`) with at least one shared grasp.
 fn draw_trials(
     setup: &Setup,
     search: &mut crate::shared::SharedSearch,
     count: usize,
-) -> Result<Vec<(crate::math::Iso, crate::math::Iso)>, SetupError> {
+) -> Result<Vec<(Iso, Iso)>, SetupError> {
     let mut drawn = 4 * count + 8;
     loop {
         let poses = setup.draw("table1", 2 * drawn)?;

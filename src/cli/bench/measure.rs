@@ -3,8 +3,6 @@
 
 use std::path::Path;
 
-use rayon::prelude::*;
-
 use crate::cli::Method;
 use crate::execution::{Execution, ExecutionScene};
 use crate::math::Iso;
@@ -356,14 +354,7 @@ fn execute_all(
         true,
     );
     let t = std::time::Instant::now();
-    let outcomes = plans
-        .par_iter()
-        .map(|(traj, init, goal)| {
-            let e = scene.execute(traj, init, goal);
-            bar.inc(1);
-            e
-        })
-        .collect::<Result<Vec<_>, _>>()
+    let outcomes = (scene.execute_all(plans, || bar.inc(1)))
         .map_err(|e| setup.invalid("bench", e.to_string()))?;
     bar.finish_and_clear();
     let ms = t.elapsed().as_secs_f64() * 1e3 / plans.len().max(1) as f64;
