@@ -246,13 +246,14 @@ pub use planning::{
 
 // Learning: the energy model and its file, fitting one on a dataset, the encoding, the network,
 // the scorer, training, thresholds by F1, and the predictors' figures on held-out data.
-pub use learning::encoding::{Encoding, encode_set};
+pub use learning::encoding::{Candidates, Encoding, RowGrasps, encode_set};
 pub use learning::evaluate::{
     EvaluateError, Predictor, Scored, direct as evaluate_direct,
     feasibility as evaluate_feasibility, joint_and_conjunction as evaluate_joint_and_conjunction,
     per_pose_energies,
 };
 pub use learning::fit::{FitError, ModelKind, fit};
+pub use learning::geometry::GeometryPatch;
 pub use learning::mlp::{Dense as DenseLayer, Mlp};
 pub use learning::model::{
     EnergyModel, EpochFigures, MODEL_FORMAT, ModelError, ModelMeta, Thresholds,

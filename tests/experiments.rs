@@ -125,6 +125,34 @@ fn a_report_over_nothing_is_an_error() {
     assert!(!empty.join("x.md").exists());
 }
 
+#[test]
+fn table3_on_fresh_grasps_trains_each_size_at_the_fixed_sets_poses_and_samples() {
+    let mut l = table3_scenario();
+    l.scenario.experiment.grasp_pool = Some(90);
+    let out = out_dir("table3-fresh");
+    let r = run_experiment(
+        Experiment::Table3,
+        &l,
+        &Default::default(),
+        &out,
+        None,
+        false,
+    )
+    .unwrap();
+    assert_eq!(r.json["grasp_pool"], 90);
+    assert_eq!(r.json["rows"].as_array().unwrap().len(), 8);
+    common::check_prf_rows(r.json["rows"].as_array().unwrap(), 0.0);
+    assert!(r.markdown.contains("Fresh grasps"));
+    for n in [20usize, 30] {
+        // 3,000 training samples: 3000 / n poses, each with n grasps of the pool of 90
+        let m = sharedgrasp::EnergyModel::load(&out.join(format!("model-{n}.safetensors")), None)
+            .unwrap();
+        assert_eq!(m.meta.grasps, 90, "the model's data labels the pool");
+        assert_eq!(m.meta.samples, 3000usize.div_ceil(n) * n, "size {n}");
+        assert!(out.join(format!("pool90-{n}/header.json")).is_file());
+    }
+}
+
 fn table4_scenario(edits: &[(&str, &str)]) -> LoadedScenario {
     let mut all = vec![
         (
@@ -183,6 +211,44 @@ fn table4_trains_on_object_combinations_and_marks_the_seen_ones() {
     // the bottle's placements are not the mug's, yet one model scores both: no one-hot
     assert_ne!(objects[0]["placements"], objects[2]["placements"]);
     assert!(r.markdown.contains("| J | Bt+Mg |") && r.markdown.contains(" _"));
+}
+
+#[test]
+fn table4_across_objects_reads_shape_patches_and_fresh_grasps() {
+    let l = table4_scenario(&[
+        (
+            "learning: (hidden: [32, 32], epochs: 5, batch: 256,",
+            "learning: (hidden: [32, 32], epochs: 5, batch: 256, object_pose: false, \
+             object_grasp: false, geometry: Some((grid: 3)),",
+        ),
+        (
+            r#"train_combos: [["Bt"], ["Bt", "Bn"], ["Bt", "Mg"], ["Bt", "Pd"], ["Bt", "Bn", "Mg"], ["Bt", "Mg", "Pd"], ["Bt", "Bn", "Pd"]]"#,
+            r#"train_combos: [["Bt"]]"#,
+        ),
+        (
+            r#"test_objects: ["Bn", "Mg", "Pd"]"#,
+            r#"test_objects: ["Mg"]"#,
+        ),
+        ("experiment: (", "experiment: (grasp_pool: Some(40), "),
+    ]);
+    let out = out_dir("table4-fresh");
+    let r = run_experiment(
+        Experiment::Table4,
+        &l,
+        &Default::default(),
+        &out,
+        None,
+        false,
+    )
+    .unwrap();
+    assert_eq!(r.json["grasp_pool"], 40);
+    let rows = r.json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4, "J, D, L, F of one model on the mug");
+    common::check_prf_rows(rows, 0.0);
+    // scored on the mug's own 24 candidates; trained on the bottle's pool of 40
+    assert_eq!(r.json["objects"][2]["candidates"], 24);
+    assert!(out.join("pool40-Bt/header.json").is_file());
+    assert!(r.markdown.contains("Fresh grasps"));
 }
 
 #[test]

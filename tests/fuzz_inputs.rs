@@ -35,7 +35,7 @@ use std::time::{Duration, Instant};
 use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::{ConfigSpec, LoadedScenario, Scenario, TargetSpec};
+use sharedgrasp::{ConfigSpec, GeometryPatch, LoadedScenario, Scenario, TargetSpec};
 
 /// Cases for one reader: `SHAREDGRASP_FUZZ_CASES`, else `default`.
 fn cases(default: usize) -> usize {
@@ -303,6 +303,32 @@ fn breakers() -> Vec<Breaker> {
         |s, r| {
             s.learning.dropout = any_of(r, &[1.0, -0.1, f64::NAN]);
             "learning.dropout"
+        },
+        |s, _| {
+            s.learning.grasps_per_pose = Some(0);
+            "learning.grasps_per_pose"
+        },
+        |s, _| {
+            (s.learning.object_pose, s.learning.world_grasp) = (false, false);
+            "learning.object_pose"
+        },
+        |s, r| {
+            let mut g = GeometryPatch::default();
+            match r.random_range(0..3) {
+                0 => g.grid = *[0, 17, usize::MAX].choose(r).expect("3"),
+                1 => g.half_width = any_of(r, &[0.0, -0.1, f64::NAN, 5.0]),
+                _ => g.front = any_of(r, &[-0.1, f64::INFINITY, 3.0]),
+            }
+            s.learning.geometry = Some(g);
+            "learning.geometry"
+        },
+        |s, _| {
+            s.experiment.grasp_pool = Some(0);
+            "experiment.grasp_pool"
+        },
+        |s, r| {
+            s.gripper.padding = Some(any_of(r, &NEGATIVE));
+            "gripper"
         },
         |s, r| {
             s.execution.grip_force = any_of(r, &NEGATIVE);

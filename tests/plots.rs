@@ -259,9 +259,10 @@ fn plot_pr_scores_each_predictor_as_evaluate_does() {
     let fm = EnergyModel::load(&f.model, None).unwrap();
     let dm = EnergyModel::load(&f.pair, None).unwrap();
     let g = &planned.grasps;
-    let (j, l) = evaluate_joint_and_conjunction(&fm, g, &planned.data.sets["d_test"]).unwrap();
-    let d = evaluate_direct(&dm, g, &planned.data.sets["d_test"]).unwrap();
-    let fe = evaluate_feasibility(&fm, g, &planned.data.sets["test"]).unwrap();
+    let (j, l) =
+        evaluate_joint_and_conjunction(&fm, g.into(), &planned.data.sets["d_test"]).unwrap();
+    let d = evaluate_direct(&dm, g.into(), &planned.data.sets["d_test"]).unwrap();
+    let fe = evaluate_feasibility(&fm, g.into(), &planned.data.sets["test"]).unwrap();
     let curves = v["curves"].as_array().unwrap();
     let names: Vec<&str> = curves
         .iter()

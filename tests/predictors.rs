@@ -83,7 +83,7 @@ fn the_pair_model_learns_shared_grasps_better_than_chance() {
     .unwrap();
     assert!(d.meta.encoding.pair);
     let pairs = &planned.data.sets["d_test"];
-    let s = sharedgrasp::evaluate_direct(&d, &planned.grasps, pairs).unwrap();
+    let s = sharedgrasp::evaluate_direct(&d, (&planned.grasps).into(), pairs).unwrap();
     let p = (s.tp + s.fn_) as f64 / (pairs.len() / 2 * planned.grasps.len()) as f64;
     let chance = 2.0 * p / (1.0 + p);
     eprintln!(
@@ -93,8 +93,10 @@ fn the_pair_model_learns_shared_grasps_better_than_chance() {
     assert!(s.f1 > chance + 0.1, "D F1 {} vs chance {chance}", s.f1);
     // a pose model cannot stand in for D, nor D for J
     let fm = EnergyModel::load(&f.model, None).unwrap();
-    assert!(sharedgrasp::evaluate_direct(&fm, &planned.grasps, pairs).is_err());
-    assert!(sharedgrasp::evaluate_joint_and_conjunction(&d, &planned.grasps, pairs).is_err());
+    assert!(sharedgrasp::evaluate_direct(&fm, (&planned.grasps).into(), pairs).is_err());
+    assert!(
+        sharedgrasp::evaluate_joint_and_conjunction(&d, (&planned.grasps).into(), pairs).is_err()
+    );
 }
 
 #[test]
@@ -103,7 +105,12 @@ fn h_s_is_the_best_f1_threshold_over_every_pair_of_validation_poses() {
     let f = fixture();
     let planned = f.setup.planned(&f.dir.join("data")).unwrap();
     let m = EnergyModel::load(&f.model, None).unwrap();
-    let val = per_pose_energies(&m, &planned.grasps, &planned.data.sets["validation"]).unwrap();
+    let val = per_pose_energies(
+        &m,
+        (&planned.grasps).into(),
+        &planned.data.sets["validation"],
+    )
+    .unwrap();
     let n = planned.grasps.len();
     let poses = val.energies.len() / n;
     let (mut joint, mut shared) = (Vec::new(), Vec::new());

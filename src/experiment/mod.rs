@@ -29,6 +29,36 @@ fn with_candidates(loaded: &LoadedScenario, n: usize) -> Result<LoadedScenario, 
     Ok(l)
 }
 
+/// The scenario whose planned data trains a model of `n` candidates, and the name of its
+/// dataset folder. Without `experiment.grasp_pool`: the scenario's sampler with `n` candidates
+/// (`data-<tag>`). With a pool of P: the sampler with P candidates, labelled at as many poses
+/// as `n` candidates would be (each split's samples scaled by P / n), and `learning.
+/// grasps_per_pose` = n, so the model trains on the same samples at the same poses, its grasps
+/// drawn afresh at each pose (`pool<P>-<tag>`).
+fn training_scenario(
+    loaded: &LoadedScenario,
+    n: usize,
+    tag: &str,
+) -> Result<(LoadedScenario, String), ScenarioError> {
+    let Some(pool) = loaded.scenario.experiment.grasp_pool else {
+        return Ok((with_candidates(loaded, n)?, format!("data-{tag}")));
+    };
+    let mut l = with_candidates(loaded, pool)?;
+    let d = &mut l.scenario.dataset;
+    for s in [
+        &mut d.train,
+        &mut d.test,
+        &mut d.validation,
+        &mut d.d_train,
+        &mut d.d_test,
+        &mut d.d_validation,
+    ] {
+        *s = s.div_ceil(n) * pool;
+    }
+    l.scenario.learning.grasps_per_pose = Some(n);
+    Ok((l, format!("pool{pool}-{tag}")))
+}
+
 /// The folder an experiment of `loaded` writes to: `--out`, else `experiment.out`, else
 /// `results/<scenario file stem>`.
 pub fn out_dir(loaded: &LoadedScenario, cli: Option<&Path>) -> PathBuf {

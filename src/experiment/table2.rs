@@ -5,6 +5,7 @@
 use std::time::Instant;
 
 use super::figures::Prf;
+use crate::learning::encoding::Candidates;
 use crate::learning::evaluate::{self, Predictor};
 use crate::learning::fit::{ModelKind, Planned, fit};
 use crate::scenario::LoadedScenario;
@@ -98,7 +99,12 @@ pub fn run(
         };
         let f_model = fitted(ModelKind::Feasibility)?;
         let d_model = fitted(ModelKind::Pair)?;
-        for (method, s) in evaluate::all(&f_model, &d_model, grasps, test, d_test).map_err(bad)? {
+        let geometry = planned.geometry(&f_model.meta.encoding)?;
+        let cands = Candidates {
+            grasps,
+            geometry: &geometry,
+        };
+        for (method, s) in evaluate::all(&f_model, &d_model, cands, test, d_test).map_err(bad)? {
             rows.push(Row {
                 method,
                 fraction,
@@ -106,7 +112,7 @@ pub fn run(
             });
         }
         let (scores, pairs) =
-            evaluate::on_synthesised_pairs(&f_model, &d_model, grasps, d_test, SYNTHESISED_ROWS)
+            evaluate::on_synthesised_pairs(&f_model, &d_model, cands, d_test, SYNTHESISED_ROWS)
                 .map_err(bad)?;
         synthesised_pairs = pairs;
         for (method, s) in scores {

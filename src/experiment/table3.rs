@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use super::figures::Prf;
 use crate::grasps::GraspSet;
+use crate::learning::encoding::Candidates;
 use crate::learning::evaluate::{self, Predictor};
 use crate::learning::fit::{ModelKind, fit};
 use crate::scenario::{GraspSource, LoadedScenario};
@@ -50,6 +51,10 @@ pub struct Table3 {
     pub eval_poses: usize,
     /// The evaluation set's distance from each training set.
     pub overlap: Vec<Overlap>,
+    /// With fresh grasps (`experiment.grasp_pool`): the pool each model's training poses draw
+    /// their grasps from, as many per pose as its training size; `None`: the paper's fixed sets.
+    #[serde(default)]
+    pub grasp_pool: Option<usize>,
     /// The models' hidden layer widths.
     pub hidden: Vec<usize>,
     /// Wall time of the whole experiment, seconds.
@@ -70,8 +75,9 @@ fn eval_scenario(loaded: &LoadedScenario) -> Result<LoadedScenario, SetupError> 
     Ok(l)
 }
 
-/// Trains F and D on each size in `experiment.train_sets` (datasets and models under `out`) and
-/// scores J, D, L and F on the evaluation set.
+/// Trains F and D on each size in `experiment.train_sets` (datasets and models under `out`;
+/// fixed candidate sets, or fresh grasps from `experiment.grasp_pool`) and scores J, D, L and F
+/// on the evaluation set.
 pub fn run(
     loaded: &LoadedScenario,
     packages: &crate::robot::PackageMap,
@@ -93,12 +99,13 @@ pub fn run(
         eval_pairs: d_test.len() / 2,
         eval_poses: test.len(),
         overlap: Vec::new(),
+        grasp_pool: e.grasp_pool,
         hidden: loaded.scenario.learning.hidden.clone(),
         seconds: 0.0,
     };
     for &n in &e.train_sets {
-        let l = super::with_candidates(loaded, n)?;
-        let data = out.join(format!("data-{n}"));
+        let (l, folder) = super::training_scenario(loaded, n, &n.to_string())?;
+        let data = out.join(folder);
         let setup = Setup::build(&l, packages)?;
         super::ensure_dataset(&setup, &data, progress)?;
         let planned = setup.planned(&data)?;
@@ -107,7 +114,12 @@ pub fn run(
         let d = fit(&planned, ModelKind::Pair, 1.0, opts, progress)?;
         f.save(&out.join(format!("model-{n}.safetensors")))?;
         d.save(&out.join(format!("pair-model-{n}.safetensors")))?;
-        for (method, s) in evaluate::all(&f, &d, &eval.grasps, test, d_test).map_err(bad)? {
+        let geometry = eval.geometry(&f.meta.encoding)?;
+        let cands = Candidates {
+            grasps: &eval.grasps,
+            geometry: &geometry,
+        };
+        for (method, s) in evaluate::all(&f, &d, cands, test, d_test).map_err(bad)? {
             table.rows.push(Row {
                 method,
                 train_candidates: n,
@@ -180,6 +192,13 @@ impl Table3 {
             "\nEvaluated on {} candidates ({} pose pairs, {} poses).",
             self.eval_candidates, self.eval_pairs, self.eval_poses
         );
+        if let Some(p) = self.grasp_pool {
+            s += &format!(
+                " Fresh grasps: each model trained on as many grasps per pose as its size, \
+                 drawn afresh at each pose from a pool of {p} (the same poses and samples as \
+                 the fixed set); the overlap below is against the pool."
+            );
+        }
         for o in &self.overlap {
             s += &format!(
                 " Against {}: {:.1} % of them within 5 mm and 10 deg of a training grasp, \

@@ -10,6 +10,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use super::figures::Prf;
+use crate::learning::encoding::Candidates;
 use crate::learning::evaluate::{self, Predictor};
 use crate::learning::fit::{ModelKind, fit_sources};
 use crate::scenario::{LoadedScenario, ScenarioError};
@@ -53,6 +54,10 @@ pub struct Table4 {
     pub rows: Vec<Row>,
     /// The objects' data, in `experiment.objects` order.
     pub objects: Vec<ObjectData>,
+    /// With fresh grasps (`experiment.grasp_pool`): the pool each object's training poses draw
+    /// their grasps from, as many per pose as its candidate set has; `None`: the fixed sets.
+    #[serde(default)]
+    pub grasp_pool: Option<usize>,
     /// The models' hidden layer widths.
     pub hidden: Vec<usize>,
     /// Wall time of the whole experiment, seconds.
@@ -107,6 +112,7 @@ pub fn run(
     let mut scenarios = Vec::new();
     let mut planned = Vec::new();
     let mut objects = Vec::new();
+    let mut pools = Vec::new();
     for (i, o) in e.objects.iter().enumerate() {
         let l = object_scenario(loaded, i);
         let data = out.join(format!("data-{}", o.name));
@@ -129,8 +135,20 @@ pub fn run(
             candidates: n,
             shared_rate: 100.0 * shared as f64 / (d_test.len() / 2 * n).max(1) as f64,
         });
+        // with fresh grasps, the models train on a pool dataset at the same poses instead
+        let pool = match e.grasp_pool {
+            Some(_) => {
+                let (tl, folder) = super::training_scenario(&l, n, &o.name)?;
+                let setup = Setup::build(&tl, packages)?;
+                let dir = out.join(folder);
+                super::ensure_dataset(&setup, &dir, progress)?;
+                Some(setup.planned(&dir)?)
+            }
+            None => None,
+        };
         scenarios.push(l);
         planned.push(p);
+        pools.push(pool);
     }
     let index = |name: &str| {
         e.objects
@@ -140,9 +158,17 @@ pub fn run(
     };
     let mut opts = loaded.scenario.learning.clone();
     opts.placement_onehot = false;
+    if e.grasp_pool.is_some() {
+        // as many fresh grasps a pose as the smallest fixed set has (one count for all: the
+        // objects share the sampler's settings)
+        opts.grasps_per_pose = objects.iter().map(|o| o.candidates).min();
+    }
     let mut rows = Vec::new();
     for combo in &e.train_combos {
-        let sources: Vec<_> = combo.iter().map(|n| &planned[index(n)]).collect();
+        let sources: Vec<_> = combo
+            .iter()
+            .map(|n| pools[index(n)].as_ref().unwrap_or(&planned[index(n)]))
+            .collect();
         let f = fit_sources(&sources, ModelKind::Feasibility, 1.0, &opts, progress)?;
         let d = fit_sources(&sources, ModelKind::Pair, 1.0, &opts, progress)?;
         let train = combo.join("+");
@@ -150,7 +176,12 @@ pub fn run(
             let (l, p) = (&scenarios[index(name)], &planned[index(name)]);
             let bad = |e: evaluate::EvaluateError| l.invalid_field("learning", e.to_string());
             let (test, d_test) = (p.set("test")?, p.set("d_test")?);
-            for (method, s) in evaluate::all(&f, &d, &p.grasps, test, d_test).map_err(bad)? {
+            let geometry = p.geometry(&f.meta.encoding)?;
+            let cands = Candidates {
+                grasps: &p.grasps,
+                geometry: &geometry,
+            };
+            for (method, s) in evaluate::all(&f, &d, cands, test, d_test).map_err(bad)? {
                 rows.push(Row {
                     method,
                     train: train.clone(),
@@ -164,6 +195,7 @@ pub fn run(
     Ok(Table4 {
         rows,
         objects,
+        grasp_pool: e.grasp_pool,
         hidden: opts.hidden.clone(),
         seconds: t0.elapsed().as_secs_f64(),
     })
@@ -214,6 +246,14 @@ impl Table4 {
             );
         }
         s.pop();
-        s + ".\n"
+        s += ".";
+        if let Some(p) = self.grasp_pool {
+            s += &format!(
+                " Fresh grasps: each object's models trained on as many grasps per pose as its \
+                 candidate set has, drawn afresh at each pose from a pool of {p} (the same poses \
+                 and samples), and scored on its candidate set."
+            );
+        }
+        s + "\n"
     }
 }

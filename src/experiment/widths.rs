@@ -4,6 +4,7 @@
 use std::time::Instant;
 
 use crate::grasps::GraspSet;
+use crate::learning::encoding::Candidates;
 use crate::learning::evaluate;
 use crate::learning::fit::{ModelKind, Planned, fit};
 use crate::learning::predict::EnergyScorer;
@@ -60,8 +61,13 @@ pub fn run(
         let t = Instant::now();
         let m = fit(planned, ModelKind::Feasibility, 1.0, &opts, progress)?;
         let train_seconds = t.elapsed().as_secs_f64();
-        let f = evaluate::feasibility(&m, &planned.grasps, test).map_err(bad)?;
-        let (j, _) = evaluate::joint_and_conjunction(&m, &planned.grasps, d_test).map_err(bad)?;
+        let geometry = planned.geometry(&m.meta.encoding)?;
+        let cands = Candidates {
+            grasps: &planned.grasps,
+            geometry: &geometry,
+        };
+        let f = evaluate::feasibility(&m, cands, test).map_err(bad)?;
+        let (j, _) = evaluate::joint_and_conjunction(&m, cands, d_test).map_err(bad)?;
         let scorer = EnergyScorer::new(m.mlp.clone(), m.meta.encoding.clone(), &timed)
             .map_err(|e| bad(e.into()))?;
         rows.push(WidthRow {

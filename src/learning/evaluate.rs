@@ -6,11 +6,11 @@
 //! - L: shared when both energies are below h_f, over the same pairs;
 //! - D: shared when the pair model's E(T_init, T_goal, g, w) < h_s', over the same pairs.
 
+use super::encoding::Candidates;
 use super::model::EnergyModel;
 use super::predict::EnergyScorer;
 use super::thresholds::Scores;
 use crate::dataset::PoseSet;
-use crate::grasps::GraspSet;
 
 /// The predictors of the paper's tables.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -58,7 +58,7 @@ impl Scored {
 /// (what F thresholds).
 pub fn per_pose_energies(
     model: &EnergyModel,
-    grasps: &GraspSet,
+    grasps: Candidates<'_>,
     set: &PoseSet,
 ) -> Result<Scored, EvaluateError> {
     let scorer = pose_scorer(model, grasps)?;
@@ -77,7 +77,7 @@ pub fn per_pose_energies(
 /// exactly when the larger is).
 pub fn joint_and_larger_energies(
     model: &EnergyModel,
-    grasps: &GraspSet,
+    grasps: Candidates<'_>,
     pairs: &PoseSet,
 ) -> Result<(Scored, Scored), EvaluateError> {
     let scorer = pose_scorer(model, grasps)?;
@@ -116,7 +116,7 @@ pub fn synthesised_joint(per_pose: &Scored, n: usize) -> Scored {
 /// (what D thresholds).
 pub fn pair_model_energies(
     model: &EnergyModel,
-    grasps: &GraspSet,
+    grasps: Candidates<'_>,
     pairs: &PoseSet,
 ) -> Result<Scored, EvaluateError> {
     if !model.meta.encoding.pair {
@@ -138,7 +138,7 @@ pub fn pair_model_energies(
 /// F over the poses of `set`.
 pub fn feasibility(
     model: &EnergyModel,
-    grasps: &GraspSet,
+    grasps: Candidates<'_>,
     set: &PoseSet,
 ) -> Result<Scores, EvaluateError> {
     Ok(per_pose_energies(model, grasps, set)?.at(model.meta.thresholds.h_f))
@@ -147,7 +147,7 @@ pub fn feasibility(
 /// J and L over the pairs of `pairs` (poses 2k, 2k + 1).
 pub fn joint_and_conjunction(
     model: &EnergyModel,
-    grasps: &GraspSet,
+    grasps: Candidates<'_>,
     pairs: &PoseSet,
 ) -> Result<(Scores, Scores), EvaluateError> {
     let t = &model.meta.thresholds;
@@ -158,7 +158,7 @@ pub fn joint_and_conjunction(
 /// D over the pairs of `pairs`.
 pub fn direct(
     model: &EnergyModel,
-    grasps: &GraspSet,
+    grasps: Candidates<'_>,
     pairs: &PoseSet,
 ) -> Result<Scores, EvaluateError> {
     Ok(pair_model_energies(model, grasps, pairs)?.at(model.meta.thresholds.h_s))
@@ -169,7 +169,7 @@ pub fn direct(
 pub fn all(
     feasibility_model: &EnergyModel,
     pair_model: &EnergyModel,
-    grasps: &GraspSet,
+    grasps: Candidates<'_>,
     poses: &PoseSet,
     pairs: &PoseSet,
 ) -> Result<[(Predictor, Scores); 4], EvaluateError> {
@@ -191,7 +191,7 @@ pub fn all(
 pub fn on_synthesised_pairs(
     feasibility_model: &EnergyModel,
     pair_model: &EnergyModel,
-    grasps: &GraspSet,
+    grasps: Candidates<'_>,
     set: &PoseSet,
     cap: usize,
 ) -> Result<([(Predictor, Scores); 3], usize), EvaluateError> {
@@ -237,7 +237,7 @@ pub fn on_synthesised_pairs(
     ))
 }
 
-fn pose_scorer(model: &EnergyModel, grasps: &GraspSet) -> Result<EnergyScorer, EvaluateError> {
+fn pose_scorer(model: &EnergyModel, grasps: Candidates<'_>) -> Result<EnergyScorer, EvaluateError> {
     if model.meta.encoding.pair {
         return Err(EvaluateError::Kind("pair"));
     }

@@ -11,7 +11,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::encoding::{Encoding, encode_pairs, encode_set};
+use super::encoding::{Candidates, Encoding, RowGrasps, encode_pairs, encode_set};
 use super::model::{EnergyModel, EpochFigures, MODEL_FORMAT, ModelMeta, Thresholds};
 use super::pairs::{THRESHOLD_ROWS, joint_of_pairs};
 use super::thresholds::best_f1;
@@ -37,6 +37,23 @@ pub enum FitError {
     /// The share of the training split to train on is outside (0, 1].
     #[error("the training fraction must be in (0, 1], got {0}")]
     Fraction(f64),
+    /// The encoding reads the object's shape, and the dataset was loaded without it.
+    #[error("{}: the encoding reads the object's shape around each grasp, and none was given", .0.display())]
+    NoObject(PathBuf),
+    /// Fresh grasps per pose asked for beyond the dataset's candidates.
+    #[error(
+        "{}: learning.grasps_per_pose is {per_pose}, but the dataset labels only {grasps} \
+         candidates",
+        dir.display()
+    )]
+    GraspsPerPose {
+        /// The dataset.
+        dir: PathBuf,
+        /// The scenario's `grasps_per_pose`.
+        per_pose: usize,
+        /// The dataset's candidates.
+        grasps: usize,
+    },
     /// Datasets fitted together that a model cannot read alike.
     #[error(
         "{}: this dataset's encoding ({found:?}) differs from {}'s ({expected:?}): use the same \
@@ -48,11 +65,11 @@ pub enum FitError {
         /// The dataset that differs.
         dir: PathBuf,
         /// Its encoding.
-        found: Encoding,
+        found: Box<Encoding>,
         /// The first dataset.
         first: PathBuf,
         /// The first dataset's encoding.
-        expected: Encoding,
+        expected: Box<Encoding>,
     },
 }
 
@@ -87,6 +104,8 @@ pub struct Planned {
     pub jaw_max: f64,
     /// The folder it was read from, for messages.
     pub dir: PathBuf,
+    /// The object in its own frame, as it collides: what geometry patches are read from.
+    pub object: Option<crate::collision::shapes::PlacedShape>,
 }
 
 impl Planned {
@@ -98,7 +117,25 @@ impl Planned {
             data,
             jaw_max,
             dir: dir.to_path_buf(),
+            object: None,
         })
+    }
+
+    /// The same dataset with the object's shape (its own frame), for encodings that read it.
+    pub fn with_object(self, object: crate::collision::shapes::PlacedShape) -> Self {
+        Self {
+            object: Some(object),
+            ..self
+        }
+    }
+
+    /// Every candidate's geometry patch under `enc` (nothing when it has none).
+    pub fn geometry(&self, enc: &Encoding) -> Result<Vec<f32>, FitError> {
+        match (&enc.geometry, &self.object) {
+            (None, _) => Ok(Vec::new()),
+            (Some(p), Some(shape)) => Ok(p.describe(shape, &self.grasps)),
+            (Some(_), None) => Err(FitError::NoObject(self.dir.clone())),
+        }
     }
 
     /// A split, refused when empty.
@@ -125,6 +162,8 @@ impl Planned {
             world_grasp: opts.world_grasp,
             object_grasp: opts.object_grasp,
             world_approach: opts.world_grasp && opts.world_approach,
+            object_pose: opts.object_pose,
+            geometry: opts.geometry,
             ..Encoding::pose(placements, self.jaw_max)
         }
     }
@@ -192,9 +231,9 @@ pub fn fit_sources(
         if s.encoding(kind, opts) != enc {
             return Err(FitError::Encoding {
                 dir: s.dir.clone(),
-                found: s.encoding(kind, opts),
+                found: Box::new(s.encoding(kind, opts)),
                 first: first.dir.clone(),
-                expected: enc,
+                expected: Box::new(enc),
             });
         }
     }
@@ -202,25 +241,47 @@ pub fn fit_sources(
         ModelKind::Feasibility => set.len(),
         ModelKind::Pair => set.len() / 2,
     };
-    let encode = |set: &PoseSet, grasps: &GraspSet, units: usize| match kind {
-        ModelKind::Feasibility => encode_set(set, &enc, grasps, 0..units),
-        ModelKind::Pair => encode_pairs(set, &enc, grasps, 0..units),
+    let encode = |set: &PoseSet, c: Candidates, units: usize, pick: RowGrasps| match kind {
+        ModelKind::Feasibility => encode_set(set, &enc, c.grasps, c.geometry, 0..units, pick),
+        ModelKind::Pair => encode_pairs(set, &enc, c.grasps, c.geometry, 0..units, pick),
     };
     // train, test and validation rows and labels
     let (mut xt, mut xs, mut xv) = (Vec::<f32>::new(), Vec::new(), Vec::new());
     let (mut yt, mut ys, mut yv) = (Vec::<bool>::new(), Vec::new(), Vec::new());
     // each source's validation rows: (first row, poses, grasps), for the pairs that pick h_s
     let mut val_blocks = Vec::new();
-    for s in sources {
+    for (k, s) in sources.iter().enumerate() {
         let [train, test, val] = splits(s, kind)?;
         let grasps = &s.grasps;
+        let geometry = s.geometry(&enc)?;
+        let cands = Candidates {
+            grasps,
+            geometry: &geometry,
+        };
+        if let Some(per_pose) = opts.grasps_per_pose.filter(|&p| p > grasps.len()) {
+            return Err(FitError::GraspsPerPose {
+                dir: s.dir.clone(),
+                per_pose,
+                grasps: grasps.len(),
+            });
+        }
+        let fresh = opts
+            .grasps_per_pose
+            .map_or(RowGrasps::All, |per_pose| RowGrasps::Fresh {
+                per_pose,
+                seed: crate::hash::stage_seed(opts.seed, &format!("fresh grasps/{k}")),
+            });
         val_blocks.push((yv.len(), units(val), grasps.len()));
         let m = ((units(train) as f64 * fraction).ceil() as usize).clamp(1, units(train));
-        for ((x, y), (set, n)) in [(&mut xt, &mut yt), (&mut xs, &mut ys), (&mut xv, &mut yv)]
+        for ((x, y), (set, n, pick)) in [(&mut xt, &mut yt), (&mut xs, &mut ys), (&mut xv, &mut yv)]
             .into_iter()
-            .zip([(train, m), (test, units(test)), (val, units(val))])
+            .zip([
+                (train, m, fresh),
+                (test, units(test), RowGrasps::All),
+                (val, units(val), RowGrasps::All),
+            ])
         {
-            let (a, b) = encode(set, grasps, n);
+            let (a, b) = encode(set, cands, n, pick);
             x.extend(a);
             y.extend(b);
         }

@@ -4,6 +4,7 @@
 pub mod encoding;
 pub mod evaluate;
 pub mod fit;
+pub mod geometry;
 #[cfg(test)]
 mod loss;
 pub mod mlp;

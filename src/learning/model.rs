@@ -105,6 +105,10 @@ impl ModelMeta {
                 "encoding.jaw_max is {jaw}, must be finite and > 0 (metres)"
             ));
         }
+        if let Some(g) = &self.encoding.geometry {
+            g.validate()
+                .map_err(|m| format!("encoding.geometry: {m}"))?;
+        }
         for (name, h) in [("h_f", self.thresholds.h_f), ("h_s", self.thresholds.h_s)] {
             if !h.is_finite() {
                 return Err(format!("thresholds.{name} is {h}, must be finite"));
@@ -226,7 +230,10 @@ impl EnergyModel {
         })
     }
 
-    /// Reads a model; with `grasp_hash`, refuses one trained on another grasp set.
+    /// Reads a model; with `grasp_hash`, refuses one trained on another grasp set, unless its
+    /// encoding has no pose block: such a model sees a grasp only through where it puts the
+    /// gripper (and the object's shape around it), is trained to carry across grasps and
+    /// objects, and scores any candidate set.
     pub fn load(path: &Path, grasp_hash: Option<&str>) -> Result<Self, ModelError> {
         let bad = |message: String| ModelError::Bad {
             path: path.to_path_buf(),
@@ -253,6 +260,7 @@ impl EnergyModel {
             )));
         }
         if let Some(h) = grasp_hash
+            && meta.encoding.object_pose
             && h != meta.grasp_hash
         {
             return Err(bad(format!(
@@ -353,6 +361,17 @@ mod tests {
             e.contains("m.safetensors") && e.contains("grasp set"),
             "{e}"
         );
+        // without the pose block, a model scores any grasp set
+        let mut general = model();
+        general.meta.encoding.object_pose = false;
+        general.meta.encoding.world_grasp = true;
+        general.meta.sizes[0] = general.meta.encoding.row_len();
+        general.mlp = Mlp::random(&general.meta.sizes, 5);
+        general.save(&p).unwrap();
+        assert_eq!(
+            EnergyModel::load(&p, Some("fedcba9876543210")).unwrap(),
+            general
+        );
         std::fs::write(&p, b"garbage").unwrap();
         assert!(EnergyModel::load(&p, None).is_err());
     }
@@ -381,6 +400,12 @@ mod tests {
         let mut m = model();
         m.meta.encoding.placements = usize::MAX;
         assert!(refused(&m, "p.safetensors").contains("placements"));
+        let mut m = model();
+        m.meta.encoding.geometry = Some(crate::learning::geometry::GeometryPatch {
+            grid: 0,
+            ..Default::default()
+        });
+        assert!(refused(&m, "geo.safetensors").contains("encoding.geometry"));
         let mut m = model();
         m.meta.grasps = 0;
         assert!(refused(&m, "g0.safetensors").contains("grasps"));

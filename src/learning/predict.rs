@@ -1,9 +1,8 @@
 //! Scoring grasp candidates with an energy model: per-pose energies (F, L), the joint energy of a
 //! pose pair (J: one batched pass of 2N rows), and the picks J^R and J^O.
 
-use super::encoding::Encoding;
+use super::encoding::{Candidates, Encoding};
 use super::mlp::{Mlp, matmul_t};
-use crate::grasps::GraspSet;
 use crate::math::Iso;
 
 /// An energy network bound to one grasp set, with what does not change between queries
@@ -43,14 +42,40 @@ pub enum ScorerError {
     /// The last layer does not have one output; holds its count.
     #[error("the network's last layer has {0} outputs, an energy model has 1")]
     Outputs(usize),
+    /// The candidates' geometry patches do not fit the encoding: it takes `want` values in all
+    /// (none without a patch), `got` were given.
+    #[error(
+        "the model reads the object's shape around each grasp: {want} patch values were \
+         needed, {got} given"
+    )]
+    Geometry {
+        /// Values the encoding needs for these candidates.
+        want: usize,
+        /// Values given.
+        got: usize,
+    },
     /// A layer (0-based) has no inputs or no outputs.
     #[error("the network's layer {0} has width 0")]
     EmptyLayer(usize),
 }
 
 impl EnergyScorer {
-    /// Binds `mlp` to `grasps`, checking the widths against `encoding`.
-    pub fn new(mlp: Mlp, encoding: Encoding, grasps: &GraspSet) -> Result<Self, ScorerError> {
+    /// Binds `mlp` to `grasps` (a grasp set, or candidates with their geometry patches when
+    /// the encoding has them), checking the widths against `encoding`.
+    pub fn new<'a>(
+        mlp: Mlp,
+        encoding: Encoding,
+        grasps: impl Into<Candidates<'a>>,
+    ) -> Result<Self, ScorerError> {
+        let cands: Candidates = grasps.into();
+        let want = cands.len() * encoding.geometry_len();
+        if cands.geometry.len() != want {
+            return Err(ScorerError::Geometry {
+                want,
+                got: cands.geometry.len(),
+            });
+        }
+        let grasps = cands.grasps;
         if mlp.inputs() != encoding.row_len() {
             return Err(ScorerError::Width {
                 got: mlp.inputs(),
@@ -74,8 +99,9 @@ impl EnergyScorer {
         let gk = l.inputs - off;
         let mut rows = Vec::with_capacity(n * gk);
         let mut grasp_world = Vec::with_capacity(n * encoding.world_len());
-        for g in &grasps.grasps {
-            encoding.push_grasp(&mut rows, &g.pose, g.width);
+        for (j, g) in grasps.grasps.iter().enumerate() {
+            let patch = encoding.geometry_of(cands.geometry, j);
+            encoding.push_grasp(&mut rows, &g.pose, g.width, patch);
             if encoding.world_grasp {
                 encoding.push_world_block(&mut grasp_world, &g.pose);
             }
@@ -247,7 +273,7 @@ pub fn energy_order(joint: &[f32], predicted: &[u32]) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grasps::Grasp;
+    use crate::grasps::{Grasp, GraspSet};
     use crate::math::iso_from_xyz_rpy;
 
     fn set(n: usize) -> GraspSet {
@@ -320,7 +346,7 @@ mod tests {
             for (j, g) in set(300).grasps.iter().enumerate() {
                 let row = |c: (Iso, usize)| {
                     let mut r = Vec::new();
-                    s.encoding.push_row(&mut r, &[c], &g.pose, g.width);
+                    s.encoding.push_row(&mut r, &[c], &g.pose, g.width, &[]);
                     s.mlp.forward(&r, 1)[0]
                 };
                 let want = row(init) + row(goal);
@@ -331,6 +357,53 @@ mod tests {
                     joint[j]
                 );
             }
+        }
+    }
+
+    #[test]
+    fn geometry_patches_and_no_pose_block_score_as_their_rows() {
+        // a model across objects: no pose block, the world block, a 2 x 2 patch per grasp
+        let n = 7;
+        let encoding = Encoding {
+            world_grasp: true,
+            world_approach: true,
+            object_grasp: false,
+            object_pose: false,
+            geometry: Some(crate::learning::geometry::GeometryPatch {
+                grid: 2,
+                ..Default::default()
+            }),
+            ..Encoding::pose(0, 0.104)
+        };
+        let grasps = set(n);
+        let geometry: Vec<f32> = (0..4 * n).map(|k| (k % 5) as f32 * 0.2).collect();
+        let mlp = Mlp::random(&[encoding.row_len(), 16, 1], 9);
+        let bare = EnergyScorer::new(mlp.clone(), encoding.clone(), &grasps);
+        assert!(matches!(
+            bare,
+            Err(ScorerError::Geometry { want: 28, got: 0 })
+        ));
+        let cands = Candidates {
+            grasps: &grasps,
+            geometry: &geometry,
+        };
+        let s = EnergyScorer::new(mlp, encoding.clone(), cands).unwrap();
+        let (init, goal) = (pose(INIT), pose(GOAL));
+        let joint = s.joint(init, goal);
+        for (j, g) in grasps.grasps.iter().enumerate() {
+            let row = |c: (Iso, usize)| {
+                let mut r = Vec::new();
+                let patch = encoding.geometry_of(&geometry, j);
+                encoding.push_row(&mut r, &[c], &g.pose, g.width, patch);
+                assert_eq!(r.len(), 12 + 4 + 1);
+                s.mlp.forward(&r, 1)[0]
+            };
+            let want = row(init) + row(goal);
+            assert!(
+                (joint[j] - want).abs() < 1e-4 * want.abs().max(1.0),
+                "grasp {j}: {} vs {want}",
+                joint[j]
+            );
         }
     }
 
@@ -362,7 +435,8 @@ mod tests {
         let e = s.pair_energies(init, goal);
         for (j, g) in set(13).grasps.iter().enumerate() {
             let mut r = Vec::new();
-            s.encoding.push_row(&mut r, &[init, goal], &g.pose, g.width);
+            s.encoding
+                .push_row(&mut r, &[init, goal], &g.pose, g.width, &[]);
             let want = s.mlp.forward(&r, 1)[0];
             assert!(
                 (e[j] - want).abs() < 1e-4 * want.abs().max(1.0),

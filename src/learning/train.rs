@@ -58,7 +58,20 @@ pub struct TrainOptions {
     /// With `world_grasp`, encode the TCP's approach axis in the world as well (see
     /// `encoding`).
     pub world_approach: bool,
-    /// Seeds the weights, the shuffles and dropout.
+    /// Encode the object's pose and placement (the paper's encoding). Off (with `world_grasp`),
+    /// a row says nothing about which face of which object is down: the grasp is seen through
+    /// where it puts the gripper and, with `geometry`, through the object's shape around it.
+    pub object_pose: bool,
+    /// Encode the object's shape around each grasp as a depth image in the TCP frame (see
+    /// `geometry`); `None` (the default): no shape inputs.
+    pub geometry: Option<super::geometry::GeometryPatch>,
+    /// Train on this many grasps per training pose (per pair for D), drawn afresh at each
+    /// from the dataset's candidates, which then stand for a pool: a few grasps at many poses,
+    /// each pose its own, instead of the same candidate set at every pose. The test and
+    /// validation splits keep every candidate. `None` (the default): every candidate at every
+    /// training pose, the paper's data.
+    pub grasps_per_pose: Option<usize>,
+    /// Seeds the weights, the shuffles, dropout and the fresh grasps.
     pub seed: u64,
 }
 
@@ -80,6 +93,9 @@ impl Default for TrainOptions {
             placement_onehot: true,
             object_grasp: true,
             world_approach: true,
+            object_pose: true,
+            geometry: None,
+            grasps_per_pose: None,
             seed: 0,
         }
     }

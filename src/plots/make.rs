@@ -125,7 +125,7 @@ fn thresholds(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
     let (model_path, model, planned) = model_and_data(inputs, What::Thresholds)?;
     let t = model.meta.thresholds;
     let val = planned.set("validation")?;
-    let per = predictors::per_pose(&model, &planned.grasps, val).map_err(at(model_path))?;
+    let per = predictors::per_pose(&model, &planned, val).map_err(at(model_path))?;
     let joint = crate::learning::evaluate::synthesised_joint(&per, planned.grasps.len());
     let fig = ThresholdsFigure {
         curves: vec![
@@ -159,13 +159,13 @@ fn pr(inputs: &Inputs, out: &Path) -> Result<Made, PlotError> {
     let grasps = &planned.grasps;
     let test = planned.set("test")?;
     let d_test = planned.set("d_test")?;
-    let per = predictors::per_pose(&model, grasps, test).map_err(at(model_path))?;
+    let per = predictors::per_pose(&model, &planned, test).map_err(at(model_path))?;
     let (joint, max) =
-        predictors::joint_and_conjunction(&model, grasps, d_test).map_err(at(model_path))?;
+        predictors::joint_and_conjunction(&model, &planned, d_test).map_err(at(model_path))?;
     let mut curves = vec![predictors::pr_curve(Predictor::J, &joint, t.h_s)];
     if let Some(p) = inputs.pair_model {
         let d = EnergyModel::load(p, Some(&grasps.hash_hex()))?;
-        let scored = predictors::direct(&d, grasps, d_test).map_err(at(p))?;
+        let scored = predictors::direct(&d, &planned, d_test).map_err(at(p))?;
         curves.push(predictors::pr_curve(
             Predictor::D,
             &scored,

@@ -143,6 +143,19 @@ impl LoadedScenario {
         if l.batch < 2 {
             return Err(self.invalid("learning.batch", "must be at least 2"));
         }
+        if !(l.object_pose || l.world_grasp) {
+            return Err(self.invalid(
+                "learning.object_pose",
+                "with world_grasp off too, rows would not say where the grasp is",
+            ));
+        }
+        if let Some(g) = &l.geometry {
+            g.validate()
+                .map_err(|m| self.invalid("learning.geometry", m))?;
+        }
+        if l.grasps_per_pose == Some(0) {
+            return Err(self.invalid("learning.grasps_per_pose", "must be at least 1"));
+        }
         let e = &self.scenario.experiment;
         if let Some(f) = e.fractions.iter().find(|f| !(**f > 0.0 && **f <= 1.0)) {
             return Err(self.invalid(
@@ -155,6 +168,9 @@ impl LoadedScenario {
         }
         if e.candidate_sets.contains(&0) {
             return Err(self.invalid("experiment.candidate_sets", "sizes must be positive"));
+        }
+        if e.grasp_pool == Some(0) {
+            return Err(self.invalid("experiment.grasp_pool", "must be at least 1"));
         }
         if e.trials == 0 {
             return Err(self.invalid("experiment.trials", "must be at least 1"));

@@ -24,6 +24,12 @@ pub struct ExperimentOptions {
     /// Table III: (pose, grasp) samples of the unseen set's `test` and (pair, grasp) samples of
     /// its `d_test` split. The paper used 5k.
     pub eval_samples: usize,
+    /// Tables III and IV: train on fresh grasps. Each object's training data then labels a pool
+    /// of this many candidates (the scenario's sampler with this count), and each model trains
+    /// on as many grasps per pose, drawn afresh at each pose from the pool, as its candidate set
+    /// has (Table III: each training size; Table IV: the scenario's `count`), at the same poses
+    /// and samples as the fixed set. `None` (the default): the paper's fixed candidate sets.
+    pub grasp_pool: Option<usize>,
     /// Table IV: the objects, each named by a short key (the paper's Bt, Bn, Mg, Pd).
     pub objects: Vec<NamedObject>,
     /// Table IV: the object combinations models are trained on.
@@ -45,6 +51,7 @@ impl Default for ExperimentOptions {
             train_sets: vec![57, 83, 109, 352],
             eval_set: 922,
             eval_samples: 5000,
+            grasp_pool: None,
             objects: Vec::new(),
             train_combos: Vec::new(),
             test_objects: Vec::new(),

@@ -213,6 +213,10 @@ pub struct GripperSpec {
     /// Overrides the preset's (or params') `grasp_clearance` (metres).
     #[serde(default)]
     pub grasp_clearance: Option<f64>,
+    /// Overrides the preset's (or params') finger `padding` (metres): 0 checks the bare finger
+    /// boxes, as the authors' code checks its hand against the table.
+    #[serde(default)]
+    pub padding: Option<f64>,
     /// Gripper frame in the flange frame.
     #[serde(default)]
     pub mount: PoseSpec,
@@ -224,6 +228,7 @@ impl Default for GripperSpec {
             preset: Some(GripperPreset::Wrs),
             params: None,
             grasp_clearance: None,
+            padding: None,
             mount: PoseSpec::default(),
         }
     }
@@ -517,8 +522,8 @@ impl LoadedScenario {
         }
     }
 
-    /// The gripper's dimensions: `gripper.params`, else its preset's, with `grasp_clearance`
-    /// overridden when given; checked (see [`GripperParams::validate`]).
+    /// The gripper's dimensions: `gripper.params`, else its preset's, with `grasp_clearance` and
+    /// `padding` overridden when given; checked (see [`GripperParams::validate`]).
     pub fn gripper_params(&self) -> Result<GripperParams, ScenarioError> {
         let g = &self.scenario.gripper;
         let mut params = match (&g.params, g.preset) {
@@ -528,6 +533,9 @@ impl LoadedScenario {
         };
         if let Some(c) = g.grasp_clearance {
             params.grasp_clearance = c;
+        }
+        if let Some(p) = g.padding {
+            params.padding = p;
         }
         params
             .validate()

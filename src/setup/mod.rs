@@ -188,6 +188,20 @@ impl Setup {
             .ok_or_else(|| self.invalid("object", format!("{what} needs an object")))
     }
 
+    /// Every candidate's geometry patch under `enc` (see [`crate::learning::geometry`]): empty
+    /// when the encoding has none, `None` when it has one and the scenario has no object.
+    pub fn geometry(
+        &self,
+        enc: &crate::learning::encoding::Encoding,
+        grasps: &GraspSet,
+    ) -> Option<Vec<f32>> {
+        match (&enc.geometry, self.object_shape()) {
+            (None, _) => Some(Vec::new()),
+            (Some(p), Some(shape)) => Some(p.describe(shape, grasps)),
+            (Some(_), None) => None,
+        }
+    }
+
     /// The object's collision shape in its own frame, if the scenario has an object.
     pub fn object_shape(&self) -> Option<&PlacedShape> {
         self.object.as_ref().map(|o| &o.shape)
@@ -280,10 +294,15 @@ impl Setup {
         }
     }
 
-    /// The dataset in `dir`, read with the scenario's grasp set (refused when it labels another).
+    /// The dataset in `dir`, read with the scenario's grasp set (refused when it labels another)
+    /// and the object's shape (for encodings that read it).
     pub fn planned(&self, dir: &Path) -> Result<Planned, SetupError> {
         let grasps = self.grasps()?.clone();
-        Ok(Planned::load(dir, grasps, self.gripper.params.jaw_max)?)
+        let planned = Planned::load(dir, grasps, self.gripper.params.jaw_max)?;
+        Ok(match self.object_shape() {
+            Some(shape) => planned.with_object(shape.clone()),
+            None => planned,
+        })
     }
 
     /// The grasp candidates (made on first use): loaded from the scenario's file, or sampled on
@@ -407,7 +426,8 @@ impl Setup {
                 bad("a pair (D) model: J^R and J^O need the feasibility model".into()).into(),
             );
         }
-        if enc.placements != placements.len() {
+        // a model without the placement one-hot (one trained across objects) has no count
+        if enc.object_pose && enc.placements != 0 && enc.placements != placements.len() {
             return Err(bad(format!(
                 "trained on {} placements, the scenario's object has {}",
                 enc.placements,
@@ -415,7 +435,14 @@ impl Setup {
             ))
             .into());
         }
-        let scorer = crate::learning::predict::EnergyScorer::new(model.mlp, enc.clone(), grasps)
+        let geometry = self
+            .geometry(enc, grasps)
+            .ok_or_else(|| bad("the model reads the object's shape: give an object".into()))?;
+        let cands = crate::learning::encoding::Candidates {
+            grasps,
+            geometry: &geometry,
+        };
+        let scorer = crate::learning::predict::EnergyScorer::new(model.mlp, enc.clone(), cands)
             .map_err(|e| bad(e.to_string()))?;
         let resource = crate::resources::EnergyModelResource {
             scorer,

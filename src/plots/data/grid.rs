@@ -7,6 +7,7 @@ use rayon::prelude::*;
 use crate::collision::Scratch;
 use crate::geometry::poses::TablePose;
 use crate::grasps::GraspSet;
+use crate::learning::encoding::{Candidates, Encoding};
 use crate::learning::model::EnergyModel;
 use crate::learning::predict::EnergyScorer;
 use crate::plots::PlotError;
@@ -54,7 +55,8 @@ pub fn energy_grid(
         ));
     }
     let placements = setup.placements()?;
-    if enc.placements != placements.len() {
+    // a model without the placement one-hot (one trained across objects) has no count
+    if enc.object_pose && enc.placements != 0 && enc.placements != placements.len() {
         return Err(PlotError::Model(format!(
             "trained on {} placements, the scenario's object has {}",
             enc.placements,
@@ -131,13 +133,18 @@ pub fn energy_grid(
             )));
         }
         Some(g) => g,
-        None => favourite(model, grasps, &poses, &xs, &ys, &workspace)?,
+        None => favourite(setup, model, grasps, &poses, &xs, &ys, &workspace)?,
     };
     let grasp = grasps.grasps[id].clone();
     let one = GraspSet {
         grasps: vec![grasp.clone()],
     };
-    let scorer = EnergyScorer::new(model.mlp.clone(), enc.clone(), &one)
+    let geometry = patches(setup, enc, &one)?;
+    let cands = Candidates {
+        grasps: &one,
+        geometry: &geometry,
+    };
+    let scorer = EnergyScorer::new(model.mlp.clone(), enc.clone(), cands)
         .map_err(|e| PlotError::Model(e.to_string()))?;
     let energy = scorer.energies(&poses);
 
@@ -167,12 +174,20 @@ pub fn energy_grid(
     })
 }
 
+/// The candidates' geometry patches, when the model reads them.
+fn patches(setup: &Setup, enc: &Encoding, grasps: &GraspSet) -> Result<Vec<f32>, PlotError> {
+    setup.geometry(enc, grasps).ok_or_else(|| {
+        PlotError::Model("the model reads the object's shape: the scenario has no object".into())
+    })
+}
+
 /// Poses the default grasp is chosen on, at most.
 const CHOICE_POSES: usize = 200;
 
 /// The grasp of lowest mean energy over the grid cells inside the workspace (up to
 /// [`CHOICE_POSES`] of them, evenly spread), lowest id on ties.
 fn favourite(
+    setup: &Setup,
     model: &EnergyModel,
     grasps: &GraspSet,
     poses: &[(crate::math::Iso, usize)],
@@ -192,7 +207,12 @@ fn favourite(
     let pool = if inside.is_empty() { poses } else { &inside };
     let step = pool.len().div_ceil(CHOICE_POSES).max(1);
     let chosen: Vec<_> = pool.iter().step_by(step).copied().collect();
-    let scorer = EnergyScorer::new(model.mlp.clone(), model.meta.encoding.clone(), grasps)
+    let geometry = patches(setup, &model.meta.encoding, grasps)?;
+    let cands = Candidates {
+        grasps,
+        geometry: &geometry,
+    };
+    let scorer = EnergyScorer::new(model.mlp.clone(), model.meta.encoding.clone(), cands)
         .map_err(|e| PlotError::Model(e.to_string()))?;
     let e = scorer.energies(&chosen);
     let n = grasps.len();

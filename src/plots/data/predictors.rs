@@ -12,8 +12,10 @@
 use super::sweep::{SweepPoint, average_precision, best, pr_points, sweep, thin};
 use crate::dataset::PoseSet;
 use crate::grasps::GraspSet;
+use crate::learning::encoding::Candidates;
 pub use crate::learning::evaluate::Scored;
 use crate::learning::evaluate::{self, Predictor};
+use crate::learning::fit::Planned;
 use crate::learning::model::EnergyModel;
 use crate::plots::PlotError;
 use crate::plots::pr::PrCurve;
@@ -45,32 +47,43 @@ fn model_error(e: evaluate::EvaluateError) -> PlotError {
 /// Per-pose energies of every grasp at every pose of `set`, against its feasibility masks.
 pub fn per_pose(
     model: &EnergyModel,
-    grasps: &GraspSet,
+    planned: &Planned,
     set: &PoseSet,
 ) -> Result<Scored, PlotError> {
-    check(model, grasps, false)?;
-    evaluate::per_pose_energies(model, grasps, set).map_err(model_error)
+    check(model, &planned.grasps, false)?;
+    let geometry = planned.geometry(&model.meta.encoding)?;
+    evaluate::per_pose_energies(model, candidates(planned, &geometry), set).map_err(model_error)
+}
+
+fn candidates<'a>(planned: &'a Planned, geometry: &'a [f32]) -> Candidates<'a> {
+    Candidates {
+        grasps: &planned.grasps,
+        geometry,
+    }
 }
 
 /// For every pair of `pairs` (poses 2k, 2k + 1) and grasp: J's joint energy and L's larger
 /// energy, each against the pair's shared label.
 pub fn joint_and_conjunction(
     model: &EnergyModel,
-    grasps: &GraspSet,
+    planned: &Planned,
     pairs: &PoseSet,
 ) -> Result<(Scored, Scored), PlotError> {
-    check(model, grasps, false)?;
-    evaluate::joint_and_larger_energies(model, grasps, pairs).map_err(model_error)
+    check(model, &planned.grasps, false)?;
+    let geometry = planned.geometry(&model.meta.encoding)?;
+    evaluate::joint_and_larger_energies(model, candidates(planned, &geometry), pairs)
+        .map_err(model_error)
 }
 
 /// The pair model's energy for every pair of `pairs` and grasp, against the shared labels.
 pub fn direct(
     model: &EnergyModel,
-    grasps: &GraspSet,
+    planned: &Planned,
     pairs: &PoseSet,
 ) -> Result<Scored, PlotError> {
-    check(model, grasps, true)?;
-    evaluate::pair_model_energies(model, grasps, pairs).map_err(model_error)
+    check(model, &planned.grasps, true)?;
+    let geometry = planned.geometry(&model.meta.encoding)?;
+    evaluate::pair_model_energies(model, candidates(planned, &geometry), pairs).map_err(model_error)
 }
 
 /// The F1 (with precision and recall) curve of `scored` against h, thinned for drawing, with
