@@ -14,7 +14,7 @@ fn spheres_never_call_a_contact_free_and_say_how_often_they_are_cautious() {
     let world = &setup.world;
     let jaw_max = setup.gripper.params.jaw_max;
     let poses = setup.draw("test-spheres", 50).expect("poses");
-    for excess in [0.005, 0.02] {
+    for excess in [0.005, 0.01] {
         let spheres = RobotSpheres::new(world, excess);
         let counts: Vec<String> = spheres
             .bodies()
@@ -63,5 +63,57 @@ fn spheres_never_call_a_contact_free_and_say_how_often_they_are_cautious() {
         );
         eprintln!("cautious pairs: {pairs:?}");
         assert!(free > 0, "some configurations are free");
+        if excess == 0.005 {
+            // the bound, at a count the lanes can afford
+            assert!(rate <= 0.03, "{:.1} % conservative", 100.0 * rate);
+            assert!(total < 150, "{total} spheres");
+        }
+    }
+}
+
+#[test]
+fn every_robot_shape_lies_in_its_bodys_spheres() {
+    use sharedgrasp::{nalgebra, parry3d};
+    let loaded =
+        LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).expect("loads");
+    let setup = Setup::build(&loaded, &Default::default()).expect("builds");
+    let world = &setup.world;
+    let mut rng = common::rng(11);
+    for excess in [0.005, 0.01] {
+        let spheres = RobotSpheres::new(world, excess);
+        for (body, local, shape) in world.robot_shapes() {
+            let b = (spheres.bodies().iter())
+                .find(|b| b.body == body)
+                .expect("every robot body has spheres");
+            let support = shape.as_support_map().expect("robot shapes are convex");
+            let bb = shape.compute_local_aabb();
+            let mut points = Vec::new();
+            // the farthest points along many directions (the surface, its rims and corners),
+            // and points inside
+            while points.len() < 6000 {
+                let d = parry3d::math::Vector::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                if points.len() % 2 == 0 {
+                    points.push(support.local_support_point(d.normalize()));
+                } else {
+                    let p = bb.center() + d * bb.half_extents();
+                    if shape.contains_local_point(p) {
+                        points.push(p);
+                    }
+                }
+            }
+            for p in points {
+                let p = nalgebra::Point3::new(p.x as f64, p.y as f64, p.z as f64);
+                let at = (local * p).coords;
+                assert!(
+                    b.spheres.iter().any(|s| s.holds(&at)) && b.bound.holds(&at),
+                    "excess {excess}: {at:?} of {} is outside its spheres",
+                    world.body_name(body)
+                );
+            }
+        }
     }
 }

@@ -18,17 +18,30 @@
 //! Spheres fit flat faces badly: at a cylinder's flat ends the spheres on its axis reach up to
 //! about its radius past it, and at a box's edges about twice `excess`.
 //!
-//! The check here ([`RobotSpheres::check`]) is the scalar reference: spheres against the scene's
-//! exact shapes (parry's point query) and sphere pairs between robot bodies the allowed-collision
-//! matrix does not exempt.
+//! The check here ([`RobotSpheres::check`]) is the scalar reference: each robot body's spheres
+//! against the exact shapes of the scene (parry's point query), and for a pair of robot bodies
+//! the allowed-collision matrix does not exempt, each body's spheres against the other's exact
+//! shapes: the pair is clear when either way is. Both ways are conservative, and taking the
+//! clearer one halves how far the covers' excess counts: a sphere pair would add both bodies'
+//! excess, a sphere against a shape only one (on the quickstart draw, 5 mm covers were 9.2 %
+//! conservative with sphere pairs and 1.9 % this way).
 
 use nalgebra::{Point3, Vector3};
 use parry3d::shape::SharedShape;
 
 use super::world::{BodyKind, CollisionQuery, CollisionWorld, Hit};
+use crate::math::Iso;
 
 /// How far past the exact cover every radius reaches (metres): the shapes are single precision.
 const PAD: f64 = 1e-5;
+
+/// The robot's boxes (the base plate, the palm, the fingers) are covered at this many times the
+/// cylinders' excess. A box's cells grow as the inverse square of the excess and its cover
+/// reaches up to twice the excess past its edges, while the pairs the spheres are cautious
+/// about are mostly between cylinders: on the quickstart draw (`tests/spheres.rs`) 5 mm on the
+/// cylinders and 15 mm on the boxes gave 86 spheres and 2.2 % conservative, 5 mm on both 439
+/// spheres and 1.9 %.
+pub const BOX_EXCESS: f64 = 3.0;
 
 /// A sphere, centre and radius in metres, in the frame of the shape or body it covers.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -161,15 +174,16 @@ pub struct BodySpheres {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotSpheres {
     bodies: Vec<BodySpheres>,
-    /// Per robot shape, in the world's order: the index into `bodies` and the shape's cover in
-    /// its own frame.
-    shapes: Vec<(usize, Vec<Sphere>)>,
+    /// Per robot shape, in the world's order: the index into `bodies` and the shape's transform
+    /// in the body frame.
+    shapes: Vec<(usize, Iso)>,
     excess: f64,
 }
 
 impl RobotSpheres {
-    /// The spheres of `world`'s robot shapes, each reaching at most about `excess` metres past
-    /// its shape.
+    /// The spheres of `world`'s robot shapes: cylinders' and capsules' reaching at most about
+    /// `excess` metres past their sides, boxes' covered at [`BOX_EXCESS`] times `excess` (see
+    /// there).
     pub fn new(world: &CollisionWorld, excess: f64) -> Self {
         let mut bodies: Vec<BodySpheres> = Vec::new();
         let mut shapes = Vec::new();
@@ -188,12 +202,17 @@ impl RobotSpheres {
                     });
                     bodies.len() - 1
                 });
-            let own = cover(shape, excess);
-            bodies[i].spheres.extend(own.iter().map(|s| Sphere {
-                center: (local * Point3::from(s.center)).coords,
-                radius: s.radius,
-            }));
-            shapes.push((i, own));
+            shapes.push((i, *local));
+            let e = match shape.as_cuboid() {
+                Some(_) => BOX_EXCESS * excess,
+                None => excess,
+            };
+            bodies[i]
+                .spheres
+                .extend(cover(shape, e).iter().map(|s| Sphere {
+                    center: (local * Point3::from(s.center)).coords,
+                    radius: s.radius,
+                }));
         }
         for b in &mut bodies {
             b.bound = bounding(&b.spheres);
@@ -217,34 +236,39 @@ impl RobotSpheres {
 
     /// The robot at `query` (its configuration and jaw; the object at its pose when given)
     /// against the table, the obstacles and the object, and against itself, on the spheres: the
-    /// first contact, or `None` when every sphere is clear. Conservative: "free" here is free on
-    /// the exact shapes. The held object and a margin are not modelled yet: such a query is
-    /// answered by the exact check.
+    /// first contact, or `None` when clear. Each body's spheres are tested against the exact
+    /// shapes of the scene; a pair of robot bodies the allowed-collision matrix leaves to check
+    /// is clear when either body's spheres clear the other's exact shapes (both tests are
+    /// conservative). Conservative: "free" here is free on the exact shapes. The held object is
+    /// not modelled yet: such a query is answered by the exact check.
     pub fn check(&self, world: &CollisionWorld, query: &CollisionQuery) -> Option<Hit> {
-        if query.held.is_some() || query.margin != 0.0 {
+        if query.held.is_some() {
             return world.check(query);
         }
+        let m = query.margin;
         let placed = world.placed_elements(query);
+        let (robot, scene) = placed.split_at(self.shapes.len());
         // the robot's shapes come first, in the world's order
         let mut placed_spheres: Vec<Vec<Sphere>> = vec![Vec::new(); self.bodies.len()];
-        for ((i, own), (_, pose, _)) in self.shapes.iter().zip(&placed) {
-            let pose = crate::math::from_parry(pose);
-            placed_spheres[*i].extend(own.iter().map(|s| Sphere {
-                center: (pose * Point3::from(s.center)).coords,
-                radius: s.radius,
-            }));
+        let mut done = vec![false; self.bodies.len()];
+        for ((i, local), (_, pose, _)) in self.shapes.iter().zip(robot) {
+            if std::mem::replace(&mut done[*i], true) {
+                continue;
+            }
+            let body_pose = crate::math::from_parry(pose) * local.inverse();
+            placed_spheres[*i] = (self.bodies[*i].spheres.iter())
+                .map(|s| Sphere {
+                    center: (body_pose * Point3::from(s.center)).coords,
+                    radius: s.radius,
+                })
+                .collect();
         }
-        for (body, pose, shape) in placed.iter().skip(self.shapes.len()) {
+        for (body, pose, shape) in scene {
             for (b, spheres) in self.bodies.iter().zip(&placed_spheres) {
                 if world.allowed(b.body, *body) || grasp_clear_pair(world, query, b.body, *body) {
                     continue;
                 }
-                let hit = spheres.iter().any(|s| {
-                    let c = s.center;
-                    let p = parry3d::math::Vector::new(c.x as f32, c.y as f32, c.z as f32);
-                    (shape.distance_to_point(pose, p, true) as f64) <= s.radius
-                });
-                if hit {
+                if !clear(spheres, [(pose, shape)], m) {
                     return Some(Hit {
                         a: b.body,
                         b: *body,
@@ -258,18 +282,34 @@ impl RobotSpheres {
                 if world.allowed(a, b) {
                     continue;
                 }
-                let touch = placed_spheres[i].iter().any(|s| {
-                    placed_spheres[j]
-                        .iter()
-                        .any(|t| (s.center - t.center).norm() <= s.radius + t.radius)
-                });
-                if touch {
+                let of = |k: usize| {
+                    (robot.iter())
+                        .filter(move |(body, _, _)| *body == k)
+                        .map(|(_, pose, shape)| (pose, shape))
+                };
+                if !clear(&placed_spheres[i], of(b), m) && !clear(&placed_spheres[j], of(a), m) {
                     return Some(Hit { a, b });
                 }
             }
         }
         None
     }
+}
+
+/// Whether every one of `spheres` lies farther than `margin` from every one of `shapes` (placed
+/// in the world), by parry's point query.
+fn clear<'a>(
+    spheres: &[Sphere],
+    shapes: impl IntoIterator<Item = (&'a parry3d::math::Pose, &'a SharedShape)>,
+    margin: f64,
+) -> bool {
+    shapes.into_iter().all(|(pose, shape)| {
+        spheres.iter().all(|s| {
+            let c = s.center;
+            let p = parry3d::math::Vector::new(c.x as f32, c.y as f32, c.z as f32);
+            (shape.distance_to_point(pose, p, true) as f64) > s.radius + margin
+        })
+    })
 }
 
 /// The gripper-object pairs a query known clear of its grasp skips.
