@@ -213,7 +213,10 @@ pub use collision::enclose::{
     fitted as fitted_primitives, link_mesh, substitute as substitute_primitives,
 };
 pub use collision::shapes::{cuboid, cylinder_z, from_spec as shape_from_spec};
-pub use collision::spheres::{BodySpheres, RobotSpheres, Sphere, cover as sphere_cover};
+pub use collision::spheres::{
+    BOX_EXCESS, BodySpheres, LANE_EPS, LANES, PREPASS_EXCESS, RobotSpheres, Sphere, SphereLanes,
+    SphereScene, cover as sphere_cover,
+};
 pub use collision::{
     AcmOptions, AllowedCollisions, Body, BodyKind, CollisionError, CollisionQuery, CollisionWorld,
     EdgeRates, ElementReach, Hit, MeshMode, NamedMatrix, Obstacle, ObstacleShape, PlacedShape,

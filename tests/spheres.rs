@@ -117,3 +117,68 @@ fn every_robot_shape_lies_in_its_bodys_spheres() {
         }
     }
 }
+
+#[test]
+fn eight_lanes_answer_as_the_scalar_path_and_never_call_a_contact_free() {
+    let loaded =
+        LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).expect("loads");
+    let setup = Setup::build(&loaded, &Default::default()).expect("builds");
+    let world = &setup.world;
+    let jaw_max = setup.gripper.params.jaw_max;
+    let poses = setup.draw("test-spheres", 50).expect("poses");
+    let lanes = world.sphere_lanes();
+    let mut rng = common::rng(9);
+    let (mut free, mut cautious, mut agree) = (0usize, 0usize, 0usize);
+    for k in 0..400 {
+        // one setting per batch (the lanes share the jaw, the object and the margin)
+        let jaw = rng.random_range(0.0..=jaw_max);
+        let template = CollisionQuery {
+            object: Some(poses[k % poses.len()].1),
+            grasp_clear: k % 3 == 0,
+            margin: if k % 4 == 0 { 0.003 } else { 0.0 },
+            ..CollisionQuery::robot(&[], jaw)
+        };
+        let scene = lanes.scene(world, &template).expect("no held object");
+        let n = 1 + k % sharedgrasp::LANES;
+        let qs: Vec<Vec<f64>> = (0..n)
+            .map(|_| common::random_q(&world.chain, &mut rng))
+            .collect();
+        let refs: Vec<&[f64]> = qs.iter().map(|q| q.as_slice()).collect();
+        let bits = scene.may_touch8(&refs);
+        assert_eq!(
+            u16::from(bits) >> n,
+            0,
+            "lanes past the configurations stay clear"
+        );
+        for (i, q) in qs.iter().enumerate() {
+            let lane = bits >> i & 1 != 0;
+            assert_eq!(
+                lane,
+                scene.may_touch(q),
+                "lane {i} of {n} vs the scalar path at {q:?}"
+            );
+            agree += 1;
+            let exact = world.check(&CollisionQuery { q, ..template });
+            assert!(
+                lane || exact.is_none(),
+                "the lanes call {q:?} free; exact: {exact:?}"
+            );
+            if exact.is_none() {
+                free += 1;
+                cautious += lane as usize;
+            }
+        }
+    }
+    let rate = cautious as f64 / free as f64;
+    eprintln!(
+        "{agree} configurations, lanes = scalar on all; {free} free, {cautious} cautious ({:.1} %)",
+        100.0 * rate
+    );
+    assert!(free > 100 && rate <= 0.05, "{cautious} of {free}");
+    // a held object is not modelled: the lanes decline
+    let held = CollisionQuery {
+        held: Some(sharedgrasp::Iso::identity()),
+        ..CollisionQuery::robot(&[], 0.05)
+    };
+    assert!(lanes.scene(world, &held).is_none());
+}

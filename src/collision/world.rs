@@ -7,6 +7,7 @@ use parry3d::shape::SharedShape;
 use super::CollisionError;
 use super::acm::AllowedCollisions;
 use super::shapes::{self, MeshMode, PlacedShape};
+use super::spheres::{PREPASS_EXCESS, RobotSpheres, SphereLanes};
 use crate::geometry::{Gripper, GripperPart};
 use crate::math::{Iso, to_parry};
 use crate::robot::{Chain, UrdfRobot};
@@ -410,6 +411,8 @@ pub struct CollisionWorld {
     self_pairs: Vec<(u16, u16)>,
     /// Whether each `moving` element is exempt against each `fixed` part, row by row.
     fixed_allowed: Vec<bool>,
+    /// The robot as spheres, for the conservative pre-pass (rebuilt with the pairs).
+    lanes: std::sync::Arc<SphereLanes>,
 }
 
 impl CollisionWorld {
@@ -519,6 +522,7 @@ impl CollisionWorld {
             acm: AllowedCollisions::default(),
             self_pairs: Vec::new(),
             fixed_allowed: Vec::new(),
+            lanes: std::sync::Arc::new(SphereLanes::empty()),
         };
         world.acm = acm(&world);
         world.rebuild_pairs();
@@ -538,6 +542,14 @@ impl CollisionWorld {
         self.fixed_allowed = (self.moving.iter())
             .flat_map(|e| self.fixed.iter().map(|f| self.allowed(e.body, f.body)))
             .collect();
+        let spheres = RobotSpheres::new(self, PREPASS_EXCESS);
+        self.lanes = std::sync::Arc::new(SphereLanes::new(self, &spheres));
+    }
+
+    /// The robot as spheres at [`PREPASS_EXCESS`], laid out for the eight-lane check: the
+    /// conservative pre-pass of the planner's checks ([`crate::planning::Validity`]).
+    pub fn sphere_lanes(&self) -> &SphereLanes {
+        &self.lanes
     }
 
     /// All bodies, indexed by `Hit` and the allowed-collision matrix.
@@ -575,6 +587,16 @@ impl CollisionWorld {
     /// The robot's primitives: (body, transform in the body frame, shape).
     pub fn robot_shapes(&self) -> impl Iterator<Item = (usize, &Iso, &SharedShape)> {
         self.moving.iter().map(|e| (e.body, &e.local, &e.shape))
+    }
+
+    /// The fixed scene's shapes (table, obstacles): (body, world pose of the shape, shape).
+    pub(crate) fn fixed_shapes(&self) -> impl Iterator<Item = (usize, &Iso, &SharedShape)> {
+        self.fixed.iter().map(|f| (f.body, &f.pose, &f.shape))
+    }
+
+    /// The object's shape, when the world has one: (body, transform in the object frame, shape).
+    pub(crate) fn object_shape(&self) -> Option<(usize, &Iso, &SharedShape)> {
+        self.object.as_ref().map(|e| (e.body, &e.local, &e.shape))
     }
 
     /// Whether a body is a chain link.

@@ -32,6 +32,9 @@ use parry3d::shape::SharedShape;
 use super::world::{BodyKind, CollisionQuery, CollisionWorld, Hit};
 use crate::math::Iso;
 
+mod lanes;
+pub use lanes::{LANE_EPS, LANES, SphereLanes, SphereScene};
+
 /// How far past the exact cover every radius reaches (metres): the shapes are single precision.
 const PAD: f64 = 1e-5;
 
@@ -42,6 +45,10 @@ const PAD: f64 = 1e-5;
 /// cylinders and 15 mm on the boxes gave 86 spheres and 2.2 % conservative, 5 mm on both 439
 /// spheres and 1.9 %.
 pub const BOX_EXCESS: f64 = 3.0;
+
+/// The excess of the covers the collision world's pre-pass uses ([`CollisionWorld::sphere_lanes`]),
+/// metres: 86 spheres for our Nova2 and its gripper, 2.2 % conservative on the quickstart draw.
+pub const PREPASS_EXCESS: f64 = 0.005;
 
 /// A sphere, centre and radius in metres, in the frame of the shape or body it covers.
 #[derive(Debug, Clone, Copy, PartialEq)]
