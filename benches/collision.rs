@@ -1,5 +1,9 @@
 //! Collision checks in the quickstart scene: our Nova2 with the WRS gripper, the table and a post.
 //!
+//! Groups: `collision` (the exact check), `spheres` (the sphere pre-pass: eight configurations
+//! in lanes, one at a time on the scalar path, and the exact check of the same eight; RRT-Connect
+//! with and without the pre-pass).
+//!
 //! Run: `cargo bench --bench collision`. Prints (once, outside the timed loops) how many random
 //! configurations the rejection sampling needed and what share of the mixed set collides.
 
@@ -11,7 +15,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sharedgrasp::{
-    Chain, CollisionQuery, CollisionWorld, Iso, LoadedScenario, PackageMap, Scratch, Setup,
+    Chain, CollisionQuery, CollisionWorld, Iso, LoadedScenario, PackageMap, PlanningOptions,
+    Scratch, Setup, Validity, rrt_connect,
 };
 
 /// Configurations per bench; the timed loops cycle through them.
@@ -99,6 +104,62 @@ fn bench_collision(c: &mut Criterion) {
             black_box(world.check_gripper_at(black_box(t), JAW, None, 0.0))
         })
     });
+    g.finish();
+
+    // the sphere pre-pass: eight configurations in lanes against one exact check, and
+    // RRT-Connect with and without it (one query per iteration, cycling through start-goal
+    // pairs of the free set; the same seeds, so the same work but for the checks)
+    let lanes = world.sphere_lanes();
+    let scene = lanes
+        .scene(&world, &CollisionQuery::robot(&[], JAW))
+        .expect("the robot alone is modelled");
+    let mut g = c.benchmark_group("spheres");
+    g.bench_function("exact_free_x8", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let mut n = 0;
+            for q in &free[(i % (N / 8)) * 8..][..8] {
+                n += world
+                    .check_with(&CollisionQuery::robot(black_box(q), JAW), &mut scratch)
+                    .is_some() as usize;
+            }
+            i += 1;
+            black_box(n)
+        })
+    });
+    g.bench_function("lanes_free_x8", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let qs: [&[f64]; 8] = std::array::from_fn(|k| free[(i % (N / 8)) * 8 + k].as_slice());
+            i += 1;
+            black_box(scene.may_touch8(black_box(&qs)))
+        })
+    });
+    g.bench_function("scalar_free_x8", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let mut n = 0;
+            for q in &free[(i % (N / 8)) * 8..][..8] {
+                n += scene.may_touch(black_box(q)) as usize;
+            }
+            i += 1;
+            black_box(n)
+        })
+    });
+    let mut with_spheres = world.clone();
+    with_spheres.set_sphere_prepass(true);
+    let opts = PlanningOptions::default();
+    for (name, w) in [("rrt_exact", &world), ("rrt_prepass", &with_spheres)] {
+        let mut v = Validity::new(w, &CollisionQuery::robot(&[], JAW));
+        g.bench_function(name, |b| {
+            let mut i = 0;
+            b.iter(|| {
+                let (a, z) = (&free[(2 * i) % N], &free[(2 * i + 1) % N]);
+                i += 1;
+                black_box(rrt_connect(&mut v, &opts, a, z, i as u64).is_ok())
+            })
+        });
+    }
     g.finish();
 }
 

@@ -411,8 +411,11 @@ pub struct CollisionWorld {
     self_pairs: Vec<(u16, u16)>,
     /// Whether each `moving` element is exempt against each `fixed` part, row by row.
     fixed_allowed: Vec<bool>,
-    /// The robot as spheres, for the conservative pre-pass (rebuilt with the pairs).
-    lanes: std::sync::Arc<SphereLanes>,
+    /// The robot as spheres, for the conservative pre-pass: built on first use, anew when the
+    /// pairs change.
+    lanes: std::sync::Arc<std::sync::OnceLock<SphereLanes>>,
+    /// Whether the planner's checks use the pre-pass (see [`CollisionWorld::set_sphere_prepass`]).
+    prepass: bool,
 }
 
 impl CollisionWorld {
@@ -522,7 +525,8 @@ impl CollisionWorld {
             acm: AllowedCollisions::default(),
             self_pairs: Vec::new(),
             fixed_allowed: Vec::new(),
-            lanes: std::sync::Arc::new(SphereLanes::empty()),
+            lanes: Default::default(),
+            prepass: false,
         };
         world.acm = acm(&world);
         world.rebuild_pairs();
@@ -542,14 +546,31 @@ impl CollisionWorld {
         self.fixed_allowed = (self.moving.iter())
             .flat_map(|e| self.fixed.iter().map(|f| self.allowed(e.body, f.body)))
             .collect();
-        let spheres = RobotSpheres::new(self, PREPASS_EXCESS);
-        self.lanes = std::sync::Arc::new(SphereLanes::new(self, &spheres));
+        self.lanes = Default::default();
     }
 
     /// The robot as spheres at [`PREPASS_EXCESS`], laid out for the eight-lane check: the
     /// conservative pre-pass of the planner's checks ([`crate::planning::Validity`]).
     pub fn sphere_lanes(&self) -> &SphereLanes {
-        &self.lanes
+        self.lanes
+            .get_or_init(|| SphereLanes::new(self, &RobotSpheres::new(self, PREPASS_EXCESS)))
+    }
+
+    /// Turns the sphere pre-pass of the planner's checks on or off (off by default). With it,
+    /// [`crate::planning::Validity`] skips the exact check of every configuration the spheres
+    /// prove free, and checks an edge's samples eight at a time. Its answers differ from the
+    /// exact check's only where parry's intersection test calls two shapes touching that are
+    /// apart (on the quickstart: cylinders against cylinders or the palm, up to about 10 mm
+    /// apart by parry's distance query, in 73 shape pairs of 20,000 random configurations):
+    /// there it answers free, as the geometry is. So it stays off until the exact check
+    /// agrees with the geometry there, or that change of answers is wanted.
+    pub fn set_sphere_prepass(&mut self, on: bool) {
+        self.prepass = on;
+    }
+
+    /// Whether the planner's checks use the sphere pre-pass.
+    pub fn sphere_prepass(&self) -> bool {
+        self.prepass
     }
 
     /// All bodies, indexed by `Hit` and the allowed-collision matrix.

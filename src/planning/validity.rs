@@ -3,6 +3,7 @@
 //! the table or in the gripper). Every planner here checks through it.
 
 use super::Blocked;
+use crate::collision::spheres::{LANES, SphereScene};
 use crate::collision::{
     BodyKind, CollisionQuery, CollisionWorld, EdgeRates, ElementReach, Hit, Scratch,
 };
@@ -30,6 +31,13 @@ pub struct Validity<'w> {
     /// Intervals of the edge being certified, this level's and the next's.
     level: Vec<Interval>,
     next: Vec<Interval>,
+    /// The robot as spheres in this setting: the conservative pre-pass (`None` where the spheres
+    /// do not model the setting, or where the world has it off,
+    /// [`CollisionWorld::set_sphere_prepass`]).
+    spheres: Option<SphereScene<'w>>,
+    /// The configurations of one batch of an edge's samples, and their step indices.
+    batch: Vec<Vec<f64>>,
+    steps: Vec<usize>,
 }
 
 /// A stretch of an edge between two checked configurations: its ends (in steps of the finest
@@ -56,7 +64,17 @@ impl<'w> Validity<'w> {
             rates: EdgeRates::default(),
             level: Vec::new(),
             next: Vec::new(),
+            spheres: (world.sphere_prepass())
+                .then(|| world.sphere_lanes().scene(world, template))
+                .flatten(),
+            batch: Vec::new(),
+            steps: Vec::new(),
         }
+    }
+
+    /// Whether the sphere pre-pass is on for this setting.
+    pub fn has_spheres(&self) -> bool {
+        self.spheres.is_some()
     }
 
     /// For lifting an object off the table and lowering it onto it: the object held at `held`
@@ -73,8 +91,10 @@ impl<'w> Validity<'w> {
             margin,
             grasp_clear: true,
         };
+        // the spheres do not model the held object: this setting goes to the exact check
         Self {
             lifting: true,
+            spheres: None,
             ..Self::new(world, &template)
         }
     }
@@ -147,6 +167,14 @@ impl<'w> Validity<'w> {
 
     fn hit(&mut self, q: &[f64]) -> Option<Hit> {
         self.checks += 1;
+        if self.spheres.as_ref().is_some_and(|s| !s.may_touch(q)) {
+            return None;
+        }
+        self.exact_hit(q)
+    }
+
+    /// The exact check of `q` (no pre-pass).
+    fn exact_hit(&mut self, q: &[f64]) -> Option<Hit> {
         let t = &self.template;
         match (self.lifting, t.held) {
             (true, Some(held)) => {
@@ -287,8 +315,54 @@ impl<'w> Validity<'w> {
     }
 
     /// The edge check at `pieces` samples (see [`Validity::edge_free`]); on failure `buf` holds the
-    /// blocked configuration.
+    /// blocked configuration. With the sphere pre-pass, the samples go through the lanes
+    /// [`LANES`] at a time in the same coarse-to-fine order (so a batch spreads over the edge),
+    /// and the exact check takes, in that order, those the spheres do not prove free: the first
+    /// blocked sample, and the count of checks, are the same as without.
     pub(super) fn scan(&mut self, a: &[f64], b: &[f64], n: usize) -> bool {
+        if self.spheres.is_none() {
+            return self.scan_exact(a, b, n);
+        }
+        let mut steps = std::mem::take(&mut self.steps);
+        steps.clear();
+        let mut s = n.next_power_of_two();
+        while s >= 1 {
+            // odd multiples of s: the points the coarser levels have not checked
+            steps.extend((s..n).step_by(2 * s));
+            s /= 2;
+        }
+        let mut batch = std::mem::take(&mut self.batch);
+        batch.resize_with(LANES, Vec::new);
+        let mut free = true;
+        'batches: for chunk in steps.chunks(LANES) {
+            for (q, &i) in batch.iter_mut().zip(chunk) {
+                lerp_into(a, b, i as f64 / n as f64, q);
+            }
+            let maybe = {
+                let qs: [&[f64]; LANES] =
+                    std::array::from_fn(|k| batch[k.min(chunk.len() - 1)].as_slice());
+                let spheres = self.spheres.as_ref().expect("checked above");
+                spheres.may_touch8(&qs[..chunk.len()])
+            };
+            for (k, q) in batch[..chunk.len()].iter().enumerate() {
+                if !self.world.chain.within_limits(q) {
+                    free = false;
+                } else {
+                    self.checks += 1;
+                    free = maybe >> k & 1 == 0 || self.exact_hit(q).is_none();
+                }
+                if !free {
+                    self.buf.clone_from(q);
+                    break 'batches;
+                }
+            }
+        }
+        (self.steps, self.batch) = (steps, batch);
+        free
+    }
+
+    /// [`Validity::scan`] one exact check at a time.
+    fn scan_exact(&mut self, a: &[f64], b: &[f64], n: usize) -> bool {
         let mut q = std::mem::take(&mut self.buf);
         let mut s = n.next_power_of_two();
         let mut free = true;

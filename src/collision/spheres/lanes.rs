@@ -8,9 +8,9 @@
 //! object, by its box in its own frame and then, sphere by sphere, parry's scalar point query),
 //! each body's bounding sphere first; and for each pair of robot bodies the allowed-collision
 //! matrix leaves to check, the two bounding spheres, then each body's spheres against the other
-//! body's exact primitives, both ways: the pair is clear when either way is (a robot shape that
-//! is not a primitive is stood in for by its spheres). A lane's answer is conservative: "free"
-//! is free on the exact shapes.
+//! body's exact primitives, both ways: the pair is clear when either way is. A robot made of
+//! anything but boxes, cylinders, balls and capsules is not modelled. A lane's answer is
+//! conservative: "free" is free on the exact shapes.
 //!
 //! Single precision: the kinematics and the tests run in `f32`, every radius grown by
 //! [`LANE_EPS`] (0.1 mm), which bounds the rounding of a six-joint chain of metre-sized links
@@ -359,16 +359,15 @@ enum Carrier {
 }
 
 /// One robot body: its spheres in its frame (`[x, y, z, radius]`, radius grown by
-/// [`LANE_EPS`]), its bounding sphere and its exact primitives in its frame.
+/// [`LANE_EPS`]), its bounding sphere and its exact shapes in its frame.
 #[derive(Debug, Clone)]
 struct Body {
     body: usize,
     carrier: Carrier,
     spheres: Vec<[f32; 4]>,
     bound: [f32; 4],
-    /// Its shapes as the other bodies' spheres meet them; `None` when one is no primitive
-    /// (then its spheres stand in).
-    solids: Option<Vec<(Pose32, Solid)>>,
+    /// Its shapes as the other bodies' spheres meet them.
+    solids: Vec<(Pose32, Solid)>,
 }
 
 /// The robot's spheres and the world's shapes as the lanes read them; built once per world.
@@ -376,6 +375,8 @@ struct Body {
 pub struct SphereLanes {
     joints: Vec<(Pose32, JointKind, [f32; 3])>,
     bodies: Vec<Body>,
+    /// Whether every robot shape is a box, a cylinder, a ball or a capsule.
+    primitives: bool,
     /// Pairs of `bodies` (indices) the allowed-collision matrix leaves to check.
     self_pairs: Vec<(u16, u16)>,
     fixed: Vec<Placed>,
@@ -438,16 +439,18 @@ impl SphereLanes {
                         s.radius as f32 + LANE_EPS,
                     ]
                 };
-                let primitive = solids.iter().all(|(_, s)| !matches!(s, Solid::Other(..)));
                 Body {
                     body: b.body,
                     carrier,
                     spheres: b.spheres.iter().map(grown).collect(),
                     bound: grown(&b.bound),
-                    solids: primitive.then_some(solids),
+                    solids,
                 }
             })
             .collect::<Vec<Body>>();
+        let primitives = (bodies.iter())
+            .flat_map(|b| &b.solids)
+            .all(|(_, s)| !matches!(s, Solid::Other(..)));
         let mut self_pairs = Vec::new();
         for i in 0..bodies.len() {
             for j in i + 1..bodies.len() {
@@ -475,6 +478,7 @@ impl SphereLanes {
         Self {
             joints,
             bodies,
+            primitives,
             self_pairs,
             fixed,
             object,
@@ -484,24 +488,12 @@ impl SphereLanes {
         }
     }
 
-    /// No robot and no scene: what a world holds until its pairs are known.
-    pub(crate) fn empty() -> Self {
-        Self {
-            joints: Vec::new(),
-            bodies: Vec::new(),
-            self_pairs: Vec::new(),
-            fixed: Vec::new(),
-            object: None,
-            allowed: Vec::new(),
-            gripper: None,
-            tip_offset: Iso::identity(),
-        }
-    }
-
     /// The lanes for the setting of `query` (its `q` is ignored), or `None` when the spheres do
-    /// not model it: an object held in the gripper.
+    /// not model it: an object held in the gripper, or a robot shape that is no primitive (a
+    /// mesh: its cover is cells kept by parry's point query, which for a mesh measures to its
+    /// surface).
     pub fn scene(&self, world: &CollisionWorld, query: &CollisionQuery) -> Option<SphereScene<'_>> {
-        if query.held.is_some() {
+        if query.held.is_some() || !self.primitives {
             return None;
         }
         let grip = (self.bodies.iter())
@@ -641,8 +633,7 @@ impl SphereScene<'_> {
     }
 }
 
-/// The lanes where a sphere of `a` (at `pa`) touches a shape of `b` (at `pb`), or one of `b`'s
-/// spheres when `b` has a shape that is no primitive.
+/// The lanes where a sphere of `a` (at `pa`) touches a shape of `b` (at `pb`).
 #[inline(always)]
 fn one_way<L: Lane>(a: &Body, pa: &Pose<L>, b: &Body, pb: &Pose<L>, margin: L) -> L::Mask {
     let mut hit = L::mask(0);
@@ -650,20 +641,9 @@ fn one_way<L: Lane>(a: &Body, pa: &Pose<L>, b: &Body, pb: &Pose<L>, margin: L) -
         let c = pa.apply(V3::splat(&[s[0], s[1], s[2]]));
         let r = L::splat(s[3]) + margin;
         let in_b = pb.apply_inverse(c);
-        match &b.solids {
-            Some(solids) => {
-                for (local, solid) in solids {
-                    let p = Pose::<L>::splat(local).apply_inverse(in_b);
-                    hit = hit | solid.touches(p, r);
-                }
-            }
-            None => {
-                for t in &b.spheres {
-                    let d = in_b.sub(V3::splat(&[t[0], t[1], t[2]]));
-                    let rr = r + L::splat(t[3]);
-                    hit = hit | d.norm2().le(rr * rr);
-                }
-            }
+        for (local, solid) in &b.solids {
+            let p = Pose::<L>::splat(local).apply_inverse(in_b);
+            hit = hit | solid.touches(p, r);
         }
     }
     hit
