@@ -7,6 +7,7 @@ use parry3d::shape::SharedShape;
 use super::CollisionError;
 use super::acm::AllowedCollisions;
 use super::shapes::{self, MeshMode, PlacedShape};
+use super::spheres::{PREPASS_EXCESS, RobotSpheres, SphereLanes};
 use crate::geometry::{Gripper, GripperPart};
 use crate::math::{Iso, to_parry};
 use crate::robot::{Chain, UrdfRobot};
@@ -410,6 +411,11 @@ pub struct CollisionWorld {
     self_pairs: Vec<(u16, u16)>,
     /// Whether each `moving` element is exempt against each `fixed` part, row by row.
     fixed_allowed: Vec<bool>,
+    /// The robot as spheres, for the conservative pre-pass: built on first use, anew when the
+    /// pairs change.
+    lanes: std::sync::Arc<std::sync::OnceLock<SphereLanes>>,
+    /// Whether the planner's checks use the pre-pass (see [`CollisionWorld::set_sphere_prepass`]).
+    prepass: bool,
 }
 
 impl CollisionWorld {
@@ -519,6 +525,8 @@ impl CollisionWorld {
             acm: AllowedCollisions::default(),
             self_pairs: Vec::new(),
             fixed_allowed: Vec::new(),
+            lanes: Default::default(),
+            prepass: false,
         };
         world.acm = acm(&world);
         world.rebuild_pairs();
@@ -538,6 +546,31 @@ impl CollisionWorld {
         self.fixed_allowed = (self.moving.iter())
             .flat_map(|e| self.fixed.iter().map(|f| self.allowed(e.body, f.body)))
             .collect();
+        self.lanes = Default::default();
+    }
+
+    /// The robot as spheres at [`PREPASS_EXCESS`], laid out for the eight-lane check: the
+    /// conservative pre-pass of the planner's checks ([`crate::planning::Validity`]).
+    pub fn sphere_lanes(&self) -> &SphereLanes {
+        self.lanes
+            .get_or_init(|| SphereLanes::new(self, &RobotSpheres::new(self, PREPASS_EXCESS)))
+    }
+
+    /// Turns the sphere pre-pass of the planner's checks on or off (off by default). With it,
+    /// [`crate::planning::Validity`] skips the exact check of every configuration the spheres
+    /// prove free, and checks an edge's samples eight at a time. Its answers differ from the
+    /// exact check's only where parry's intersection test calls two shapes touching that are
+    /// apart (on the quickstart: cylinders against cylinders or the palm, up to about 10 mm
+    /// apart by parry's distance query, in 73 shape pairs of 20,000 random configurations):
+    /// there it answers free, as the geometry is. So it stays off until the exact check
+    /// agrees with the geometry there, or that change of answers is wanted.
+    pub fn set_sphere_prepass(&mut self, on: bool) {
+        self.prepass = on;
+    }
+
+    /// Whether the planner's checks use the sphere pre-pass.
+    pub fn sphere_prepass(&self) -> bool {
+        self.prepass
     }
 
     /// All bodies, indexed by `Hit` and the allowed-collision matrix.
@@ -575,6 +608,16 @@ impl CollisionWorld {
     /// The robot's primitives: (body, transform in the body frame, shape).
     pub fn robot_shapes(&self) -> impl Iterator<Item = (usize, &Iso, &SharedShape)> {
         self.moving.iter().map(|e| (e.body, &e.local, &e.shape))
+    }
+
+    /// The fixed scene's shapes (table, obstacles): (body, world pose of the shape, shape).
+    pub(crate) fn fixed_shapes(&self) -> impl Iterator<Item = (usize, &Iso, &SharedShape)> {
+        self.fixed.iter().map(|f| (f.body, &f.pose, &f.shape))
+    }
+
+    /// The object's shape, when the world has one: (body, transform in the object frame, shape).
+    pub(crate) fn object_shape(&self) -> Option<(usize, &Iso, &SharedShape)> {
+        self.object.as_ref().map(|e| (e.body, &e.local, &e.shape))
     }
 
     /// Whether a body is a chain link.
