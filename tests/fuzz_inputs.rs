@@ -309,7 +309,9 @@ fn breakers() -> Vec<Breaker> {
             "learning.grasps_per_pose"
         },
         |s, _| {
+            // the object-frame grasp on, so that the pose block's rule is the one broken
             (s.learning.object_pose, s.learning.world_grasp) = (false, false);
+            s.learning.object_grasp = true;
             "learning.object_pose"
         },
         |s, r| {

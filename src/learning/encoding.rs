@@ -22,7 +22,7 @@
 //!   object's rotation and placement say which face of *this* object is down, which means
 //!   nothing on another object; the grasp is then seen through where it puts the gripper.
 //! - With `geometry` (our addition): the object's shape around the grasp as the hand sees it, a
-//!   small depth image in the TCP frame (see [`super::geometry`]), in the grasp block.
+//!   small depth image in the TCP frame (see [`crate::GeometryPatch`]), in the grasp block.
 //!
 //! Row layout: pose, [world grasp [, approach]], grasp, [geometry], width. The D model (the appendix's
 //! direct prediction) conditions on a pose pair: initial pose, goal pose, [world grasp at each],
@@ -282,7 +282,7 @@ impl RowGrasps {
 
 /// Input rows and labels of a labelled pose set: one row per (pose, picked grasp), pose-major.
 /// `geometry` holds every candidate's patch when the encoding has one (see
-/// [`super::geometry`]), else nothing.
+/// [`crate::GeometryPatch`]), else nothing.
 pub fn encode_set(
     set: &crate::dataset::PoseSet,
     enc: &Encoding,

@@ -188,7 +188,7 @@ impl Setup {
             .ok_or_else(|| self.invalid("object", format!("{what} needs an object")))
     }
 
-    /// Every candidate's geometry patch under `enc` (see [`crate::learning::geometry`]): empty
+    /// Every candidate's geometry patch under `enc` (see [`crate::GeometryPatch`]): empty
     /// when the encoding has none, `None` when it has one and the scenario has no object.
     pub fn geometry(
         &self,
