@@ -2,7 +2,7 @@
 //! so that a model can tell what lies behind the fingers (where the palm, the wrist and the
 //! forearm go) on an object it was not trained on.
 //!
-//! A square grid of rays in the TCP frame's x-y plane (x along the jaw's closing axis, y across
+//! A square grid of rays in the TCP frame's x-y plane (y along the jaw's closing axis, x across
 //! it) starts `back` metres behind the TCP and runs along the approach axis (+z) to `front`
 //! metres past it. Each ray gives the distance to the first surface it meets, as a share of its
 //! length: 0 where it starts inside the object, 1 where it meets nothing. The patch depends on
