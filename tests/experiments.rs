@@ -3,12 +3,22 @@
 
 mod common;
 
-use sharedgrasp::{Experiment, LoadedScenario, run_experiment};
+use sharedgrasp::{Experiment, ExperimentOutcome, LoadedScenario, run_experiment};
 
 fn out_dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("sg-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
+}
+
+/// Runs experiment `which` of `l` into `out`, with no extra packages, its own data folder and
+/// no progress bar.
+fn run(
+    which: Experiment,
+    l: &LoadedScenario,
+    out: &std::path::Path,
+) -> Result<ExperimentOutcome, sharedgrasp::SetupError> {
+    run_experiment(which, l, &Default::default(), out, None, false)
 }
 
 fn tiny_learning() -> (&'static str, &'static str) {
@@ -41,15 +51,7 @@ fn table3_scores_each_model_on_the_unseen_set_and_the_report_shows_it() {
     let l = table3_scenario();
     let results = out_dir("table3");
     let out = results.join("table3_test");
-    let r = run_experiment(
-        Experiment::Table3,
-        &l,
-        &Default::default(),
-        &out,
-        None,
-        false,
-    )
-    .unwrap();
+    let r = run(Experiment::Table3, &l, &out).unwrap();
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("table3.json")).unwrap()).unwrap();
     assert_eq!(v, r.json);
@@ -130,15 +132,7 @@ fn table3_on_fresh_grasps_trains_each_size_at_the_fixed_sets_poses_and_samples()
     let mut l = table3_scenario();
     l.scenario.experiment.grasp_pool = Some(90);
     let out = out_dir("table3-fresh");
-    let r = run_experiment(
-        Experiment::Table3,
-        &l,
-        &Default::default(),
-        &out,
-        None,
-        false,
-    )
-    .unwrap();
+    let r = run(Experiment::Table3, &l, &out).unwrap();
     assert_eq!(r.json["grasp_pool"], 90);
     assert_eq!(r.json["rows"].as_array().unwrap().len(), 8);
     common::check_prf_rows(r.json["rows"].as_array().unwrap(), 0.0);
@@ -182,15 +176,7 @@ fn table4_trains_on_object_combinations_and_marks_the_seen_ones() {
         ),
     ]);
     let out = out_dir("table4");
-    let r = run_experiment(
-        Experiment::Table4,
-        &l,
-        &Default::default(),
-        &out,
-        None,
-        false,
-    )
-    .unwrap();
+    let r = run(Experiment::Table4, &l, &out).unwrap();
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("table4.json")).unwrap()).unwrap();
     assert_eq!(v, r.json);
@@ -232,15 +218,7 @@ fn table4_across_objects_reads_shape_patches_and_fresh_grasps() {
         ("experiment: (", "experiment: (grasp_pool: Some(40), "),
     ]);
     let out = out_dir("table4-fresh");
-    let r = run_experiment(
-        Experiment::Table4,
-        &l,
-        &Default::default(),
-        &out,
-        None,
-        false,
-    )
-    .unwrap();
+    let r = run(Experiment::Table4, &l, &out).unwrap();
     assert_eq!(r.json["grasp_pool"], 40);
     let rows = r.json["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 4, "J, D, L, F of one model on the mug");
@@ -257,16 +235,9 @@ fn table4_refuses_names_that_are_not_its_objects() {
         r#"test_objects: ["Bn", "Mg", "Pd"]"#,
         r#"test_objects: ["Xx"]"#,
     )]);
-    let e = run_experiment(
-        Experiment::Table4,
-        &l,
-        &Default::default(),
-        &out_dir("table4-bad"),
-        None,
-        false,
-    )
-    .err()
-    .expect("an unknown object is an error");
+    let e = run(Experiment::Table4, &l, &out_dir("table4-bad"))
+        .err()
+        .expect("an unknown object is an error");
     assert!(e.to_string().contains("'Xx'"), "{e}");
 }
 

@@ -5,8 +5,8 @@
 mod common;
 
 use sharedgrasp::{
-    Dataset, Encoding, GenerateOptions, ModelKind, RowGrasps, Scores, Setup, TrainOptions, best_f1,
-    encode_set, train,
+    Dataset, Encoding, GenerateOptions, ModelKind, Planned, RowGrasps, Scores, Setup, TrainOptions,
+    best_f1, encode_set, train,
 };
 
 #[test]
@@ -67,6 +67,23 @@ fn training_on_planned_data_beats_chance_on_the_test_split() {
     assert_eq!(Scores::from_counts(test.tp, test.fp, test.fn_), test);
 }
 
+/// A fresh folder named `tag`, and the scenario's dataset generated into its `data` and read
+/// back.
+fn planned_data(l: &sharedgrasp::LoadedScenario, tag: &str) -> (std::path::PathBuf, Planned) {
+    let dir = std::env::temp_dir().join(format!("{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let setup = Setup::build(l, &Default::default()).unwrap();
+    setup
+        .generate_dataset(
+            &l.scenario.dataset,
+            &dir.join("data"),
+            &GenerateOptions::default(),
+        )
+        .unwrap();
+    let planned = setup.planned(&dir.join("data")).unwrap();
+    (dir, planned)
+}
+
 #[test]
 fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
     use sharedgrasp::EnergyModel;
@@ -78,17 +95,7 @@ fn train_writes_a_model_that_reloads_and_refuses_another_grasp_set() {
         )],
         "learning_test2.ron",
     );
-    let dir = std::env::temp_dir().join(format!("sg-train-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let setup = Setup::build(&l, &Default::default()).unwrap();
-    setup
-        .generate_dataset(
-            &l.scenario.dataset,
-            &dir.join("data"),
-            &GenerateOptions::default(),
-        )
-        .unwrap();
-    let planned = setup.planned(&dir.join("data")).unwrap();
+    let (dir, planned) = planned_data(&l, "sg-train");
     let fit = |fraction| {
         sharedgrasp::fit(
             &planned,
@@ -145,17 +152,7 @@ fn a_model_across_objects_trains_on_fresh_grasps_and_scores_another_objects_cand
         )],
         "learning_test3.ron",
     );
-    let dir = std::env::temp_dir().join(format!("sg-general-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let setup = Setup::build(&l, &Default::default()).unwrap();
-    setup
-        .generate_dataset(
-            &l.scenario.dataset,
-            &dir.join("data"),
-            &GenerateOptions::default(),
-        )
-        .unwrap();
-    let planned = setup.planned(&dir.join("data")).unwrap();
+    let (dir, planned) = planned_data(&l, "sg-general");
     let train_poses = planned.data.sets["train"].len();
     let model = sharedgrasp::fit(
         &planned,

@@ -198,6 +198,21 @@ impl Encoding {
         self.push_grasp(out, grasp, width, geometry);
     }
 
+    /// Every candidate's geometry patch on `object` (the object's collision shape in its own
+    /// frame), grasp by grasp: empty when the encoding has none, `None` when it has one and
+    /// there is no object to read it from.
+    pub fn patches(
+        &self,
+        object: Option<&crate::collision::shapes::PlacedShape>,
+        grasps: &crate::grasps::GraspSet,
+    ) -> Option<Vec<f32>> {
+        match (&self.geometry, object) {
+            (None, _) => Some(Vec::new()),
+            (Some(p), Some(shape)) => Some(p.describe(shape, grasps)),
+            (Some(_), None) => None,
+        }
+    }
+
     /// Candidate `j`'s patch out of `geometry` (every candidate's, grasp by grasp).
     pub fn geometry_of<'a>(&self, geometry: &'a [f32], j: usize) -> &'a [f32] {
         let k = self.geometry_len();

@@ -131,11 +131,8 @@ impl Planned {
 
     /// Every candidate's geometry patch under `enc` (nothing when it has none).
     pub fn geometry(&self, enc: &Encoding) -> Result<Vec<f32>, FitError> {
-        match (&enc.geometry, &self.object) {
-            (None, _) => Ok(Vec::new()),
-            (Some(p), Some(shape)) => Ok(p.describe(shape, &self.grasps)),
-            (Some(_), None) => Err(FitError::NoObject(self.dir.clone())),
-        }
+        enc.patches(self.object.as_ref(), &self.grasps)
+            .ok_or_else(|| FitError::NoObject(self.dir.clone()))
     }
 
     /// A split, refused when empty.

@@ -195,11 +195,7 @@ impl Setup {
         enc: &crate::learning::encoding::Encoding,
         grasps: &GraspSet,
     ) -> Option<Vec<f32>> {
-        match (&enc.geometry, self.object_shape()) {
-            (None, _) => Some(Vec::new()),
-            (Some(p), Some(shape)) => Some(p.describe(shape, grasps)),
-            (Some(_), None) => None,
-        }
+        enc.patches(self.object_shape(), grasps)
     }
 
     /// The object's collision shape in its own frame, if the scenario has an object.
