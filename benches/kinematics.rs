@@ -1,4 +1,5 @@
-//! FK, Jacobian and IK of our Nova2 (and of a UR5 with exact right angles, for the polish cost).
+//! FK, Jacobian and IK of our Nova2, of a UR5, and of a Nova2 tilted off the closed form's shape
+//! (joint 3 by 2 micro-radians), whose solutions need the Newton polish: its cost.
 //!
 //! Run: `cargo bench --bench kinematics`. Besides criterion's timings, this prints (once, outside
 //! the timed loops) the numeric solver's success rate and mean time over 10,000 reachable poses.
@@ -27,6 +28,25 @@ fn nova2() -> Chain {
     UrdfRobot::from_file(&path, &PackageMap::default(), &ChainSpec::default())
         .expect("our Nova2 URDF loads")
         .chain
+}
+
+/// Our Nova2 with joint 3 tilted by 2 micro-radians: axes 2 and 3 not quite parallel, so the
+/// closed form's solutions are polished on the chain (`tests/kinematics.rs` has the same).
+fn tilted_nova2() -> Chain {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/robots/nova2/nova2.urdf");
+    let text = std::fs::read_to_string(&path).expect("our Nova2 URDF reads");
+    let tilted = text.replace(
+        r#"<origin xyz="-0.28 0 0" rpy="0 0 0"/>"#,
+        r#"<origin xyz="-0.28 0 0" rpy="0 2e-6 0"/>"#,
+    );
+    UrdfRobot::from_str(
+        &tilted,
+        &path,
+        &PackageMap::default(),
+        &ChainSpec::default(),
+    )
+    .expect("the tilted Nova2 loads")
+    .chain
 }
 
 fn ur5() -> Chain {
@@ -163,22 +183,22 @@ fn bench_ik(c: &mut Criterion) {
     let ur_analytic = IkSolver::new(&ur, IkKind::Analytic, NumericOptions::default())
         .expect("the UR5 is UR-family");
 
-    if let (IkSolver::Analytic(a), IkSolver::Analytic(b)) = (&analytic, &ur_analytic) {
+    let tilted = tilted_nova2();
+    let polished = IkSolver::new(&tilted, IkKind::Analytic, NumericOptions::default())
+        .expect("the tilted Nova2 is UR-family");
+    if let (IkSolver::Analytic(a), IkSolver::Analytic(t), IkSolver::Analytic(b)) =
+        (&analytic, &polished, &ur_analytic)
+    {
+        assert!(!a.polishes() && t.polishes() && !b.polishes());
         eprintln!(
-            "ik/analytic: Nova2 polishes: {}, {:.2} solutions per pose; UR5 polishes: {}, {:.2} \
-             solutions per pose",
-            a.polishes(),
+            "ik/analytic: {:.2} solutions per pose on the Nova2 (no polish), {:.2} on the tilted \
+             Nova2 (polished), {:.2} on the UR5 (no polish)",
             mean_solutions(&nova, &analytic, &targets),
-            b.polishes(),
+            mean_solutions(&tilted, &polished, &targets),
             mean_solutions(&ur, &ur_analytic, &ur_targets),
         );
     }
     numeric_report(&nova, &numeric);
-    // the Nova2 with solutions accepted at the numeric solver's tolerance: no polish
-    let mut loose = analytic.clone();
-    if let IkSolver::Analytic(a) = &mut loose {
-        a.set_tolerance(1e-5, 1e-4);
-    }
 
     let mut g = c.benchmark_group("ik");
     let mut sols = Solutions::new(6);
@@ -191,12 +211,12 @@ fn bench_ik(c: &mut Criterion) {
             black_box(sols.len())
         })
     });
-    g.bench_function("analytic_all_solutions_tolerance_1e-5", |b| {
+    g.bench_function("analytic_all_solutions_polished", |b| {
         let mut i = 0;
         b.iter(|| {
             let t = &targets[i % N];
             i += 1;
-            loose.solve_into(&nova, black_box(t), &HOME, &mut sols);
+            polished.solve_into(&tilted, black_box(t), &HOME, &mut sols);
             black_box(sols.len())
         })
     });

@@ -216,8 +216,58 @@ fn analytic_on_a_non_ur_chain_is_an_error() {
 }
 
 #[test]
-fn a_loose_tolerance_skips_the_polish_and_keeps_its_promise() {
+fn nova2_rounded_right_angles_are_solved_exactly_without_a_polish() {
+    // Dobot's 1.5708 for pi/2 tilts axes 4-5 and 5-6 by 3.7 micro-radians (and 1-2 by its
+    // square): the closed form takes the twists as they are, so it needs no Newton polish
     let r = nova2();
+    let s = IkSolver::new(&r.chain, IkKind::Analytic, NumericOptions::default()).unwrap();
+    let IkSolver::Analytic(g) = &s else {
+        unreachable!()
+    };
+    let (mp, mr) = g.mismatch();
+    assert!(
+        mp < 1e-12 && mr < 1e-12,
+        "model vs chain ({mp:e} m, {mr:e} rad)"
+    );
+    assert!(!g.polishes());
+    let mut rng = rng(6);
+    for _ in 0..5_000 {
+        let q = random_q(&r.chain, &mut rng);
+        let p = r.chain.tip_pose(&q);
+        let sols = s.solve(&r.chain, &p, &q);
+        assert!(
+            same_up_to_turns(&sols[0], &q, 1e-9),
+            "{:?} vs {q:?}",
+            sols[0]
+        );
+        for sol in &sols {
+            let (dp, dr) = pose_error(&r.chain.tip_pose(sol), &p);
+            assert!(dp < 1e-11 && dr < 1e-11, "{dp:e} m {dr:e} rad");
+        }
+    }
+}
+
+/// Our Nova2 with joint 3 tilted by 2 micro-radians: axes 2 and 3 no longer quite parallel, a
+/// departure from the shape the closed form cannot take in.
+fn tilted_nova2() -> sharedgrasp::UrdfRobot {
+    use sharedgrasp::{ChainSpec, PackageMap, UrdfRobot};
+    let path = common::repo().join("assets/robots/nova2/nova2.urdf");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let joint3 = r#"<origin xyz="-0.28 0 0" rpy="0 0 0"/>"#;
+    assert!(text.contains(joint3));
+    let tilted = text.replace(joint3, r#"<origin xyz="-0.28 0 0" rpy="0 2e-6 0"/>"#);
+    UrdfRobot::from_str(
+        &tilted,
+        &path,
+        &PackageMap::default(),
+        &ChainSpec::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_chain_off_the_shape_is_polished_and_a_loose_tolerance_skips_the_polish() {
+    let r = tilted_nova2();
     let chain = &r.chain;
     let mut s = IkSolver::new(chain, IkKind::Analytic, NumericOptions::default()).unwrap();
     let IkSolver::Analytic(g) = &mut s else {
@@ -225,21 +275,28 @@ fn a_loose_tolerance_skips_the_polish_and_keeps_its_promise() {
     };
     let (mp, mr) = g.mismatch();
     assert!(
-        mp > 0.0 && mp < 1e-5 && mr < 1e-4,
-        "Nova2 rounding error bound ({mp:e}, {mr:e})"
+        mp > 1e-8 && mp < 1e-5 && mr < 1e-4,
+        "tilt error bound ({mp:e}, {mr:e})"
     );
+    assert!(g.polishes());
+    let exact = s.clone();
+    let IkSolver::Analytic(g) = &mut s else {
+        unreachable!()
+    };
     g.set_tolerance(1e-5, 1e-4);
     assert!(!g.polishes());
     let mut rng = rng(5);
     for _ in 0..5_000 {
         let q = random_q(chain, &mut rng);
         let p = chain.tip_pose(&q);
-        let sols = s.solve(chain, &p, &q);
-        assert!(!sols.is_empty());
-        for sol in sols {
-            let (dp, dr) = pose_error(&chain.tip_pose(&sol), &p);
-            assert!(dp <= 1e-5 && dr <= 1e-4, "{dp:e} m {dr:e} rad");
-            assert!(chain.within_limits(&sol));
+        for (solver, (tp, tr)) in [(&exact, (1e-9, 1e-9)), (&s, (1e-5, 1e-4))] {
+            let sols = solver.solve(chain, &p, &q);
+            assert!(!sols.is_empty());
+            for sol in sols {
+                let (dp, dr) = pose_error(&chain.tip_pose(&sol), &p);
+                assert!(dp <= tp && dr <= tr, "{dp:e} m {dr:e} rad");
+                assert!(chain.within_limits(&sol));
+            }
         }
     }
 }

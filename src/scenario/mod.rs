@@ -104,7 +104,9 @@ pub struct RobotSpec {
     #[serde(default)]
     pub numeric: NumericOptions,
     /// Accuracy of closed-form solutions, (metres, radians), each >= 0: unpolished solutions are
-    /// returned when the URDF's rounding error is within it (default: polish to 1e-10).
+    /// returned when the chain's departure from the closed form's shape (axes 2-4 not quite
+    /// parallel, say) is within it (default: polish to 1e-10). Rounded right angles need no
+    /// polish: the closed form takes them as they are.
     #[serde(default)]
     pub analytic_tolerance: Option<(f64, f64)>,
     /// The configuration IK solutions are sorted against (and numeric IK starts from): joint

@@ -2,13 +2,19 @@
 //! axis 2, axes 2-4 parallel, axis 5 perpendicular to 4 and 6 (the UR3/5/10, Nova2, ...).
 //!
 //! The chain's joint axes at zero configuration are turned into Denavit-Hartenberg parameters
-//! with the pattern alpha = [+90, 0, 0, +90, -90, 0] degrees, choosing frame directions so that any
+//! with twists near alpha = [+90, 0, 0, +90, -90, 0] degrees, choosing frame directions so that any
 //! URDF whose geometry has this shape fits, whatever its joint zeros and axis signs. The closed form
-//! then gives up to 8 solutions (shoulder, wrist and elbow branches). Files that round angles
-//! (Dobot writes 1.5708 for pi/2) leave the ideal and real geometry a few micro-radians apart;
-//! then each closed-form solution is polished by Newton steps on the real chain.
+//! then gives up to 8 solutions (shoulder, wrist and elbow branches).
+//!
+//! The twists of the three perpendicular pairs (axes 1-2, 4-5, 5-6) are taken as the file has
+//! them, not rounded to right angles: files that round angles (Dobot writes 1.5708 for pi/2)
+//! tilt those axes by a few micro-radians, and the closed form below holds for any twist there
+//! (only the parallel axes 2-4 and the three meeting pairs shape it). So the Nova2 is solved
+//! exactly, to rounding. A chain that departs from the shape itself (axes 2-4 not quite
+//! parallel, pairs that nearly meet) leaves the model and the chain apart; then each solution is
+//! polished by Newton steps on the real chain.
 
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::{PI, TAU};
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
@@ -64,17 +70,23 @@ pub struct UrGeometry {
     d4: f64,
     d5: f64,
     d6: f64,
+    /// DH twists, radians: near +90 (axes 1-2), 0, 0, +90 (4-5), -90 (5-6), 0 degrees.
+    alpha: [f64; 6],
+    /// (sin, cos) of the three twists near right angles: alpha 1, 4 and 5.
+    twist: [(f64, f64); 3],
+    /// Inverses of `base` and `tool`.
+    base_inv: Iso,
+    tool_inv: Iso,
     /// theta_i = sign_i * q_i + offset_i.
     sign: [f64; 6],
     offset: [f64; 6],
-    /// Largest position (m) and orientation (rad) difference between the ideal model and the
-    /// chain over a spread of configurations: the error of an unpolished solution.
+    /// Largest position (m) and orientation (rad) difference between the model and the chain
+    /// over a spread of configurations: the error of an unpolished solution (rounding alone for a
+    /// chain of this shape).
     mismatch: (f64, f64),
     /// The mismatch exceeds the tolerance: polish every solution.
     polish: bool,
 }
-
-const ALPHA: [f64; 6] = [FRAC_PI_2, 0.0, 0.0, FRAC_PI_2, -FRAC_PI_2, 0.0];
 
 /// Rz(theta) Tz(d) Tx(a) Rx(alpha).
 #[inline]
@@ -183,6 +195,8 @@ impl UrGeometry {
             x: x1,
             z: w[1],
         };
+        let mut alpha = [0.0; 6];
+        alpha[0] = angle_about(&z0, &w[1], &x1);
         let a1 = (f1.o - foot0).dot(&x1);
         if a1.abs() > DIST_TOL {
             return Err(UrMismatch::Offset(1, 2, a1));
@@ -225,6 +239,7 @@ impl UrGeometry {
             return Err(UrMismatch::Offset(4, 5, a4));
         }
         offset[3] = angle_about(&f3.x, &x4, &f3.z);
+        alpha[3] = angle_about(&f3.z, &w[4], &x4);
         // frame 5: axes 5 and 6 meet, alpha -90
         let x5 = -f4.z.cross(&w[5]).normalize();
         let (t5, s5) = closest(&f4.o, &f4.z, &o[5], &w[5]);
@@ -238,6 +253,7 @@ impl UrGeometry {
             return Err(UrMismatch::Offset(5, 6, a5));
         }
         offset[4] = angle_about(&f4.x, &x5, &f4.z);
+        alpha[4] = angle_about(&f4.z, &w[5], &x5);
         // frame 6: on axis 6 level with the tip origin
         let d6 = (tip0.translation.vector - f5.o).dot(&f5.z);
         let f6 = Frame {
@@ -245,23 +261,28 @@ impl UrGeometry {
             x: x5,
             z: f5.z,
         };
+        let (base, tool) = (f0.iso(), f6.iso().inverse() * tip0);
         let mut g = UrGeometry {
-            base: f0.iso(),
-            tool: f6.iso().inverse() * tip0,
+            base,
+            tool,
+            base_inv: base.inverse(),
+            tool_inv: tool.inverse(),
             d1,
             a2: a[0],
             a3: a[1],
             d4: t4,
             d5: t5,
             d6,
+            alpha,
+            twist: [alpha[0].sin_cos(), alpha[3].sin_cos(), alpha[4].sin_cos()],
             sign,
             offset,
             mismatch: (0.0, 0.0),
             polish: false,
         };
-        // how far the ideal model is from the chain, over a fixed spread of configurations; the
-        // difference is smooth in q (it comes from rounded angles), so twice the worst sample
-        // bounds it
+        // how far the model is from the chain, over a fixed spread of configurations; the
+        // difference is smooth in q (it comes from a geometry slightly off the shape), so twice
+        // the worst sample bounds it
         let (mut wp, mut wr): (f64, f64) = (0.0, 0.0);
         for k in 0..64 {
             let q: Vec<f64> = (0..6)
@@ -279,7 +300,7 @@ impl UrGeometry {
         Ok(g)
     }
 
-    /// Tip pose of the ideal DH model at joint values `q`.
+    /// Tip pose of the DH model at joint values `q`.
     pub fn fk(&self, q: &[f64]) -> Iso {
         let th: Vec<f64> = (0..6)
             .map(|i| self.sign[i] * q[i] + self.offset[i])
@@ -288,7 +309,7 @@ impl UrGeometry {
         let a = [0.0, self.a2, self.a3, 0.0, 0.0, 0.0];
         let mut t = self.base;
         for i in 0..6 {
-            t *= dh(th[i], d[i], a[i], ALPHA[i]);
+            t *= dh(th[i], d[i], a[i], self.alpha[i]);
         }
         t * self.tool
     }
@@ -323,15 +344,15 @@ impl UrGeometry {
         seed: &[f64],
         out: &mut Solutions,
     ) {
-        let t06 = self.base.inverse() * target * self.tool.inverse();
+        let t06 = self.base_inv * target * self.tool_inv;
         let p6 = t06.translation.vector;
         let z6 = t06.rotation * Vector3::z();
         let p5 = p6 - self.d6 * z6;
         let r = p5.x.hypot(p5.y);
-        // Near the singular surfaces the ideal model may say "just out of reach" where the real
+        // Near the singular surfaces a model off the chain may say "just out of reach" where the
         // chain still reaches. With a polish to follow, such near misses become a pair of branches
         // straddling the singularity, and the polish on the real chain decides.
-        let slack = if self.mismatch.0 + self.mismatch.1 > 0.0 {
+        let slack = if self.mismatch.0 + self.mismatch.1 > 1e-12 {
             1e-3
         } else {
             1e-9
@@ -339,42 +360,55 @@ impl UrGeometry {
         if r < 1e-12 {
             return;
         }
-        let Some((asn, near1)) = inverse_near(self.d4 / r, slack, f64::asin) else {
+        let [(sa1, ca1), (sa4, ca4), (sa5, ca5)] = self.twist;
+        // the wrist centre p5 lies d4 + d5 cos(alpha4) along axis 2 from frame 1's origin
+        // (axes 2-4 are parallel, and axis 5 leans cos(alpha4) along them); with axis 2 at
+        // z1 = (sin a1 sin th1, -sin a1 cos th1, cos a1), that is r sin(th1 - phi) = k
+        let k = (self.d4 + self.d5 * ca4 - ca1 * (p5.z - self.d1)) / sa1;
+        let Some((asn, near1)) = inverse_near(k / r, slack, f64::asin) else {
             return;
         };
         let phi = p5.y.atan2(p5.x);
         let seed_theta6 = self.sign[5] * seed[5] + self.offset[5];
-        let rot_inv = t06.rotation.inverse();
+        let r06 = t06.rotation.to_rotation_matrix();
         let mut q = [0.0; 6];
-        let mut scratch = Polish::default();
+        // built on the first polish: most targets of a chain of this shape need none
+        let mut scratch: Option<Box<Polish>> = None;
         for th1 in [phi + asn, phi + PI - asn] {
+            // frame 1's axes in frame 0
             let (s1, c1) = th1.sin_cos();
-            let z1 = Vector3::new(s1, -c1, 0.0);
-            let Some((acos5, near5)) = inverse_near(z6.dot(&z1), slack, f64::acos) else {
+            let x1 = Vector3::new(c1, s1, 0.0);
+            let y1 = Vector3::new(-s1 * ca1, c1 * ca1, sa1);
+            let z1 = Vector3::new(s1 * sa1, -c1 * sa1, ca1);
+            // axis 6 against axis 2: z6 . z1 = cos a4 cos a5 - sin a4 sin a5 cos th5
+            let c5 = (ca4 * ca5 - z6.dot(&z1)) / (sa4 * sa5);
+            let Some((acos5, near5)) = inverse_near(c5, slack, f64::acos) else {
                 continue;
             };
-            let u = rot_inv * z1;
-            let a1_inv = dh(th1, self.d1, 0.0, FRAC_PI_2).inverse();
+            // axis 2 seen from frame 6 (u) and from frame 5 (m): th6 turns one into the other
+            let u = r06.transpose() * z1;
             for th5 in [acos5, -acos5] {
-                let s5 = th5.sin();
-                let th6 = if s5.abs() < 1e-9 {
+                let (s5, c5) = th5.sin_cos();
+                let (mx, my) = (sa4 * s5, sa4 * c5 * ca5 + ca4 * sa5);
+                let th6 = if mx.hypot(my) < 1e-9 {
                     seed_theta6
                 } else {
-                    (-u.y / s5).atan2(u.x / s5)
+                    my.atan2(mx) - u.y.atan2(u.x)
                 };
-                let t14 = a1_inv
-                    * t06
-                    * dh(th6, self.d6, 0.0, 0.0).inverse()
-                    * dh(th5, self.d5, 0.0, -FRAC_PI_2).inverse();
-                let p = t14.translation.vector;
-                let (px, py) = (p.x, p.y);
+                let (s6, c6) = th6.sin_cos();
+                // frame 4's origin and x axis, from frame 6 back through joints 6 and 5, then
+                // seen in frame 1: the planar 2-3-4 arm's end and its summed angle
+                let z4 = r06 * Vector3::new(sa5 * s6, sa5 * c6, ca5);
+                let o4 = p5 - self.d5 * z4 - Vector3::new(0.0, 0.0, self.d1);
+                let (px, py) = (x1.dot(&o4), y1.dot(&o4));
+                let (vx, vy) = (c5, -s5 * ca5);
+                let x4 = r06 * Vector3::new(vx * c6 + vy * s6, vy * c6 - vx * s6, s5 * sa5);
+                let th234 = y1.dot(&x4).atan2(x1.dot(&x4));
                 let c3 = (px * px + py * py - self.a2 * self.a2 - self.a3 * self.a3)
                     / (2.0 * self.a2 * self.a3);
                 let Some((acos3, near3)) = inverse_near(c3, slack, f64::acos) else {
                     continue;
                 };
-                let rx = t14.rotation * Vector3::x();
-                let th234 = rx.y.atan2(rx.x);
                 // the elbow-up and elbow-down branches mirror each other: th3 = +-acos3 and the
                 // shoulder correction beta changes sign with it
                 let phi2 = py.atan2(px);
@@ -391,7 +425,7 @@ impl UrGeometry {
                     }
                     // a guess from a clamped branch is only a guess: polish and verify it too
                     let polish = self.polish || near1 || near5 || near3;
-                    if polish && !scratch.run(chain, target, &mut q) {
+                    if polish && !scratch.get_or_insert_default().run(chain, target, &mut q) {
                         continue;
                     }
                     out.push_unique(&q, 1e-9);
@@ -425,12 +459,12 @@ fn inverse_near(c: f64, slack: f64, f: fn(f64) -> f64) -> Option<(f64, bool)> {
 /// value fits no turn.
 fn wrap_into_limits(chain: &Chain, q: &mut [f64], seed: &[f64]) -> bool {
     for ((j, v), &s) in chain.joints.iter().zip(q.iter_mut()).zip(seed) {
-        let want = ((s - *v) / TAU).round();
+        let want = floor((s - *v) / TAU + 0.5);
         let k = if j.kind == JointKind::Continuous {
             want
         } else {
-            let kmin = ((j.lower - 1e-9 - *v) / TAU).ceil();
-            let kmax = ((j.upper + 1e-9 - *v) / TAU).floor();
+            let kmin = -floor((*v - j.lower + 1e-9) / TAU);
+            let kmax = floor((j.upper + 1e-9 - *v) / TAU);
             if kmin > kmax {
                 return false;
             }
@@ -439,6 +473,15 @@ fn wrap_into_limits(chain: &Chain, q: &mut [f64], seed: &[f64]) -> bool {
         *v += k * TAU;
     }
     true
+}
+
+/// The largest whole number not above `x`, for |x| < 2^52 (turns of a joint): by integer
+/// truncation, one instruction, where `f64::floor` without SSE4.1 in the target's baseline is a
+/// call into libm, and this runs three times per joint of every solution.
+#[inline]
+fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
 }
 
 /// Newton polish of a closed-form solution on the real chain.

@@ -98,10 +98,18 @@ impl IkSolver {
 }
 
 /// Joint configurations stored back to back.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 pub struct Solutions {
     dof: usize,
     data: Vec<f64>,
+    /// Sort keys, kept to reuse the allocation.
+    keys: Vec<f64>,
+}
+
+impl PartialEq for Solutions {
+    fn eq(&self, other: &Self) -> bool {
+        self.dof == other.dof && self.data == other.data
+    }
 }
 
 impl Solutions {
@@ -110,6 +118,7 @@ impl Solutions {
         Self {
             dof,
             data: Vec::new(),
+            keys: Vec::new(),
         }
     }
 
@@ -153,12 +162,21 @@ impl Solutions {
     }
 
     fn sort_by_distance(&mut self, seed: &[f64]) {
-        // insertion sort in place: a handful of solutions, and no allocation on the hot path
+        // insertion sort in place, each key computed once: a handful of solutions, and no
+        // allocation on the hot path
         let dof = self.dof;
-        let dist = |s: &[f64]| -> f64 { s.iter().zip(seed).map(|(a, b)| (a - b) * (a - b)).sum() };
-        for i in 1..self.len() {
+        self.keys.clear();
+        let keys = (self.data.chunks_exact(dof.max(1))).map(|s| {
+            s.iter()
+                .zip(seed)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+        });
+        self.keys.extend(keys);
+        for i in 1..self.keys.len() {
             let mut j = i;
-            while j > 0 && dist(self.get(j)) < dist(self.get(j - 1)) {
+            while j > 0 && self.keys[j] < self.keys[j - 1] {
+                self.keys.swap(j, j - 1);
                 let (head, tail) = self.data.split_at_mut(j * dof);
                 head[(j - 1) * dof..].swap_with_slice(&mut tail[..dof]);
                 j -= 1;
