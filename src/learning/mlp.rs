@@ -2,9 +2,9 @@
 //! products by `matrixmultiply`'s sgemm, bias and SELU fused in one pass, no autograd.
 //!
 //! Layers: `Dense` (y = W x + b) with SELU between them and none after the last, which outputs
-//! one energy per row. [`Mlp::finish`] runs everything after the first layer's product, in
-//! fixed blocks of rows spread over the thread pool; the scorer (`predict`) builds that first
-//! product from cached per-grasp parts.
+//! one energy per row. [`Tail`] runs everything after the first layer's product on a block of
+//! rows, with its own kernel; the scorer (`predict`) builds that first product from cached
+//! per-grasp parts and spreads the blocks over the thread pool.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -20,11 +20,6 @@ pub const SELU_ALPHA: f32 = 1.673_263_2;
 pub fn selu(x: f32) -> f32 {
     let neg = SELU_LAMBDA * SELU_ALPHA * (exp(x.min(0.0)) - 1.0);
     if x > 0.0 { SELU_LAMBDA * x } else { neg }
-}
-
-/// SELU over a buffer, in place (see [`bias_selu_in_place`]).
-pub fn selu_in_place(v: &mut [f32]) {
-    bias_selu_in_place(v, &[], true);
 }
 
 /// Adds `bias` to every row of `v` (rows of `bias.len()` values; an empty bias adds nothing)
@@ -202,38 +197,249 @@ impl Mlp {
         bias_selu_in_place(&mut out, &l.bias, activate);
         out
     }
+}
 
-    /// The rest of the network from the first layer's pre-activations (`rows x h`, bias
-    /// included): SELU, then the later layers. Rows go in blocks of a fixed size over the thread
-    /// pool; a row's result does not depend on the block it is in, so neither does the output on
-    /// the thread count.
-    pub fn finish(&self, first: Vec<f32>, rows: usize) -> Vec<f32> {
-        use rayon::prelude::*;
-        const BLOCK: usize = 128;
-        let n = self.layers.len();
-        if n == 1 {
-            return first;
+/// The network after its first layer, laid out for inference on small blocks of rows: each
+/// hidden layer's weights input-major (`inputs x outputs`), so that a row's outputs gather one
+/// broadcast input at a time into registers, with no packing per call (a general matrix product
+/// packs both operands on every call, which at J's 128-row blocks cost as much as its
+/// arithmetic).
+///
+/// Each output is its bias plus the products in input order, by fused multiply-adds, and SELU
+/// is the scalar [`selu`]: every row's result is the same bits whatever block it is in, and on
+/// every instruction set (AVX-512, AVX2 or none, detected at run time). Layers wider than
+/// [`WIDE`] go through `matrixmultiply` (also independent of the block).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Tail {
+    /// The first layer's width.
+    first_outputs: usize,
+    layers: Vec<TailLayer>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct TailLayer {
+    inputs: usize,
+    outputs: usize,
+    /// `inputs x outputs`, row-major (W transposed); for a one-output layer or a wide one
+    /// (see [`WIDE`]), W itself.
+    wt: Vec<f32>,
+    bias: Vec<f32>,
+}
+
+/// Layers with more weights than this go through `matrixmultiply`'s blocked product instead of
+/// the register kernel: past it W^T no longer stays in cache between rows (at 256 x 256 the two
+/// break even, at 512 x 512 the blocked product is 1.2x faster).
+const WIDE: usize = 256 * 256;
+
+impl TailLayer {
+    fn wide(&self) -> bool {
+        self.inputs * self.outputs >= WIDE
+    }
+}
+
+/// What writes a block's first-layer pre-activations for [`Tail::run`]. Implementations mark
+/// `fill` `#[inline(always)]`: it then runs with the instruction set the pass picked, so that
+/// its loops vectorise as the pass's do.
+pub(crate) trait Fill {
+    /// Writes `rows x h` values into `first`.
+    fn fill(&self, first: &mut [f32]);
+}
+
+/// The buffers [`Tail::run`] works in, kept between blocks.
+#[derive(Debug, Default)]
+pub(crate) struct TailScratch {
+    a: Vec<f32>,
+    b: Vec<f32>,
+}
+
+impl Tail {
+    /// The layers of `mlp` after the first.
+    pub(crate) fn new(mlp: &Mlp) -> Self {
+        let layers = (mlp.layers.iter().skip(1))
+            .map(|l| {
+                let mut t = TailLayer {
+                    inputs: l.inputs,
+                    outputs: l.outputs,
+                    wt: l.weight.clone(),
+                    bias: l.bias.clone(),
+                };
+                if l.outputs > 1 && !t.wide() {
+                    for o in 0..l.outputs {
+                        for i in 0..l.inputs {
+                            t.wt[i * l.outputs + o] = l.weight[o * l.inputs + i];
+                        }
+                    }
+                }
+                t
+            })
+            .collect();
+        Self {
+            first_outputs: mlp.layers.first().map_or(0, |l| l.outputs),
+            layers,
         }
-        let h = self.layers[0].outputs;
-        assert_eq!(first.len(), rows * h);
-        let run = |x: &mut [f32]| {
-            let r = x.len() / h;
-            selu_in_place(x);
-            let mut cur = self.layer(1, x, r, n > 2);
-            for i in 2..n {
-                cur = self.layer(i, &cur, r, i + 1 < n);
+    }
+
+    /// The energies of `out.len()` rows (into `out`): `fill` writes the first layer's
+    /// pre-activations (`rows x h`, bias included), then SELU and the later layers follow. For a
+    /// network of one layer, the first layer is the energy.
+    pub(crate) fn run(&self, fill: &impl Fill, s: &mut TailScratch, out: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let fma = std::is_x86_feature_detected!("fma");
+            if fma && std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F and FMA, the features `run_avx512` is compiled for.
+                unsafe { self.run_avx512(fill, s, out) };
+                return;
             }
-            cur
-        };
-        let mut first = first;
-        if rows <= BLOCK {
-            return run(&mut first);
+            if fma && std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 and FMA, the features `run_avx2` is compiled for.
+                unsafe { self.run_avx2(fill, s, out) };
+                return;
+            }
         }
-        first
-            .par_chunks_mut(BLOCK * h)
-            .map(run)
-            .collect::<Vec<_>>()
-            .concat()
+        self.run_with(fill, s, out, dense);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,fma")]
+    fn run_avx512(&self, fill: &impl Fill, s: &mut TailScratch, out: &mut [f32]) {
+        // SAFETY (of the kernel): AVX-512F implies AVX2, and the caller checked FMA
+        self.run_with(fill, s, out, |x, r, l, o| unsafe { dense_fma(x, r, l, o) });
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn run_avx2(&self, fill: &impl Fill, s: &mut TailScratch, out: &mut [f32]) {
+        // SAFETY (of the kernel): the caller checked AVX2 and FMA
+        self.run_with(fill, s, out, |x, r, l, o| unsafe { dense_fma(x, r, l, o) });
+    }
+
+    /// The pass with `dense` for the hidden layers' products; the SELU loops take the caller's
+    /// instruction set.
+    #[inline(always)]
+    fn run_with(
+        &self,
+        fill: &impl Fill,
+        s: &mut TailScratch,
+        out: &mut [f32],
+        dense: impl Fn(&[f32], usize, &TailLayer, &mut [f32]),
+    ) {
+        let rows = out.len();
+        let (mut a, mut b) = (std::mem::take(&mut s.a), std::mem::take(&mut s.b));
+        b.resize(rows * self.first_outputs, 0.0);
+        fill.fill(&mut b);
+        let Some((last, hidden)) = self.layers.split_last() else {
+            out.copy_from_slice(&b);
+            (s.a, s.b) = (a, b);
+            return;
+        };
+        b.iter_mut().for_each(|x| *x = selu(*x));
+        let mut cur: &[f32] = &b;
+        for l in hidden {
+            a.resize(rows * l.outputs, 0.0);
+            if l.wide() {
+                matmul_t(cur, rows, l.inputs, &l.wt, l.outputs, &mut a);
+                let biased = a.chunks_exact_mut(l.outputs);
+                biased.for_each(|r| r.iter_mut().zip(&l.bias).for_each(|(v, b)| *v += b));
+            } else {
+                dense(cur, rows, l, &mut a);
+            }
+            a.iter_mut().for_each(|x| *x = selu(*x));
+            std::mem::swap(&mut a, &mut b);
+            cur = &b;
+        }
+        // the energy: one output, a dot product per row
+        for (o, x) in out.iter_mut().zip(cur.chunks_exact(last.inputs)) {
+            *o = dot(x, &last.wt) + last.bias[0];
+        }
+        (s.a, s.b) = (a, b);
+    }
+}
+
+/// `out = x W + b` for `rows` rows of one hidden layer: each output its bias plus the products
+/// in input order, by fused multiply-adds (the reference for [`dense_fma`], which gives the
+/// same bits).
+fn dense(x: &[f32], rows: usize, l: &TailLayer, out: &mut [f32]) {
+    let (k, n) = (l.inputs, l.outputs);
+    for (xr, or) in x.chunks_exact(k).zip(out.chunks_exact_mut(n)).take(rows) {
+        or.copy_from_slice(&l.bias);
+        for (v, wrow) in xr.iter().zip(l.wt.chunks_exact(n)) {
+            or.iter_mut()
+                .zip(wrow)
+                .for_each(|(o, w)| *o = v.mul_add(*w, *o));
+        }
+    }
+}
+
+/// [`dense`] in AVX2 registers: six rows and sixteen outputs at a time (twelve accumulators,
+/// enough to cover the multiply-adds' latency), each input broadcast against a row of W^T; the
+/// same operations per output in the same order, so the same bits. Output groups go outermost,
+/// so that a group's columns of W^T (`inputs x 16`) stay in cache while every row passes.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn dense_fma(x: &[f32], rows: usize, l: &TailLayer, out: &mut [f32]) {
+    let (k, n) = (l.inputs, l.outputs);
+    assert!(x.len() >= rows * k && out.len() >= rows * n);
+    let full = n / 16 * 16;
+    for o0 in (0..full).step_by(16) {
+        let mut r = 0;
+        while r + 6 <= rows {
+            // SAFETY: rows r..r+6 lie inside x and out (asserted above), o0 + 16 <= n
+            unsafe { tile_fma::<6>(x, r, o0, l, out) };
+            r += 6;
+        }
+        while r < rows {
+            // SAFETY: as above, one row
+            unsafe { tile_fma::<1>(x, r, o0, l, out) };
+            r += 1;
+        }
+    }
+    // outputs past the last whole group of 16: one at a time, the same order
+    for o in full..n {
+        for (xr, or) in x.chunks_exact(k).zip(out.chunks_exact_mut(n)).take(rows) {
+            let mut a = l.bias[o];
+            for (kk, v) in xr.iter().enumerate() {
+                a = v.mul_add(l.wt[kk * n + o], a);
+            }
+            or[o] = a;
+        }
+    }
+}
+
+/// Rows `r..r + R`, outputs `o0..o0 + 16` of [`dense_fma`].
+///
+/// # Safety
+/// As [`dense_fma`], with rows `r..r + R` inside `x` and `out`, and `o0 + 16 <= outputs`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn tile_fma<const R: usize>(x: &[f32], r: usize, o0: usize, l: &TailLayer, out: &mut [f32]) {
+    use std::arch::x86_64::{_mm256_fmadd_ps, _mm256_loadu_ps, _mm256_set1_ps, _mm256_storeu_ps};
+    let (k, n) = (l.inputs, l.outputs);
+    let xp = x.as_ptr();
+    // SAFETY: o0 + 16 <= n, so every load and store below stays in its row of W^T, of the bias
+    // and of out; rows r..r+R lie inside x and out (the caller's contract)
+    unsafe {
+        let bias = l.bias.as_ptr().add(o0);
+        let (b0, b1) = (_mm256_loadu_ps(bias), _mm256_loadu_ps(bias.add(8)));
+        let mut acc = [[b0, b1]; R];
+        let mut w = l.wt.as_ptr().add(o0);
+        for kk in 0..k {
+            let (w0, w1) = (_mm256_loadu_ps(w), _mm256_loadu_ps(w.add(8)));
+            for (i, a) in acc.iter_mut().enumerate() {
+                let v = _mm256_set1_ps(*xp.add((r + i) * k + kk));
+                a[0] = _mm256_fmadd_ps(v, w0, a[0]);
+                a[1] = _mm256_fmadd_ps(v, w1, a[1]);
+            }
+            w = w.add(n);
+        }
+        for (i, a) in acc.iter().enumerate() {
+            let o = out.as_mut_ptr().add((r + i) * n + o0);
+            _mm256_storeu_ps(o, a[0]);
+            _mm256_storeu_ps(o.add(8), a[1]);
+        }
     }
 }
 
@@ -307,25 +513,55 @@ mod tests {
         }
     }
 
-    #[test]
-    fn finishing_from_the_first_layer_equals_the_forward_pass() {
-        let mut m = Mlp::random(&[7, 24, 16, 1], 4);
-        m.layers[0].bias.iter_mut().for_each(|b| *b = 0.1);
-        // more rows than one block, so the parallel path runs
-        let rows = 300;
-        let x: Vec<f32> = (0..rows * 7).map(|i| (i as f32 * 0.37).sin()).collect();
-        let l = &m.layers[0];
-        let mut first = vec![0.0; rows * l.outputs];
-        matmul_t(&x, rows, 7, &l.weight, l.outputs, &mut first);
-        for r in first.chunks_exact_mut(l.outputs) {
-            r.iter_mut().zip(&l.bias).for_each(|(v, b)| *v += b);
+    /// First-layer rows given whole.
+    struct Rows<'a>(&'a [f32]);
+
+    impl Fill for Rows<'_> {
+        fn fill(&self, first: &mut [f32]) {
+            first.copy_from_slice(self.0);
         }
-        let e = m.finish(first, rows);
-        for (r, v) in e.iter().enumerate() {
-            assert!(
-                (v - naive(&m, &x[r * 7..(r + 1) * 7])).abs() < 1e-4,
-                "row {r}"
-            );
+    }
+
+    #[test]
+    fn the_tail_from_the_first_layer_equals_the_forward_pass() {
+        // widths that leave outputs past the groups of 16, rows past the groups of 6, and a wide
+        // layer
+        for sizes in [
+            &[7, 24, 16, 1][..],
+            &[7, 40, 33, 19, 1],
+            &[7, 1],
+            &[7, 300, 260, 1],
+        ] {
+            let mut m = Mlp::random(sizes, 4);
+            m.layers
+                .iter_mut()
+                .for_each(|l| l.bias.iter_mut().for_each(|b| *b = 0.1));
+            let tail = Tail::new(&m);
+            for rows in [1, 3, 4, 130] {
+                let x: Vec<f32> = (0..rows * 7).map(|i| (i as f32 * 0.37).sin()).collect();
+                let l = &m.layers[0];
+                let mut first = vec![0.0; rows * l.outputs];
+                matmul_t(&x, rows, 7, &l.weight, l.outputs, &mut first);
+                for r in first.chunks_exact_mut(l.outputs) {
+                    r.iter_mut().zip(&l.bias).for_each(|(v, b)| *v += b);
+                }
+                let mut e = vec![0.0; rows];
+                tail.run(&Rows(&first), &mut TailScratch::default(), &mut e);
+                for (r, v) in e.iter().enumerate() {
+                    let want = naive(&m, &x[r * 7..(r + 1) * 7]);
+                    assert!((v - want).abs() < 1e-4, "{sizes:?}, row {r}: {v} vs {want}");
+                }
+                // a row's bits do not depend on the rows beside it, nor on the instruction set
+                let mut one = vec![0.0];
+                let last = rows - 1;
+                let row = Rows(&first[last * l.outputs..]);
+                tail.run_with(&row, &mut TailScratch::default(), &mut one, dense);
+                assert_eq!(
+                    one[0].to_bits(),
+                    e[last].to_bits(),
+                    "{sizes:?}, {rows} rows"
+                );
+            }
         }
     }
 
@@ -346,7 +582,7 @@ mod tests {
     fn selu_over_a_buffer_gives_the_scalar_bits() {
         let x: Vec<f32> = (0..1003).map(|i| (i as f32 - 500.0) * 0.037).collect();
         let mut y = x.clone();
-        selu_in_place(&mut y);
+        bias_selu_in_place(&mut y, &[], true);
         for (a, b) in x.iter().zip(&y) {
             assert_eq!(selu(*a).to_bits(), b.to_bits(), "at {a}");
         }

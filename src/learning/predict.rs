@@ -2,8 +2,20 @@
 //! pose pair (J: one batched pass of 2N rows), and the picks J^R and J^O.
 
 use super::encoding::{Candidates, Encoding};
-use super::mlp::{Mlp, matmul_t};
+use super::mlp::{Fill, Mlp, Tail, TailScratch, matmul_t};
 use crate::math::Iso;
+
+/// Rows per block of the pass. A row's energy does not depend on its block, so neither does
+/// the output on the thread count.
+const BLOCK: usize = 128;
+
+/// One condition's share of the first layer, the same for all its rows: the pose blocks'
+/// products (with, for the world grasp, W_p t) in `shift`, and the world block turned by each
+/// slot's rotation and summed over the slots, input-major (`w x h`), in `turned`.
+struct ConditionPart {
+    shift: Vec<f32>,
+    turned: Vec<f32>,
+}
 
 /// An energy network bound to one grasp set, with what does not change between queries
 /// precomputed: the grasp block of the first layer (W_g g_j + b) for every candidate, and the
@@ -16,8 +28,8 @@ use crate::math::Iso;
 /// n x 9 (12) by 9 (12) x h product, instead of re-encoding n rows.
 #[derive(Debug, Clone)]
 pub struct EnergyScorer {
-    /// The network.
-    pub mlp: Mlp,
+    /// The network (private: the pass reads the copy laid out in `tail`).
+    mlp: Mlp,
     /// How rows are encoded; its row length is the network's input width.
     pub encoding: Encoding,
     grasps: usize,
@@ -26,6 +38,30 @@ pub struct EnergyScorer {
     /// n x w (w = the encoding's world block length): each grasp's position and rotation
     /// columns, object frame, in the order of the world block.
     grasp_world: Vec<f32>,
+    /// The network after the first layer, laid out for the pass.
+    tail: Tail,
+}
+
+/// The first layer of one block of the pass: rows `start..` of the flat (condition, grasp)
+/// order, `n` grasps (of `rows`, else every grasp) per condition.
+struct BlockRows<'a> {
+    scorer: &'a EnergyScorer,
+    parts: &'a [ConditionPart],
+    rows: Option<&'a [u32]>,
+    n: usize,
+    start: usize,
+}
+
+impl Fill for BlockRows<'_> {
+    #[inline(always)]
+    fn fill(&self, first: &mut [f32]) {
+        let h = self.scorer.mlp.layers[0].outputs;
+        for (i, row) in first.chunks_exact_mut(h).enumerate() {
+            let at = self.start + i;
+            let g = self.rows.map_or(at % self.n, |r| r[at % self.n] as usize);
+            self.scorer.first_layer(&self.parts[at / self.n], g, row);
+        }
+    }
 }
 
 /// Why a network cannot score a grasp set.
@@ -113,6 +149,7 @@ impl EnergyScorer {
             r.iter_mut().zip(&l.bias).for_each(|(v, b)| *v += b);
         }
         Ok(Self {
+            tail: Tail::new(&mlp),
             mlp,
             encoding,
             grasps: n,
@@ -121,36 +158,15 @@ impl EnergyScorer {
         })
     }
 
-    /// The first layer's pre-activations (one row of h per grasp of `rows`, else of every
-    /// grasp) for one condition: a pose, or a pose pair.
-    fn first_layer(&self, condition: &[(Iso, usize)], rows: Option<&[u32]>, out: &mut [f32]) {
+    /// One condition's (a pose's, or a pose pair's) share of the first layer, the same for all
+    /// its rows.
+    fn condition_part(&self, condition: &[(Iso, usize)]) -> ConditionPart {
         let e = &self.encoding;
         let l = &self.mlp.layers[0];
         let (h, k) = (l.outputs, l.inputs);
         let wl = e.world_len();
-        // the grasps' own parts: every grasp's, or the chosen rows'
-        let picked;
-        let (grasp_world, n) = match rows {
-            None => {
-                out.copy_from_slice(&self.grasp_part);
-                (&self.grasp_world[..], self.grasps)
-            }
-            Some(rows) => {
-                for (o, &g) in out.chunks_exact_mut(h).zip(rows) {
-                    o.copy_from_slice(&self.grasp_part[g as usize * h..(g as usize + 1) * h]);
-                }
-                picked = if e.world_grasp {
-                    rows.iter()
-                        .flat_map(|&g| &self.grasp_world[g as usize * wl..(g as usize + 1) * wl])
-                        .copied()
-                        .collect()
-                } else {
-                    Vec::new()
-                };
-                (&picked[..], rows.len())
-            }
-        };
         let mut shift = vec![0.0f32; h];
+        let mut turned = vec![0.0f32; if e.world_grasp { wl * h } else { 0 }];
         let mut enc = Vec::with_capacity(e.pose_len());
         for (s, (pose, placement)) in condition.iter().enumerate() {
             enc.clear();
@@ -161,17 +177,17 @@ impl EnergyScorer {
                 *v += w.iter().zip(&enc).map(|(a, b)| a * b).sum::<f32>();
             }
             if e.world_grasp {
+                // the slot's world block, each 3-column group turned by R, input-major; every
+                // slot sees the same object-frame grasp, so the slots' blocks add up
                 let col = e.slots() * e.pose_len() + s * wl;
                 let r = pose.rotation.to_rotation_matrix();
                 let r = r.matrix();
                 let t = pose.translation.vector;
-                // M (h x wl) = W's world block with each 3-column group turned by R
-                let mut m = vec![0.0f32; h * wl];
                 for o in 0..h {
                     let w = &l.weight[o * k + col..o * k + col + wl];
                     for blk in 0..wl / 3 {
                         for j in 0..3 {
-                            m[o * wl + 3 * blk + j] = (0..3)
+                            turned[(3 * blk + j) * h + o] += (0..3)
                                 .map(|i| w[3 * blk + i] as f64 * r[(i, j)])
                                 .sum::<f64>()
                                 as f32;
@@ -179,25 +195,51 @@ impl EnergyScorer {
                     }
                     shift[o] += (0..3).map(|i| w[i] as f64 * t[i]).sum::<f64>() as f32;
                 }
-                let mut world = vec![0.0f32; n * h];
-                matmul_t(grasp_world, n, wl, &m, h, &mut world);
-                out.iter_mut().zip(&world).for_each(|(v, w)| *v += w);
             }
         }
-        for row in out.chunks_exact_mut(h) {
-            row.iter_mut().zip(&shift).for_each(|(v, s)| *v += s);
+        ConditionPart { shift, turned }
+    }
+
+    /// Grasp `g`'s first-layer pre-activations under a condition, into `out` (h values).
+    /// Inlined into the pass (see [`Fill`]).
+    #[inline(always)]
+    fn first_layer(&self, part: &ConditionPart, g: usize, out: &mut [f32]) {
+        let h = out.len();
+        out.copy_from_slice(&self.grasp_part[g * h..(g + 1) * h]);
+        out.iter_mut().zip(&part.shift).for_each(|(v, s)| *v += s);
+        if self.encoding.world_grasp {
+            let wl = self.encoding.world_len();
+            let world = &self.grasp_world[g * wl..(g + 1) * wl];
+            for (c, t) in world.iter().zip(part.turned.chunks_exact(h)) {
+                out.iter_mut().zip(t).for_each(|(v, t)| *v += c * t);
+            }
         }
     }
 
+    /// The energy of every row (condition after condition, grasps of `rows`, else every
+    /// grasp, in order), in blocks of [`BLOCK`] rows over the thread pool: each block assembles
+    /// its first layer in a buffer that stays in cache, then runs the rest of the network.
     fn score(&self, conditions: &[&[(Iso, usize)]], rows: Option<&[u32]>) -> Vec<f32> {
-        let h = self.mlp.layers[0].outputs;
+        use rayon::prelude::*;
         let n = rows.map_or(self.grasps, <[u32]>::len);
-        let block = n * h;
-        let mut first = vec![0.0; conditions.len() * block];
-        for (c, out) in conditions.iter().zip(first.chunks_exact_mut(block.max(1))) {
-            self.first_layer(c, rows, out);
+        let parts: Vec<ConditionPart> = conditions.iter().map(|c| self.condition_part(c)).collect();
+        let mut energies = vec![0.0; conditions.len() * n];
+        let block = |scratch: &mut TailScratch, (b, out): (usize, &mut [f32])| {
+            let fill = BlockRows {
+                scorer: self,
+                parts: &parts,
+                rows,
+                n,
+                start: b * BLOCK,
+            };
+            self.tail.run(&fill, scratch, out);
+        };
+        if energies.len() <= BLOCK {
+            block(&mut TailScratch::default(), (0, &mut energies));
+        } else {
+            (energies.par_chunks_mut(BLOCK).enumerate()).for_each_init(TailScratch::default, block);
         }
-        self.mlp.finish(first, conditions.len() * n)
+        energies
     }
 
     /// Energies of the grasps `grasps` (ids into the set, each below its length) at each
