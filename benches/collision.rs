@@ -1,15 +1,16 @@
 //! Collision checks in the quickstart scene: our Nova2 with the WRS gripper, the table and a post.
 //!
 //! Groups: `collision` (the exact check), `spheres` (the sphere pre-pass: eight configurations
-//! in lanes, one at a time on the scalar path, and the exact check of the same eight; RRT-Connect
-//! with and without the pre-pass).
+//! in lanes, one at a time on the scalar path, one at a time with its spheres in lanes, and the
+//! exact check of the same eight; RRT-Connect with and without the pre-pass).
 //!
 //! Run: `cargo bench --bench collision`. Prints (once, outside the timed loops) how many random
-//! configurations the rejection sampling needed and what share of the mixed set collides.
+//! configurations the rejection sampling needed, what share of the mixed set collides, and the
+//! median and p95 of RRT-Connect with and without the pre-pass over the pairs of the free set.
 
 use std::hint::black_box;
 use std::path::PathBuf;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
@@ -140,6 +141,17 @@ fn bench_collision(c: &mut Criterion) {
         b.iter(|| {
             let mut n = 0;
             for q in &free[(i % (N / 8)) * 8..][..8] {
+                n += scene.may_touch_scalar(black_box(q)) as usize;
+            }
+            i += 1;
+            black_box(n)
+        })
+    });
+    g.bench_function("single_free_x8", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            let mut n = 0;
+            for q in &free[(i % (N / 8)) * 8..][..8] {
                 n += scene.may_touch(black_box(q)) as usize;
             }
             i += 1;
@@ -149,10 +161,36 @@ fn bench_collision(c: &mut Criterion) {
     let mut with_spheres = world.clone();
     with_spheres.set_sphere_prepass(true);
     let opts = PlanningOptions::default();
+    // criterion's estimate is mean-based and the queries heavy-tailed: the median and p95 of
+    // one pass over the pairs, with and without the pre-pass alternating query by query
+    let mut times = [Vec::new(), Vec::new()];
+    let mut checkers =
+        [&world, &with_spheres].map(|w| Validity::new(w, &CollisionQuery::robot(&[], JAW)));
+    for (i, pair) in free.chunks_exact(2).enumerate() {
+        for (v, t) in checkers.iter_mut().zip(&mut times) {
+            let s = Instant::now();
+            black_box(rrt_connect(v, &opts, &pair[0], &pair[1], i as u64 + 1).is_ok());
+            t.push(s.elapsed().as_secs_f64() * 1e6);
+        }
+    }
+    let [exact, prepass] = times.map(median_p95);
+    eprintln!(
+        "spheres: RRT-Connect on {} pairs of the free set: exact median {:.0} us, p95 {:.0} us; \
+         pre-pass median {:.0} us ({:.2}x), p95 {:.0} us ({:.2}x)",
+        N / 2,
+        exact.0,
+        exact.1,
+        prepass.0,
+        prepass.0 / exact.0,
+        prepass.1,
+        prepass.1 / exact.1
+    );
     for (name, w) in [("rrt_exact", &world), ("rrt_prepass", &with_spheres)] {
         let mut v = Validity::new(w, &CollisionQuery::robot(&[], JAW));
+        // the pair count runs on across criterion's samples (each sample calls this closure
+        // anew), so the timed queries cycle through all pairs rather than repeat the first few
+        let mut i = 0;
         g.bench_function(name, |b| {
-            let mut i = 0;
             b.iter(|| {
                 let (a, z) = (&free[(2 * i) % N], &free[(2 * i + 1) % N]);
                 i += 1;
@@ -161,6 +199,12 @@ fn bench_collision(c: &mut Criterion) {
         });
     }
     g.finish();
+}
+
+/// Median and 95th percentile.
+fn median_p95(mut t: Vec<f64>) -> (f64, f64) {
+    t.sort_by(f64::total_cmp);
+    (t[t.len() / 2], t[(t.len() * 95) / 100])
 }
 
 /// Short runs: 1 s warm-up, 3 s measurement per bench.

@@ -119,7 +119,7 @@ fn every_robot_shape_lies_in_its_bodys_spheres() {
 }
 
 #[test]
-fn eight_lanes_answer_as_the_scalar_path_and_never_call_a_contact_free() {
+fn eight_lanes_answer_as_the_scalar_path_and_the_spheres_in_lanes_and_never_call_a_contact_free() {
     let loaded =
         LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).expect("loads");
     let setup = Setup::build(&loaded, &Default::default()).expect("builds");
@@ -154,8 +154,13 @@ fn eight_lanes_answer_as_the_scalar_path_and_never_call_a_contact_free() {
             let lane = bits >> i & 1 != 0;
             assert_eq!(
                 lane,
-                scene.may_touch(q),
+                scene.may_touch_scalar(q),
                 "lane {i} of {n} vs the scalar path at {q:?}"
+            );
+            assert_eq!(
+                lane,
+                scene.may_touch(q),
+                "lane {i} of {n} vs the spheres in lanes at {q:?}"
             );
             agree += 1;
             let exact = world.check(&CollisionQuery { q, ..template });
@@ -171,7 +176,7 @@ fn eight_lanes_answer_as_the_scalar_path_and_never_call_a_contact_free() {
     }
     let rate = cautious as f64 / free as f64;
     eprintln!(
-        "{agree} configurations, lanes = scalar on all; {free} free, {cautious} cautious ({:.1} %)",
+        "{agree} configurations, lanes = scalar = spheres in lanes on all; {free} free, {cautious} cautious ({:.1} %)",
         100.0 * rate
     );
     assert!(free > 100 && rate <= 0.05, "{cautious} of {free}");

@@ -177,12 +177,36 @@ impl Tree {
     /// Linear search, [`LANES`] nodes at a time so that the distances vectorise; the first of
     /// equally near nodes wins, as in a plain scan. Most tabletop queries grow a few hundred
     /// nodes; a k-d tree built as nodes arrive was slower even on the hard queries (thousands of
-    /// nodes), since the straight chains that connect adds make it degenerate.
+    /// nodes), since the straight chains that connect adds make it degenerate. On a CPU with AVX
+    /// the same scan runs four lanes to an instruction instead of two (the same sums in the same
+    /// order, so the same answer).
     fn nearest(&self, q: &[f64]) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: this CPU has AVX
+            return unsafe { self.nearest_avx(q) };
+        }
+        self.nearest_scan(q)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn nearest_avx(&self, q: &[f64]) -> usize {
+        self.nearest_scan(q)
+    }
+
+    /// The scan of [`Tree::nearest`]. A block is left after half the joints when each of its
+    /// partial sums is already no nearer than the best (the rest only adds to them).
+    #[inline(always)]
+    fn nearest_scan(&self, q: &[f64]) -> usize {
+        let half = self.dof / 2;
         let mut best = (0, f64::INFINITY);
-        for (k, block) in self.blocks.chunks_exact(self.dof).enumerate() {
+        'blocks: for (k, block) in self.blocks.chunks_exact(self.dof).enumerate() {
             let mut d = [0.0; LANES];
-            for (lanes, &x) in block.iter().zip(q) {
+            for (j, (lanes, &x)) in block.iter().zip(q).enumerate() {
+                if j == half && d.iter().all(|&d| d >= best.1) {
+                    continue 'blocks;
+                }
                 for (d, &v) in d.iter_mut().zip(lanes) {
                     let e = v - x;
                     *d += e * e;
@@ -425,4 +449,44 @@ fn drop_redundant_with(v: &mut Validity, edges: Edges, path: &mut JointPath) {
 #[inline]
 fn dist2(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The first node of least distance, by a plain scan.
+    fn plain_nearest(t: &Tree, q: &[f64]) -> usize {
+        let mut best = (0, f64::INFINITY);
+        for i in 0..t.len() {
+            let d = dist2(t.node(i), q);
+            if d < best.1 {
+                best = (i, d);
+            }
+        }
+        best.0
+    }
+
+    #[test]
+    fn the_nearest_node_is_the_plain_scans_ties_included() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for dof in [1, 2, 6, 7] {
+            let mut point = || -> Vec<f64> {
+                // a coarse grid, so that equal distances and repeated nodes occur
+                (0..dof)
+                    .map(|_| rng.random_range(-4..=4) as f64 * 0.25)
+                    .collect()
+            };
+            let mut t = Tree::new(&point());
+            for n in 1..300 {
+                let q = point();
+                t.push(&q, n / 2);
+                for _ in 0..4 {
+                    let q = point();
+                    assert_eq!(t.nearest(&q), plain_nearest(&t, &q), "dof {dof}, {n} nodes");
+                    assert_eq!(t.nearest_scan(&q), plain_nearest(&t, &q));
+                }
+            }
+        }
+    }
 }

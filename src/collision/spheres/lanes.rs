@@ -153,7 +153,7 @@ impl Lane for f32x8 {
 }
 
 /// A point or vector, one per lane.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 struct V3<L> {
     x: L,
     y: L,
@@ -232,6 +232,29 @@ impl<L: Lane> Pose<L> {
             x: r[0] * d.x + r[3] * d.y + r[6] * d.z,
             y: r[1] * d.x + r[4] * d.y + r[7] * d.z,
             z: r[2] * d.x + r[5] * d.y + r[8] * d.z,
+        }
+    }
+}
+
+impl V3<f32x8> {
+    /// One point in every lane.
+    #[inline(always)]
+    fn widen(p: V3<f32>) -> Self {
+        Self {
+            x: f32x8::splat(p.x),
+            y: f32x8::splat(p.y),
+            z: f32x8::splat(p.z),
+        }
+    }
+}
+
+impl Pose<f32x8> {
+    /// One configuration's pose in every lane.
+    #[inline(always)]
+    fn widen(p: &Pose<f32>) -> Self {
+        Self {
+            r: p.r.map(f32x8::splat),
+            t: V3::widen(p.t),
         }
     }
 }
@@ -339,6 +362,34 @@ impl Solid {
     }
 }
 
+/// Up to [`LANES`] spheres of one body, one a lane: centres and radii.
+#[derive(Debug, Clone, Copy)]
+struct SphereBlock {
+    c: V3<f32x8>,
+    r: f32x8,
+}
+
+impl SphereBlock {
+    /// `spheres` in blocks, the last filled up with its last sphere.
+    fn blocks(spheres: &[[f32; 4]]) -> Vec<Self> {
+        (spheres.chunks(LANES))
+            .map(|chunk| {
+                let at = |k: usize| chunk[k.min(chunk.len() - 1)];
+                let lane =
+                    |i: usize| f32x8::from(std::array::from_fn::<f32, LANES, _>(|k| at(k)[i]));
+                Self {
+                    c: V3 {
+                        x: lane(0),
+                        y: lane(1),
+                        z: lane(2),
+                    },
+                    r: lane(3),
+                }
+            })
+            .collect()
+    }
+}
+
 /// A shape of the scene, placed: its pose in the world and what it is.
 #[derive(Debug, Clone)]
 struct Placed {
@@ -359,12 +410,16 @@ enum Carrier {
 }
 
 /// One robot body: its spheres in its frame (`[x, y, z, radius]`, radius grown by
-/// [`LANE_EPS`]), its bounding sphere and its exact shapes in its frame.
+/// [`LANE_EPS`]), the same [`LANES`] at a time, its bounding sphere and its exact shapes in its
+/// frame.
 #[derive(Debug, Clone)]
 struct Body {
     body: usize,
     carrier: Carrier,
     spheres: Vec<[f32; 4]>,
+    /// `spheres` in blocks of [`LANES`], one sphere a lane, the last block filled up by
+    /// repeating its last sphere (which answers as that sphere does).
+    blocks: Vec<SphereBlock>,
     bound: [f32; 4],
     /// Its shapes as the other bodies' spheres meet them.
     solids: Vec<(Pose32, Solid)>,
@@ -439,10 +494,12 @@ impl SphereLanes {
                         s.radius as f32 + LANE_EPS,
                     ]
                 };
+                let spheres: Vec<[f32; 4]> = b.spheres.iter().map(grown).collect();
                 Body {
                     body: b.body,
                     carrier,
-                    spheres: b.spheres.iter().map(grown).collect(),
+                    blocks: SphereBlock::blocks(&spheres),
+                    spheres,
                     bound: grown(&b.bound),
                     solids,
                 }
@@ -544,16 +601,77 @@ impl SphereScene<'_> {
         self.run::<f32x8>(qs, active)
     }
 
-    /// As [`SphereScene::may_touch8`] for one configuration, on the scalar path: the same
-    /// answer as its lane would give.
+    /// As [`SphereScene::may_touch8`] for one configuration: its kinematics on the scalar path,
+    /// then each body's spheres [`LANES`] at a time. The same answer as its lane in
+    /// [`SphereScene::may_touch8`] would give, and as [`SphereScene::may_touch_scalar`].
     pub fn may_touch(&self, q: &[f64]) -> bool {
+        let m = self.lanes;
+        let poses = self.poses::<f32>(&[q]);
+        let margin = self.margin;
+        let bounds = self.bounds(&poses);
+        let margin8 = f32x8::splat(margin);
+        let placed = |pose: &Pose<f32x8>, b: &SphereBlock| (pose.apply(b.c), b.r + margin8);
+        for (t, checked) in &self.targets {
+            let tp = Pose::<f32>::splat(&t.pose);
+            let tp8 = Pose::<f32x8>::splat(&t.pose);
+            let bodies = m.bodies.iter().zip(&poses).zip(&bounds).zip(checked);
+            for (((b, pose), &(bc, br)), _) in bodies.filter(|(_, c)| **c) {
+                if !t.solid.touches(tp.apply_inverse(bc), br) {
+                    continue;
+                }
+                let pose = Pose::<f32x8>::widen(pose);
+                for block in &b.blocks {
+                    let (c, r) = placed(&pose, block);
+                    let local = tp8.apply_inverse(c);
+                    let mut touch = f32x8::bits(t.solid.touches(local, r));
+                    if let Solid::Other(.., shape) = &t.solid {
+                        touch = parry_touch(shape, local, r, touch);
+                    }
+                    if touch != 0 {
+                        return true;
+                    }
+                }
+            }
+        }
+        // whether a sphere of `a` that meets `b`'s bound touches one of its shapes (as the
+        // lanes' `one_way`)
+        let one_way =
+            |a: &Body, pa: &Pose<f32>, b: &Body, pb: &Pose<f32>, (cb, rb): (V3<f32>, f32)| {
+                let (pa, pb) = (Pose::<f32x8>::widen(pa), Pose::<f32x8>::widen(pb));
+                let (cb, rb) = (V3::<f32x8>::widen(cb), f32x8::splat(rb));
+                a.blocks.iter().any(|block| {
+                    let (c, r) = placed(&pa, block);
+                    let near = c.sub(cb).norm2().le((r + rb) * (r + rb));
+                    if f32x8::bits(near) == 0 {
+                        return false;
+                    }
+                    let in_b = pb.apply_inverse(c);
+                    b.solids.iter().any(|(local, solid)| {
+                        let p = Pose::<f32x8>::splat(local).apply_inverse(in_b);
+                        f32x8::bits(solid.touches(p, r) & near) != 0
+                    })
+                })
+            };
+        m.self_pairs.iter().any(|&(i, j)| {
+            let (a, b) = (&m.bodies[i as usize], &m.bodies[j as usize]);
+            let (pa, pb) = (&poses[i as usize], &poses[j as usize]);
+            let ((ca, ra), (cb, rb)) = (bounds[i as usize], bounds[j as usize]);
+            ca.sub(cb).norm2() <= (ra + rb) * (ra + rb)
+                && one_way(a, pa, b, pb, (cb, rb))
+                && one_way(b, pb, a, pa, (ca, ra))
+        })
+    }
+
+    /// As [`SphereScene::may_touch`], one sphere at a time: the same arithmetic as one lane of
+    /// [`SphereScene::may_touch8`], on `f32`. The reference the faster paths are tested against.
+    pub fn may_touch_scalar(&self, q: &[f64]) -> bool {
         self.run::<f32>(&[q], 1) != 0
     }
 
-    fn run<L: Lane>(&self, qs: &[&[f64]], active: u8) -> u8 {
+    /// Each body's pose per lane; lanes past the given configurations repeat the first.
+    fn poses<L: Lane>(&self, qs: &[&[f64]]) -> Vec<Pose<L>> {
         let m = self.lanes;
-        // joint frames: sines and cosines in f64 (the same in every path), lanes past the
-        // given configurations repeat the first
+        // joint frames: sines and cosines in f64 (the same in every path)
         let mut frames: Vec<Pose<L>> = Vec::with_capacity(m.joints.len());
         let mut frame = Pose::<L>::splat(&Pose32::from_iso(&Iso::identity()));
         let mut c = [0.0f32; LANES];
@@ -573,33 +691,40 @@ impl SphereScene<'_> {
             frames.push(frame);
         }
         let last = frames.last().copied().unwrap_or(frame);
-        let poses: Vec<Pose<L>> = (m.bodies.iter().zip(&self.grip))
+        (m.bodies.iter().zip(&self.grip))
             .map(|(b, grip)| match b.carrier {
                 Carrier::Base(p) => Pose::splat(&p),
                 Carrier::Joint(j, p) => frames[j].mul(&Pose::splat(&p)),
                 Carrier::Gripper(_) => last.mul(&Pose::splat(grip)),
             })
-            .collect();
-        let margin = L::splat(self.margin);
-        let centre = |pose: &Pose<L>, s: &[f32; 4]| {
-            (
-                pose.apply(V3::splat(&[s[0], s[1], s[2]])),
-                L::splat(s[3]) + margin,
-            )
-        };
+            .collect()
+    }
+
+    /// Each body's bounding sphere at its pose, grown by the margin.
+    fn bounds<L: Lane>(&self, poses: &[Pose<L>]) -> Vec<(V3<L>, L)> {
+        (self.lanes.bodies.iter().zip(poses))
+            .map(|(b, pose)| centre(pose, &b.bound, self.margin))
+            .collect()
+    }
+
+    fn run<L: Lane>(&self, qs: &[&[f64]], active: u8) -> u8 {
+        let m = self.lanes;
+        let poses = self.poses::<L>(qs);
+        let margin = self.margin;
+        let bounds = self.bounds(&poses);
         let mut hit = L::mask(!active);
         let done = |hit: L::Mask| L::bits(hit) == u8::MAX;
         // the scene: each body's bound, then its spheres
         for (t, checked) in &self.targets {
             let tp = Pose::<L>::splat(&t.pose);
-            for ((b, pose), _) in (m.bodies.iter().zip(&poses).zip(checked)).filter(|(_, c)| **c) {
-                let (bc, br) = centre(pose, &b.bound);
+            let bodies = m.bodies.iter().zip(&poses).zip(&bounds).zip(checked);
+            for (((b, pose), &(bc, br)), _) in bodies.filter(|(_, c)| **c) {
                 let near = t.solid.touches(tp.apply_inverse(bc), br) & L::mask(!L::bits(hit));
                 if L::bits(near) == 0 {
                     continue;
                 }
                 for s in &b.spheres {
-                    let (c, r) = centre(pose, s);
+                    let (c, r) = centre(pose, s, margin);
                     let local = tp.apply_inverse(c);
                     let mut touch = t.solid.touches(local, r) & near;
                     if let Solid::Other(.., shape) = &t.solid {
@@ -613,18 +738,21 @@ impl SphereScene<'_> {
             }
         }
         // the robot against itself: the bounds, then each way
+        let margin = L::splat(margin);
         for &(i, j) in &m.self_pairs {
             let (a, b) = (&m.bodies[i as usize], &m.bodies[j as usize]);
             let (pa, pb) = (&poses[i as usize], &poses[j as usize]);
-            let (ca, ra) = centre(pa, &a.bound);
-            let (cb, rb) = centre(pb, &b.bound);
+            let ((ca, ra), (cb, rb)) = (bounds[i as usize], bounds[j as usize]);
             let near = ca.sub(cb).norm2().le((ra + rb) * (ra + rb)) & L::mask(!L::bits(hit));
             if L::bits(near) == 0 {
                 continue;
             }
-            let ab = one_way(a, pa, b, pb, margin);
-            let ba = one_way(b, pb, a, pa, margin);
-            hit = hit | (near & ab & ba);
+            // the lanes where a's spheres touch b, then of those, where b's touch a
+            let ab = one_way(a, pa, b, pb, (cb, rb), margin, near);
+            if L::bits(ab) == 0 {
+                continue;
+            }
+            hit = hit | one_way(b, pb, a, pa, (ca, ra), margin, ab);
             if done(hit) {
                 return active;
             }
@@ -633,17 +761,45 @@ impl SphereScene<'_> {
     }
 }
 
-/// The lanes where a sphere of `a` (at `pa`) touches a shape of `b` (at `pb`).
+/// The centre of sphere `s` (`[x, y, z, radius]`, body frame) of a body at `pose`, and its
+/// radius grown by `margin`.
 #[inline(always)]
-fn one_way<L: Lane>(a: &Body, pa: &Pose<L>, b: &Body, pb: &Pose<L>, margin: L) -> L::Mask {
+fn centre<L: Lane>(pose: &Pose<L>, s: &[f32; 4], margin: f32) -> (V3<L>, L) {
+    (
+        pose.apply(V3::splat(&[s[0], s[1], s[2]])),
+        L::splat(s[3]) + L::splat(margin),
+    )
+}
+
+/// Of the lanes in `lanes`, those where a sphere of `a` (at `pa`) touches a shape of `b` (at
+/// `pb`). `bound` is `b`'s bounding sphere there, grown by the margin: a sphere that misses it
+/// misses `b`'s shapes, which it holds, so only the spheres that meet it are tested further.
+#[inline(always)]
+fn one_way<L: Lane>(
+    a: &Body,
+    pa: &Pose<L>,
+    b: &Body,
+    pb: &Pose<L>,
+    (cb, rb): (V3<L>, L),
+    margin: L,
+    lanes: L::Mask,
+) -> L::Mask {
     let mut hit = L::mask(0);
+    let want = L::bits(lanes);
     for s in &a.spheres {
         let c = pa.apply(V3::splat(&[s[0], s[1], s[2]]));
         let r = L::splat(s[3]) + margin;
+        let near = c.sub(cb).norm2().le((r + rb) * (r + rb)) & lanes;
+        if L::bits(near) == 0 {
+            continue;
+        }
         let in_b = pb.apply_inverse(c);
         for (local, solid) in &b.solids {
             let p = Pose::<L>::splat(local).apply_inverse(in_b);
-            hit = hit | solid.touches(p, r);
+            hit = hit | (solid.touches(p, r) & near);
+        }
+        if L::bits(hit) == want {
+            break;
         }
     }
     hit
