@@ -1,7 +1,7 @@
 //! The sphere check of eight configurations at once (VAMP's layout): joint frames, body poses
 //! and sphere centres in struct-of-arrays form, one `f32x8` lane per configuration, and one
-//! scalar path that runs the very same arithmetic on `f32` (the fallback, and what a single
-//! configuration costs).
+//! scalar path that runs the very same arithmetic on `f32` (the reference the others are tested
+//! against).
 //!
 //! What is tested, per lane: each robot body's spheres against the scene's shapes (boxes,
 //! cylinders, balls and capsules analytically; any other shape, a mesh or a hull such as the
@@ -10,13 +10,16 @@
 //! matrix leaves to check, the two bounding spheres, then each body's spheres against the other
 //! body's exact primitives, both ways: the pair is clear when either way is. A robot made of
 //! anything but boxes, cylinders, balls and capsules is not modelled. A lane's answer is
-//! conservative: "free" is free on the exact shapes.
+//! conservative: "free" is free on the exact shapes. Each sphere of a self pair is tested first
+//! against the other body's bounding sphere, and the second way only in the lanes where the
+//! first touches.
 //!
 //! Single precision: the kinematics and the tests run in `f32`, every radius grown by
 //! [`LANE_EPS`] (0.1 mm), which bounds the rounding of a six-joint chain of metre-sized links
 //! (about 1e-6 m) a hundred times over. The scalar path does the same operations in the same
-//! order (no fused multiply-adds, sines and cosines taken in `f64` in both), so its verdicts
-//! are the lanes' bit for bit.
+//! order (no fused multiply-adds, the joints' sines and cosines by one polynomial on `f32` in
+//! both), so its verdicts are the lanes' bit for bit; so are those of one configuration with its
+//! spheres in the lanes ([`SphereScene::may_touch`]), the path a planner's single checks take.
 
 use std::ops::{Add, BitAnd, BitOr, Mul, Sub};
 
@@ -44,6 +47,8 @@ trait Lane: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> 
     fn splat(v: f32) -> Self;
     /// From `WIDTH` values.
     fn load(v: &[f32]) -> Self;
+    /// Into `WIDTH` values.
+    fn store(self, out: &mut [f32]);
     fn sqrt(self) -> Self;
     fn max(self, o: Self) -> Self;
     fn min(self, o: Self) -> Self;
@@ -67,6 +72,10 @@ impl Lane for f32 {
     #[inline(always)]
     fn load(v: &[f32]) -> Self {
         v[0]
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f32]) {
+        out[0] = self;
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
@@ -114,6 +123,10 @@ impl Lane for f32x8 {
         let mut a = [0.0; LANES];
         a.copy_from_slice(&v[..LANES]);
         f32x8::from(a)
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f32]) {
+        out[..LANES].copy_from_slice(&self.to_array());
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
@@ -671,21 +684,21 @@ impl SphereScene<'_> {
     /// Each body's pose per lane; lanes past the given configurations repeat the first.
     fn poses<L: Lane>(&self, qs: &[&[f64]]) -> Vec<Pose<L>> {
         let m = self.lanes;
-        // joint frames: sines and cosines in f64 (the same in every path)
+        // joint frames: sines and cosines by `sin_cos` (the same in every path)
         let mut frames: Vec<Pose<L>> = Vec::with_capacity(m.joints.len());
         let mut frame = Pose::<L>::splat(&Pose32::from_iso(&Iso::identity()));
-        let mut c = [0.0f32; LANES];
-        let mut s = [0.0f32; LANES];
+        let mut values = [0.0f64; LANES];
         for (j, (origin, kind, axis)) in m.joints.iter().enumerate() {
-            for i in 0..L::WIDTH {
-                let q = qs.get(i).unwrap_or(&qs[0])[j];
-                let (sin, cos) = q.sin_cos();
-                match kind {
-                    JointKind::Prismatic => (s[i], c[i]) = (q as f32, 0.0),
-                    _ => (s[i], c[i]) = (sin as f32, cos as f32),
-                }
+            for (i, v) in values[..L::WIDTH].iter_mut().enumerate() {
+                *v = qs.get(i).unwrap_or(&qs[0])[j];
             }
-            let (s, c) = (L::load(&s[..L::WIDTH]), L::load(&c[..L::WIDTH]));
+            let (s, c) = match kind {
+                JointKind::Prismatic => (
+                    L::load(&values.map(|v| v as f32)[..L::WIDTH]),
+                    L::splat(0.0),
+                ),
+                _ => sin_cos::<L>(&values[..L::WIDTH]),
+            };
             let motion = joint_motion(*kind, axis, s, c);
             frame = frame.mul(&Pose::splat(origin)).mul(&motion);
             frames.push(frame);
@@ -819,6 +832,49 @@ fn parry_touch<L: Lane>(shape: &SharedShape, p: V3<L>, r: L, lanes: u8) -> u8 {
     out
 }
 
+/// The sines and cosines of `L::WIDTH` angles (radians): each reduced in `f64` to its
+/// remainder `x` within pi/4 of a multiple `k` pi/2, the sine and cosine of `x` by their Taylor
+/// polynomials on `L` (degrees 9 and 10, at most 2e-9 off on [-pi/4, pi/4], below the `f32`
+/// rounding), then turned by the `k` quarter turns. About 1e-7 off in all: a point a metre from
+/// the axis moves 0.1 um, far inside [`LANE_EPS`]. The same operations in every lane and on
+/// the scalar path.
+#[inline(always)]
+fn sin_cos<L: Lane>(angles: &[f64]) -> (L, L) {
+    use std::f64::consts::{FRAC_2_PI, FRAC_PI_2};
+    let mut x = [0.0f32; LANES];
+    let mut quarter = [0u8; LANES];
+    for ((x, quarter), &a) in x.iter_mut().zip(&mut quarter).zip(angles) {
+        let t = a * FRAC_2_PI;
+        // nearest integer, half away from zero (`as` truncates)
+        let k = (t + 0.5f64.copysign(t)) as i64;
+        *x = (a - k as f64 * FRAC_PI_2) as f32;
+        *quarter = (k & 3) as u8;
+    }
+    let x = L::load(&x[..L::WIDTH]);
+    let x2 = x * x;
+    let k = |c: f64| L::splat(c as f32);
+    let sin = x + x
+        * x2
+        * (k(-1.0 / 6.0)
+            + x2 * (k(1.0 / 120.0) + x2 * (k(-1.0 / 5040.0) + x2 * k(1.0 / 362_880.0))));
+    let cos = k(1.0)
+        + x2 * (k(-0.5)
+            + x2 * (k(1.0 / 24.0)
+                + x2 * (k(-1.0 / 720.0) + x2 * (k(1.0 / 40_320.0) + x2 * k(-1.0 / 3_628_800.0)))));
+    let (mut s, mut c) = ([0.0f32; LANES], [0.0f32; LANES]);
+    sin.store(&mut s[..L::WIDTH]);
+    cos.store(&mut c[..L::WIDTH]);
+    for ((s, c), q) in s.iter_mut().zip(&mut c).zip(quarter) {
+        (*s, *c) = match q {
+            0 => (*s, *c),
+            1 => (*c, -*s),
+            2 => (-*s, -*c),
+            _ => (-*c, *s),
+        };
+    }
+    (L::load(&s[..L::WIDTH]), L::load(&c[..L::WIDTH]))
+}
+
 /// A joint's motion from the sine and cosine of its value (for a prismatic joint, `s` is the
 /// value itself): Rodrigues' rotation `c I + s [k]x + (1 - c) k k^T` about the axis `k`.
 #[inline(always)]
@@ -861,6 +917,21 @@ fn joint_motion<L: Lane>(kind: JointKind, k: &[f32; 3], s: L, c: L) -> Pose<L> {
 mod tests {
     use super::*;
     use nalgebra::Vector3;
+
+    #[test]
+    fn sines_and_cosines_are_within_2e7_on_every_path() {
+        let angles: Vec<f64> = (-2000..=2000).map(|i| i as f64 * 0.00371).collect();
+        let mut worst = 0.0f64;
+        for chunk in angles.chunks_exact(LANES) {
+            let (s8, c8) = sin_cos::<f32x8>(chunk);
+            for (i, &a) in chunk.iter().enumerate() {
+                let (s, c) = sin_cos::<f32>(&[a]);
+                assert_eq!((s8.lane(i), c8.lane(i)), (s, c), "lane {i} at {a}");
+                worst = worst.max((s as f64 - a.sin()).abs().max((c as f64 - a.cos()).abs()));
+            }
+        }
+        assert!(worst < 2e-7, "{worst}");
+    }
 
     #[test]
     fn a_rotation_from_sines_matches_nalgebra() {
