@@ -174,16 +174,21 @@ fn bench_collision(c: &mut Criterion) {
         }
     }
     let [exact, prepass] = times.map(median_p95);
+    let [e, p] = &checkers;
     eprintln!(
         "spheres: RRT-Connect on {} pairs of the free set: exact median {:.0} us, p95 {:.0} us; \
-         pre-pass median {:.0} us ({:.2}x), p95 {:.0} us ({:.2}x)",
+         pre-pass median {:.0} us ({:.2}x), p95 {:.0} us ({:.2}x); {:.0} and {:.0} checks a query, \
+         {:.1} % of the pre-pass's exact",
         N / 2,
         exact.0,
         exact.1,
         prepass.0,
         prepass.0 / exact.0,
         prepass.1,
-        prepass.1 / exact.1
+        prepass.1 / exact.1,
+        e.checks() as f64 / (N / 2) as f64,
+        p.checks() as f64 / (N / 2) as f64,
+        100.0 * p.exact_checks() as f64 / p.checks() as f64
     );
     for (name, w) in [("rrt_exact", &world), ("rrt_prepass", &with_spheres)] {
         let mut v = Validity::new(w, &CollisionQuery::robot(&[], JAW));

@@ -21,6 +21,8 @@ pub struct Validity<'w> {
     buf: Vec<f64>,
     /// Configurations checked so far.
     checks: usize,
+    /// Of those, the ones the exact collision check ran on.
+    exact_checks: usize,
     /// Per joint, the farthest any moving point lies from its axis in this setting (see
     /// [`CollisionWorld::joint_reach`]).
     reach: Vec<f64>,
@@ -59,6 +61,7 @@ impl<'w> Validity<'w> {
             scratch: Scratch::default(),
             buf: Vec::with_capacity(world.chain.dof()),
             checks: 0,
+            exact_checks: 0,
             reach: element_reach.joint_reach(),
             element_reach,
             rates: EdgeRates::default(),
@@ -139,6 +142,13 @@ impl<'w> Validity<'w> {
         self.checks
     }
 
+    /// Of [`Validity::checks`], the configurations the exact collision check ran on: all those
+    /// inside the joint limits without the sphere pre-pass; with it, those the spheres did not
+    /// prove free. Clearances measured for certified edges are not counted here.
+    pub fn exact_checks(&self) -> usize {
+        self.exact_checks
+    }
+
     /// The first reason `q` is unusable, if any: a joint out of its limits or a colliding pair.
     pub fn blocked(&mut self, q: &[f64]) -> Option<Blocked> {
         let chain = &self.world.chain;
@@ -175,6 +185,7 @@ impl<'w> Validity<'w> {
 
     /// The exact check of `q` (no pre-pass).
     fn exact_hit(&mut self, q: &[f64]) -> Option<Hit> {
+        self.exact_checks += 1;
         let t = &self.template;
         match (self.lifting, t.held) {
             (true, Some(held)) => {

@@ -611,6 +611,17 @@ impl SphereScene<'_> {
         assert!(!qs.is_empty() && qs.len() <= LANES);
         let active = (1u16 << qs.len()) as u8 - 1;
         let active = if qs.len() == LANES { u8::MAX } else { active };
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: this CPU has AVX
+            return unsafe { self.run_avx(qs, active) };
+        }
+        self.run::<f32x8>(qs, active)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn run_avx(&self, qs: &[&[f64]], active: u8) -> u8 {
         self.run::<f32x8>(qs, active)
     }
 
@@ -618,6 +629,23 @@ impl SphereScene<'_> {
     /// then each body's spheres [`LANES`] at a time. The same answer as its lane in
     /// [`SphereScene::may_touch8`] would give, and as [`SphereScene::may_touch_scalar`].
     pub fn may_touch(&self, q: &[f64]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: this CPU has AVX
+            return unsafe { self.one_avx(q) };
+        }
+        self.one(q)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn one_avx(&self, q: &[f64]) -> bool {
+        self.one(q)
+    }
+
+    /// [`SphereScene::may_touch`].
+    #[inline(always)]
+    fn one(&self, q: &[f64]) -> bool {
         let m = self.lanes;
         let poses = self.poses::<f32>(&[q]);
         let margin = self.margin;
@@ -720,6 +748,7 @@ impl SphereScene<'_> {
             .collect()
     }
 
+    #[inline(always)]
     fn run<L: Lane>(&self, qs: &[&[f64]], active: u8) -> u8 {
         let m = self.lanes;
         let poses = self.poses::<L>(qs);
