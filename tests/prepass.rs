@@ -1,8 +1,9 @@
 //! The sphere pre-pass of the planner's checks: with it and without it, the same verdicts and
-//! the same first blocked sample of an edge, except where parry's intersection test calls two
-//! shapes touching that parry's own distance query puts apart (the pre-pass answers those free,
-//! as they are); and the same RRT-Connect paths on a fixed set of seeds but where such a case
-//! lies on the way.
+//! the same first blocked sample of an edge (the same reason, after the same count of checks),
+//! except where parry's intersection test calls two shapes touching that parry's own distance
+//! query puts apart (the pre-pass answers those free, as they are); the same RRT-Connect paths
+//! on a fixed set of seeds but where such a case lies on the way; and a share of the checks the
+//! spheres settle without the exact check.
 
 mod common;
 
@@ -41,6 +42,7 @@ fn plans_and_verdicts_are_the_same_with_and_without_the_sphere_prepass() {
     let opts = PlanningOptions::default();
     let mut rng = common::rng(21);
     let (mut same_plans, mut plans, mut blocked_edges, mut denied) = (0, 0, 0, 0);
+    let (mut settled, mut checks) = (0, 0);
     for (k, (_, pose)) in poses.iter().enumerate() {
         let template = CollisionQuery {
             object: Some(*pose),
@@ -75,12 +77,22 @@ fn plans_and_verdicts_are_the_same_with_and_without_the_sphere_prepass() {
         for pair in free.chunks_exact(2) {
             let (a, b) = (&pair[0], &pair[1]);
             for resolution in [0.05, 0.01] {
+                let (c_with, c_without) = (fast.checks(), exact.checks());
                 let (with, without) = (
                     fast.edge_blocked(a, b, resolution),
                     exact.edge_blocked(a, b, resolution),
                 );
                 if with.is_some() && with != without {
                     panic!("edge {a:?} - {b:?}: {with:?} with the spheres, {without:?} without");
+                }
+                if with == without {
+                    // the lanes take the samples in the scan's order and stop at the same first
+                    // blocked one: the same count of checks (the blocked one rechecked once)
+                    assert_eq!(
+                        fast.checks() - c_with,
+                        exact.checks() - c_without,
+                        "edge {a:?} - {b:?} at {resolution}"
+                    );
                 }
                 if with.is_none() && without.is_some() {
                     // the first blocked sample without the spheres is one they call free
@@ -100,14 +112,23 @@ fn plans_and_verdicts_are_the_same_with_and_without_the_sphere_prepass() {
                 }
             }
         }
+        settled += fast.checks() - fast.exact_checks();
+        checks += fast.checks();
     }
     eprintln!(
         "{same_plans} of {plans} plans the same, {blocked_edges} blocked edges; {denied} \
-         contacts parry's distance denies called free by the spheres"
+         contacts parry's distance denies called free by the spheres; {settled} of {checks} \
+         checks settled by the spheres"
     );
     assert!(
         plans > 50 && blocked_edges > 10,
         "{plans} plans, {blocked_edges} blocked edges"
+    );
+    // today 53 %: the rest are mostly configurations that collide, which only the exact check
+    // can confirm
+    assert!(
+        settled * 3 > checks,
+        "the spheres settle only {settled} of {checks} checks"
     );
     assert!(
         same_plans * 10 >= plans * 9,

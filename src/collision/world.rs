@@ -563,7 +563,9 @@ impl CollisionWorld {
     /// apart (on the quickstart: cylinders against cylinders or the palm, up to about 10 mm
     /// apart by parry's distance query, in 73 shape pairs of 20,000 random configurations):
     /// there it answers free, as the geometry is. So it stays off until the exact check
-    /// agrees with the geometry there, or that change of answers is wanted.
+    /// agrees with the geometry there, or that change of answers is wanted. A plan's final dense
+    /// checks (at `verify_resolution`) go through the same checker: with the pre-pass on they
+    /// would no longer be exact.
     pub fn set_sphere_prepass(&mut self, on: bool) {
         self.prepass = on;
     }
