@@ -136,28 +136,25 @@ fn bench_collision(c: &mut Criterion) {
             black_box(scene.may_touch8(black_box(&qs)))
         })
     });
-    g.bench_function("scalar_free_x8", |b| {
-        let mut i = 0;
-        b.iter(|| {
-            let mut n = 0;
-            for q in &free[(i % (N / 8)) * 8..][..8] {
-                n += scene.may_touch_scalar(black_box(q)) as usize;
-            }
-            i += 1;
-            black_box(n)
-        })
-    });
-    g.bench_function("single_free_x8", |b| {
-        let mut i = 0;
-        b.iter(|| {
-            let mut n = 0;
-            for q in &free[(i % (N / 8)) * 8..][..8] {
-                n += scene.may_touch(black_box(q)) as usize;
-            }
-            i += 1;
-            black_box(n)
-        })
-    });
+    // one configuration at a time: the scalar reference, and the lanes over one's spheres
+    type Check<'s> = &'s dyn Fn(&[f64]) -> bool;
+    let single: [(&str, Check); 2] = [
+        ("scalar_free_x8", &|q| scene.may_touch_scalar(q)),
+        ("single_free_x8", &|q| scene.may_touch(q)),
+    ];
+    for (name, check) in single {
+        g.bench_function(name, |b| {
+            let mut i = 0;
+            b.iter(|| {
+                let mut n = 0;
+                for q in &free[(i % (N / 8)) * 8..][..8] {
+                    n += check(black_box(q)) as usize;
+                }
+                i += 1;
+                black_box(n)
+            })
+        });
+    }
     let mut with_spheres = world.clone();
     with_spheres.set_sphere_prepass(true);
     let opts = PlanningOptions::default();

@@ -313,17 +313,16 @@ pub fn encode_set(
     for i in poses {
         let pose = [crate::learning::fit::pose_of(set, i)];
         let mask = set.mask(i, n);
-        for j in pick.columns(i, n) {
-            let g = &grasps.grasps[j];
-            enc.push_row(
-                &mut x,
-                &pose,
-                &g.pose,
-                g.width,
-                enc.geometry_of(geometry, j),
-            );
-            y.push(mask[j] == 1);
-        }
+        let rows = (&mut x, &mut y);
+        push_rows(
+            enc,
+            rows,
+            &pose,
+            grasps,
+            geometry,
+            pick.columns(i, n),
+            |j| mask[j] == 1,
+        );
     }
     (x, y)
 }
@@ -350,19 +349,36 @@ pub fn encode_pairs(
             crate::learning::fit::pose_of(set, 2 * k + 1),
         ];
         let shared: Vec<bool> = crate::learning::fit::shared_labels(set, k, n).collect();
-        for j in pick.columns(k, n) {
-            let g = &grasps.grasps[j];
-            enc.push_row(
-                &mut x,
-                &pair,
-                &g.pose,
-                g.width,
-                enc.geometry_of(geometry, j),
-            );
-            y.push(shared[j]);
-        }
+        let rows = (&mut x, &mut y);
+        push_rows(
+            enc,
+            rows,
+            &pair,
+            grasps,
+            geometry,
+            pick.columns(k, n),
+            |j| shared[j],
+        );
     }
     (x, y)
+}
+
+/// One condition's rows (a pose, or a pose pair) for the grasps `columns`, each labelled by
+/// `label` of its grasp id.
+fn push_rows(
+    enc: &Encoding,
+    (x, y): (&mut Vec<f32>, &mut Vec<bool>),
+    condition: &[(crate::math::Iso, usize)],
+    grasps: &crate::grasps::GraspSet,
+    geometry: &[f32],
+    columns: Vec<usize>,
+    label: impl Fn(usize) -> bool,
+) {
+    for j in columns {
+        let g = &grasps.grasps[j];
+        enc.push_row(x, condition, &g.pose, g.width, enc.geometry_of(geometry, j));
+        y.push(label(j));
+    }
 }
 
 #[cfg(test)]

@@ -360,12 +360,25 @@ impl Tail {
 /// in input order, by fused multiply-adds (the reference for [`dense_fma`], which gives the
 /// same bits).
 fn dense(x: &[f32], rows: usize, l: &TailLayer, out: &mut [f32]) {
+    dense_columns(x, rows, l, out, 0..l.outputs);
+}
+
+/// [`dense`] for the outputs `cols` only.
+#[inline]
+fn dense_columns(
+    x: &[f32],
+    rows: usize,
+    l: &TailLayer,
+    out: &mut [f32],
+    cols: std::ops::Range<usize>,
+) {
     let (k, n) = (l.inputs, l.outputs);
     for (xr, or) in x.chunks_exact(k).zip(out.chunks_exact_mut(n)).take(rows) {
-        or.copy_from_slice(&l.bias);
+        let or = &mut or[cols.clone()];
+        or.copy_from_slice(&l.bias[cols.clone()]);
         for (v, wrow) in xr.iter().zip(l.wt.chunks_exact(n)) {
             or.iter_mut()
-                .zip(wrow)
+                .zip(&wrow[cols.clone()])
                 .for_each(|(o, w)| *o = v.mul_add(*w, *o));
         }
     }
@@ -397,16 +410,8 @@ unsafe fn dense_fma(x: &[f32], rows: usize, l: &TailLayer, out: &mut [f32]) {
             r += 1;
         }
     }
-    // outputs past the last whole group of 16: one at a time, the same order
-    for o in full..n {
-        for (xr, or) in x.chunks_exact(k).zip(out.chunks_exact_mut(n)).take(rows) {
-            let mut a = l.bias[o];
-            for (kk, v) in xr.iter().enumerate() {
-                a = v.mul_add(l.wt[kk * n + o], a);
-            }
-            or[o] = a;
-        }
-    }
+    // outputs past the last whole group of 16: the reference's order
+    dense_columns(x, rows, l, out, full..n);
 }
 
 /// Rows `r..r + R`, outputs `o0..o0 + 16` of [`dense_fma`].

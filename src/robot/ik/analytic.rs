@@ -373,7 +373,7 @@ impl UrGeometry {
         let r06 = t06.rotation.to_rotation_matrix();
         let mut q = [0.0; 6];
         // built on the first polish: most targets of a chain of this shape need none
-        let mut scratch: Option<Box<Polish>> = None;
+        let mut scratch: Option<Polish> = None;
         for th1 in [phi + asn, phi + PI - asn] {
             // frame 1's axes in frame 0
             let (s1, c1) = th1.sin_cos();
