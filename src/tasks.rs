@@ -81,8 +81,11 @@ pub struct RegraspLine {
     pub first_ms: Option<f64>,
     /// IK solves and collision checks the search spent.
     pub checks: crate::regrasp::Checks,
-    /// Verified sequences whose stages were planned.
+    /// Verified sequences whose stages were planned (those that failed included).
     pub sequences: u32,
+    /// The trajectory durations of those that planned, in order (s); the plan is the
+    /// shortest.
+    pub durations: Vec<f64>,
 }
 
 /// One stage of a regrasp plan.
@@ -122,6 +125,7 @@ impl RegraspLine {
             first_ms: outcome.first_ms,
             checks: outcome.checks,
             sequences: outcome.sequences,
+            durations: outcome.durations.clone(),
         }
     }
 }

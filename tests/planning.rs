@@ -397,6 +397,53 @@ fn goal_inside_the_post_fails_with_a_reason() {
 /// Configurations with the TCP pointing down on either side of the post (0.5 m from the base,
 /// 0.15 m above the table, 0.4 rad either side of the post's bearing), where the straight
 /// joint-space edge between them is blocked.
+#[test]
+fn the_continuous_final_check_finds_what_samples_miss_and_certifies_only_free_edges() {
+    use sharedgrasp::{Blocked, CollisionQuery};
+    let f = fixture();
+    let mut rng = common::rng(9);
+    let mut free = Vec::new();
+    while free.len() < 240 {
+        let q = common::random_q(&f.world.chain, &mut rng);
+        if f.world.check(&CollisionQuery::robot(&q, 0.104)).is_none() {
+            free.push(q);
+        }
+    }
+    let mut v = Validity::new(&f.world, &CollisionQuery::robot(&f.start, 0.104));
+    let (mut missed, mut certified, mut blocked) = (0, 0, 0);
+    for pair in free.chunks_exact(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        // samples 0.3 rad apart, as a coarse final check would take them
+        let sampled = v.edge_blocked(a, b, 0.3);
+        let continuous = v.edge_blocked_continuous(a, b, 0.3);
+        let truly = blocked_and_confirmed(&f.world, a, b, 0.104);
+        match &continuous {
+            None => {
+                certified += 1;
+                assert!(!truly, "certified free, in contact by parry's distance");
+            }
+            Some(why) => {
+                blocked += 1;
+                // the reason is a sample's where one is blocked
+                if sampled.is_some() {
+                    assert_eq!(sampled.as_ref(), Some(why));
+                } else {
+                    assert!(matches!(
+                        why,
+                        Blocked::Collision { .. } | Blocked::Uncertified { .. }
+                    ));
+                }
+            }
+        }
+        missed += (sampled.is_none() && truly) as usize;
+    }
+    assert!(missed >= 3, "{missed} collisions between samples to find");
+    assert!(
+        certified >= 10 && blocked >= 10,
+        "{certified} certified, {blocked} blocked"
+    );
+}
+
 fn across_the_post(f: &Fixture) -> (Vec<f64>, Vec<f64>) {
     let tcp_in_flange = f.world.gripper.as_ref().unwrap().tcp_in_flange();
     let mut v = Validity::new(

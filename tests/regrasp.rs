@@ -94,10 +94,13 @@ fn a_task_with_no_shared_grasp_plans_through_one_regrasp_and_every_stage_is_vali
         for (stage, p) in plan.stages.iter().zip(&plan.plans) {
             assert!(stage.t_end > stage.t_start);
             for s in &p.segments {
-                // the planner's own dense re-check, at a fifth of its resolution
+                // the planner's own final check (continuous), naming samples a fifth as far apart
                 let fine = planning.verify_resolution / 5.0;
-                assert!(s.blocked(world, margin, fine).is_none(), "{:?}", s.kind);
-                // the stitched trajectory, point to point, inside the segment's time span
+                let blocked = s.blocked(world, margin, fine);
+                assert!(blocked.is_none(), "{:?}: {blocked:?}", s.kind);
+                // the stitched trajectory, point to point (continuously: a sampled check can
+                // meet parry's intersection test calling shapes touching that a separating
+                // plane proves apart), inside the segment's time span
                 let inside: Vec<_> = t
                     .points
                     .iter()
@@ -110,7 +113,7 @@ fn a_task_with_no_shared_grasp_plans_through_one_regrasp_and_every_stage_is_vali
                         if w[0].gripper != w[1].gripper {
                             continue;
                         }
-                        let b = v.edge_blocked(&w[0].positions, &w[1].positions, fine);
+                        let b = v.edge_blocked_continuous(&w[0].positions, &w[1].positions, fine);
                         assert!(b.is_none(), "{:?} at {} s: {b:?}", s.kind, w[0].t);
                     }
                 }
@@ -161,6 +164,48 @@ fn the_sequence_found_has_no_more_regrasps_than_an_exhaustive_search() {
         }
     }
     assert!(compared >= 2, "{compared} tasks compared");
+}
+
+#[test]
+fn of_the_plans_with_the_fewest_regrasps_the_shortest_in_time_is_kept() {
+    let l = scenario();
+    let setup = Setup::build(&l, &Default::default()).unwrap();
+    let mut search = setup.shared_search().unwrap();
+    let first = RegraspOptions {
+        max_steps: 1,
+        shortest_of: 1,
+        ..l.scenario.regrasp.clone()
+    };
+    let four = RegraspOptions {
+        shortest_of: 4,
+        ..first.clone()
+    };
+    let mut compared = 0;
+    for (k, task) in unshared_tasks(&setup, &mut search, 3)
+        .into_iter()
+        .enumerate()
+    {
+        let one = regrasp(&setup, &mut search, task, &first, k as u64);
+        let best = regrasp(&setup, &mut search, task, &four, k as u64);
+        let (Some(p1), Some(p4)) = (&one.plan, &best.plan) else {
+            assert_eq!(one.plan.is_some(), best.plan.is_some(), "task {k}");
+            continue;
+        };
+        assert_eq!(one.durations, [p1.trajectory.duration()]);
+        // the same search: its first plan is the one `shortest_of: 1` keeps
+        assert_eq!(best.durations[0], one.durations[0]);
+        let min = best.durations.iter().copied().fold(f64::INFINITY, f64::min);
+        assert_eq!(
+            p4.trajectory.duration(),
+            min,
+            "task {k}: {:?}",
+            best.durations
+        );
+        assert_eq!(p4.regrasps(), p1.regrasps());
+        assert!(best.durations.len() <= 4);
+        compared += (best.durations.len() > 1) as usize;
+    }
+    assert!(compared >= 1, "a task had two plans or more to compare");
 }
 
 #[test]

@@ -78,6 +78,11 @@ pub struct Variant {
     pub checks_mean: f64,
     /// Planned tasks by intermediate placements (index 0: one, 1: two).
     pub regrasps: [usize; 2],
+    /// Median trajectory duration of the plans kept, over the tasks both searches planned, s.
+    pub duration_median_s: f64,
+    /// Mean sequences planned to the end per planned task (the search keeps the shortest in
+    /// time of up to `regrasp.shortest_of`).
+    pub plans_mean: f64,
 }
 
 /// Runs the experiment over `experiment.trials` tasks per distribution: the dataset in `data`
@@ -289,6 +294,9 @@ fn row(
     let both: Vec<bool> = (0..failed.len())
         .map(|i| outcomes.iter().all(|o| o[i].first_ms.is_some()))
         .collect();
+    let both_planned: Vec<bool> = (0..failed.len())
+        .map(|i| outcomes.iter().all(|o| o[i].plan.is_some()))
+        .collect();
     let planned_plain = tasks.len() - failed.len();
     let variant = |o: &[RegraspOutcome]| {
         let planned: Vec<&RegraspOutcome> = o.iter().filter(|x| x.plan.is_some()).collect();
@@ -301,6 +309,10 @@ fn row(
             regrasps[(p.regrasps().clamp(1, 2)) - 1] += 1;
         }
         let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
+        let durations = (o.iter().zip(&both_planned).filter(|x| *x.1))
+            .filter_map(|x| x.0.plan.as_ref())
+            .map(|p| p.trajectory.duration())
+            .collect();
         Variant {
             s_m: pct(planned_plain + planned.len(), tasks.len()),
             success: pct(planned.len(), o.len()),
@@ -316,6 +328,12 @@ fn row(
             checks_mean: o.iter().map(|x| x.checks.total() as f64).sum::<f64>()
                 / o.len().max(1) as f64,
             regrasps,
+            duration_median_s: median_p95(durations).0,
+            plans_mean: planned
+                .iter()
+                .map(|x| x.durations.len() as f64)
+                .sum::<f64>()
+                / planned.len().max(1) as f64,
         }
     };
     let (guided, analytic) = (variant(&outcomes[0]), variant(&outcomes[1]));
@@ -396,6 +414,12 @@ impl RegraspTable {
         });
         s += &each("planned with 1 / 2 regrasps", &|v| {
             format!("{} / {}", v.regrasps[0], v.regrasps[1])
+        });
+        s += &each("trajectory duration, median (s)", &|v| {
+            format!("{:.2}", v.duration_median_s)
+        });
+        s += &each("plans compared for time (mean)", &|v| {
+            format!("{:.2}", v.plans_mean)
         });
         s += &shared("analytic / guided, median time", &|r| {
             format!("{:.1}x", r.speedup_median)

@@ -23,6 +23,14 @@ pub enum Blocked {
         /// The second body's name.
         b: String,
     },
+    /// A straight edge whose every sample is free passes so close to a body between them that
+    /// the final continuous check cannot certify it (see
+    /// [`crate::planning::Validity::edge_blocked_continuous`]).
+    #[error("the edge passes within {floor:e} m of a body between its checked configurations")]
+    Uncertified {
+        /// The distance under which it gives up, metres.
+        floor: f64,
+    },
 }
 
 /// Every way planning can fail.
@@ -150,9 +158,13 @@ impl From<RobotError> for PlanError {
 impl PlanError {
     /// This error as the failure of one segment of a plan.
     pub fn in_segment(self, segment: SegmentKind) -> Self {
-        Self::Segment {
-            segment,
-            source: Box::new(self),
+        match self {
+            // it names its segment already
+            Self::Verification { .. } => self,
+            _ => Self::Segment {
+                segment,
+                source: Box::new(self),
+            },
         }
     }
 }

@@ -78,9 +78,13 @@ pub struct PlanningOptions {
     /// check) rarely pays for itself: 5-15 % slower there with a quarter fewer checks (see
     /// BENCHMARKS.md). Off: every edge at samples only.
     pub certified_edges: bool,
-    /// The dense re-check of a finished plan uses this finer resolution (rad): by default 5x
-    /// finer, since 0.02 rad at the shoulder moves the fingertips by over 1 cm, enough to skim
-    /// a finger through the edge of the object.
+    /// The final check of a finished plan is continuous (see
+    /// [`crate::planning::Validity::edge_blocked_continuous`]): every straight edge certified
+    /// free between its ends, so no collision hides between samples. This finer resolution
+    /// (rad; by default 5x finer, since 0.02 rad at the shoulder moves the fingertips by over
+    /// 1 cm) spaces the samples that name the first blocked configuration where an edge is not
+    /// free, the samples of the lifting setting (the object touching the table, which no
+    /// clearance certifies), and the checks of blends and reduced lines.
     pub verify_resolution: f64,
     /// RRT iterations (samples) per query before giving up.
     pub max_iterations: usize,

@@ -116,15 +116,16 @@ pub struct Segment {
 }
 
 impl Segment {
-    /// The first reason the segment is not free at `resolution` (rad), if any: each waypoint and
-    /// each edge between them in each of its settings.
+    /// The first reason the segment is not free, if any: each waypoint and, continuously, each
+    /// edge between them in each of its settings (see [`Validity::edge_blocked_continuous`],
+    /// which names the first blocked configuration at `resolution`, rad, where there is one).
     pub fn blocked(&self, world: &CollisionWorld, margin: f64, resolution: f64) -> Option<Blocked> {
         self.settings.iter().find_map(|s| {
             let mut v = s.validity(world, margin);
             self.path.iter().find_map(|q| v.blocked(q)).or_else(|| {
                 self.path
                     .windows(2)
-                    .find_map(|w| v.edge_blocked(&w[0], &w[1], resolution))
+                    .find_map(|w| v.edge_blocked_continuous(&w[0], &w[1], resolution))
             })
         })
     }
@@ -297,6 +298,10 @@ pub fn plan_pick_place(p: &Planner, req: &PickPlaceRequest) -> Result<PickPlaceP
     })
 }
 
+/// How far (m) each finger stands off the grasp's width at the narrowest opening wider than
+/// the grasp's own clear one that an approach or retreat is tried at.
+const NEAR_GAP: f64 = 2e-3;
+
 /// Jaw openings between two checks of a jaw that opens or closes (m).
 const JAW_STEP: f64 = 1e-3;
 
@@ -405,10 +410,11 @@ fn segment_deviation(p: &Planner, s: &Segment) -> f64 {
 /// RRT queries per segment before a path the dense re-check refuses counts as a failure.
 const RRT_TRIES: u64 = 3;
 
-/// An RRT path from `from` to `to` that also passes the dense re-check at
-/// `opts.verify_resolution`: a path that only the finer check finds blocked (a thin part skimmed
-/// between two configurations checked at the planning resolution) is planned again with the
-/// next seed.
+/// An RRT path from `from` to `to` that also passes the final continuous check (see
+/// [`Validity::edge_blocked_continuous`]): a path that only it finds blocked (a thin part
+/// skimmed between two configurations checked at the planning resolution, or passed too close
+/// to certify, as shortcuts pulled tight against an obstacle do) is planned again with the next
+/// seed.
 fn rrt_verified(
     v: &mut Validity,
     opts: &PlanningOptions,
@@ -423,7 +429,7 @@ fn rrt_verified(
             .map_err(|e| e.in_segment(segment))?;
         let blocked = path
             .windows(2)
-            .find_map(|w| v.edge_blocked(&w[0], &w[1], opts.verify_resolution));
+            .find_map(|w| v.edge_blocked_continuous(&w[0], &w[1], opts.verify_resolution));
         match blocked {
             None => return Ok(path),
             Some(blocked) => {
@@ -531,13 +537,18 @@ fn grasp_end(
             blocked,
         });
     }
-    // openings to back out with, widest first: fully open, half way, and the narrowest the
-    // grasp is known clear of the object at. Fully open fingers can meet the table (a low side
-    // grasp) and the narrowest can scrape a curved surface backing out; the first opening free
-    // at the grasp whose line plans is taken
+    // openings to back out with, widest first: fully open, half way, NEAR_GAP clear of the
+    // grasp's width on each side, and the narrowest the grasp is known clear of the object at.
+    // Fully open fingers can meet the table (a low side grasp) and the narrowest can scrape a
+    // curved surface backing out (at the presets' zero clearance the pads slide along it,
+    // which the final continuous check cannot certify); the first opening free at the grasp
+    // whose line plans is taken
     let full = world.gripper.as_ref().map_or(width, |g| g.params.jaw_max);
     let preset = world.gripper.as_ref().map_or(width, |g| g.clear_jaw(width));
-    let wider = [full, (full + preset) / 2.0];
+    let near = (preset + 2.0 * NEAR_GAP).min(full);
+    let mut wider = vec![full, (full + preset) / 2.0, near];
+    wider.sort_by(|a, b| b.total_cmp(a));
+    wider.dedup_by(|a, b| (*a - *b).abs() <= 1e-4);
     let tcp = world.tcp_pose(&q);
     let hold = match end {
         End::Pick => tcp.inverse() * object,
@@ -545,13 +556,20 @@ fn grasp_end(
     };
     let line = |jaw, d: f64| {
         let back = tcp.rotation * Vector3::new(0.0, 0.0, -d);
-        cartesian_line(
-            &mut at(jaw, false).validity(world, p.margin),
-            p.ik,
-            opts,
-            &q,
-            &back,
-        )
+        let mut v = at(jaw, false).validity(world, p.margin);
+        let path = cartesian_line(&mut v, p.ik, opts, &q, &back)?;
+        // the plan's final check of the line, here: an opening whose fingers pass too close to
+        // the object to certify gives way to the next
+        let verified = path
+            .windows(2)
+            .find_map(|w| v.edge_blocked_continuous(&w[0], &w[1], opts.verify_resolution));
+        match verified {
+            Some(blocked) => Err(PlanError::Verification {
+                segment: approach_kind,
+                blocked,
+            }),
+            None => Ok(path),
+        }
     };
     let openings: Vec<f64> = wider
         .into_iter()

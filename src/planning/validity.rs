@@ -33,6 +33,9 @@ pub struct Validity<'w> {
     /// Intervals of the edge being certified, this level's and the next's.
     level: Vec<Interval>,
     next: Vec<Interval>,
+    /// Stretches of an edge the continuous check has still to certify: their ends (shares of
+    /// the edge) and the clearance of each end.
+    spans: Vec<(f64, f64, f64, f64)>,
     /// The robot as spheres in this setting: the conservative pre-pass (`None` where the spheres
     /// do not model the setting, or where the world has it off,
     /// [`CollisionWorld::set_sphere_prepass`]).
@@ -41,6 +44,11 @@ pub struct Validity<'w> {
     batch: Vec<Vec<f64>>,
     steps: Vec<usize>,
 }
+
+/// How close (m) the final continuous check ([`Validity::edge_blocked_continuous`]) lets the
+/// robot come to a body between certified configurations before it calls the edge touching: a
+/// stretch in which nothing moves farther than this and that its ends' clearances do not cover.
+pub const CONTINUOUS_FLOOR: f64 = 1e-5;
 
 /// A stretch of an edge between two checked configurations: its ends (in steps of the finest
 /// level) and the clearance of each end.
@@ -67,6 +75,7 @@ impl<'w> Validity<'w> {
             rates: EdgeRates::default(),
             level: Vec::new(),
             next: Vec::new(),
+            spans: Vec::new(),
             spheres: (world.sphere_prepass())
                 .then(|| world.sphere_lanes().scene(world, template))
                 .flatten(),
@@ -258,6 +267,82 @@ impl<'w> Validity<'w> {
         }
         let q = self.buf.clone();
         self.blocked(&q)
+    }
+
+    /// The final check of a finished plan's edge, continuous: the whole straight edge from `a`
+    /// to `b` (ends excluded) is certified free by clearances (see
+    /// [`CollisionWorld::clearance_with`]), a stretch whose ends' clearances add up to it being
+    /// free as a whole, and one they do not cover split in halves, down to stretches in which
+    /// nothing moves farther than [`CONTINUOUS_FLOOR`]. So no collision hides between samples,
+    /// as it can between [`Validity::edge_blocked`]'s (a fingertip skimming the object between
+    /// two configurations `resolution` apart). Where the edge is not free, the reason is that
+    /// of the first blocked configuration at `resolution` (as [`Validity::edge_blocked`]
+    /// says), else of the configuration the clearances found blocked, else
+    /// [`Blocked::Uncertified`] (it passes within the floor of a body). Far from everything a
+    /// few clearances certify the edge, where samples at `resolution` would check hundreds of
+    /// configurations. In the lifting setting (the object touching the table at one end by
+    /// design, which no clearance can certify) the edge is checked at samples, as
+    /// [`Validity::edge_blocked`] does.
+    pub fn edge_blocked_continuous(
+        &mut self,
+        a: &[f64],
+        b: &[f64],
+        resolution: f64,
+    ) -> Option<Blocked> {
+        let sweep = self.sweep(a, b);
+        if self.lifting || sweep == 0.0 || !sweep.is_finite() {
+            return self.edge_blocked(a, b, resolution);
+        }
+        let floor = CONTINUOUS_FLOOR / sweep;
+        self.rates.set(&self.element_reach, a, b);
+        let mut q = std::mem::take(&mut self.buf);
+        let mut stack = std::mem::take(&mut self.spans);
+        stack.clear();
+        let mut refused = None;
+        // clearances are measured tightly only as far as certifies WANTED samples' worth at
+        // `resolution`: more is rarely clear, and every pair measured exactly costs a distance
+        const WANTED: f64 = 8.0;
+        let most = WANTED / segments(a, b, resolution) as f64;
+        let wanted = |span: f64| (0.5 * span).min(most);
+        match (
+            self.clearance(a, wanted(1.0)),
+            self.clearance(b, wanted(1.0)),
+        ) {
+            (Some(ca), Some(cb)) => stack.push((0.0, 1.0, ca, cb)),
+            (None, _) => refused = Some(a.to_vec()),
+            (_, None) => refused = Some(b.to_vec()),
+        }
+        while let Some((lo, hi, cl, ch)) = stack.pop() {
+            let span = hi - lo;
+            if cl + ch >= span {
+                continue;
+            }
+            if span <= floor {
+                refused = Some(Vec::new());
+                break;
+            }
+            // halving a dyadic interval is exact in f64 to far below any floor
+            let mid = 0.5 * (lo + hi);
+            lerp_into(a, b, mid, &mut q);
+            match self.clearance(&q, wanted(span)) {
+                // the nearer half first: a collision is found sooner
+                Some(cm) => {
+                    stack.push((mid, hi, cm, ch));
+                    stack.push((lo, mid, cl, cm));
+                }
+                None => {
+                    refused = Some(q.clone());
+                    break;
+                }
+            }
+        }
+        (self.buf, self.spans) = (q, stack);
+        let at = refused?;
+        self.edge_blocked(a, b, resolution)
+            .or_else(|| (!at.is_empty()).then(|| self.blocked(&at)).flatten())
+            .or(Some(Blocked::Uncertified {
+                floor: CONTINUOUS_FLOOR,
+            }))
     }
 
     /// Whether the straight edge from `a` to `b` is free, checked so that no stretch of it

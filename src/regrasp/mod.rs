@@ -7,7 +7,8 @@
 //! of its poses. [`Regrasper::plan`] searches sequences with the fewest regrasps first (at most
 //! [`RegraspOptions::max_steps`] intermediate poses, drawn per task over every placement and the
 //! workspace), verifies each move analytically, plans the stages in order and stitches them into
-//! one trajectory ([`RegraspPlan`]). Guided by the energy model ([`Guide::Energies`]) it
+//! one trajectory ([`RegraspPlan`]); of the first [`RegraspOptions::shortest_of`] sequences with
+//! the fewest regrasps that plan, it keeps the shortest in time. Guided by the energy model ([`Guide::Energies`]) it
 //! ranks the sequences by their summed joint energies and verifies only the most promising (then,
 //! with [`RegraspOptions::fallback`], goes on as the analytic search does); the analytic-only
 //! search ([`Guide::Analytic`]) checks every grasp at every pose it reaches.
@@ -89,8 +90,11 @@ pub struct RegraspOutcome {
     pub checks_first: Option<Checks>,
     /// Those spent by the whole search (the stages' planning not included).
     pub checks: Checks,
-    /// Verified sequences whose stages were planned, the one that planned included.
+    /// Verified sequences whose stages were planned, those that failed included.
     pub sequences: u32,
+    /// The trajectory durations of the sequences that planned, in the order planned (s); the
+    /// plan kept is the shortest (see [`RegraspOptions::shortest_of`]).
+    pub durations: Vec<f64>,
     /// Why no plan was found: the last sequence's failing stage, or that none was verified.
     pub reason: Option<String>,
 }
@@ -141,6 +145,7 @@ impl Regrasper<'_> {
             checks_first: None,
             checks: Checks::default(),
             sequences: 0,
+            durations: Vec::new(),
             reason: None,
         };
         let grasp = |g: u32| {
@@ -160,10 +165,17 @@ impl Regrasper<'_> {
                 Ok(Some(s)) => s,
                 Ok(None) => break,
                 Err(e) => {
-                    out.reason = Some(e);
+                    if out.plan.is_none() {
+                        out.reason = Some(e);
+                    }
                     break;
                 }
             };
+            // fewest regrasps first: the search hands out no fewer than it has, so past the
+            // plans' count there is nothing left to compare them with
+            if (out.plan.as_ref()).is_some_and(|p| seq.regrasps() > p.regrasps()) {
+                break;
+            }
             if out.first_ms.is_none() {
                 out.first_ms = Some(t.elapsed().as_secs_f64() * 1e3);
                 out.checks_first = Some(v.spent);
@@ -175,11 +187,20 @@ impl Regrasper<'_> {
             tried += 1;
             match plan_sequence(&self.planner, &seq, &poses, task.start, s, grasp) {
                 Ok(p) => {
-                    out.plan = Some(p);
+                    out.durations.push(p.trajectory.duration());
+                    // then the shortest time (the first of equals)
+                    if (out.plan.as_ref())
+                        .is_none_or(|b| p.trajectory.duration() < b.trajectory.duration())
+                    {
+                        out.plan = Some(p);
+                    }
                     out.reason = None;
-                    break;
+                    if out.durations.len() >= self.opts.shortest_of {
+                        break;
+                    }
                 }
-                Err(e) => out.reason = Some(e),
+                Err(e) if out.plan.is_none() => out.reason = Some(e),
+                Err(_) => {}
             }
             if tried >= self.planner.opts.max_attempts {
                 break;

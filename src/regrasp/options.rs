@@ -35,6 +35,11 @@ pub struct RegraspOptions {
     /// analytic search over the same candidates at that length before trying more regrasps
     /// (true): misses of the model then cost time, never success or a regrasp more.
     pub fallback: bool,
+    /// Fewest regrasps first, then the shortest time: the search goes on past its first plan
+    /// until `shortest_of` verified sequences with that many regrasps have planned (or the
+    /// search or the planner's `max_attempts` runs out), and keeps the plan whose trajectory is
+    /// shortest in time, >= 1 (3; 1 keeps the first that plans).
+    pub shortest_of: usize,
     /// Mixed into each task's seed for the candidates' draw and the stages' planning (0).
     pub seed: u64,
 }
@@ -48,6 +53,7 @@ impl Default for RegraspOptions {
             grasps_per_edge: 4,
             top_grasps: 8,
             fallback: true,
+            shortest_of: 3,
             seed: 0,
         }
     }
@@ -73,6 +79,7 @@ impl RegraspOptions {
             ("verify", self.verify),
             ("grasps_per_edge", self.grasps_per_edge),
             ("top_grasps", self.top_grasps),
+            ("shortest_of", self.shortest_of),
         ] {
             if v == 0 {
                 return Err(FieldError::new(field, "must be at least 1, got 0"));
@@ -131,6 +138,13 @@ mod tests {
                     ..Default::default()
                 },
                 "top_grasps",
+            ),
+            (
+                RegraspOptions {
+                    shortest_of: 0,
+                    ..Default::default()
+                },
+                "shortest_of",
             ),
         ];
         for (o, field) in bad {

@@ -133,7 +133,10 @@ impl PairVisitor for Clearance<'_> {
     /// Capsules where the spheres could shorten the clearance below what is asked.
     #[inline]
     fn refine(&self, bound: f64, movers: Movers) -> bool {
-        bound <= self.margin || bound - self.margin < self.wanted * self.rates.rate(movers)
+        // the slack comes off every gap (see `pair`): a bound within it of the margin measures
+        // nothing, however little is wanted
+        bound <= self.margin + GAP_SLACK
+            || bound - self.margin - GAP_SLACK < self.wanted * self.rates.rate(movers)
     }
 
     #[inline]
@@ -144,16 +147,18 @@ impl PairVisitor for Clearance<'_> {
         a: (&parry3d::math::Pose, &SharedShape),
         b: (&parry3d::math::Pose, &SharedShape),
     ) -> bool {
-        let gap = if bound > self.margin {
+        let rate = self.rates.rate(movers);
+        // the bounding volumes' gap stands when it is more than is wanted (the slack comes off
+        // every gap); closer, the shapes are measured, which can only lengthen it. A pair parry
+        // cannot measure gets 0, and counts as touching, as in the plain check.
+        let gap = if bound - self.margin - GAP_SLACK >= self.wanted * rate {
             bound
         } else {
-            // a pair parry cannot measure gets 0, and counts as touching, as in the plain check
-            gap_lower_bound(a.0, a.1, b.0, b.1)
+            gap_lower_bound(a.0, a.1, b.0, b.1).max(bound)
         };
         if gap <= self.margin {
             return true;
         }
-        let rate = self.rates.rate(movers);
         if rate > 0.0 {
             self.share = self
                 .share
