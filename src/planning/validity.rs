@@ -270,11 +270,11 @@ impl<'w> Validity<'w> {
     }
 
     /// The final check of a finished plan's edge, continuous: the whole straight edge from `a`
-    /// to `b` (ends excluded) is certified free by clearances (see
+    /// to `b`, its ends included, is certified free by clearances (see
     /// [`CollisionWorld::clearance_with`]), a stretch whose ends' clearances add up to it being
     /// free as a whole, and one they do not cover split in halves, down to stretches in which
-    /// nothing moves farther than [`CONTINUOUS_FLOOR`]. So no collision hides between samples,
-    /// as it can between [`Validity::edge_blocked`]'s (a fingertip skimming the object between
+    /// nothing moves farther than `CONTINUOUS_FLOOR` (10 um). So no collision hides between
+    /// samples, as it can between [`Validity::edge_blocked`]'s (a fingertip skimming the object between
     /// two configurations `resolution` apart). Where the edge is not free, the reason is that
     /// of the first blocked configuration at `resolution` (as [`Validity::edge_blocked`]
     /// says), else of the configuration the clearances found blocked, else
