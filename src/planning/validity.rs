@@ -294,6 +294,13 @@ impl<'w> Validity<'w> {
             return self.edge_blocked(a, b, resolution);
         }
         let floor = CONTINUOUS_FLOOR / sweep;
+        // joint limits are a box: a straight edge between two configurations inside them stays
+        // inside, so past its ends only collisions are certified
+        for end in [a, b] {
+            if !self.world.chain.within_limits(end) {
+                return self.blocked(end);
+            }
+        }
         self.rates.set(&self.element_reach, a, b);
         let mut q = std::mem::take(&mut self.buf);
         let mut stack = std::mem::take(&mut self.spans);
