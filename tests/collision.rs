@@ -48,13 +48,21 @@ fn world_with_object() -> CollisionWorld {
     .unwrap()
 }
 
-/// Every pair of placed shapes that the world does not exempt, tested without early outs.
-fn brute_force(world: &CollisionWorld, q: &CollisionQuery) -> Vec<(usize, usize)> {
+/// Every pair of placed shapes of bodies that the world does not exempt and `keep` keeps,
+/// tested without early outs: the pairs parry calls touching, each, when `measure`, with the gap
+/// [`separating_gap`] finds between them (minus infinity where it does not apply: a margin, a
+/// shape that is not convex, or not `measure`).
+fn brute_force(
+    world: &CollisionWorld,
+    q: &CollisionQuery,
+    measure: bool,
+    keep: impl Fn(usize, usize) -> bool,
+) -> Vec<((usize, usize), f64)> {
     let placed = world.placed_elements(q);
     let mut hits = Vec::new();
     for (i, (a, pa, sa)) in placed.iter().enumerate() {
         for (b, pb, sb) in &placed[i + 1..] {
-            if world.allowed(*a, *b) {
+            if world.allowed(*a, *b) || !keep(*a, *b) {
                 continue;
             }
             let touching = if q.margin > 0.0 {
@@ -65,11 +73,87 @@ fn brute_force(world: &CollisionWorld, q: &CollisionQuery) -> Vec<(usize, usize)
                     .intersecting
             };
             if touching {
-                hits.push((*a.min(b), *a.max(b)));
+                let gap = if q.margin > 0.0 || !measure {
+                    f64::NEG_INFINITY
+                } else {
+                    separating_gap(pa, sa, pb, sb)
+                };
+                hits.push(((*a.min(b), *a.max(b)), gap));
             }
         }
     }
     hits
+}
+
+/// A lower bound of the distance between two convex shapes, found without GJK: the largest gap
+/// between their support planes over many directions (a grid over the sphere, then a local
+/// search round the best), any of which bounds the distance below. Minus infinity for a shape
+/// that is not convex.
+fn separating_gap(
+    pa: &sharedgrasp::parry3d::math::Pose,
+    sa: &sharedgrasp::parry3d::shape::SharedShape,
+    pb: &sharedgrasp::parry3d::math::Pose,
+    sb: &sharedgrasp::parry3d::shape::SharedShape,
+) -> f64 {
+    use sharedgrasp::nalgebra::Vector3;
+    use sharedgrasp::parry3d::math::Vector;
+    let (Some(a), Some(b)) = (sa.as_support_map(), sb.as_support_map()) else {
+        return f64::NEG_INFINITY;
+    };
+    let gap = |n: &Vector3<f64>| {
+        let n = n.normalize();
+        let m = Vector::new(n.x as f32, n.y as f32, n.z as f32);
+        let low = a.support_point(pa, -m);
+        let high = b.support_point(pb, m);
+        let d = low - high;
+        // either side: the pair may lie either way along n
+        let along = (d.x as f64) * n.x + (d.y as f64) * n.y + (d.z as f64) * n.z;
+        let back = {
+            let low = b.support_point(pb, -m);
+            let high = a.support_point(pa, m);
+            let d = low - high;
+            (d.x as f64) * n.x + (d.y as f64) * n.y + (d.z as f64) * n.z
+        };
+        along.max(back)
+    };
+    let count = 4_000;
+    let mut best = (f64::NEG_INFINITY, Vector3::x());
+    for i in 0..count {
+        let z = 1.0 - (2 * i + 1) as f64 / count as f64;
+        let t = i as f64 * 2.399_963_229_728_653;
+        let r = (1.0 - z * z).sqrt();
+        let n = Vector3::new(r * t.cos(), r * t.sin(), z);
+        let g = gap(&n);
+        if g > best.0 {
+            best = (g, n);
+        }
+    }
+    // a pattern search round the best direction, the step halved when no neighbour improves
+    let mut step = 0.05;
+    while step > 1e-7 {
+        let (g, n) = best;
+        let (u, v) = {
+            let u = n.cross(&Vector3::x());
+            let u = if u.norm() < 0.5 {
+                n.cross(&Vector3::y())
+            } else {
+                u
+            }
+            .normalize();
+            (u, n.cross(&u))
+        };
+        let better = [u, -u, v, -v, u + v, u - v, v - u, -u - v]
+            .iter()
+            .map(|d| (n + d * step).normalize())
+            .map(|m| (gap(&m), m))
+            .filter(|c| c.0 > g)
+            .max_by(|x, y| x.0.total_cmp(&y.0));
+        match better {
+            Some(c) => best = c,
+            None => step /= 2.0,
+        }
+    }
+    best.0
 }
 
 fn parry3d_distance(
@@ -113,24 +197,80 @@ fn query_agrees_with_brute_force() {
             grasp_clear: false,
         };
         let fast = world.check(&query);
-        let slow = brute_force(&world, &query);
+        let slow = brute_force(&world, &query, fast.is_none(), |_, _| true);
         match fast {
             None => {
+                // free only where parry finds no contact, or where the shapes are apart by
+                // support planes this search finds without the world's proof
                 assert!(
-                    slow.is_empty(),
+                    slow.iter().all(|(_, gap)| *gap > 1e-6),
                     "query says free, brute force finds {slow:?} at {q:?}"
                 );
                 free += 1;
             }
             Some(h) => {
                 let pair = (h.a.min(h.b), h.a.max(h.b));
-                assert!(slow.contains(&pair), "reported {pair:?} not among {slow:?}");
+                assert!(
+                    slow.iter().any(|(p, _)| *p == pair),
+                    "reported {pair:?} not among {slow:?}"
+                );
                 hit += 1;
             }
         }
     }
     // both outcomes are exercised
     assert!(free > 300 && hit > 300, "free {free}, hit {hit}");
+}
+
+/// parry's intersection test calls some pairs of convex shapes touching that are millimetres
+/// apart (its GJK stalls, see `CollisionWorld`'s `touches`); the check frees them only with a
+/// proof. Over random configurations of the robot: every pair parry calls touching in a
+/// configuration the check calls free is apart by a gap the brute-force search of support planes
+/// finds on its own, and such pairs occur (the rule is exercised).
+#[test]
+fn contacts_parry_stalls_on_are_freed_only_where_the_shapes_are_apart() {
+    use sharedgrasp::parry3d::bounding_volume::BoundingVolume;
+    let world = world_with_object();
+    let mut rng = rng(23);
+    let (mut freed, mut free) = (0, 0);
+    let mut gaps = Vec::new();
+    for _ in 0..60_000 {
+        let q = random_q(&world.chain, &mut rng);
+        let query = CollisionQuery::robot(&q, rng.random_range(0.0..0.104));
+        if world.check(&query).is_some() {
+            continue;
+        }
+        free += 1;
+        let placed = world.placed_elements(&query);
+        for (i, (a, pa, sa)) in placed.iter().enumerate() {
+            for (b, pb, sb) in &placed[i + 1..] {
+                let boxes = (sa.compute_aabb(pa), sb.compute_aabb(pb));
+                if world.allowed(*a, *b) || !boxes.0.intersects(&boxes.1) {
+                    continue;
+                }
+                let raw = sharedgrasp::parry3d::query::intersection_test(pa, &*sa.0, pb, &*sb.0)
+                    .unwrap()
+                    .intersecting;
+                if raw {
+                    let gap = separating_gap(pa, sa, pb, sb);
+                    assert!(
+                        gap > 1e-6,
+                        "{} - {} freed at {q:?}, gap {gap}",
+                        world.body_name(*a),
+                        world.body_name(*b)
+                    );
+                    freed += 1;
+                    gaps.push(gap);
+                }
+            }
+        }
+    }
+    gaps.sort_by(f64::total_cmp);
+    eprintln!(
+        "{free} free configurations, {freed} pairs in them parry calls touching; gaps {:?} m",
+        gaps
+    );
+    assert!(freed >= 3, "{freed} pairs freed");
 }
 
 #[test]
@@ -160,23 +300,22 @@ fn gripper_screen_agrees_with_the_full_check_on_the_gripper() {
         };
         let screen = world.check_gripper_at(&world.tcp_pose(&q), 0.05, Some(&object), 0.0);
         // brute force restricted to gripper parts against the scene and the object
-        let slow: Vec<_> = brute_force(&world, &query)
-            .into_iter()
-            .filter(|(a, b)| {
-                let ga = gripper_bodies.contains(a);
-                let gb = gripper_bodies.contains(b);
-                (ga || gb) && !(ga && gb) && {
-                    let other = if ga { *b } else { *a };
-                    !world.bodies()[other].name.starts_with("Link")
-                        && world.bodies()[other].name != "base_link"
-                }
-            })
-            .collect();
-        assert_eq!(
-            screen.is_none(),
-            slow.is_empty(),
-            "screen {screen:?} vs {slow:?}"
-        );
+        let slow = brute_force(&world, &query, screen.is_none(), |a, b| {
+            let ga = gripper_bodies.contains(&a);
+            let gb = gripper_bodies.contains(&b);
+            (ga || gb) && !(ga && gb) && {
+                let other = if ga { b } else { a };
+                !world.bodies()[other].name.starts_with("Link")
+                    && world.bodies()[other].name != "base_link"
+            }
+        });
+        // free where parry finds no contact, or where the shapes are apart (see
+        // `query_agrees_with_brute_force`)
+        let apart = slow.iter().all(|(_, gap)| *gap > 1e-6);
+        match screen {
+            None => assert!(apart, "screen free vs {slow:?}"),
+            Some(_) => assert!(!slow.is_empty(), "screen {screen:?} vs none"),
+        }
     }
 }
 

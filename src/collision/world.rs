@@ -14,6 +14,7 @@ use crate::robot::{Chain, UrdfRobot};
 
 mod apart;
 mod motion;
+mod separation;
 use motion::GAP_SLACK;
 pub use motion::{EdgeRates, ElementReach};
 
@@ -1040,6 +1041,16 @@ pub(super) fn gap_lower_bound(
 
 /// Whether two shapes touch: overlap when `margin` is 0, closer than `margin` otherwise. A pair
 /// parry cannot test counts as touching, which errs on the safe side.
+///
+/// Overlap is parry's intersection test, confirmed where it rests on a stalled GJK
+/// ([`separation::overlap`]): parry's GJK stalls on some pairs of convex shapes millimetres
+/// apart and calls them intersecting, where the pre-pass's spheres, which enclose the shapes,
+/// call them free, so the two checks would disagree on the shapes' own geometry. Such a pair is
+/// free when a plane separates the two with at least [`GAP_SLACK`] (0.1 mm) on either side, a
+/// proof by two support points (a thousand times their single-precision rounding apart), so no
+/// pair freed this way touches; one closer than that, or that the proof does not settle, stays
+/// touching, on the safe side. The proof runs only where GJK stalled; an intersection GJK
+/// proves (its simplex a tetrahedron round the origin) costs nothing more.
 #[inline]
 pub(super) fn touches(
     p1: &parry3d::math::Pose,
@@ -1053,9 +1064,7 @@ pub(super) fn touches(
             .map(|d| (d.distance as f64) < margin)
             .unwrap_or(true)
     } else {
-        parry3d::query::intersection_test(p1, &*s1.0, p2, &*s2.0)
-            .map(|r| r.intersecting)
-            .unwrap_or(true)
+        separation::overlap(p1, s1, p2, s2, GAP_SLACK)
     }
 }
 
