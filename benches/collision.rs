@@ -155,6 +155,9 @@ fn bench_collision(c: &mut Criterion) {
             })
         });
     }
+    // the world's own setting is the pre-pass (on by default); both ways, set explicitly
+    let mut exact_world = world.clone();
+    exact_world.set_sphere_prepass(false);
     let mut with_spheres = world.clone();
     with_spheres.set_sphere_prepass(true);
     let opts = PlanningOptions::default();
@@ -162,7 +165,7 @@ fn bench_collision(c: &mut Criterion) {
     // one pass over the pairs, with and without the pre-pass alternating query by query
     let mut times = [Vec::new(), Vec::new()];
     let mut checkers =
-        [&world, &with_spheres].map(|w| Validity::new(w, &CollisionQuery::robot(&[], JAW)));
+        [&exact_world, &with_spheres].map(|w| Validity::new(w, &CollisionQuery::robot(&[], JAW)));
     for (i, pair) in free.chunks_exact(2).enumerate() {
         for (v, t) in checkers.iter_mut().zip(&mut times) {
             let s = Instant::now();
@@ -187,7 +190,7 @@ fn bench_collision(c: &mut Criterion) {
         p.checks() as f64 / (N / 2) as f64,
         100.0 * p.exact_checks() as f64 / p.checks() as f64
     );
-    for (name, w) in [("rrt_exact", &world), ("rrt_prepass", &with_spheres)] {
+    for (name, w) in [("rrt_exact", &exact_world), ("rrt_prepass", &with_spheres)] {
         let mut v = Validity::new(w, &CollisionQuery::robot(&[], JAW));
         // the pair count runs on across criterion's samples (each sample calls this closure
         // anew), so the timed queries cycle through all pairs rather than repeat the first few

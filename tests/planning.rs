@@ -172,7 +172,8 @@ fn check_plan(f: &Fixture, opts: &PlanningOptions, plan: &PickPlacePlan) {
     check_limits(f, opts, plan);
     check_deviation(opts, plan);
     check_gripper(plan);
-    // collision-free at 5x the planning resolution, in the scenes of the segments it is in
+    // collision-free at 5x the planning resolution, in the scenes of the segments it is in, by
+    // the exact check (the reference: never the sphere pre-pass)
     for w in t.points.windows(2) {
         let segs = segments_at(plan, w[0].t, w[1].t);
         assert!(!segs.is_empty(), "every stretch lies in a segment");
@@ -181,7 +182,8 @@ fn check_plan(f: &Fixture, opts: &PlanningOptions, plan: &PickPlacePlan) {
         }
         for s in segs {
             for setting in &s.settings {
-                let mut check = setting.validity(&f.world, 0.0);
+                let mut check = setting.exact_validity(&f.world, 0.0);
+                assert!(!check.has_spheres());
                 let (a, b) = (&w[0].positions, &w[1].positions);
                 assert!(check.blocked(a).is_none() && check.blocked(b).is_none());
                 let blocked = check.edge_blocked(a, b, opts.resolution / 5.0);
@@ -336,6 +338,37 @@ fn pick_and_place_plans_are_dense_checked_and_within_limits() {
         f.tasks.len(),
         "every task plans within 50 attempts"
     );
+}
+
+#[test]
+fn plans_with_and_without_the_sphere_prepass_are_the_same_and_exact_verified() {
+    let f = fixture();
+    assert!(f.world.sphere_prepass(), "on by default");
+    let mut off = f.world.clone();
+    off.set_sphere_prepass(false);
+    let opts = fine();
+    let without = Planner {
+        world: &off,
+        ..planner(f, &opts)
+    };
+    let (mut with_count, mut without_count) = (0, 0);
+    for task in &f.tasks {
+        for s in task.shared.iter().take(4) {
+            for seed in [3, 8] {
+                let req = request(f, task, s, seed);
+                let with = plan_pick_place(&planner(f, &opts), &req);
+                let plain = plan_pick_place(&without, &req);
+                if let Ok(plan) = &with {
+                    check_plan(f, &opts, plan);
+                    with_count += 1;
+                }
+                without_count += plain.is_ok() as usize;
+                assert_eq!(with, plain, "seed {seed}");
+            }
+        }
+    }
+    eprintln!("{with_count} of the requests plan with the pre-pass, {without_count} without");
+    assert!(with_count >= 12, "{with_count} plans");
 }
 
 #[test]

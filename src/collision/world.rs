@@ -415,7 +415,8 @@ pub struct CollisionWorld {
     /// The robot as spheres, for the conservative pre-pass: built on first use, anew when the
     /// pairs change.
     lanes: std::sync::Arc<std::sync::OnceLock<SphereLanes>>,
-    /// Whether the planner's checks use the pre-pass (see [`CollisionWorld::set_sphere_prepass`]).
+    /// Whether the planner's checks use the pre-pass (on unless turned off, see
+    /// [`CollisionWorld::set_sphere_prepass`]).
     prepass: bool,
 }
 
@@ -527,7 +528,7 @@ impl CollisionWorld {
             self_pairs: Vec::new(),
             fixed_allowed: Vec::new(),
             lanes: Default::default(),
-            prepass: false,
+            prepass: true,
         };
         world.acm = acm(&world);
         world.rebuild_pairs();
@@ -557,16 +558,25 @@ impl CollisionWorld {
             .get_or_init(|| SphereLanes::new(self, &RobotSpheres::new(self, PREPASS_EXCESS)))
     }
 
-    /// Turns the sphere pre-pass of the planner's checks on or off (off by default). With it,
+    /// Turns the sphere pre-pass of the planner's checks on or off (on by default). With it,
     /// [`crate::planning::Validity`] skips the exact check of every configuration the spheres
-    /// prove free, and checks an edge's samples eight at a time. Its answers differ from the
-    /// exact check's only where parry's intersection test calls two shapes touching that are
-    /// apart (on the quickstart: cylinders against cylinders or the palm, up to about 10 mm
-    /// apart by parry's distance query, in 73 shape pairs of 20,000 random configurations):
-    /// there it answers free, as the geometry is. So it stays off until the exact check
-    /// agrees with the geometry there, or that change of answers is wanted. A plan's final dense
-    /// checks (at `verify_resolution`) go through the same checker: with the pre-pass on they
-    /// would no longer be exact.
+    /// prove free, and checks an edge's samples eight at a time; off, every configuration goes
+    /// to the exact check (the reference the tests compare against).
+    ///
+    /// The spheres enclose the shapes, so their "free" is free on the exact shapes; they leave to
+    /// the exact check every configuration they cannot clear. The two answer alike wherever the
+    /// exact check agrees with the geometry, and it does where parry's GJK stalls on a pair
+    /// millimetres apart and calls it intersecting: such a pair is confirmed, and freed only
+    /// with a proof of a 0.1 mm gap (see `touches`). They could still differ on a pair closer
+    /// than 0.1 mm that the spheres clear (none in `tests/prepass.rs`: its 144 RRT-Connect paths,
+    /// edges and verdicts are the same either way).
+    ///
+    /// Whatever this says, a plan's final dense checks never use the pre-pass: the RRT paths'
+    /// re-check and [`crate::planning::Segment::blocked`] at `verify_resolution`, the blends of
+    /// the timed motion and a regrasp's seams go through [`crate::planning::Validity::exact`], so
+    /// a finished plan is always verified by the exact check. A pick and place asks the pre-pass
+    /// in its RRT searches only: its grasp configurations and Cartesian lines keep the gripper at
+    /// the object, where the spheres clear next to nothing (BENCHMARKS.md, session 14).
     pub fn set_sphere_prepass(&mut self, on: bool) {
         self.prepass = on;
     }

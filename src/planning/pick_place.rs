@@ -81,8 +81,26 @@ pub struct Setting {
 }
 
 impl Setting {
-    /// A checker for this setting.
+    /// A checker for this setting, for planning: with the sphere pre-pass where the world has it
+    /// on (see [`Validity::new`]).
     pub fn validity<'w>(&self, world: &'w CollisionWorld, margin: f64) -> Validity<'w> {
+        self.checker(world, margin, Validity::new)
+    }
+
+    /// A checker for this setting that takes every configuration to the exact check (see
+    /// [`Validity::exact`]): the final dense checks of a finished plan.
+    pub fn exact_validity<'w>(&self, world: &'w CollisionWorld, margin: f64) -> Validity<'w> {
+        self.checker(world, margin, Validity::exact)
+    }
+
+    /// A checker for this setting made by `make` (held clear of the table: [`Validity::lifting`],
+    /// which has no pre-pass).
+    fn checker<'w>(
+        &self,
+        world: &'w CollisionWorld,
+        margin: f64,
+        make: fn(&'w CollisionWorld, &CollisionQuery) -> Validity<'w>,
+    ) -> Validity<'w> {
         let query = |object, held| CollisionQuery {
             q: &[],
             jaw: self.jaw,
@@ -92,8 +110,8 @@ impl Setting {
             grasp_clear: self.grasp_clear,
         };
         match self.load {
-            Load::Resting(pose) => Validity::new(world, &query(Some(pose), None)),
-            Load::Held(held) => Validity::new(world, &query(None, Some(held))),
+            Load::Resting(pose) => make(world, &query(Some(pose), None)),
+            Load::Held(held) => make(world, &query(None, Some(held))),
             Load::Lifting(held) => Validity::lifting(world, self.jaw, held, margin),
         }
     }
@@ -117,10 +135,12 @@ pub struct Segment {
 
 impl Segment {
     /// The first reason the segment is not free at `resolution` (rad), if any: each waypoint and
-    /// each edge between them in each of its settings.
+    /// each edge between them in each of its settings, by the exact check
+    /// ([`Setting::exact_validity`]) whatever the world's pre-pass: this is a finished plan's
+    /// final dense check.
     pub fn blocked(&self, world: &CollisionWorld, margin: f64, resolution: f64) -> Option<Blocked> {
         self.settings.iter().find_map(|s| {
-            let mut v = s.validity(world, margin);
+            let mut v = s.exact_validity(world, margin);
             self.path.iter().find_map(|q| v.blocked(q)).or_else(|| {
                 self.path
                     .windows(2)
@@ -217,11 +237,11 @@ pub fn plan_pick_place(p: &Planner, req: &PickPlaceRequest) -> Result<PickPlaceP
         load: Load::Resting(req.object_init),
         grasp_clear: false,
     };
-    let mut v = resting_init.validity(world, p.margin);
     let mut approach = pick.approach;
     approach.reverse();
     let to_pre = rrt_verified(
-        &mut v,
+        &mut resting_init.validity(world, p.margin),
+        &mut resting_init.exact_validity(world, p.margin),
         opts,
         req.start,
         &approach[0],
@@ -237,6 +257,7 @@ pub fn plan_pick_place(p: &Planner, req: &PickPlaceRequest) -> Result<PickPlaceP
     lower.reverse();
     let transfer = rrt_verified(
         &mut carried.validity(world, p.margin),
+        &mut carried.exact_validity(world, p.margin),
         opts,
         &lift_end,
         &lower[0],
@@ -395,7 +416,7 @@ fn segment_deviation(p: &Planner, s: &Segment) -> f64 {
             .settings
             .iter()
             .map(|set| {
-                let v = set.validity(p.world, p.margin);
+                let v = set.exact_validity(p.world, p.margin);
                 deviation_for_distance(opts.max_deviation, v.reach())
             })
             .fold(opts.blend_deviation, f64::min),
@@ -405,12 +426,14 @@ fn segment_deviation(p: &Planner, s: &Segment) -> f64 {
 /// RRT queries per segment before a path the dense re-check refuses counts as a failure.
 const RRT_TRIES: u64 = 3;
 
-/// An RRT path from `from` to `to` that also passes the dense re-check at
-/// `opts.verify_resolution`: a path that only the finer check finds blocked (a thin part skimmed
-/// between two configurations checked at the planning resolution) is planned again with the
-/// next seed.
+/// An RRT path from `from` to `to`, planned with `v`, that also passes the dense re-check at
+/// `opts.verify_resolution` by `exact` (the same setting's exact checker,
+/// [`Setting::exact_validity`]): a path that only the finer check finds blocked (a thin part
+/// skimmed between two configurations checked at the planning resolution) is planned again with
+/// the next seed.
 fn rrt_verified(
     v: &mut Validity,
+    exact: &mut Validity,
     opts: &PlanningOptions,
     from: &[f64],
     to: &[f64],
@@ -423,7 +446,7 @@ fn rrt_verified(
             .map_err(|e| e.in_segment(segment))?;
         let blocked = path
             .windows(2)
-            .find_map(|w| v.edge_blocked(&w[0], &w[1], opts.verify_resolution));
+            .find_map(|w| exact.edge_blocked(&w[0], &w[1], opts.verify_resolution));
         match blocked {
             None => return Ok(path),
             Some(blocked) => {
@@ -525,7 +548,9 @@ fn grasp_end(
         load: Load::Resting(object),
         grasp_clear,
     };
-    if let Some(blocked) = at(width, true).validity(world, p.margin).blocked(&q) {
+    // the grasp and the Cartesian lines keep the gripper at the object, where the spheres (the
+    // palm's and the fingers' 15 mm over) can clear next to nothing: the exact check alone
+    if let Some(blocked) = at(width, true).exact_validity(world, p.margin).blocked(&q) {
         return Err(PlanError::GraspInvalid {
             pose: name,
             blocked,
@@ -546,7 +571,7 @@ fn grasp_end(
     let line = |jaw, d: f64| {
         let back = tcp.rotation * Vector3::new(0.0, 0.0, -d);
         cartesian_line(
-            &mut at(jaw, false).validity(world, p.margin),
+            &mut at(jaw, false).exact_validity(world, p.margin),
             p.ik,
             opts,
             &q,
@@ -556,7 +581,7 @@ fn grasp_end(
     let openings: Vec<f64> = wider
         .into_iter()
         .filter(|&open| open > preset + 1e-4)
-        .filter(|&open| at(open, false).validity(world, p.margin).is_free(&q))
+        .filter(|&open| at(open, false).exact_validity(world, p.margin).is_free(&q))
         .chain([preset])
         .collect();
     // every opening at full length first, then shorter lines; the error told is the full
@@ -580,7 +605,13 @@ fn grasp_end(
     };
     let depart = first_that_plans(opts.line_lengths(opts.depart_distance), |d| {
         let up = Vector3::new(0.0, 0.0, d);
-        cartesian_line(&mut lifting.validity(world, p.margin), p.ik, opts, &q, &up)
+        cartesian_line(
+            &mut lifting.exact_validity(world, p.margin),
+            p.ik,
+            opts,
+            &q,
+            &up,
+        )
     })
     .expect("a line is tried at its full length at least")
     .map_err(|e| e.in_segment(depart_kind))?;

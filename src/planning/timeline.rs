@@ -76,13 +76,14 @@ pub fn append_motion(timing: &Timing, traj: &mut Trajectory, stretches: &[Stretc
         })
         .collect();
     // shrink the blends that are not free until every one is; an arc depends only on its own
-    // corner's deviation and edges, so one found free stays free
+    // corner's deviation and edges, so one found free stays free. The arcs are the finished
+    // plan's motion: the exact check, never the pre-pass, clears them
     let mut pending = vec![true; deviation.len()];
     let mut checkers: Vec<Vec<Validity>> = stretches
         .iter()
         .map(|st| {
             (st.settings.iter())
-                .map(|s| s.validity(timing.world, timing.margin))
+                .map(|s| s.exact_validity(timing.world, timing.margin))
                 .collect()
         })
         .collect();

@@ -34,8 +34,8 @@ pub struct Validity<'w> {
     level: Vec<Interval>,
     next: Vec<Interval>,
     /// The robot as spheres in this setting: the conservative pre-pass (`None` where the spheres
-    /// do not model the setting, or where the world has it off,
-    /// [`CollisionWorld::set_sphere_prepass`]).
+    /// do not model the setting, where the world has it off,
+    /// [`CollisionWorld::set_sphere_prepass`], and in an exact checker, [`Validity::exact`]).
     spheres: Option<SphereScene<'w>>,
     /// The configurations of one batch of an edge's samples, and their step indices.
     batch: Vec<Vec<f64>>,
@@ -48,8 +48,22 @@ type Interval = (u32, u32, f64, f64);
 
 impl<'w> Validity<'w> {
     /// Checks configurations with `template` (its `q` is ignored): the jaw, the object resting at
-    /// a world pose or held at a pose in the TCP frame, and the margin.
+    /// a world pose or held at a pose in the TCP frame, and the margin. With the sphere pre-pass
+    /// where the world has it on ([`CollisionWorld::set_sphere_prepass`], the default) and the
+    /// spheres model the setting.
     pub fn new(world: &'w CollisionWorld, template: &CollisionQuery) -> Self {
+        Self::checking(world, template, world.sphere_prepass())
+    }
+
+    /// As [`Validity::new`], every configuration by the exact check whatever the world's
+    /// setting: the final dense checks of a finished plan, which the pre-pass never answers, and
+    /// checks at the object, where the spheres would clear next to nothing.
+    pub fn exact(world: &'w CollisionWorld, template: &CollisionQuery) -> Self {
+        Self::checking(world, template, false)
+    }
+
+    /// As [`Validity::new`], with the pre-pass when `prepass` and the spheres model the setting.
+    fn checking(world: &'w CollisionWorld, template: &CollisionQuery, prepass: bool) -> Self {
         let element_reach = world.element_reach(template.jaw, template.held.as_ref());
         Self {
             world,
@@ -67,7 +81,7 @@ impl<'w> Validity<'w> {
             rates: EdgeRates::default(),
             level: Vec::new(),
             next: Vec::new(),
-            spheres: (world.sphere_prepass())
+            spheres: prepass
                 .then(|| world.sphere_lanes().scene(world, template))
                 .flatten(),
             batch: Vec::new(),
@@ -75,7 +89,7 @@ impl<'w> Validity<'w> {
         }
     }
 
-    /// Whether the sphere pre-pass is on for this setting.
+    /// Whether the sphere pre-pass is on for this setting (never for [`Validity::exact`]).
     pub fn has_spheres(&self) -> bool {
         self.spheres.is_some()
     }

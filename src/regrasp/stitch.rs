@@ -100,7 +100,8 @@ const JAW_STEP: f64 = 1e-3;
 /// The stages' trajectories one after another, with their events and segment times moved to
 /// the whole clock. Where a stage starts with the jaw at another opening than the previous one
 /// left it, the jaw moves there first with the arm at rest (in the planner's `jaw_time`),
-/// checked every millimetre with the object resting where the previous stage put it.
+/// checked every millimetre with the object resting where the previous stage put it (by the
+/// exact check: a finished plan's final check).
 fn stitch(planner: &Planner, parts: Vec<(Stage, PickPlacePlan)>) -> Result<RegraspPlan, String> {
     let opts = planner.opts;
     let mut parts = parts.into_iter();
@@ -126,7 +127,10 @@ fn stitch(planner: &Planner, parts: Vec<(Stage, PickPlacePlan)>) -> Result<Regra
                     load: Load::Resting(stage.init),
                     grasp_clear: false,
                 };
-                if let Some(b) = setting.validity(planner.world, planner.margin).blocked(&q) {
+                if let Some(b) = setting
+                    .exact_validity(planner.world, planner.margin)
+                    .blocked(&q)
+                {
                     return Err(format!(
                         "stage {}: the jaw cannot open to {opens:.4} m before it: {b}",
                         k + 2
