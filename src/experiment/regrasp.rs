@@ -118,7 +118,7 @@ pub fn run(
         ("bench", bench_tasks(&setup, n)?),
         ("combinations", combination_tasks(&setup, n)?),
     ] {
-        rows.push(row(&setup, &mut search, name, &tasks)?);
+        rows.push(row(&setup, &mut search, name, &tasks, progress)?);
     }
     Ok(RegraspTable {
         scenario: (loaded.path.file_name())
@@ -217,6 +217,7 @@ fn row(
     search: &mut SharedSearch,
     name: &str,
     tasks: &[(Iso, Iso, u64)],
+    progress: bool,
 ) -> Result<Row, SetupError> {
     let bad = |e: crate::shared::SearchError| setup.invalid("experiment", e.to_string());
     let start = search.seed_config().to_vec();
@@ -267,6 +268,11 @@ fn row(
                 .map_err(bad)?;
         }
     }
+    let bar = crate::progress::bar(
+        failed.len() as u64,
+        "regrasping {bar:40} {pos}/{len} tasks, eta {eta}",
+        progress,
+    );
     for spec in &failed {
         let task = RegraspTask {
             start: &start,
@@ -290,7 +296,9 @@ fn row(
             }
             outcomes[k].push(o);
         }
+        bar.inc(1);
     }
+    bar.finish_and_clear();
     let both: Vec<bool> = (0..failed.len())
         .map(|i| outcomes.iter().all(|o| o[i].first_ms.is_some()))
         .collect();
