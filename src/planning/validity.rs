@@ -288,8 +288,8 @@ impl<'w> Validity<'w> {
     /// [`CollisionWorld::clearance_with`]), a stretch whose ends' clearances add up to it being
     /// free as a whole, and one they do not cover split in halves, down to stretches in which
     /// nothing moves farther than `CONTINUOUS_FLOOR` (10 um). So no collision hides between
-    /// samples, as it can between [`Validity::edge_blocked`]'s (a fingertip skimming the object between
-    /// two configurations `resolution` apart). Where the edge is not free, the reason is that
+    /// samples, as it can between [`Validity::edge_blocked`]'s (a fingertip skimming the object
+    /// between two configurations `resolution` apart). Where the edge is not free, the reason is that
     /// of the first blocked configuration at `resolution` (as [`Validity::edge_blocked`]
     /// says), else of the configuration the clearances found blocked, else
     /// [`Blocked::Uncertified`] (it passes within the floor of a body). Far from everything a
@@ -307,8 +307,12 @@ impl<'w> Validity<'w> {
         resolution: f64,
     ) -> Option<Blocked> {
         let sweep = self.sweep(a, b);
-        if self.lifting || sweep == 0.0 || !sweep.is_finite() {
+        if self.lifting || !sweep.is_finite() {
             return self.edge_blocked(a, b, resolution);
+        }
+        if sweep == 0.0 {
+            // nothing moves: the edge is free where its ends are
+            return self.blocked(a).or_else(|| self.blocked(b));
         }
         let floor = CONTINUOUS_FLOOR / sweep;
         // joint limits are a box: a straight edge between two configurations inside them stays

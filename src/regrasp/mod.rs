@@ -8,8 +8,8 @@
 //! [`RegraspOptions::max_steps`] intermediate poses, drawn per task over every placement and the
 //! workspace), verifies each move analytically, plans the stages in order and stitches them into
 //! one trajectory ([`RegraspPlan`]); of the first [`RegraspOptions::shortest_of`] sequences with
-//! the fewest regrasps that plan, it keeps the shortest in time. Guided by the energy model ([`Guide::Energies`]) it
-//! ranks the sequences by their summed joint energies and verifies only the most promising (then,
+//! the fewest regrasps that plan, it keeps the shortest in time. Guided by the energy model
+//! ([`Guide::Energies`]) it ranks the sequences by their summed joint energies and verifies only the most promising (then,
 //! with [`RegraspOptions::fallback`], goes on as the analytic search does); the analytic-only
 //! search ([`Guide::Analytic`]) checks every grasp at every pose it reaches.
 
