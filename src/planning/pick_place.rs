@@ -275,26 +275,35 @@ pub fn plan_pick_place(p: &Planner, req: &PickPlaceRequest) -> Result<PickPlaceP
         load: Load::Resting(req.object_goal),
         grasp_clear: false,
     };
+    // (kind, path, settings, whether its final check ran already): the RRT paths passed it in
+    // `rrt_verified` and the approach and retreat lines in `grasp_end`, each in this setting
     let parts = [
-        (SegmentKind::ToPreGrasp, to_pre, vec![resting_init]),
-        (SegmentKind::Approach, approach, vec![resting_init]),
+        (SegmentKind::ToPreGrasp, to_pre, vec![resting_init], true),
+        (SegmentKind::Approach, approach, vec![resting_init], true),
         (
             SegmentKind::Grasp,
             vec![pick.q.clone()],
             jaw_sweep(resting_init, width),
+            false,
         ),
-        (SegmentKind::Lift, pick.depart, vec![lifting]),
-        (SegmentKind::Transfer, transfer, vec![carried]),
-        (SegmentKind::Lower, lower, vec![lifting]),
+        (SegmentKind::Lift, pick.depart, vec![lifting], false),
+        (SegmentKind::Transfer, transfer, vec![carried], true),
+        (SegmentKind::Lower, lower, vec![lifting], false),
         (
             SegmentKind::Release,
             vec![place.q.clone()],
             jaw_sweep(resting_goal, width).into_iter().rev().collect(),
+            false,
         ),
-        (SegmentKind::Retreat, place.approach, vec![resting_goal]),
+        (
+            SegmentKind::Retreat,
+            place.approach,
+            vec![resting_goal],
+            true,
+        ),
     ];
     let mut segments = Vec::with_capacity(parts.len());
-    for (kind, path, settings) in parts {
+    for (kind, path, settings, verified) in parts {
         let segment = Segment {
             kind,
             path,
@@ -302,7 +311,10 @@ pub fn plan_pick_place(p: &Planner, req: &PickPlaceRequest) -> Result<PickPlaceP
             t_start: 0.0,
             t_end: 0.0,
         };
-        if let Some(blocked) = segment.blocked(world, p.margin, opts.verify_resolution) {
+        let blocked = (!verified)
+            .then(|| segment.blocked(world, p.margin, opts.verify_resolution))
+            .flatten();
+        if let Some(blocked) = blocked {
             return Err(PlanError::Verification {
                 segment: kind,
                 blocked,

@@ -326,7 +326,8 @@ impl<'w> Validity<'w> {
         let mut q = std::mem::take(&mut self.buf);
         let mut stack = std::mem::take(&mut self.spans);
         stack.clear();
-        let mut refused = None;
+        // where certification stopped: a blocked configuration, or a stretch at the floor
+        let mut refused: Option<Option<Vec<f64>>> = None;
         // clearances are measured tightly only as far as certifies WANTED samples' worth at
         // `resolution`: more is rarely clear, and every pair measured exactly costs a distance
         const WANTED: f64 = 8.0;
@@ -337,8 +338,8 @@ impl<'w> Validity<'w> {
             self.clearance(b, wanted(1.0)),
         ) {
             (Some(ca), Some(cb)) => stack.push((0.0, 1.0, ca, cb)),
-            (None, _) => refused = Some(a.to_vec()),
-            (_, None) => refused = Some(b.to_vec()),
+            (None, _) => refused = Some(Some(a.to_vec())),
+            (_, None) => refused = Some(Some(b.to_vec())),
         }
         while let Some((lo, hi, cl, ch)) = stack.pop() {
             let span = hi - lo;
@@ -346,7 +347,7 @@ impl<'w> Validity<'w> {
                 continue;
             }
             if span <= floor {
-                refused = Some(Vec::new());
+                refused = Some(None);
                 break;
             }
             // halving a dyadic interval is exact in f64 to far below any floor
@@ -359,7 +360,7 @@ impl<'w> Validity<'w> {
                     stack.push((lo, mid, cl, cm));
                 }
                 None => {
-                    refused = Some(q.clone());
+                    refused = Some(Some(q.clone()));
                     break;
                 }
             }
@@ -367,7 +368,7 @@ impl<'w> Validity<'w> {
         (self.buf, self.spans) = (q, stack);
         let at = refused?;
         self.edge_blocked(a, b, resolution)
-            .or_else(|| (!at.is_empty()).then(|| self.blocked(&at)).flatten())
+            .or_else(|| at.and_then(|q| self.blocked(&q)))
             .or(Some(Blocked::Uncertified {
                 floor: CONTINUOUS_FLOOR,
             }))
