@@ -13,6 +13,7 @@ use crate::math::{Iso, to_parry};
 use crate::robot::{Chain, UrdfRobot};
 
 mod apart;
+mod mesh;
 mod motion;
 mod separation;
 use motion::GAP_SLACK;
@@ -1016,24 +1017,44 @@ impl CollisionWorld {
     }
 }
 
-/// A lower bound of the distance between two shapes (0 when they touch). For convex shapes
-/// (support maps), the gap between their support planes across the direction joining the
-/// closest points GJK found: GJK stops within a tolerance, so the distance it reports can exceed
-/// the true one (a cylinder 5.5 mm from a box by parry's distance was at most 4.7 mm from it by
-/// brute force), while two parallel support planes cannot lie farther apart than the shapes. For
-/// other shapes (meshes, compounds), parry's distance.
+/// A lower bound of the distance between two shapes (0 when they touch), measured no tighter
+/// than `cap` where that saves work: a mesh's bound of at least `cap` comes back as `cap`. For
+/// convex shapes (support maps), the gap between their support planes across the direction
+/// joining the closest points GJK found ([`support_gap`]): GJK stops within a tolerance, so the
+/// distance it reports can exceed the true one (a cylinder 5.5 mm from a box by parry's distance
+/// was at most 4.7 mm from it by brute force), while two parallel support planes cannot lie
+/// farther apart than the shapes. A mesh against a convex shape, triangle by triangle with cheap
+/// bounds first ([`mesh::gap`]); other pairs (two meshes, compounds), parry's distance.
 pub(super) fn gap_lower_bound(
     p1: &parry3d::math::Pose,
     s1: &SharedShape,
     p2: &parry3d::math::Pose,
     s2: &SharedShape,
+    cap: f64,
+) -> f64 {
+    let (a, b) = (s1.as_support_map(), s2.as_support_map());
+    match (a, b, s1.as_trimesh(), s2.as_trimesh()) {
+        (Some(a), Some(b), _, _) => support_gap(p1, &*s1.0, a, p2, &*s2.0, b),
+        (None, Some(b), Some(m), _) => mesh::gap(p1, m, p2, &*s2.0, b, cap),
+        (Some(a), None, _, Some(m)) => mesh::gap(p2, m, p1, &*s1.0, a, cap),
+        _ => parry3d::query::distance(p1, &*s1.0, p2, &*s2.0)
+            .map_or(0.0, |d| (d.distance as f64).max(0.0)),
+    }
+}
+
+/// The gap between the support planes of two convex shapes (each a shape and its support map)
+/// across the direction joining the closest points GJK finds: a lower bound of their distance,
+/// 0 where GJK finds them touching.
+fn support_gap(
+    p1: &parry3d::math::Pose,
+    s1: &dyn parry3d::shape::Shape,
+    a: &dyn parry3d::shape::SupportMap,
+    p2: &parry3d::math::Pose,
+    s2: &dyn parry3d::shape::Shape,
+    b: &dyn parry3d::shape::SupportMap,
 ) -> f64 {
     use parry3d::query::ClosestPoints;
-    let (Some(a), Some(b)) = (s1.as_support_map(), s2.as_support_map()) else {
-        return parry3d::query::distance(p1, &*s1.0, p2, &*s2.0)
-            .map_or(0.0, |d| (d.distance as f64).max(0.0));
-    };
-    match parry3d::query::closest_points(p1, &*s1.0, p2, &*s2.0, f32::MAX) {
+    match parry3d::query::closest_points(p1, s1, p2, s2, f32::MAX) {
         Ok(ClosestPoints::WithinMargin(x, y)) => {
             let d = x - y;
             let len = d.length();

@@ -297,9 +297,8 @@ impl<'w> Validity<'w> {
     /// configurations. In the lifting setting (the object touching the table at one end by
     /// design, which no clearance can certify) the edge is checked at samples, as
     /// [`Validity::edge_blocked`] does. The bounds are rigorous for convex shapes (the robot's,
-    /// the obstacles', an object's hull); against an object kept as its exact triangle mesh
-    /// (`mesh_mode: exact`) a pair's gap is parry's distance, which parry's GJK can overstate
-    /// where it stalls (see `separation.rs`), so there the certificate is only as good as it.
+    /// the obstacles', an object's hull) and for an object kept as its exact triangle mesh
+    /// (`mesh_mode: exact`), whose triangles are bounded one by one (see `mesh.rs`).
     pub fn edge_blocked_continuous(
         &mut self,
         a: &[f64],

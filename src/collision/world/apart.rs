@@ -150,7 +150,7 @@ impl CollisionWorld {
         let mut gap = f64::INFINITY;
         for (_, pa, sa) in of(a) {
             for (_, pb, sb) in of(b) {
-                gap = gap.min(gap_lower_bound(pa, sa, pb, sb));
+                gap = gap.min(gap_lower_bound(pa, sa, pb, sb, gap));
             }
         }
         gap

@@ -151,10 +151,12 @@ impl PairVisitor for Clearance<'_> {
         // the bounding volumes' gap stands when it is more than is wanted (the slack comes off
         // every gap); closer, the shapes are measured, which can only lengthen it. A pair parry
         // cannot measure gets 0, and counts as touching, as in the plain check.
-        let gap = if bound - self.margin - GAP_SLACK >= self.wanted * rate {
+        let enough = self.margin + GAP_SLACK + self.wanted * rate;
+        let gap = if bound >= enough {
             bound
         } else {
-            gap_lower_bound(a.0, a.1, b.0, b.1).max(bound)
+            // a gap of `enough` certifies what is wanted: a mesh is measured only that far
+            gap_lower_bound(a.0, a.1, b.0, b.1, enough).max(bound)
         };
         if gap <= self.margin {
             return true;

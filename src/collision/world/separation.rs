@@ -26,31 +26,46 @@
 use nalgebra::Vector3;
 use parry3d::math::{Pose, Vector};
 use parry3d::query::gjk::VoronoiSimplex;
-use parry3d::shape::SharedShape;
+use parry3d::shape::{Shape, SharedShape, SupportMap};
 
 /// Whether `s1` at `p1` and `s2` at `p2` (world poses) overlap, by parry's intersection test;
 /// where that rests on a stalled GJK (convex shapes, its simplex short of a tetrahedron round
 /// the origin), they overlap unless [`separated`] by `by` metres. So "no" is parry's "no" or a
 /// proof of a gap of `by`; a pair closer than `by`, or that the proof does not settle, overlaps.
-/// parry's own tests (boxes against boxes, balls, half-spaces, meshes) are taken as they are.
+/// A mesh against a convex shape goes triangle by triangle ([`super::mesh::overlap`]); parry's
+/// own tests (boxes against boxes, balls, half-spaces, other composites) are taken as they are.
 pub(super) fn overlap(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape, by: f64) -> bool {
-    // the pairs parry's dispatcher sends to GJK: two support maps, neither a ball (a point
-    // query), not two boxes (separating axes)
-    let gjk = match (s1.as_support_map(), s2.as_support_map()) {
-        (Some(a), Some(b))
-            if s1.as_ball().is_none()
-                && s2.as_ball().is_none()
-                && (s1.as_cuboid().is_none() || s2.as_cuboid().is_none()) =>
-        {
-            Some((a, b))
-        }
-        _ => None,
+    let (a, b) = (s1.as_support_map(), s2.as_support_map());
+    match (a, b, s1.as_trimesh(), s2.as_trimesh()) {
+        (Some(a), Some(b), _, _) => convex_overlap(p1, &*s1.0, a, p2, &*s2.0, b, by),
+        (None, Some(b), Some(m), _) => super::mesh::overlap(p1, m, p2, &*s2.0, b, by),
+        (Some(a), None, _, Some(m)) => super::mesh::overlap(p2, m, p1, &*s1.0, a, by),
+        _ => parry3d::query::intersection_test(p1, &*s1.0, p2, &*s2.0)
+            .map(|r| r.intersecting)
+            .unwrap_or(true),
+    }
+}
+
+/// [`overlap`] for two convex shapes, each given as a shape and its support map.
+pub(super) fn convex_overlap(
+    p1: &Pose,
+    s1: &dyn Shape,
+    a: &dyn SupportMap,
+    p2: &Pose,
+    s2: &dyn Shape,
+    b: &dyn SupportMap,
+    by: f64,
+) -> bool {
+    // the pairs parry's dispatcher sends to GJK: neither a ball (a point query), not a box
+    // against a box or a triangle (separating axes)
+    let sat = |x: &dyn Shape, y: &dyn Shape| {
+        x.as_cuboid().is_some() && (y.as_cuboid().is_some() || y.as_triangle().is_some())
     };
-    let Some((a, b)) = gjk else {
-        return parry3d::query::intersection_test(p1, &*s1.0, p2, &*s2.0)
+    if s1.as_ball().is_some() || s2.as_ball().is_some() || sat(s1, s2) || sat(s2, s1) {
+        return parry3d::query::intersection_test(p1, s1, p2, s2)
             .map(|r| r.intersecting)
             .unwrap_or(true);
-    };
+    }
     let mut simplex = VoronoiSimplex::new();
     let (hit, _) = parry3d::query::details::intersection_test_support_map_support_map_with_params(
         &p1.inv_mul(p2),
@@ -59,22 +74,33 @@ pub(super) fn overlap(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape, 
         &mut simplex,
         None,
     );
-    hit && (simplex.dimension() == 3 || !separated(p1, s1, p2, s2, by))
+    hit && (simplex.dimension() == 3 || !separated(p1, a, p2, b, by))
 }
 
 /// GJK steps spent on a proof at most (a pair apart by a millimetre takes 3-6).
 const MAX_STEPS: usize = 32;
 
-/// Whether a plane separates the convex shapes `s1` at `p1` and `s2` at `p2` (world poses) with
-/// at least `by` metres on either side of it, by their support points: `false` for shapes that
-/// overlap, that are closer than `by`, whose proof GJK did not find in [`MAX_STEPS`], or that
-/// are not convex (no support map). The support points are single precision: their rounding
-/// (about 1e-7 m a metre from the origin, and as much again from the direction's) can only
-/// understate a gap by about 1e-6 m, so `by` should be well above that.
-fn separated(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape, by: f64) -> bool {
-    let (Some(a), Some(b)) = (s1.as_support_map(), s2.as_support_map()) else {
-        return false;
-    };
+/// Whether a plane separates the convex shapes `a` at `p1` and `b` at `p2` (world poses, their
+/// support maps) with at least `by` metres on either side of it: [`proven_gap`] reaches `by`.
+/// `false` for shapes that overlap, that are closer than `by`, or whose proof GJK did not find
+/// in [`MAX_STEPS`]. The support points are single precision: their rounding (about 1e-7 m a
+/// metre from the origin, and as much again from the direction's) can only understate a gap by
+/// about 1e-6 m, so `by` should be well above that.
+fn separated(p1: &Pose, a: &dyn SupportMap, p2: &Pose, b: &dyn SupportMap, by: f64) -> bool {
+    proven_gap(p1, a, p2, b, by) >= by
+}
+
+/// The widest gap between two parallel support planes of the convex shapes `a` at `p1` and `b`
+/// at `p2` (world poses, their support maps) across the directions of a double-precision GJK:
+/// a lower bound of their distance, 0 where they overlap or nothing is shown. GJK stops once
+/// the gap reaches `enough`, when it converges, or after [`MAX_STEPS`].
+pub(super) fn proven_gap(
+    p1: &Pose,
+    a: &dyn SupportMap,
+    p2: &Pose,
+    b: &dyn SupportMap,
+    enough: f64,
+) -> f64 {
     let f64v = |p: Vector| Vector3::new(p.x as f64, p.y as f64, p.z as f64);
     // along the direction d (normalised in single precision, as the shapes take it): the point of
     // the difference s1 - s2 lowest along it (s1's lowest point minus s2's highest) and how far
@@ -87,9 +113,9 @@ fn separated(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape, by: f64) 
     };
     let d0 = f64v(p1.translation) - f64v(p2.translation);
     let d0 = if d0.norm() > 0.0 { d0 } else { Vector3::x() };
-    let (w, gap) = lowest(&d0);
-    if gap >= by {
-        return true;
+    let (w, mut best) = lowest(&d0);
+    if best >= enough {
+        return best;
     }
     let mut simplex = Simplex {
         points: [w; 4],
@@ -97,28 +123,29 @@ fn separated(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape, by: f64) 
     };
     let mut v = w;
     for _ in 0..MAX_STEPS {
-        // the origin is no farther than |v| from the difference: a gap of `by` cannot be shown
+        // the origin is no farther than |v| from the difference, so the gap lies below |v|
         let len = v.norm();
-        if len < by {
-            return false;
+        if len <= 0.0 {
+            break;
         }
         let (w, gap) = lowest(&v);
-        if gap >= by {
-            return true;
+        best = best.max(gap);
+        if best >= enough {
+            break;
         }
         // no progress left: the gap lies between `gap` and `len`
         if len - gap <= 1e-9 * len || simplex.points().iter().any(|s| (s - w).norm() <= 1e-12) {
-            return false;
+            break;
         }
         simplex.points[simplex.len] = w;
         simplex.len += 1;
         v = simplex.reduce();
         if simplex.len == 4 {
             // the origin lies inside the tetrahedron: the shapes overlap
-            return false;
+            return 0.0;
         }
     }
-    false
+    best.max(0.0)
 }
 
 /// GJK's simplex: up to four points of the shapes' difference.
@@ -259,6 +286,10 @@ mod tests {
         assert_eq!(s.len(), 4);
     }
 
+    fn sm(s: &SharedShape) -> &dyn SupportMap {
+        s.as_support_map().unwrap()
+    }
+
     fn p0() -> Pose {
         Pose::IDENTITY
     }
@@ -271,13 +302,25 @@ mod tests {
         for gap in [-0.01, 0.0, 5e-5, 2e-4, 0.003, 0.2] {
             let p1 = p0();
             let p2 = pose([0.07 + gap, 0.01, 0.0], [0.0, 0.0, 0.0]);
-            assert_eq!(separated(&p1, &cyl, &p2, &cube, 1e-4), gap >= 2e-4, "{gap}");
-            assert_eq!(separated(&p2, &cube, &p1, &cyl, 1e-4), gap >= 2e-4, "{gap}");
+            assert_eq!(
+                separated(&p1, sm(&cyl), &p2, sm(&cube), 1e-4),
+                gap >= 2e-4,
+                "{gap}"
+            );
+            assert_eq!(
+                separated(&p2, sm(&cube), &p1, sm(&cyl), 1e-4),
+                gap >= 2e-4,
+                "{gap}"
+            );
         }
         // caps facing each other, overlapping by 1 mm at the rims, `gap` apart
         for gap in [0.0, 5e-5, 2e-4, 0.003] {
             let b = pose([0.079, 0.1 + gap, 0.0], [0.0, 0.0, 0.0]);
-            assert_eq!(separated(&p0(), &cyl, &b, &cyl, 1e-4), gap >= 2e-4, "{gap}");
+            assert_eq!(
+                separated(&p0(), sm(&cyl), &b, sm(&cyl), 1e-4),
+                gap >= 2e-4,
+                "{gap}"
+            );
         }
         // one tilted over the other, its lowest rim point `gap` above the other's cap
         for tilt in [0.05, 0.3, 1.2] {
@@ -289,7 +332,7 @@ mod tests {
                     [0.03 - low.x as f64, 0.05 + gap - low.y as f64, 0.0],
                     [0.0, 0.0, tilt],
                 );
-                let apart = separated(&p0(), &cyl, &b, &cyl, 1e-4);
+                let apart = separated(&p0(), sm(&cyl), &b, sm(&cyl), 1e-4);
                 assert_eq!(apart, gap >= 2e-4, "tilt {tilt}, gap {gap}");
             }
         }
@@ -329,6 +372,6 @@ mod tests {
         assert!(gap > 1e-3, "{gap}");
         assert!(!overlap(&pa, &a, &pb, &b, 1e-4));
         assert!(!overlap(&pb, &b, &pa, &a, 1e-4));
-        assert!(separated(&pa, &a, &pb, &b, 1e-3));
+        assert!(separated(&pa, sm(&a), &pb, sm(&b), 1e-3));
     }
 }
