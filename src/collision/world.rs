@@ -1081,7 +1081,8 @@ fn support_gap(
 /// proof by two support points (a thousand times their single-precision rounding apart), so no
 /// pair freed this way touches; one closer than that, or that the proof does not settle, stays
 /// touching, on the safe side. The proof runs only where GJK stalled; an intersection GJK
-/// proves (its simplex a tetrahedron round the origin) costs nothing more.
+/// proves (its simplex a tetrahedron round the origin) costs nothing more. Closer than a margin
+/// is parry's distance for convex shapes, and the rigorous [`gap_lower_bound`] against a mesh.
 #[inline]
 pub(super) fn touches(
     p1: &parry3d::math::Pose,
@@ -1090,7 +1091,10 @@ pub(super) fn touches(
     s2: &SharedShape,
     margin: f64,
 ) -> bool {
-    if margin > 0.0 {
+    if margin > 0.0 && (s1.as_trimesh().is_some() || s2.as_trimesh().is_some()) {
+        // parry's mesh distance can answer 0 for a triangle millimetres away, or overstate
+        gap_lower_bound(p1, s1, p2, s2, margin) < margin
+    } else if margin > 0.0 {
         parry3d::query::distance(p1, &*s1.0, p2, &*s2.0)
             .map(|d| (d.distance as f64) < margin)
             .unwrap_or(true)

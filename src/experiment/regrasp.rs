@@ -30,6 +30,9 @@ pub struct RegraspTable {
     pub rows: Vec<Row>,
     /// Worker threads.
     pub threads: usize,
+    /// Wall time of the whole experiment, seconds (absent from results written before it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seconds: Option<f64>,
 }
 
 /// One task distribution's figures.
@@ -95,6 +98,7 @@ pub fn run(
     data: Option<&Path>,
     progress: bool,
 ) -> Result<RegraspTable, SetupError> {
+    let t0 = std::time::Instant::now();
     let setup = Setup::build(loaded, packages)?;
     let grasps = setup.grasps()?;
     let model_path = out.join("model.safetensors");
@@ -129,6 +133,7 @@ pub fn run(
         model_f1,
         rows,
         threads: rayon::current_num_threads(),
+        seconds: Some(t0.elapsed().as_secs_f64()),
     })
 }
 

@@ -318,6 +318,10 @@ mod tests {
                     let want = lower.min(cap).min(0.03);
                     assert!(g >= 0.9 * want - 1e-5, "{g} against {lower} (cap {cap})");
                 }
+                // within a margin of the mesh by the bounds: touching at that margin
+                let near = super::super::touches(&pm, &cup, &ps, s, 0.003);
+                assert!(near || upper >= 0.003, "{near} at {upper}");
+                assert!(!near || lower < 0.003 / 0.9 + 1e-5, "{near} at {lower}");
                 let hit = overlap(&pm, mesh, &ps, &*s.0, sm, 1e-4);
                 // a point of the surface inside the shape: they overlap; "apart" is a proof
                 assert!(hit || upper > 0.0, "{hit} at {upper}");
