@@ -66,14 +66,30 @@ fn brute_force(
                 continue;
             }
             let touching = if q.margin > 0.0 {
-                parry3d_distance(pa, sa, pb, sb) < q.margin
+                // by the best support planes (parry's distance can overstate, by at most a
+                // millimetre in what we have seen: pairs it puts a centimetre past the margin
+                // are not searched), within what the search resolves
+                let parry = parry3d_distance(pa, sa, pb, sb);
+                let sweep = if parry < q.margin + 0.01 {
+                    separating_gap(pa, sa, pb, sb)
+                } else {
+                    f64::INFINITY
+                };
+                if sweep == f64::NEG_INFINITY {
+                    parry < q.margin
+                } else {
+                    sweep < q.margin + 1e-5
+                }
             } else {
                 sharedgrasp::parry3d::query::intersection_test(pa, &*sa.0, pb, &*sb.0)
                     .unwrap()
                     .intersecting
             };
             if touching {
-                let gap = if q.margin > 0.0 || !measure {
+                let gap = if q.margin > 0.0 {
+                    // how far short of the margin the pair lies
+                    separating_gap(pa, sa, pb, sb) - q.margin
+                } else if !measure {
                     f64::NEG_INFINITY
                 } else {
                     separating_gap(pa, sa, pb, sb)
@@ -201,9 +217,11 @@ fn query_agrees_with_brute_force() {
         match fast {
             None => {
                 // free only where parry finds no contact, or where the shapes are apart by
-                // support planes this search finds without the world's proof
+                // support planes this search finds without the world's proof (by the margin,
+                // within what the search resolves, where there is one)
+                let tol = if margin > 0.0 { -1e-5 } else { 1e-6 };
                 assert!(
-                    slow.iter().all(|(_, gap)| *gap > 1e-6),
+                    slow.iter().all(|(_, gap)| *gap > tol),
                     "query says free, brute force finds {slow:?} at {q:?}"
                 );
                 free += 1;

@@ -314,11 +314,12 @@ impl AllowedCollisions {
 /// A hash of everything the sampled matrix depends on, a cache's key: the chain, the gripper,
 /// every robot shape (through its local box and mass properties, which change with any dimension)
 /// and the options, and the version of the contact test (v4: parry's stalled intersections
-/// confirmed, which changed the contact counts). Not the SRDF: a cache holds the sampled matrix
+/// confirmed, which changed the contact counts; v5: the clearance test by a rigorous lower
+/// bound of the distance, not parry's, which can overstate). Not the SRDF: a cache holds the sampled matrix
 /// only, and [`AllowedCollisions::apply_srdf`] adds the SRDF's pairs after it is read.
 pub fn geometry_key(world: &CollisionWorld, opts: &AcmOptions) -> u64 {
     let mut text = format!(
-        "v4 {:?} {:?} {:?}",
+        "v5 {:?} {:?} {:?}",
         world.chain,
         world.gripper,
         (opts.samples, opts.clearance, opts.proof_budget, opts.seed)

@@ -1082,7 +1082,8 @@ fn support_gap(
 /// pair freed this way touches; one closer than that, or that the proof does not settle, stays
 /// touching, on the safe side. The proof runs only where GJK stalled; an intersection GJK
 /// proves (its simplex a tetrahedron round the origin) costs nothing more. Closer than a margin
-/// is parry's distance for convex shapes, and the rigorous [`gap_lower_bound`] against a mesh.
+/// is by [`gap_lower_bound`], a rigorous lower bound of the distance, so a pair it calls apart
+/// is at least `margin` apart.
 #[inline]
 pub(super) fn touches(
     p1: &parry3d::math::Pose,
@@ -1091,13 +1092,12 @@ pub(super) fn touches(
     s2: &SharedShape,
     margin: f64,
 ) -> bool {
-    if margin > 0.0 && (s1.as_trimesh().is_some() || s2.as_trimesh().is_some()) {
-        // parry's mesh distance can answer 0 for a triangle millimetres away, or overstate
+    if margin > 0.0 {
+        // a lower bound: parry's distance can overstate where its GJK stalls (and against a
+        // mesh answer 0 for a triangle millimetres away); a convex pair the bound leaves short
+        // is looked at again in double precision
         gap_lower_bound(p1, s1, p2, s2, margin) < margin
-    } else if margin > 0.0 {
-        parry3d::query::distance(p1, &*s1.0, p2, &*s2.0)
-            .map(|d| (d.distance as f64) < margin)
-            .unwrap_or(true)
+            && !separation::apart(p1, s1, p2, s2, margin)
     } else {
         separation::overlap(p1, s1, p2, s2, GAP_SLACK)
     }

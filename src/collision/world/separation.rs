@@ -77,6 +77,15 @@ pub(super) fn convex_overlap(
     hit && (simplex.dimension() == 3 || !separated(p1, a, p2, b, by))
 }
 
+/// Whether convex `s1` at `p1` and `s2` at `p2` (world poses) are shown [`separated`] by `by`;
+/// `false` for other shapes.
+pub(super) fn apart(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape, by: f64) -> bool {
+    match (s1.as_support_map(), s2.as_support_map()) {
+        (Some(a), Some(b)) => separated(p1, a, p2, b, by),
+        _ => false,
+    }
+}
+
 /// GJK steps spent on a proof at most (a pair apart by a millimetre takes 3-6).
 const MAX_STEPS: usize = 32;
 
