@@ -65,7 +65,7 @@ fn brute_force(
             if world.allowed(*a, *b) || !keep(*a, *b) {
                 continue;
             }
-            let touching = if q.margin > 0.0 {
+            let hit = if q.margin > 0.0 {
                 // by the best support planes (parry's distance can overstate, by at most a
                 // millimetre in what we have seen: pairs it puts a centimetre past the margin
                 // are not searched), within what the search resolves
@@ -75,25 +75,27 @@ fn brute_force(
                 } else {
                     f64::INFINITY
                 };
-                if sweep == f64::NEG_INFINITY {
+                let touching = if sweep == f64::NEG_INFINITY {
                     parry < q.margin
                 } else {
                     sweep < q.margin + 1e-5
-                }
-            } else {
-                sharedgrasp::parry3d::query::intersection_test(pa, &*sa.0, pb, &*sb.0)
-                    .unwrap()
-                    .intersecting
-            };
-            if touching {
-                let gap = if q.margin > 0.0 {
-                    // how far short of the margin the pair lies
-                    separating_gap(pa, sa, pb, sb) - q.margin
-                } else if !measure {
-                    f64::NEG_INFINITY
-                } else {
-                    separating_gap(pa, sa, pb, sb)
                 };
+                // how far short of the margin the pair lies
+                touching.then_some(sweep - q.margin)
+            } else {
+                let touching =
+                    sharedgrasp::parry3d::query::intersection_test(pa, &*sa.0, pb, &*sb.0)
+                        .unwrap()
+                        .intersecting;
+                touching.then(|| {
+                    if measure {
+                        separating_gap(pa, sa, pb, sb)
+                    } else {
+                        f64::NEG_INFINITY
+                    }
+                })
+            };
+            if let Some(gap) = hit {
                 hits.push(((*a.min(b), *a.max(b)), gap));
             }
         }

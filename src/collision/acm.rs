@@ -315,8 +315,9 @@ impl AllowedCollisions {
 /// every robot shape (through its local box and mass properties, which change with any dimension)
 /// and the options, and the version of the contact test (v4: parry's stalled intersections
 /// confirmed, which changed the contact counts; v5: the clearance test by a rigorous lower
-/// bound of the distance, not parry's, which can overstate). Not the SRDF: a cache holds the sampled matrix
-/// only, and [`AllowedCollisions::apply_srdf`] adds the SRDF's pairs after it is read.
+/// bound of the distance, not parry's, which can overstate). Not the SRDF: a cache holds the
+/// sampled matrix only, and [`AllowedCollisions::apply_srdf`] adds the SRDF's pairs after it is
+/// read.
 pub fn geometry_key(world: &CollisionWorld, opts: &AcmOptions) -> u64 {
     let mut text = format!(
         "v5 {:?} {:?} {:?}",

@@ -289,9 +289,10 @@ impl<'w> Validity<'w> {
     /// free as a whole, and one they do not cover split in halves, down to stretches in which
     /// nothing moves farther than `CONTINUOUS_FLOOR` (10 um). So no collision hides between
     /// samples, as it can between [`Validity::edge_blocked`]'s (a fingertip skimming the object
-    /// between two configurations `resolution` apart). Where the edge is not free, the reason is that
-    /// of the first blocked configuration at `resolution` (as [`Validity::edge_blocked`]
-    /// says), else of the configuration the clearances found blocked, else
+    /// between two configurations `resolution` apart). Where the edge is not free, the reason
+    /// is that of the first blocked configuration at `resolution` (as
+    /// [`Validity::edge_blocked`] says), else of the configuration the clearances found blocked,
+    /// else
     /// [`Blocked::Uncertified`] (it passes within the floor of a body). Far from everything a
     /// few clearances certify the edge, where samples at `resolution` would check hundreds of
     /// configurations. In the lifting setting (the object touching the table at one end by
