@@ -161,35 +161,59 @@ fn bench_collision(c: &mut Criterion) {
     let mut with_spheres = world.clone();
     with_spheres.set_sphere_prepass(true);
     let opts = PlanningOptions::default();
+    let exact_deciding = PlanningOptions {
+        spheres_decide: false,
+        ..opts.clone()
+    };
+    // the planner's settings before the spheres decided and the step grew
+    let before = PlanningOptions {
+        step: 0.2,
+        ..exact_deciding.clone()
+    };
     // criterion's estimate is mean-based and the queries heavy-tailed: the median and p95 of
-    // one pass over the pairs, with and without the pre-pass alternating query by query
-    let mut times = [Vec::new(), Vec::new()];
-    let mut checkers =
-        [&exact_world, &with_spheres].map(|w| Validity::new(w, &CollisionQuery::robot(&[], JAW)));
+    // one pass over the pairs in each setting, alternating query by query
+    let settings = [
+        ("exact", &exact_world, &opts),
+        (
+            "pre-pass, the exact check deciding",
+            &with_spheres,
+            &exact_deciding,
+        ),
+        (
+            "pre-pass, the spheres deciding (the default)",
+            &with_spheres,
+            &opts,
+        ),
+        (
+            "step 0.2, the exact check deciding (before)",
+            &with_spheres,
+            &before,
+        ),
+    ];
+    let mut times = vec![Vec::new(); settings.len()];
+    let mut checkers: Vec<_> = (settings.iter())
+        .map(|(_, w, _)| Validity::new(w, &CollisionQuery::robot(&[], JAW)))
+        .collect();
     for (i, pair) in free.chunks_exact(2).enumerate() {
-        for (v, t) in checkers.iter_mut().zip(&mut times) {
+        for ((v, t), (_, _, o)) in checkers.iter_mut().zip(&mut times).zip(&settings) {
             let s = Instant::now();
-            black_box(rrt_connect(v, &opts, &pair[0], &pair[1], i as u64 + 1).is_ok());
+            black_box(rrt_connect(v, o, &pair[0], &pair[1], i as u64 + 1).is_ok());
             t.push(s.elapsed().as_secs_f64() * 1e6);
         }
     }
-    let [exact, prepass] = times.map(median_p95);
-    let [e, p] = &checkers;
-    eprintln!(
-        "spheres: RRT-Connect on {} pairs of the free set: exact median {:.0} us, p95 {:.0} us; \
-         pre-pass median {:.0} us ({:.2}x), p95 {:.0} us ({:.2}x); {:.0} and {:.0} checks a query, \
-         {:.1} % of the pre-pass's exact",
-        N / 2,
-        exact.0,
-        exact.1,
-        prepass.0,
-        prepass.0 / exact.0,
-        prepass.1,
-        prepass.1 / exact.1,
-        e.checks() as f64 / (N / 2) as f64,
-        p.checks() as f64 / (N / 2) as f64,
-        100.0 * p.exact_checks() as f64 / p.checks() as f64
-    );
+    let exact = median_p95(times[0].clone());
+    for (((name, _, _), t), v) in settings.iter().zip(times).zip(&checkers) {
+        let (median, p95) = median_p95(t);
+        eprintln!(
+            "spheres: RRT-Connect on {} pairs of the free set, {name}: median {median:.0} us \
+             ({:.2}x exact), p95 {p95:.0} us ({:.2}x); {:.0} checks a query, {:.1} % exact",
+            N / 2,
+            median / exact.0,
+            p95 / exact.1,
+            v.checks() as f64 / (N / 2) as f64,
+            100.0 * v.exact_checks() as f64 / v.checks() as f64
+        );
+    }
     for (name, w) in [("rrt_exact", &exact_world), ("rrt_prepass", &with_spheres)] {
         let mut v = Validity::new(w, &CollisionQuery::robot(&[], JAW));
         // the pair count runs on across criterion's samples (each sample calls this closure

@@ -161,6 +161,11 @@ fn bench_planning(c: &mut Criterion) {
     eprintln!("joint reach at the open jaw (m): {:.3?}", v.reach());
     rrt_figures("rrt_connect", &mut v, &opts, &free);
     // each default against the alternative, in the same run
+    let old_rrt = PlanningOptions {
+        step: 0.2,
+        spheres_decide: false,
+        ..opts.clone()
+    };
     let variants = [
         (
             "edges certified by clearance where clear",
@@ -184,11 +189,15 @@ fn bench_planning(c: &mut Criterion) {
             },
         ),
         (
-            "step 0.15",
+            "the exact check deciding",
             PlanningOptions {
-                step: 0.15,
+                spheres_decide: false,
                 ..opts.clone()
             },
+        ),
+        (
+            "step 0.2, the exact check deciding (before)",
+            old_rrt.clone(),
         ),
         (
             "no shortcuts",
@@ -236,9 +245,9 @@ fn bench_planning(c: &mut Criterion) {
     };
     let planner = planner_with(&opts);
     let t = task(&l, &planner, &start);
-    let mut times = [Vec::new(), Vec::new()];
+    let mut times = [Vec::new(), Vec::new(), Vec::new()];
     for seed in 0..200 {
-        for (k, o) in [&opts, &before].into_iter().enumerate() {
+        for (k, o) in [&opts, &before, &old_rrt].into_iter().enumerate() {
             let s = Instant::now();
             let r = plan_pick_place(&planner_with(o), &request(&t, &start, seed));
             if let Err(e) = r {
@@ -247,15 +256,19 @@ fn bench_planning(c: &mut Criterion) {
             times[k].push(s.elapsed().as_secs_f64() * 1e3);
         }
     }
-    let [now, then] = times.map(median_p95);
+    let [now, then, rrt_then] = times.map(median_p95);
     eprintln!(
         "pick_place: 200 plans of one bottle task: median {:.3} ms, p95 {:.3} ms; before blends \
-         and reduced lines {:.3} ms, p95 {:.3} ms ({:.2}x)",
+         and reduced lines {:.3} ms, p95 {:.3} ms ({:.2}x); with the RRT at step 0.2 and the \
+         exact check deciding {:.3} ms, p95 {:.3} ms ({:.2}x)",
         now.0,
         now.1,
         then.0,
         then.1,
-        now.0 / then.0
+        now.0 / then.0,
+        rrt_then.0,
+        rrt_then.1,
+        now.0 / rrt_then.0
     );
 
     let mut g = c.benchmark_group("planning");

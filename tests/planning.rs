@@ -346,12 +346,19 @@ fn plans_with_and_without_the_sphere_prepass_are_the_same_and_exact_verified() {
     assert!(f.world.sphere_prepass(), "on by default");
     let mut off = f.world.clone();
     off.set_sphere_prepass(false);
-    let opts = fine();
+    // where the exact check decides what the spheres do not clear, the same plans; where the
+    // spheres decide the searches (the default), other paths, as dense-checked
+    let deciding = fine();
+    assert!(deciding.spheres_decide);
+    let opts = PlanningOptions {
+        spheres_decide: false,
+        ..fine()
+    };
     let without = Planner {
         world: &off,
         ..planner(f, &opts)
     };
-    let (mut with_count, mut without_count) = (0, 0);
+    let (mut with_count, mut without_count, mut decided_count) = (0, 0, 0);
     for task in &f.tasks {
         for s in task.shared.iter().take(4) {
             for seed in [3, 8] {
@@ -364,11 +371,19 @@ fn plans_with_and_without_the_sphere_prepass_are_the_same_and_exact_verified() {
                 }
                 without_count += plain.is_ok() as usize;
                 assert_eq!(with, plain, "seed {seed}");
+                if let Ok(plan) = plan_pick_place(&planner(f, &deciding), &req) {
+                    check_plan(f, &deciding, &plan);
+                    decided_count += 1;
+                }
             }
         }
     }
-    eprintln!("{with_count} of the requests plan with the pre-pass, {without_count} without");
+    eprintln!(
+        "{with_count} of the requests plan with the pre-pass, {without_count} without, \
+         {decided_count} with the spheres deciding"
+    );
     assert!(with_count >= 12, "{with_count} plans");
+    assert!(decided_count >= 12, "{decided_count} plans");
 }
 
 #[test]

@@ -41,8 +41,13 @@ impl JointLimit {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlanningOptions {
-    /// RRT extension step: the longest tree edge, Euclidean joint-space distance (rad). The
-    /// authors used 0.1-0.2; 0.2 (the default) grows a quarter fewer nodes than 0.15.
+    /// RRT extension step: the longest tree edge, Euclidean joint-space distance (rad); each
+    /// edge is checked at the resolutions below, whatever its length. The authors used 0.1-0.2.
+    /// On 500 free pairs of the quickstart scene 1.0 (the default) plans in half the median
+    /// time of 0.2 and an eighth of its 95th percentile (the connect steps reach across a free
+    /// region in one check of an edge rather than by a string of short nodes, and the trees
+    /// stay small for the nearest-node search), paths as long after shortcutting, and no pair
+    /// failed at either (BENCHMARKS.md).
     pub step: f64,
     /// Edge-check resolution: the largest change of any joint between two checked configurations
     /// (rad), so that no thin part is tunnelled through.
@@ -86,6 +91,15 @@ pub struct PlanningOptions {
     /// free, the samples of the lifting setting (the object touching the table, which no
     /// clearance certifies), and the checks of blends and reduced lines.
     pub verify_resolution: f64,
+    /// RRT-Connect's search takes the sphere pre-pass's word, VAMP's way (see
+    /// [`crate::planning::Validity::set_spheres_decide`]): a configuration the spheres do not
+    /// prove free counts as blocked, without the exact check. Sound (the spheres enclose the
+    /// robot), and a query the spheres cannot solve so (an end they do not clear, a passage
+    /// they close) is searched again with the exact check deciding. On (the default), it takes
+    /// a further tenth off the median query and a third off the 95th percentile on the
+    /// quickstart's free pairs; off, the exact check decides what the spheres do not clear.
+    /// Only where the pre-pass runs; a finished plan's final checks are exact either way.
+    pub spheres_decide: bool,
     /// RRT iterations (samples) per query before giving up.
     pub max_iterations: usize,
     /// Wall time per RRT query before giving up (s).
@@ -160,12 +174,13 @@ pub struct PlanningOptions {
 impl Default for PlanningOptions {
     fn default() -> Self {
         Self {
-            step: 0.2,
+            step: 1.0,
             resolution: 0.02,
             cartesian_resolution: None,
             reach_scaled_resolution: true,
             certified_edges: false,
             verify_resolution: 0.004,
+            spheres_decide: true,
             max_iterations: 20_000,
             time_limit: 1.0,
             shortcut_iterations: 15,

@@ -38,8 +38,10 @@ pub struct RrtStats {
 
 /// A collision-free path from `start` to `goal` for the scene setting `validity` checks.
 ///
-/// Fails when either end is unusable (the reason names the joint or the touching bodies), or
-/// when no path is found within `opts.max_iterations` samples or `opts.time_limit` seconds.
+/// With `opts.spheres_decide` the search takes the sphere pre-pass's word and, should it fail,
+/// runs again with the exact check deciding. Fails when either end is unusable (the reason
+/// names the joint or the touching bodies), or when no path is found within
+/// `opts.max_iterations` samples (a search) or `opts.time_limit` seconds (the query).
 pub fn rrt_connect(
     validity: &mut Validity,
     opts: &PlanningOptions,
@@ -65,10 +67,40 @@ pub fn rrt_connect(
         },
         certified: opts.certified_edges,
     };
+    // the straight edge by the exact check (where the spheres do not clear it): the spheres
+    // alone sent 10 of the 171 pairs of the `planning` bench that a straight edge joins into
+    // a search
     if edges.free(validity, start, goal) {
         return Ok((vec![start.to_vec(), goal.to_vec()], RrtStats::default()));
     }
+    // the spheres decide where they clear both ends (else every edge from an end would fail);
+    // a search they fail is run again with the exact check deciding, on the same clock
     let started = Instant::now();
+    if opts.spheres_decide
+        && validity.spheres_clear(start)
+        && validity.spheres_clear(goal)
+        && validity.set_spheres_decide(true)
+    {
+        let found = search(validity, opts, edges, (start, goal), seed, started);
+        validity.set_spheres_decide(false);
+        if found.is_ok() {
+            return found;
+        }
+    }
+    search(validity, opts, edges, (start, goal), seed, started)
+}
+
+/// The search of [`rrt_connect`] once its ends are known usable and the straight edge between
+/// them blocked: the trees, then the reduction, shortcuts and the redundant-waypoint pass;
+/// `opts.time_limit` counts from `started`.
+fn search(
+    validity: &mut Validity,
+    opts: &PlanningOptions,
+    edges: Edges,
+    (start, goal): (&[f64], &[f64]),
+    seed: u64,
+    started: Instant,
+) -> Result<(JointPath, RrtStats), PlanError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let g = Grow {
         opts,

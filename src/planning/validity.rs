@@ -40,6 +40,8 @@ pub struct Validity<'w> {
     /// do not model the setting, where the world has it off,
     /// [`CollisionWorld::set_sphere_prepass`], and in an exact checker, [`Validity::exact`]).
     spheres: Option<SphereScene<'w>>,
+    /// The spheres' word is final ([`Validity::set_spheres_decide`]).
+    spheres_decide: bool,
     /// The configurations of one batch of an edge's samples, and their step indices.
     batch: Vec<Vec<f64>>,
     steps: Vec<usize>,
@@ -93,6 +95,7 @@ impl<'w> Validity<'w> {
             spheres: prepass
                 .then(|| world.sphere_lanes().scene(world, template))
                 .flatten(),
+            spheres_decide: false,
             batch: Vec::new(),
             steps: Vec::new(),
         }
@@ -101,6 +104,25 @@ impl<'w> Validity<'w> {
     /// Whether the sphere pre-pass is on for this setting (never for [`Validity::exact`]).
     pub fn has_spheres(&self) -> bool {
         self.spheres.is_some()
+    }
+
+    /// Whether the spheres' word is final, VAMP's way (Thomason et al. 2024): a configuration
+    /// they do not prove free counts as blocked in [`Validity::is_free`] and the edge checks,
+    /// without the exact check. Conservative, never wrong the other way: the spheres enclose
+    /// the robot, so what they clear is free. For searches that can afford to lose the few free
+    /// configurations the spheres cannot clear (RRT-Connect's, which retries with the exact
+    /// check when it fails so); [`Validity::blocked`] and [`Validity::edge_blocked`], which
+    /// name a reason, stay exact. Returns whether the setting took: only where the pre-pass is
+    /// on ([`Validity::has_spheres`]).
+    pub fn set_spheres_decide(&mut self, on: bool) -> bool {
+        self.spheres_decide = on && self.spheres.is_some();
+        self.spheres_decide == on
+    }
+
+    /// Whether the spheres prove `q` free (a configuration inside the joint limits); `false`
+    /// without them.
+    pub fn spheres_clear(&self, q: &[f64]) -> bool {
+        self.spheres.as_ref().is_some_and(|s| !s.may_touch(q))
     }
 
     /// For lifting an object off the table and lowering it onto it: the object held at `held`
@@ -195,7 +217,14 @@ impl<'w> Validity<'w> {
     /// Whether `q` is inside the joint limits and free of collision.
     #[inline]
     pub fn is_free(&mut self, q: &[f64]) -> bool {
-        self.world.chain.within_limits(q) && self.hit(q).is_none()
+        if !self.world.chain.within_limits(q) {
+            return false;
+        }
+        if self.spheres_decide {
+            self.checks += 1;
+            return self.spheres_clear(q);
+        }
+        self.hit(q).is_none()
     }
 
     fn hit(&mut self, q: &[f64]) -> Option<Hit> {
@@ -276,7 +305,11 @@ impl<'w> Validity<'w> {
     /// As [`Validity::edge_free`], with the reason the first blocked configuration found is
     /// unusable.
     pub fn edge_blocked(&mut self, a: &[f64], b: &[f64], resolution: f64) -> Option<Blocked> {
-        if self.scan(a, b, segments(a, b, resolution)) {
+        // a reason is named by the exact check, so the samples are judged by it too
+        let decide = std::mem::replace(&mut self.spheres_decide, false);
+        let free = self.scan(a, b, segments(a, b, resolution));
+        self.spheres_decide = decide;
+        if free {
             return None;
         }
         let q = self.buf.clone();
@@ -443,7 +476,9 @@ impl<'w> Validity<'w> {
     /// blocked configuration. With the sphere pre-pass, the samples go through the lanes
     /// [`LANES`] at a time in the same coarse-to-fine order (so a batch spreads over the edge),
     /// and the exact check takes, in that order, those the spheres do not prove free: the first
-    /// blocked sample, and the count of checks, are the same as without.
+    /// blocked sample, and the count of checks, are the same as without. Where the spheres
+    /// decide ([`Validity::set_spheres_decide`]), the first sample they do not clear is the
+    /// blocked one.
     pub(super) fn scan(&mut self, a: &[f64], b: &[f64], n: usize) -> bool {
         if self.spheres.is_none() {
             return self.scan_exact(a, b, n);
@@ -474,7 +509,8 @@ impl<'w> Validity<'w> {
                     free = false;
                 } else {
                     self.checks += 1;
-                    free = maybe >> k & 1 == 0 || self.exact_hit(q).is_none();
+                    free = maybe >> k & 1 == 0
+                        || (!self.spheres_decide && self.exact_hit(q).is_none());
                 }
                 if !free {
                     self.buf.clone_from(q);
