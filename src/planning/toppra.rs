@@ -50,6 +50,7 @@ pub fn time_optimal(path: &BlendedPath, velocity: &[f64], acceleration: &[f64]) 
     // backward: the x at each grid point from which the end is reachable at rest
     let mut reach = vec![(0.0, 0.0); n + 1];
     let mut with_next = Vec::new();
+    let mut bounds = Bounds::default();
     for i in (0..n).rev() {
         let (lo, hi) = reach[i + 1];
         let two_ds = 2.0 * steps[i].ds;
@@ -58,7 +59,7 @@ pub fn time_optimal(path: &BlendedPath, velocity: &[f64], acceleration: &[f64]) 
         with_next.push([two_ds, 1.0, hi]);
         with_next.push([-two_ds, -1.0, -lo]);
         // x = 0 with u = 0 always satisfies the step, so the interval is never empty
-        reach[i] = x_range(&with_next).unwrap_or((0.0, 0.0));
+        reach[i] = x_range(&with_next, &mut bounds).unwrap_or((0.0, 0.0));
     }
     // forward: the greatest path acceleration that stays reachable
     let mut x = vec![0.0; n + 1];
@@ -179,33 +180,135 @@ fn tightest(mut cons: Vec<Constraint>) -> Vec<Constraint> {
     cons
 }
 
-/// The interval of `x` for which some `u` meets every constraint, by eliminating `u`
-/// (Fourier-Motzkin: every lower bound on `u` below every upper bound); `None` when empty.
-fn x_range(cons: &[Constraint]) -> Option<(f64, f64)> {
+/// A step's constraints as bounds on `u`, each `(b, c)` for `u <= c - b x` (upper) or
+/// `u >= c - b x` (lower), kept between steps.
+#[derive(Default)]
+struct Bounds {
+    upper: Vec<(f64, f64)>,
+    lower: Vec<(f64, f64)>,
+}
+
+/// Constraints with `|a|` at most this bound `x` alone.
+const FLAT: f64 = 1e-14;
+
+/// Newton steps at either end of [`x_range`] before it eliminates every pair instead.
+const NEWTON_STEPS: usize = 32;
+
+/// The interval of `x` for which some `u` meets every constraint; `None` when empty.
+///
+/// That is where `h(x) = min(upper) - max(lower) >= 0` within the bounds on `x` alone; `h` is
+/// concave and piecewise linear, so Newton's method from an end of those bounds, stepping to
+/// the root of the two bounds that are tightest there, never overshoots and stops on a vertex
+/// after a few steps: the one Fourier-Motzkin elimination ([`eliminate`]) finds among every
+/// pair of an upper and a lower bound, some thirty squared on an arc, computed by the same
+/// formula.
+fn x_range(cons: &[Constraint], bounds: &mut Bounds) -> Option<(f64, f64)> {
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
-    // b x <= c
-    let mut bound = |b: f64, c: f64| {
-        if b > 0.0 {
-            hi = hi.min(c / b);
-        } else if b < 0.0 {
-            lo = lo.max(c / b);
-        } else if c < 0.0 {
-            hi = f64::NEG_INFINITY;
-        }
-    };
-    const FLAT: f64 = 1e-14;
+    let Bounds { upper, lower } = bounds;
+    upper.clear();
+    lower.clear();
     for &[a, b, c] in cons {
-        if a.abs() <= FLAT {
-            bound(b, c);
+        if a > FLAT {
+            upper.push((b / a, c / a));
+        } else if a < -FLAT {
+            lower.push((b / a, c / a));
+        } else {
+            bound(&mut lo, &mut hi, b, c);
         }
     }
-    for &[ap, bp, cp] in cons.iter().filter(|k| k[0] > FLAT) {
-        for &[an, bn, cn] in cons.iter().filter(|k| k[0] < -FLAT) {
-            // (cn - bn x) / an <= u <= (cp - bp x) / ap
-            bound(bp / ap - bn / an, cp / ap - cn / an);
+    if lo > hi {
+        return None;
+    }
+    // u unbounded on one side: every x has a u
+    if upper.is_empty() || lower.is_empty() {
+        return Some((lo, hi));
+    }
+    if hi.is_infinite() {
+        return eliminate(upper, lower, lo, hi);
+    }
+    let top = match newton(upper, lower, hi, lo, -1.0)? {
+        Some(x) => x,
+        None => return eliminate(upper, lower, lo, hi),
+    };
+    match newton(upper, lower, lo, top, 1.0)? {
+        Some(bottom) => Some((bottom, top)),
+        None => eliminate(upper, lower, lo, hi),
+    }
+}
+
+/// From `x`, moving in `direction` (+1 or -1) no farther than `limit`: the first `x` with
+/// `h(x) >= 0` (see [`x_range`]). `None` when there is none; `Some(None)` when the steps ran out.
+fn newton(
+    upper: &[(f64, f64)],
+    lower: &[(f64, f64)],
+    mut x: f64,
+    limit: f64,
+    direction: f64,
+) -> Option<Option<f64>> {
+    for _ in 0..NEWTON_STEPS {
+        let (bu, cu) = tightest_at(upper, x, 1.0);
+        let (bl, cl) = tightest_at(lower, x, -1.0);
+        // h near x: (cu - cl) - (bu - bl) x, as Fourier-Motzkin's pair bound
+        let (b, c) = (bu - bl, cu - cl);
+        if c - b * x >= 0.0 {
+            return Some(Some(x));
+        }
+        // h grows in `direction` only if b has the opposite sign; else nothing beyond is free
+        if b * direction >= 0.0 {
+            return None;
+        }
+        let next = c / b;
+        // round-off: the root is x itself
+        if (next - x) * direction <= 0.0 {
+            return Some(Some(x));
+        }
+        if (next - limit) * direction > 0.0 {
+            return None;
+        }
+        x = next;
+    }
+    Some(None)
+}
+
+/// The bound of `bounds` tightest at `x`: the least `c - b x` (`sign` 1) or the greatest (-1).
+fn tightest_at(bounds: &[(f64, f64)], x: f64, sign: f64) -> (f64, f64) {
+    let mut best = bounds[0];
+    let mut value = sign * (best.1 - best.0 * x);
+    for &(b, c) in &bounds[1..] {
+        let v = sign * (c - b * x);
+        if v < value {
+            (best, value) = ((b, c), v);
+        }
+    }
+    best
+}
+
+/// [`x_range`] by Fourier-Motzkin elimination of `u`: every lower bound on `u` below every
+/// upper bound, within `lo..=hi` from the bounds on `x` alone.
+fn eliminate(
+    upper: &[(f64, f64)],
+    lower: &[(f64, f64)],
+    mut lo: f64,
+    mut hi: f64,
+) -> Option<(f64, f64)> {
+    for &(bu, cu) in upper {
+        for &(bl, cl) in lower {
+            // cl - bl x <= u <= cu - bu x
+            bound(&mut lo, &mut hi, bu - bl, cu - cl);
         }
     }
     (lo <= hi).then_some((lo, hi))
+}
+
+/// Narrows `lo..=hi` to meet `b x <= c`.
+fn bound(lo: &mut f64, hi: &mut f64, b: f64, c: f64) {
+    if b > 0.0 {
+        *hi = hi.min(c / b);
+    } else if b < 0.0 {
+        *lo = lo.max(c / b);
+    } else if c < 0.0 {
+        *hi = f64::NEG_INFINITY;
+    }
 }
 
 impl Profile {
@@ -312,6 +415,62 @@ mod tests {
             .map(|e| time_optimal(&BlendedPath::new(e, &[]), &v, &a).duration())
             .sum();
         assert!(blended < 0.7 * stops, "{blended} vs {stops}");
+    }
+
+    #[test]
+    fn newton_finds_the_interval_elimination_finds() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut bounds = Bounds::default();
+        let (mut compared, mut empty) = (0, 0);
+        for _ in 0..20_000 {
+            // a step's constraints as the timing builds them, on arcs and lines, with the
+            // reachable interval of the next point
+            let dof = rng.random_range(1..8);
+            let r: f64 = if rng.random_bool(0.3) {
+                f64::INFINITY
+            } else {
+                rng.random_range(0.01..2.0)
+            };
+            let ds = rng.random_range(1e-4..0.01f64).min(ARC_STEP * r);
+            let st = Step {
+                s0: 0.0,
+                ds,
+                tangent: (0..dof).map(|_| rng.random_range(-1.0..1.0)).collect(),
+                curvature: (0..dof).map(|_| rng.random_range(-1.0..1.0) / r).collect(),
+                tangent_change: 0.5 * ds / r,
+                curvature_change: 0.5 * ds / (r * r),
+            };
+            let v: Vec<f64> = (0..dof).map(|_| rng.random_range(0.1..3.0)).collect();
+            let a: Vec<f64> = (0..dof).map(|_| rng.random_range(0.1..10.0)).collect();
+            let mut cons = step_constraints(&st, &v, &a);
+            let hi: f64 = rng.random_range(0.0..10.0);
+            let lo = if rng.random_bool(0.2) {
+                rng.random_range(0.0..hi)
+            } else {
+                0.0
+            };
+            cons.push([2.0 * ds, 1.0, hi]);
+            cons.push([-2.0 * ds, -1.0, -lo]);
+            let fast = x_range(&cons, &mut bounds);
+            let (mut flat_lo, mut flat_hi) = (0.0, f64::INFINITY);
+            for &[a, b, c] in &cons {
+                if a.abs() <= FLAT {
+                    bound(&mut flat_lo, &mut flat_hi, b, c);
+                }
+            }
+            let reference = eliminate(&bounds.upper, &bounds.lower, flat_lo, flat_hi);
+            match (fast, reference) {
+                (Some((l, h)), Some((rl, rh))) => {
+                    assert!((l - rl).abs() <= 1e-9 * rl.abs().max(1.0), "{l} {rl}");
+                    assert!((h - rh).abs() <= 1e-9 * rh.abs().max(1.0), "{h} {rh}");
+                    compared += 1;
+                }
+                (None, None) => empty += 1,
+                other => panic!("{other:?} for {cons:?}"),
+            }
+        }
+        assert!(compared > 10_000 && empty > 100, "{compared} {empty}");
     }
 
     #[test]
