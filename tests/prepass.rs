@@ -11,13 +11,11 @@
 
 mod common;
 
-use sharedgrasp::{CollisionQuery, LoadedScenario, PlanningOptions, Setup, Validity, rrt_connect};
+use sharedgrasp::{CollisionQuery, PlanningOptions, Validity, rrt_connect};
 
 #[test]
 fn plans_and_verdicts_are_the_same_with_and_without_the_sphere_prepass() {
-    let loaded =
-        LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).expect("loads");
-    let setup = Setup::build(&loaded, &Default::default()).expect("builds");
+    let setup = common::quickstart();
     let with_spheres = &setup.world;
     assert!(with_spheres.sphere_prepass(), "on by default");
     let mut without = with_spheres.clone();
@@ -100,9 +98,7 @@ fn plans_and_verdicts_are_the_same_with_and_without_the_sphere_prepass() {
 
 #[test]
 fn the_exact_checker_never_asks_the_spheres() {
-    let loaded =
-        LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).expect("loads");
-    let setup = Setup::build(&loaded, &Default::default()).expect("builds");
+    let setup = common::quickstart();
     let world = &setup.world;
     assert!(world.sphere_prepass());
     let template = CollisionQuery::robot(&[], 0.05);
@@ -130,9 +126,7 @@ fn the_exact_checker_never_asks_the_spheres() {
 
 #[test]
 fn paths_the_spheres_decide_are_free_by_the_exact_check() {
-    let loaded =
-        LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).expect("loads");
-    let setup = Setup::build(&loaded, &Default::default()).expect("builds");
+    let setup = common::quickstart();
     let world = &setup.world;
     let opts = PlanningOptions::default();
     assert!(opts.spheres_decide, "on by default");

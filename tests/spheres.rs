@@ -4,13 +4,11 @@
 mod common;
 
 use rand::Rng;
-use sharedgrasp::{CollisionQuery, LoadedScenario, RobotSpheres, Setup};
+use sharedgrasp::{CollisionQuery, RobotSpheres};
 
 #[test]
 fn spheres_never_call_a_contact_free_and_say_how_often_they_are_cautious() {
-    let loaded =
-        LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).expect("loads");
-    let setup = Setup::build(&loaded, &Default::default()).expect("builds");
+    let setup = common::quickstart();
     let world = &setup.world;
     let jaw_max = setup.gripper.params.jaw_max;
     let poses = setup.draw("test-spheres", 50).expect("poses");
@@ -74,9 +72,7 @@ fn spheres_never_call_a_contact_free_and_say_how_often_they_are_cautious() {
 #[test]
 fn every_robot_shape_lies_in_its_bodys_spheres() {
     use sharedgrasp::{nalgebra, parry3d};
-    let loaded =
-        LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).expect("loads");
-    let setup = Setup::build(&loaded, &Default::default()).expect("builds");
+    let setup = common::quickstart();
     let world = &setup.world;
     let mut rng = common::rng(11);
     for excess in [0.005, 0.01] {
@@ -120,9 +116,7 @@ fn every_robot_shape_lies_in_its_bodys_spheres() {
 
 #[test]
 fn eight_lanes_answer_as_the_scalar_path_and_the_spheres_in_lanes_and_never_call_a_contact_free() {
-    let loaded =
-        LoadedScenario::load(&common::repo().join("scenarios/quickstart.ron")).expect("loads");
-    let setup = Setup::build(&loaded, &Default::default()).expect("builds");
+    let setup = common::quickstart();
     let world = &setup.world;
     let jaw_max = setup.gripper.params.jaw_max;
     let poses = setup.draw("test-spheres", 50).expect("poses");

@@ -5,10 +5,16 @@ use std::path::{Path, PathBuf};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sharedgrasp::{Chain, ChainSpec, PackageMap, UrdfRobot};
+use sharedgrasp::{Chain, ChainSpec, LoadedScenario, PackageMap, Setup, UrdfRobot};
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The bundled quickstart scenario, built.
+pub fn quickstart() -> Setup {
+    let loaded = LoadedScenario::load(&repo().join("scenarios/quickstart.ron")).expect("loads");
+    Setup::build(&loaded, &PackageMap::default()).expect("builds")
 }
 
 pub fn nova2() -> UrdfRobot {
