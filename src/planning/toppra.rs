@@ -230,9 +230,10 @@ fn x_range(cons: &[Constraint], bounds: &mut Bounds) -> Option<(f64, f64)> {
         Some(x) => x,
         None => return eliminate(upper, lower, lo, hi),
     };
-    match newton(upper, lower, lo, top, 1.0)? {
-        Some(bottom) => Some((bottom, top)),
-        None => eliminate(upper, lower, lo, hi),
+    match newton(upper, lower, lo, top, 1.0) {
+        Some(Some(bottom)) => Some((bottom, top)),
+        // `top` is free, so finding nothing free up to it is round-off: every pair decides
+        _ => eliminate(upper, lower, lo, hi),
     }
 }
 
