@@ -3,6 +3,7 @@
 use bevy_ecs::component::Component;
 use bevy_ecs::entity::Entity;
 
+use crate::collision::Hit;
 use crate::math::Iso;
 use crate::robot::Solutions;
 use crate::selection::{Method, Pick};
@@ -32,15 +33,15 @@ pub struct RobotState {
 }
 
 /// The verdict on a query, filled in stage by stage.
-#[derive(Component, Debug, Clone, Default, PartialEq)]
+#[derive(Component, Debug, Clone, Copy, Default, PartialEq)]
 pub enum Feasibility {
     /// Not checked yet.
     #[default]
     Pending,
     /// The gripper alone, at the target, touches the scene: no IK was tried.
     GripperBlocked {
-        /// The two bodies in contact.
-        pair: (String, String),
+        /// The two bodies in contact ([`crate::CollisionWorld::body_name`] names them).
+        pair: Hit,
     },
     /// No IK solution inside the joint limits.
     Unreachable,
@@ -48,8 +49,8 @@ pub enum Feasibility {
     InCollision {
         /// IK solutions checked.
         solutions: usize,
-        /// The two bodies in contact.
-        pair: (String, String),
+        /// The two bodies in contact ([`crate::CollisionWorld::body_name`] names them).
+        pair: Hit,
     },
     /// A collision-free solution exists; `RobotState` holds it.
     Feasible {
@@ -82,11 +83,18 @@ pub struct GraspCandidate {
     pub jaw: f64,
 }
 
-/// Whether a candidate's gripper is clear of the object in the object's own frame: a fact of the
-/// grasp, true at every object pose once true at one. Queries of a clear grasp skip the
-/// gripper-object pairs; queries of a blocked one are answered without IK.
+/// Whether a candidate's gripper is clear of the object in the object's own frame (`None`) or
+/// which of its parts touches it: a fact of the grasp, the same at every object pose. Queries of
+/// a clear grasp skip the gripper-object pairs; queries of a blocked one are answered without IK.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
-pub struct GraspClearance(pub bool);
+pub struct GraspClearance(pub Option<Hit>);
+
+impl GraspClearance {
+    /// Whether the gripper is clear of the object.
+    pub fn is_clear(&self) -> bool {
+        self.0.is_none()
+    }
+}
 
 /// Marks a query whose grasp is known clear of the object.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]

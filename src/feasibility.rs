@@ -60,7 +60,10 @@ impl Checker<'_> {
 
     /// Checks the robot at each of `solutions` in order, the jaw open `jaw` metres and the object
     /// at `object` (world frame), until one is free. `clear`: the grasp is known clear of the
-    /// object (its gripper-object pairs are skipped).
+    /// object (its gripper-object pairs are skipped). The solutions are of one target whose
+    /// [`Checker::screen`] passed: the gripper is where the target puts it at every solution,
+    /// so its contacts with the scene and the object, the screen's, are not checked again
+    /// ([`CollisionWorld::check_arm_with`]).
     pub fn check_robot(
         &self,
         solutions: &Solutions,
@@ -79,7 +82,7 @@ impl Checker<'_> {
                 margin: self.margin,
                 grasp_clear: clear,
             };
-            match self.world.check_with(&query, scratch) {
+            match self.world.check_arm_with(&query, scratch) {
                 None => return RobotVerdict::Free { index },
                 Some(hit) => {
                     first_hit.get_or_insert(hit);

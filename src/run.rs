@@ -473,15 +473,15 @@ fn run_targets(setup: &Setup) -> Vec<TargetReport> {
             let sols = ecs.get::<IkSolutions>(e).expect("spawned with solutions");
             let f = ecs.get::<Feasibility>(e).expect("spawned with a verdict");
             let state = ecs.get::<RobotState>(e).expect("spawned with a state");
-            let (status, q, pair) = match f {
+            let (status, q, pair) = match *f {
                 Feasibility::Feasible { .. } => ("feasible", Some(state.q.clone()), None),
                 Feasibility::Unreachable => ("unreachable", None, None),
-                Feasibility::InCollision { pair, .. } => ("in_collision", None, Some(pair.clone())),
-                Feasibility::GripperBlocked { pair } => {
-                    ("gripper_blocked", None, Some(pair.clone()))
-                }
+                Feasibility::InCollision { pair, .. } => ("in_collision", None, Some(pair)),
+                Feasibility::GripperBlocked { pair } => ("gripper_blocked", None, Some(pair)),
                 Feasibility::Pending => ("pending", None, None),
             };
+            let name = |b| setup.world.body_name(b).to_string();
+            let pair = pair.map(|h| (name(h.a), name(h.b)));
             TargetReport {
                 name: label.0.clone(),
                 tcp: iso_to_array(&g.tcp),

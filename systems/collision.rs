@@ -4,18 +4,10 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 use super::StageClock;
-use crate::collision::{CollisionWorld, Hit, Scratch};
+use crate::collision::Scratch;
 use crate::components::{ClearGrasp, Feasibility, IkSolutions, ObjectAt, RobotState, WorldGrasp};
 use crate::feasibility::RobotVerdict;
 use crate::resources::{CollisionScene, Kinematics, StageTimes};
-
-/// The names of the two bodies of `hit`.
-fn names(world: &CollisionWorld, hit: Hit) -> (String, String) {
-    (
-        world.body_name(hit.a).to_string(),
-        world.body_name(hit.b).to_string(),
-    )
-}
 
 /// Marks targets where the gripper alone already touches the table, an obstacle or the object.
 pub fn screen_gripper(
@@ -38,9 +30,7 @@ pub fn screen_gripper(
     work.par_iter_mut().for_each(|(g, obj, clear, f)| {
         let object = obj.and_then(|o| o.0);
         if let Some(hit) = checker.screen(&g.tcp, g.jaw, object.as_ref(), *clear) {
-            **f = Feasibility::GripperBlocked {
-                pair: names(&scene.world, hit),
-            };
+            **f = Feasibility::GripperBlocked { pair: hit };
         }
     });
 }
@@ -86,7 +76,7 @@ pub fn check_robot(
                 }
                 RobotVerdict::Blocked(hit) => Feasibility::InCollision {
                     solutions,
-                    pair: names(&scene.world, hit),
+                    pair: hit,
                 },
             };
         },

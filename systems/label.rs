@@ -20,8 +20,8 @@ pub fn clear_grasps(
     new: Query<(Entity, &GraspCandidate), Without<GraspClearance>>,
 ) {
     for (e, g) in &new {
-        let clear = !scene.world.gripper_touches_object(&g.pose, g.jaw);
-        commands.entity(e).insert(GraspClearance(clear));
+        let contact = scene.world.gripper_object_contact(&g.pose, g.jaw);
+        commands.entity(e).insert(GraspClearance(contact));
     }
 }
 
@@ -57,16 +57,12 @@ pub fn spawn_queries(
         };
         let clear: Vec<_> = grasps
             .iter()
-            .filter(|(_, c)| c.0)
+            .filter(|(_, c)| c.is_clear())
             .map(|(g, _)| (query(g, Feasibility::Pending), ClearGrasp))
             .collect();
         let blocked: Vec<_> = grasps
             .iter()
-            .filter(|(_, c)| !c.0)
-            .map(|(g, _)| {
-                let pair = ("gripper".to_string(), "object".to_string());
-                query(g, Feasibility::GripperBlocked { pair })
-            })
+            .filter_map(|(g, c)| Some(query(g, Feasibility::GripperBlocked { pair: c.0? })))
             .collect();
         commands.spawn_batch(clear);
         commands.spawn_batch(blocked);
@@ -85,6 +81,7 @@ pub fn gather_labels(
     let _clock = StageClock::start("label", times);
     let n = grasps.iter().map(|g| g.id as usize + 1).max().unwrap_or(0);
     let mut labels: std::collections::HashMap<Entity, Labels> = Default::default();
+    let mut answered = Vec::new();
     for (qe, qo, f, state) in &queries {
         if matches!(f, Feasibility::Pending) {
             continue;
@@ -97,6 +94,11 @@ pub fn gather_labels(
             l.feasible[qo.grasp as usize] = true;
             l.q[qo.grasp as usize] = Some(state.q.clone());
         }
+        answered.push(qe);
+    }
+    // last row first: each removal then takes its table's last row and moves no other entity
+    // into the hole (the queries of a batch fill the ends of their tables)
+    for qe in answered.into_iter().rev() {
         commands.entity(qe).despawn();
     }
     for (pe, mut pose) in &mut poses {

@@ -94,7 +94,7 @@ pub fn select_predicted_tasks(
     let h_s = model.thresholds.h_s as f32;
     let checker = scene.checker(&kin);
     let candidates = super::by_grasp_id(grasps.iter().map(|(g, c)| {
-        let clear = c.is_some_and(|c| c.0);
+        let clear = c.is_some_and(GraspClearance::is_clear);
         (
             g.id,
             Candidate {

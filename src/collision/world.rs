@@ -12,6 +12,7 @@ use crate::geometry::{Gripper, GripperPart};
 use crate::math::{Iso, to_parry};
 use crate::robot::{Chain, UrdfRobot};
 
+mod aabox;
 mod apart;
 mod mesh;
 mod motion;
@@ -733,13 +734,24 @@ impl CollisionWorld {
 
     /// As [`CollisionWorld::check`], reusing buffers.
     pub fn check_with(&self, query: &CollisionQuery, s: &mut Scratch) -> Option<Hit> {
-        self.walk(
-            query,
-            s,
-            &mut Touch {
-                margin: query.margin,
-            },
-        )
+        let mut touch = Touch {
+            margin: query.margin,
+        };
+        self.walk_pairs(query, s, &mut touch, true)
+    }
+
+    /// As [`CollisionWorld::check_with`] without the gripper's pairs with the fixed scene and
+    /// the object: for a configuration whose gripper sits where [`CollisionWorld::check_gripper_at`]
+    /// (or, for a grasp known clear, [`CollisionWorld::check_gripper_scene`]) has already found
+    /// it free with the same jaw and margin. Those pairs are the same at every IK solution of one
+    /// target, since the gripper is where the target puts it whatever the arm's joints; the
+    /// solutions' TCP matches the target to the IK's 1e-9 m, far inside the shapes' single
+    /// precision. Its pairs with the links and the held object are checked as ever.
+    pub fn check_arm_with(&self, query: &CollisionQuery, s: &mut Scratch) -> Option<Hit> {
+        let mut touch = Touch {
+            margin: query.margin,
+        };
+        self.walk_pairs(query, s, &mut touch, false)
     }
 
     /// Every pair of bodies `query` checks, in the order [`CollisionWorld::check`] checks them
@@ -751,6 +763,18 @@ impl CollisionWorld {
         query: &CollisionQuery,
         s: &mut Scratch,
         visitor: &mut V,
+    ) -> Option<Hit> {
+        self.walk_pairs(query, s, visitor, true)
+    }
+
+    /// [`CollisionWorld::walk`], with the gripper's pairs with the fixed scene and the object
+    /// left out unless `gripper_scene`.
+    fn walk_pairs<V: PairVisitor>(
+        &self,
+        query: &CollisionQuery,
+        s: &mut Scratch,
+        visitor: &mut V,
+        gripper_scene: bool,
     ) -> Option<Hit> {
         self.place(query.q, query.jaw, s);
         let object = match (&self.object, query.object) {
@@ -774,12 +798,14 @@ impl CollisionWorld {
         let order = (self.first_gripper..self.moving.len()).chain(0..self.first_gripper);
         for i in order {
             let e = &self.moving[i];
-            let skip_object = query.grasp_clear && i >= self.first_gripper;
+            let gripper = i >= self.first_gripper;
+            let skip_scene = gripper && !gripper_scene;
+            let skip_object = gripper && (query.grasp_clear || !gripper_scene);
             let (pose, c) = &s.poses[i];
             let seg = &s.segments[i];
             let exempt = &self.fixed_allowed[i * self.fixed.len()..(i + 1) * self.fixed.len()];
             for (f, &exempt) in self.fixed.iter().zip(exempt) {
-                if exempt {
+                if exempt || skip_scene {
                     continue;
                 }
                 let bound = tighten(visitor, f.sphere_gap(c, e.radius), Movers::One(i), &|| {
@@ -914,12 +940,14 @@ impl CollisionWorld {
     /// touches the object: the gripper is checked open to [`Gripper::clear_jaw`]. True for every
     /// pose of the object once true for one.
     pub fn gripper_touches_object(&self, tcp_in_object: &Iso, width: f64) -> bool {
-        let Some(g) = self.gripper.as_ref() else {
-            return false;
-        };
-        let jaw = g.clear_jaw(width);
+        self.gripper_object_contact(tcp_in_object, width).is_some()
+    }
+
+    /// As [`CollisionWorld::gripper_touches_object`], naming the contact: the gripper part and
+    /// the object.
+    pub fn gripper_object_contact(&self, tcp_in_object: &Iso, width: f64) -> Option<Hit> {
+        let jaw = self.gripper.as_ref()?.clear_jaw(width);
         self.check_gripper_parts(tcp_in_object, jaw, Some(&Iso::identity()), 0.0, false)
-            .is_some()
     }
 
     /// As [`CollisionWorld::check_gripper_at`], against the fixed scene only: for a grasp known
@@ -1092,6 +1120,9 @@ pub(super) fn touches(
     s2: &SharedShape,
     margin: f64,
 ) -> bool {
+    if let Some(t) = aabox::touches(p1, s1, p2, s2, margin) {
+        return t;
+    }
     if margin > 0.0 {
         // a lower bound: parry's distance can overstate where its GJK stalls (and against a
         // mesh answer 0 for a triangle millimetres away); a convex pair the bound leaves short

@@ -348,7 +348,7 @@ impl UrGeometry {
         let p6 = t06.translation.vector;
         let z6 = t06.rotation * Vector3::z();
         let p5 = p6 - self.d6 * z6;
-        let r = p5.x.hypot(p5.y);
+        let r = (p5.x * p5.x + p5.y * p5.y).sqrt();
         // Near the singular surfaces a model off the chain may say "just out of reach" where the
         // chain still reaches. With a polish to follow, such near misses become a pair of branches
         // straddling the singularity, and the polish on the real chain decides.
@@ -369,14 +369,22 @@ impl UrGeometry {
             return;
         };
         let phi = p5.y.atan2(p5.x);
+        // sines and cosines from the values they come from where the angle is exact, rather
+        // than from the angle: most of this solve's time was in those calls
+        let (sp, cp) = (p5.y / r, p5.x / r);
+        let (sa, ca) = sin_cos_of(asn, near1, || (k / r, (1.0 - (k / r).powi(2)).sqrt()));
         let seed_theta6 = self.sign[5] * seed[5] + self.offset[5];
         let r06 = t06.rotation.to_rotation_matrix();
         let mut q = [0.0; 6];
         // built on the first polish: most targets of a chain of this shape need none
         let mut scratch: Option<Polish> = None;
-        for th1 in [phi + asn, phi + PI - asn] {
+        // th1 = phi + asn and phi + pi - asn
+        let shoulders = [
+            (phi + asn, sp * ca + cp * sa, cp * ca - sp * sa),
+            (phi + PI - asn, -(sp * ca - cp * sa), -(cp * ca + sp * sa)),
+        ];
+        for (th1, s1, c1) in shoulders {
             // frame 1's axes in frame 0
-            let (s1, c1) = th1.sin_cos();
             let x1 = Vector3::new(c1, s1, 0.0);
             let y1 = Vector3::new(-s1 * ca1, c1 * ca1, sa1);
             let z1 = Vector3::new(s1 * sa1, -c1 * sa1, ca1);
@@ -385,17 +393,25 @@ impl UrGeometry {
             let Some((acos5, near5)) = inverse_near(c5, slack, f64::acos) else {
                 continue;
             };
+            let (sin5, cos5) = sin_cos_of(acos5, near5, || (c5.mul_add(-c5, 1.0).sqrt(), c5));
             // axis 2 seen from frame 6 (u) and from frame 5 (m): th6 turns one into the other
             let u = r06.transpose() * z1;
-            for th5 in [acos5, -acos5] {
-                let (s5, c5) = th5.sin_cos();
+            let (u_angle, u_len) = (u.y.atan2(u.x), (u.x * u.x + u.y * u.y).sqrt());
+            for (th5, s5, c5) in [(acos5, sin5, cos5), (-acos5, -sin5, cos5)] {
                 let (mx, my) = (sa4 * s5, sa4 * c5 * ca5 + ca4 * sa5);
-                let th6 = if mx.hypot(my) < 1e-9 {
+                let m_len = (mx * mx + my * my).sqrt();
+                let th6 = if m_len < 1e-9 {
                     seed_theta6
                 } else {
-                    my.atan2(mx) - u.y.atan2(u.x)
+                    my.atan2(mx) - u_angle
                 };
-                let (s6, c6) = th6.sin_cos();
+                // th6 is the angle from u to m: its cosine and sine from the two directions
+                let (s6, c6) = if m_len < 1e-9 || u_len < 1e-9 {
+                    th6.sin_cos()
+                } else {
+                    let l = m_len * u_len;
+                    ((my * u.x - mx * u.y) / l, (mx * u.x + my * u.y) / l)
+                };
                 // frame 4's origin and x axis, from frame 6 back through joints 6 and 5, then
                 // seen in frame 1: the planar 2-3-4 arm's end and its summed angle
                 let z4 = r06 * Vector3::new(sa5 * s6, sa5 * c6, ca5);
@@ -412,7 +428,7 @@ impl UrGeometry {
                 // the elbow-up and elbow-down branches mirror each other: th3 = +-acos3 and the
                 // shoulder correction beta changes sign with it
                 let phi2 = py.atan2(px);
-                let (s3, c3) = acos3.sin_cos();
+                let (s3, c3) = sin_cos_of(acos3, near3, || (c3.mul_add(-c3, 1.0).sqrt(), c3));
                 let beta = (self.a3 * s3).atan2(self.a2 + self.a3 * c3);
                 for (th3, th2) in [(acos3, phi2 - beta), (-acos3, phi2 + beta)] {
                     let th4 = th234 - th2 - th3;
@@ -433,6 +449,14 @@ impl UrGeometry {
             }
         }
     }
+}
+
+/// The sine and cosine of `angle`: `exact()` where the angle is the inverse function's own value
+/// (its argument and the root that goes with it), by the functions where it was moved off a
+/// singularity (`near`).
+#[inline]
+fn sin_cos_of(angle: f64, near: bool, exact: impl FnOnce() -> (f64, f64)) -> (f64, f64) {
+    if near { angle.sin_cos() } else { exact() }
 }
 
 /// `f(c)` for `f` = asin or acos. Past the end of the range by up to `slack`, the boundary angle

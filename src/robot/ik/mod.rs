@@ -102,8 +102,6 @@ impl IkSolver {
 pub struct Solutions {
     dof: usize,
     data: Vec<f64>,
-    /// Sort keys, kept to reuse the allocation.
-    keys: Vec<f64>,
 }
 
 impl PartialEq for Solutions {
@@ -118,7 +116,6 @@ impl Solutions {
         Self {
             dof,
             data: Vec::new(),
-            keys: Vec::new(),
         }
     }
 
@@ -126,6 +123,9 @@ impl Solutions {
     pub fn clear(&mut self, dof: usize) {
         self.dof = dof;
         self.data.clear();
+        // room for the eight of a 6R arm's closed form: one allocation for a fresh set (each
+        // query entity of the batch systems has its own), none for a reused one
+        self.data.reserve(8 * dof);
     }
 
     /// How many configurations the set holds.
@@ -162,21 +162,26 @@ impl Solutions {
     }
 
     fn sort_by_distance(&mut self, seed: &[f64]) {
-        // insertion sort in place, each key computed once: a handful of solutions, and no
-        // allocation on the hot path
-        let dof = self.dof;
-        self.keys.clear();
-        let keys = (self.data.chunks_exact(dof.max(1))).map(|s| {
-            s.iter()
-                .zip(seed)
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
-        });
-        self.keys.extend(keys);
-        for i in 1..self.keys.len() {
+        // insertion sort in place, each key computed once: a handful of solutions, their keys
+        // on the stack
+        let dof = self.dof.max(1);
+        let key = |s: &[f64]| -> f64 { s.iter().zip(seed).map(|(a, b)| (a - b) * (a - b)).sum() };
+        let n = self.len();
+        let mut stack = [0.0; 16];
+        let mut heap = Vec::new();
+        let keys: &mut [f64] = if n <= stack.len() {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        for (k, s) in keys.iter_mut().zip(self.data.chunks_exact(dof)) {
+            *k = key(s);
+        }
+        for i in 1..n {
             let mut j = i;
-            while j > 0 && self.keys[j] < self.keys[j - 1] {
-                self.keys.swap(j, j - 1);
+            while j > 0 && keys[j] < keys[j - 1] {
+                keys.swap(j, j - 1);
                 let (head, tail) = self.data.split_at_mut(j * dof);
                 head[(j - 1) * dof..].swap_with_slice(&mut tail[..dof]);
                 j -= 1;
