@@ -96,6 +96,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ))
             .id();
         schedule.run(&mut world);
+        // as a bevy App does after each update: the removed-component messages of the
+        // despawned queries are dropped rather than kept for the life of the world
+        world.clear_trackers();
         let shared = world.get::<SharedGrasps>(task).map_or(0, |s| s.0.len());
         let plan = world.get::<MotionPlan>(task).cloned();
         let Some(trajectory) = plan.and_then(|p| p.trajectory) else {
@@ -127,6 +130,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         world.resource_mut::<Playing>().0 = Some(Executor::new(rig, trajectory, object, dt));
         for _ in 0..steps {
             schedule.run(&mut world);
+            world.clear_trackers();
         }
 
         // 4. where it came to rest, by the host's physics; the arm leaves the world

@@ -87,6 +87,15 @@ pub struct SharedSearch {
 
 /// A world of its own with the energy model and the energy system alone, for scoring poses
 /// while the session's world is borrowed by a regrasp's checks.
+/// One pass of `schedule`, then the world's trackers cleared as bevy's `App` clears them after
+/// each update: every despawned entity leaves a removed-component message per component, and
+/// without this they pile up for the life of the session (80 kB per method-A query, and the
+/// time to write them).
+fn step(schedule: &mut Schedule, world: &mut World) {
+    schedule.run(world);
+    world.clear_trackers();
+}
+
 struct Scoring {
     world: World,
     schedule: Schedule,
@@ -133,7 +142,7 @@ impl Scoring {
                 e.id()
             })
             .collect();
-        self.schedule.run(&mut self.world);
+        step(&mut self.schedule, &mut self.world);
         Ok(es
             .into_iter()
             .map(|e| {
@@ -218,13 +227,18 @@ impl SharedSearch {
             .insert_resource(crate::resources::StageTimes::default());
     }
 
+    /// One pass of the session's schedule ([`step`]).
+    fn step(&mut self) {
+        step(&mut self.schedule, &mut self.world);
+    }
+
     /// Labels of every grasp at each object pose (world frame), in order.
     pub fn label(&mut self, poses: &[Iso]) -> Vec<Labels> {
         let es: Vec<Entity> = poses
             .iter()
             .map(|p| self.world.spawn(ObjectPose(*p)).id())
             .collect();
-        self.schedule.run(&mut self.world);
+        self.step();
         es.into_iter()
             .map(|e| {
                 let l = self.world.get::<Labels>(e).cloned().unwrap_or_default();
@@ -407,7 +421,7 @@ impl SharedSearch {
             .iter()
             .map(|task| self.spawn_task(task, start))
             .collect();
-        self.schedule.run(&mut self.world);
+        self.step();
         let time_ms = t.elapsed().as_secs_f64() * 1e3;
         spawned
             .into_iter()
@@ -555,4 +569,45 @@ pub struct TaskAnswer {
     pub answer: SharedAnswer,
     /// The motion plan, when one was asked for.
     pub plan: Option<MotionPlan>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The removed-component messages bevy keeps for every despawned query stay bounded over
+    /// many queries (they were kept for the life of the session).
+    #[test]
+    fn removed_component_messages_do_not_pile_up() {
+        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/bottle_57.ron");
+        let l = crate::LoadedScenario::load(p.as_ref()).expect("bundled scenario");
+        let mut s = crate::Setup::build(&l, &Default::default())
+            .and_then(|s| s.shared_search())
+            .expect("the scenario builds");
+        // upright bottles over the paper's workspace
+        let poses: Vec<Iso> = (0..8)
+            .map(|k| {
+                let k = k as f64;
+                crate::iso_from_xyz_rpy([-0.4 + 0.1 * k, 0.15 + 0.05 * k, 0.0], [0.0, 0.0, 0.8 * k])
+            })
+            .collect();
+        let kept = |s: &SharedSearch| -> usize {
+            s.world
+                .removed_components()
+                .iter()
+                .map(|(_, m)| m.len())
+                .sum()
+        };
+        let mut after = Vec::new();
+        for i in 0..24 {
+            s.query(&poses[i % 8], &poses[(i + 3) % 8], Method::A, i as u64)
+                .expect("a query answers");
+            after.push(kept(&s));
+        }
+        // each query despawns 2 x 57 queries of about seven components: bevy's double buffer
+        // holds the last two runs' messages at most
+        let one_run = 2 * 57 * 7;
+        assert!(after.iter().all(|&k| k <= 3 * one_run), "{after:?}");
+        assert!(after[23] <= after[3] + one_run, "{after:?}");
+    }
 }

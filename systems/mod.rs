@@ -58,7 +58,10 @@ impl SharedGraspPlugin {
     /// Inserts the resources (and an empty `StageTimes`) into `world` and the systems, in their
     /// [`SharedGraspSystems`] sets, into `schedule`: all an embedding program needs before it
     /// spawns `GraspCandidate`, `ObjectPose` and `PickPlaceTask` entities (or bare `WorldGrasp`
-    /// queries) and runs the schedule.
+    /// queries) and runs the schedule. A host that runs the schedule over and over outside a
+    /// bevy `App` calls `world.clear_trackers()` after each run, as the `App` does: each pose's
+    /// labelling despawns a query per grasp, and bevy keeps a removed-component message for
+    /// every component of each until the trackers are cleared.
     ///
     /// ```
     /// use bevy_ecs::prelude::*;
