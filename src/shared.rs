@@ -241,7 +241,11 @@ impl SharedSearch {
         self.step();
         es.into_iter()
             .map(|e| {
-                let l = self.world.get::<Labels>(e).cloned().unwrap_or_default();
+                let l = self
+                    .world
+                    .entity_mut(e)
+                    .take::<Labels>()
+                    .unwrap_or_default();
                 self.world.despawn(e);
                 l
             })
@@ -501,8 +505,17 @@ impl SharedSearch {
         method: Method,
         time_ms: f64,
     ) -> TaskAnswer {
-        let la = self.world.get::<Labels>(a).cloned().unwrap_or_default();
-        let lb = self.world.get::<Labels>(b).cloned().unwrap_or_default();
+        // the poses are despawned below: their labels are moved out, not copied
+        let mut la = self
+            .world
+            .entity_mut(a)
+            .take::<Labels>()
+            .unwrap_or_default();
+        let mut lb = self
+            .world
+            .entity_mut(b)
+            .take::<Labels>()
+            .unwrap_or_default();
         let plan = self.world.entity_mut(task).take::<MotionPlan>();
         let (shared, sel, order) = self
             .world
@@ -527,7 +540,7 @@ impl SharedSearch {
             shared
                 .0
                 .iter()
-                .filter_map(|&g| Some((g, (la.q[g as usize].clone()?, lb.q[g as usize].clone()?))))
+                .filter_map(|&g| Some((g, (la.q[g as usize].take()?, lb.q[g as usize].take()?))))
                 .collect()
         };
         TaskAnswer {

@@ -74,7 +74,7 @@ pub fn spawn_queries(
 pub fn gather_labels(
     mut commands: Commands,
     grasps: Query<&GraspCandidate>,
-    queries: Query<(Entity, &QueryOf, &Feasibility, &RobotState)>,
+    mut queries: Query<(Entity, &QueryOf, &Feasibility, &mut RobotState)>,
     mut poses: Query<(Entity, &mut ObjectPose), With<InFlight>>,
     times: Option<ResMut<StageTimes>>,
 ) {
@@ -82,7 +82,7 @@ pub fn gather_labels(
     let n = grasps.iter().map(|g| g.id as usize + 1).max().unwrap_or(0);
     let mut labels: std::collections::HashMap<Entity, Labels> = Default::default();
     let mut answered = Vec::new();
-    for (qe, qo, f, state) in &queries {
+    for (qe, qo, f, mut state) in &mut queries {
         if matches!(f, Feasibility::Pending) {
             continue;
         }
@@ -92,7 +92,8 @@ pub fn gather_labels(
         });
         if f.is_feasible() {
             l.feasible[qo.grasp as usize] = true;
-            l.q[qo.grasp as usize] = Some(state.q.clone());
+            // the query is despawned below: its configuration moves onto the labels
+            l.q[qo.grasp as usize] = Some(std::mem::take(&mut state.q));
         }
         answered.push(qe);
     }
