@@ -85,8 +85,6 @@ pub struct SharedSearch {
     regrasp_grasps: Option<Vec<crate::selection::Candidate>>,
 }
 
-/// A world of its own with the energy model and the energy system alone, for scoring poses
-/// while the session's world is borrowed by a regrasp's checks.
 /// One pass of `schedule`, then the world's trackers cleared as bevy's `App` clears them after
 /// each update: every despawned entity leaves a removed-component message per component, and
 /// without this they pile up for the life of the session (80 kB per method-A query, and the
@@ -96,6 +94,8 @@ fn step(schedule: &mut Schedule, world: &mut World) {
     world.clear_trackers();
 }
 
+/// A world of its own with the energy model and the energy system alone, for scoring poses
+/// while the session's world is borrowed by a regrasp's checks.
 struct Scoring {
     world: World,
     schedule: Schedule,
@@ -227,18 +227,13 @@ impl SharedSearch {
             .insert_resource(crate::resources::StageTimes::default());
     }
 
-    /// One pass of the session's schedule ([`step`]).
-    fn step(&mut self) {
-        step(&mut self.schedule, &mut self.world);
-    }
-
     /// Labels of every grasp at each object pose (world frame), in order.
     pub fn label(&mut self, poses: &[Iso]) -> Vec<Labels> {
         let es: Vec<Entity> = poses
             .iter()
             .map(|p| self.world.spawn(ObjectPose(*p)).id())
             .collect();
-        self.step();
+        step(&mut self.schedule, &mut self.world);
         es.into_iter()
             .map(|e| {
                 let l = self
@@ -425,7 +420,7 @@ impl SharedSearch {
             .iter()
             .map(|task| self.spawn_task(task, start))
             .collect();
-        self.step();
+        step(&mut self.schedule, &mut self.world);
         let time_ms = t.elapsed().as_secs_f64() * 1e3;
         spawned
             .into_iter()

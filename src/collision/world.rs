@@ -737,7 +737,7 @@ impl CollisionWorld {
         let mut touch = Touch {
             margin: query.margin,
         };
-        self.walk_pairs(query, s, &mut touch, true)
+        self.walk(query, s, &mut touch, true)
     }
 
     /// As [`CollisionWorld::check_with`] without the gripper's pairs with the fixed scene and
@@ -751,25 +751,15 @@ impl CollisionWorld {
         let mut touch = Touch {
             margin: query.margin,
         };
-        self.walk_pairs(query, s, &mut touch, false)
+        self.walk(query, s, &mut touch, false)
     }
 
     /// Every pair of bodies `query` checks, in the order [`CollisionWorld::check`] checks them
     /// (the gripper against the scene first, then the links, the held object, and
     /// self-collision), each with a lower bound of its distance from bounding volumes; the first
-    /// pair `visitor` stops at is returned.
+    /// pair `visitor` stops at is returned. Unless `gripper_scene`, the gripper's pairs with the
+    /// fixed scene and the object are left out (see [`CollisionWorld::check_arm_with`]).
     pub(super) fn walk<V: PairVisitor>(
-        &self,
-        query: &CollisionQuery,
-        s: &mut Scratch,
-        visitor: &mut V,
-    ) -> Option<Hit> {
-        self.walk_pairs(query, s, visitor, true)
-    }
-
-    /// [`CollisionWorld::walk`], with the gripper's pairs with the fixed scene and the object
-    /// left out unless `gripper_scene`.
-    fn walk_pairs<V: PairVisitor>(
         &self,
         query: &CollisionQuery,
         s: &mut Scratch,

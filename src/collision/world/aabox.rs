@@ -17,11 +17,12 @@
 //! sizes, read here in double precision), and each is given only with [`PAD`] to spare, so the
 //! verdicts are the ones parry and the stalled-GJK proof ([`super::separation`]) give.
 
-use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Vector3};
 use parry3d::math::Pose;
 use parry3d::shape::SharedShape;
 
 use super::GAP_SLACK;
+use crate::math::from_parry;
 
 /// What "apart" must clear beyond the margin, and how deep inside the box a point must lie for
 /// "touching": the slack of every other proof of a gap here ([`GAP_SLACK`], 0.1 mm), so that
@@ -31,14 +32,10 @@ const PAD: f64 = GAP_SLACK;
 
 /// The pose's rotation and translation in double precision.
 fn rotation_translation(p: &Pose) -> (Matrix3<f64>, Vector3<f64>) {
-    let q = p.rotation;
-    let r = UnitQuaternion::new_normalize(Quaternion::new(
-        q.w as f64, q.x as f64, q.y as f64, q.z as f64,
-    ));
-    let t = p.translation;
+    let iso = from_parry(p);
     (
-        *r.to_rotation_matrix().matrix(),
-        Vector3::new(t.x as f64, t.y as f64, t.z as f64),
+        iso.rotation.to_rotation_matrix().into_inner(),
+        iso.translation.vector,
     )
 }
 
@@ -51,8 +48,7 @@ fn axis_aligned(p: &Pose, s: &SharedShape) -> Option<(Vector3<f64>, Vector3<f64>
     }
     let h = c.half_extents;
     let h = Vector3::new(h.x as f64, h.y as f64, h.z as f64);
-    let t = p.translation;
-    let t = Vector3::new(t.x as f64, t.y as f64, t.z as f64);
+    let t = from_parry(p).translation.vector;
     Some((t - h, t + h))
 }
 

@@ -273,7 +273,7 @@ impl CollisionWorld {
             share: f64::INFINITY,
             wanted,
         };
-        match self.walk(query, s, &mut c) {
+        match self.walk(query, s, &mut c, true) {
             Some(_) => None,
             None => Some(c.share),
         }
