@@ -9,8 +9,10 @@
 //! - **apart** when, along one of the box's axes, the shape's extent stays clear of the box's by
 //!   the margin (and [`PAD`]): that axis is a separating one, so no point of the shape comes
 //!   closer;
-//! - **touching** when the shape's deepest point along the axis it enters the box least by (its
-//!   support point, a point of the shape) lies inside the box;
+//! - **touching** when the segment from the shape's centre to its deepest point along the axis
+//!   it enters the box least by (its support point) runs through the box: the segment is part
+//!   of the shape, and where a link or finger goes through the table, top and bottom, the
+//!   deepest point alone lies beyond it;
 //! - otherwise undecided, and parry decides as before.
 //!
 //! Both answers are exact for the shapes as parry places them (single-precision poses and
@@ -167,9 +169,30 @@ pub(super) fn touches(
         }
     }
     let (_, k, sign) = least.filter(|_| settled)?;
+    // the segment from the centre to that point lies in the shape (it is convex); where it
+    // runs through the box, they touch. The point alone would miss a link or finger that goes
+    // through the table, top and bottom
     let deepest = solid.support(&Vector3::ith(k, sign));
-    let inside = (0..3).all(|i| deepest[i] > lo[i] + PAD && deepest[i] < hi[i] - PAD);
-    inside.then_some(true)
+    crosses(&c, &deepest, &(lo.add_scalar(PAD)), &(hi.add_scalar(-PAD))).then_some(true)
+}
+
+/// Whether the segment `a`..`b` has a point strictly inside the box `lo`..`hi` (slab by slab,
+/// as Liang and Barsky clip a line).
+fn crosses(a: &Vector3<f64>, b: &Vector3<f64>, lo: &Vector3<f64>, hi: &Vector3<f64>) -> bool {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for i in 0..3 {
+        let d = b[i] - a[i];
+        if d == 0.0 {
+            if a[i] <= lo[i] || a[i] >= hi[i] {
+                return false;
+            }
+            continue;
+        }
+        let (u, v) = ((lo[i] - a[i]) / d, (hi[i] - a[i]) / d);
+        t0 = t0.max(u.min(v));
+        t1 = t1.min(u.max(v));
+    }
+    t0 < t1
 }
 
 #[cfg(test)]
@@ -295,7 +318,12 @@ mod tests {
                 }
             }
         }
-        assert!(settled >= n, "settled {settled} of {} asked", 2 * n);
+        // 1,082 of the 1,200 this seed asks
+        assert!(
+            6 * settled >= 5 * 2 * n,
+            "settled {settled} of {} asked",
+            2 * n
+        );
     }
 
     #[test]
@@ -316,5 +344,25 @@ mod tests {
         assert_eq!(touches(&p, &table, &at(0.055), &cube, 0.0), Some(false));
         assert_eq!(touches(&p, &table, &at(0.055), &cube, 0.02), None);
         assert_eq!(touches(&p, &table, &at(0.035), &cube, 0.0), Some(true));
+    }
+
+    #[test]
+    fn a_link_through_the_table_touches_it() {
+        // a 5 cm slab, and a 30 cm cylinder tilted through it: its centre is above the slab, its
+        // lowest point below it, so neither is inside; the segment between them crosses it
+        let table = SharedShape::cuboid(0.8, 0.6, 0.025);
+        let table_pose = Pose::from_translation(parry3d::math::Vector::new(0.0, 0.3, -0.025));
+        let link = SharedShape::cylinder(0.15, 0.03);
+        let p = crate::math::to_parry(&crate::math::iso_from_xyz_rpy(
+            [0.0, 0.3, 0.06],
+            [1.2, 0.0, 0.0],
+        ));
+        assert_eq!(touches(&p, &link, &table_pose, &table, 0.0), Some(true));
+        // and the same cylinder 30 cm up is apart
+        let up = crate::math::to_parry(&crate::math::iso_from_xyz_rpy(
+            [0.0, 0.3, 0.36],
+            [1.2, 0.0, 0.0],
+        ));
+        assert_eq!(touches(&up, &link, &table_pose, &table, 0.0), Some(false));
     }
 }
