@@ -1,6 +1,8 @@
 //! The collision world: robot links, the gripper at a jaw width, the table, obstacles, the object
 //! at a pose and an object held in the gripper; one query answers "is this configuration free?".
 
+use std::cell::OnceCell;
+
 use nalgebra::Vector3;
 use parry3d::shape::SharedShape;
 
@@ -189,20 +191,6 @@ impl Placed {
             segment: (at(&e.segment.0), at(&e.segment.1)),
         }
     }
-
-    /// Lower bound of the distance between element `e` placed here and `o` placed at `other`,
-    /// from their bounding spheres.
-    #[inline]
-    fn sphere_gap(&self, e: &Element, other: &Placed, o: &Element) -> f64 {
-        (self.centre - other.centre).norm() - e.radius - o.radius
-    }
-
-    /// As [`Placed::sphere_gap`], from their bounding capsules.
-    #[inline]
-    fn capsule_gap(&self, e: &Element, other: &Placed, o: &Element) -> f64 {
-        let ((a0, a1), (b0, b1)) = (&self.segment, &other.segment);
-        segment_distance2(a0, a1, b0, b1).sqrt() - e.capsule_radius - o.capsule_radius
-    }
 }
 
 /// What moves a checked pair apart or together along a joint-space motion: one moving element
@@ -216,18 +204,26 @@ pub(super) enum Movers {
 
 /// What [`CollisionWorld::walk`] asks of each pair it checks.
 pub(super) trait PairVisitor {
+    /// Pairs whose bounding spheres are farther apart than this are of no interest: the walk
+    /// passes them by unmeasured (by a squared distance, no root). Infinite, the default, for a
+    /// visitor that reads every pair's bound.
+    fn ignores_beyond(&self) -> f64 {
+        f64::INFINITY
+    }
+
     /// Whether a pair whose bounding spheres are `bound` apart needs the tighter bound of its
     /// bounding capsules (a segment distance) before [`PairVisitor::pair`].
     fn refine(&self, bound: f64, movers: Movers) -> bool;
 
-    /// A pair of shapes (pose, shape) at least `bound` apart (negative when their bounding
-    /// volumes overlap); true stops the walk at this pair.
+    /// A pair of shapes at least `bound` apart (negative when their bounding volumes overlap),
+    /// their world poses made by `poses` if the visitor needs them; true stops the walk at this
+    /// pair.
     fn pair(
         &mut self,
         bound: f64,
         movers: Movers,
-        a: (&parry3d::math::Pose, &SharedShape),
-        b: (&parry3d::math::Pose, &SharedShape),
+        shapes: (&SharedShape, &SharedShape),
+        poses: impl FnOnce() -> (parry3d::math::Pose, parry3d::math::Pose),
     ) -> bool;
 }
 
@@ -238,6 +234,11 @@ struct Touch {
 
 impl PairVisitor for Touch {
     #[inline]
+    fn ignores_beyond(&self) -> f64 {
+        self.margin
+    }
+
+    #[inline]
     fn refine(&self, bound: f64, _: Movers) -> bool {
         bound <= self.margin
     }
@@ -247,10 +248,13 @@ impl PairVisitor for Touch {
         &mut self,
         bound: f64,
         _: Movers,
-        a: (&parry3d::math::Pose, &SharedShape),
-        b: (&parry3d::math::Pose, &SharedShape),
+        (a, b): (&SharedShape, &SharedShape),
+        poses: impl FnOnce() -> (parry3d::math::Pose, parry3d::math::Pose),
     ) -> bool {
-        bound <= self.margin && touches(a.0, a.1, b.0, b.1, self.margin)
+        bound <= self.margin && {
+            let (pa, pb) = poses();
+            touches(&pa, a, &pb, b, self.margin)
+        }
     }
 }
 
@@ -290,12 +294,6 @@ impl Fixed {
             d2 += e * e;
         }
         d2
-    }
-
-    /// Lower bound of the distance from the sphere at `c` of radius `r` to the part.
-    #[inline]
-    fn sphere_gap(&self, c: &Vector3<f64>, r: f64) -> f64 {
-        self.gap2(c, c).sqrt() - r
     }
 
     /// Lower bound of the distance from the capsule round `segment` of radius `r` to the part:
@@ -389,9 +387,34 @@ pub struct Hit {
 pub struct Scratch {
     frames: Vec<Iso>,
     links: Vec<Iso>,
-    poses: Vec<(parry3d::math::Pose, Vector3<f64>)>,
-    /// World end points of each moving element's bounding-capsule segment.
-    segments: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Each moving element's body pose in the world.
+    bodies: Vec<Iso>,
+    /// Each moving element's bounding-sphere centre in the world.
+    centres: Vec<Vector3<f64>>,
+    /// Each moving element's world pose as parry reads it, and the world end points of its
+    /// bounding-capsule segment, made when a pair first needs them: the spheres alone settle
+    /// most pairs (a robot check of a grasp's IK solution measures about one pair in three
+    /// hundred exactly).
+    poses: Vec<OnceCell<parry3d::math::Pose>>,
+    segments: Vec<OnceCell<(Vector3<f64>, Vector3<f64>)>>,
+}
+
+impl Scratch {
+    /// Moving element `i`'s world pose as parry reads it (`e` is the element), after
+    /// [`CollisionWorld::place`].
+    #[inline]
+    fn pose(&self, i: usize, e: &Element) -> parry3d::math::Pose {
+        *self.poses[i].get_or_init(|| to_parry(&(self.bodies[i] * e.local)))
+    }
+
+    /// The world end points of moving element `i`'s bounding-capsule segment.
+    #[inline]
+    fn segment(&self, i: usize, e: &Element) -> &(Vector3<f64>, Vector3<f64>) {
+        self.segments[i].get_or_init(|| {
+            let at = |p: &Vector3<f64>| (self.bodies[i] * nalgebra::Point3::from(*p)).coords;
+            (at(&e.segment.0), at(&e.segment.1))
+        })
+    }
 }
 
 /// Robot, gripper and scene as parry3d shapes. Cloning shares the shapes.
@@ -682,6 +705,8 @@ impl CollisionWorld {
     fn place(&self, q: &[f64], jaw: f64, s: &mut Scratch) {
         self.chain.link_poses_into(q, &mut s.frames, &mut s.links);
         let flange = s.frames.last().copied().unwrap_or_else(Iso::identity) * self.chain.tip_offset;
+        s.bodies.clear();
+        s.centres.clear();
         s.poses.clear();
         s.segments.clear();
         for (i, e) in self.moving.iter().enumerate() {
@@ -701,15 +726,12 @@ impl CollisionWorld {
                     _ => unreachable!("elements before first_gripper are links"),
                 }
             };
-            let pose = body_pose * e.local;
-            let c = body_pose * nalgebra::Point3::from(e.center);
-            s.poses.push((to_parry(&pose), c.coords));
-            let (a, b) = &e.segment;
-            s.segments.push((
-                (body_pose * nalgebra::Point3::from(*a)).coords,
-                (body_pose * nalgebra::Point3::from(*b)).coords,
-            ));
+            s.centres
+                .push((body_pose * nalgebra::Point3::from(e.center)).coords);
+            s.bodies.push(body_pose);
         }
+        s.poses.resize_with(self.moving.len(), OnceCell::new);
+        s.segments.resize_with(self.moving.len(), OnceCell::new);
     }
 
     /// TCP pose at `q` (the flange when there is no gripper).
@@ -767,6 +789,7 @@ impl CollisionWorld {
         gripper_scene: bool,
     ) -> Option<Hit> {
         self.place(query.q, query.jaw, s);
+        let s = &*s;
         let object = match (&self.object, query.object) {
             (Some(e), Some(p)) => Some((e, Placed::new(e, &p))),
             _ => None,
@@ -776,6 +799,9 @@ impl CollisionWorld {
             _ => None,
         };
         let held_mover = self.moving.len();
+        // pairs whose spheres are farther apart than this go by without a root
+        let beyond = visitor.ignores_beyond();
+        let far = |d2: f64, radii: f64| d2 > (radii + beyond) * (radii + beyond);
         // the capsule bound costs a segment distance: only when the sphere's does not settle it
         let tighten = |v: &V, bound: f64, movers: Movers, capsule: &dyn Fn() -> f64| {
             if v.refine(bound, movers) {
@@ -791,62 +817,51 @@ impl CollisionWorld {
             let gripper = i >= self.first_gripper;
             let skip_scene = gripper && !gripper_scene;
             let skip_object = gripper && (query.grasp_clear || !gripper_scene);
-            let (pose, c) = &s.poses[i];
-            let seg = &s.segments[i];
+            let c = &s.centres[i];
             let exempt = &self.fixed_allowed[i * self.fixed.len()..(i + 1) * self.fixed.len()];
             for (f, &exempt) in self.fixed.iter().zip(exempt) {
                 if exempt || skip_scene {
                     continue;
                 }
-                let bound = tighten(visitor, f.sphere_gap(c, e.radius), Movers::One(i), &|| {
-                    f.capsule_gap(seg, e.capsule_radius)
+                let d2 = f.gap2(c, c);
+                if far(d2, e.radius) {
+                    continue;
+                }
+                let bound = tighten(visitor, d2.sqrt() - e.radius, Movers::One(i), &|| {
+                    f.capsule_gap(s.segment(i, e), e.capsule_radius)
                 });
-                if visitor.pair(
-                    bound,
-                    Movers::One(i),
-                    (pose, &e.shape),
-                    (&f.parry_pose, &f.shape),
-                ) {
+                let poses = || (s.pose(i, e), f.parry_pose);
+                if visitor.pair(bound, Movers::One(i), (&e.shape, &f.shape), poses) {
                     return Some(Hit {
                         a: e.body,
                         b: f.body,
                     });
                 }
             }
-            let mine = Placed {
-                pose: *pose,
-                centre: *c,
-                segment: *seg,
-            };
-            if let Some((o, op)) = &object
-                && !skip_object
-            {
-                let bound = tighten(visitor, mine.sphere_gap(e, op, o), Movers::One(i), &|| {
-                    mine.capsule_gap(e, op, o)
+            // the object resting, and the object held unless the pair is exempt
+            let others = [
+                object
+                    .as_ref()
+                    .filter(|_| !skip_object)
+                    .map(|o| (o, Movers::One(i))),
+                (held.as_ref())
+                    .filter(|(h, _)| !self.allowed(e.body, h.body))
+                    .map(|h| (h, Movers::Two(i, held_mover))),
+            ];
+            for ((o, op), movers) in others.into_iter().flatten() {
+                let d2 = (c - op.centre).norm_squared();
+                if far(d2, e.radius + o.radius) {
+                    continue;
+                }
+                let bound = tighten(visitor, d2.sqrt() - e.radius - o.radius, movers, &|| {
+                    let ((a0, a1), (b0, b1)) = (s.segment(i, e), &op.segment);
+                    segment_distance2(a0, a1, b0, b1).sqrt() - e.capsule_radius - o.capsule_radius
                 });
-                if visitor.pair(
-                    bound,
-                    Movers::One(i),
-                    (pose, &e.shape),
-                    (&op.pose, &o.shape),
-                ) {
+                let poses = || (s.pose(i, e), op.pose);
+                if visitor.pair(bound, movers, (&e.shape, &o.shape), poses) {
                     return Some(Hit {
                         a: e.body,
                         b: o.body,
-                    });
-                }
-            }
-            if let Some((h, hp)) = &held
-                && !self.allowed(e.body, h.body)
-            {
-                let movers = Movers::Two(i, held_mover);
-                let bound = tighten(visitor, mine.sphere_gap(e, hp, h), movers, &|| {
-                    mine.capsule_gap(e, hp, h)
-                });
-                if visitor.pair(bound, movers, (pose, &e.shape), (&hp.pose, &h.shape)) {
-                    return Some(Hit {
-                        a: e.body,
-                        b: h.body,
                     });
                 }
             }
@@ -854,15 +869,15 @@ impl CollisionWorld {
         if let Some((h, hp)) = &held {
             for f in &self.fixed {
                 let movers = Movers::One(held_mover);
-                let bound = tighten(visitor, f.sphere_gap(&hp.centre, h.radius), movers, &|| {
+                let d2 = f.gap2(&hp.centre, &hp.centre);
+                if far(d2, h.radius) {
+                    continue;
+                }
+                let bound = tighten(visitor, d2.sqrt() - h.radius, movers, &|| {
                     f.capsule_gap(&hp.segment, h.capsule_radius)
                 });
-                if visitor.pair(
-                    bound,
-                    movers,
-                    (&hp.pose, &h.shape),
-                    (&f.parry_pose, &f.shape),
-                ) {
+                let poses = || (hp.pose, f.parry_pose);
+                if visitor.pair(bound, movers, (&h.shape, &f.shape), poses) {
                     return Some(Hit {
                         a: h.body,
                         b: f.body,
@@ -873,14 +888,17 @@ impl CollisionWorld {
         for &(i, j) in &self.self_pairs {
             let (i, j) = (i as usize, j as usize);
             let (ea, eb) = (&self.moving[i], &self.moving[j]);
-            let (pa, ca) = &s.poses[i];
-            let (pb, cb) = &s.poses[j];
-            let sphere = (ca - cb).norm() - ea.radius - eb.radius;
+            let d2 = (s.centres[i] - s.centres[j]).norm_squared();
+            if far(d2, ea.radius + eb.radius) {
+                continue;
+            }
+            let sphere = d2.sqrt() - ea.radius - eb.radius;
             let bound = tighten(visitor, sphere, Movers::Two(i, j), &|| {
-                let ((a0, a1), (b0, b1)) = (&s.segments[i], &s.segments[j]);
+                let ((a0, a1), (b0, b1)) = (s.segment(i, ea), s.segment(j, eb));
                 segment_distance2(a0, a1, b0, b1).sqrt() - ea.capsule_radius - eb.capsule_radius
             });
-            if visitor.pair(bound, Movers::Two(i, j), (pa, &ea.shape), (pb, &eb.shape)) {
+            let poses = || (s.pose(i, ea), s.pose(j, eb));
+            if visitor.pair(bound, Movers::Two(i, j), (&ea.shape, &eb.shape), poses) {
                 return Some(Hit {
                     a: ea.body,
                     b: eb.body,
@@ -1013,11 +1031,8 @@ impl CollisionWorld {
     ) -> Vec<(usize, parry3d::math::Pose, SharedShape)> {
         let mut s = Scratch::default();
         self.place(query.q, query.jaw, &mut s);
-        let mut out: Vec<_> = self
-            .moving
-            .iter()
-            .zip(&s.poses)
-            .map(|(e, (p, _))| (e.body, *p, e.shape.clone()))
+        let mut out: Vec<_> = (self.moving.iter().enumerate())
+            .map(|(i, e)| (e.body, s.pose(i, e), e.shape.clone()))
             .collect();
         out.extend(
             self.fixed

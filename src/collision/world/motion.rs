@@ -144,8 +144,8 @@ impl PairVisitor for Clearance<'_> {
         &mut self,
         bound: f64,
         movers: Movers,
-        a: (&parry3d::math::Pose, &SharedShape),
-        b: (&parry3d::math::Pose, &SharedShape),
+        (a, b): (&SharedShape, &SharedShape),
+        poses: impl FnOnce() -> (parry3d::math::Pose, parry3d::math::Pose),
     ) -> bool {
         let rate = self.rates.rate(movers);
         // the bounding volumes' gap stands when it is more than is wanted (the slack comes off
@@ -156,7 +156,8 @@ impl PairVisitor for Clearance<'_> {
             bound
         } else {
             // a gap of `enough` certifies what is wanted: a mesh is measured only that far
-            gap_lower_bound(a.0, a.1, b.0, b.1, enough).max(bound)
+            let (pa, pb) = poses();
+            gap_lower_bound(&pa, a, &pb, b, enough).max(bound)
         };
         if gap <= self.margin {
             return true;
