@@ -59,6 +59,9 @@ pub enum Feasibility {
         /// The free one's place among them, nearest to the seed first.
         index: usize,
     },
+    /// A labelling query whose verdict has been gathered onto its pose, kept as an idle slot of
+    /// the [`crate::QueryPool`] for the next pose's queries; no stage looks at it.
+    Idle,
 }
 
 impl Feasibility {

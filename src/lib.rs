@@ -168,7 +168,8 @@ pub use components::{
     SharedGrasps, WorldGrasp,
 };
 pub use resources::{
-    CollisionScene, EnergyModelResource, Kinematics, Planning, StageTimes, TablePlacements,
+    CollisionScene, EnergyModelResource, Kinematics, Planning, QueryPool, StageTimes,
+    TablePlacements,
 };
 pub use systems::{SharedGraspPlugin, SharedGraspSystems, spawn_grasps};
 

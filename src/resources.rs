@@ -37,6 +37,37 @@ impl CollisionScene {
     }
 }
 
+/// Labelling's query entities between poses, reused instead of despawned and spawned again:
+/// a method-A query of 352 candidates labels two poses, 704 queries, and spawning and
+/// despawning them took a sixth of its time on one thread while the workers waited.
+/// `gather_labels` marks each answered query [`crate::Feasibility::Idle`] and keeps it here
+/// (up to [`QueryPool::CAP`]; beyond that it is despawned); `spawn_queries` gives idle ones
+/// their next (pose, grasp) in place, and spawns only what the pool lacks. A host that wants
+/// no entities kept between passes removes the resource (and despawns the idle queries): the
+/// systems then spawn and despawn every query.
+#[derive(Resource, Debug, Clone, Default, PartialEq)]
+pub struct QueryPool {
+    /// Idle queries of grasps whose gripper clears the object (they carry `ClearGrasp`).
+    pub(crate) clear: Vec<bevy_ecs::entity::Entity>,
+    /// Idle queries of grasps blocked by the object in its own frame.
+    pub(crate) blocked: Vec<bevy_ecs::entity::Entity>,
+}
+
+impl QueryPool {
+    /// Idle queries kept at most: the queries of 90 poses of 352 grasps, a few megabytes.
+    pub const CAP: usize = 1 << 15;
+
+    /// Idle queries kept now.
+    pub fn len(&self) -> usize {
+        self.clear.len() + self.blocked.len()
+    }
+
+    /// Whether no idle query is kept.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 /// Time spent in each stage's system since the resource was inserted (or reset), for the
 /// "where does the time go" report. Systems add to it when it is present.
 #[derive(Resource, Debug, Clone, Default, PartialEq)]

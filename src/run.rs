@@ -478,7 +478,7 @@ fn run_targets(setup: &Setup) -> Vec<TargetReport> {
                 Feasibility::Unreachable => ("unreachable", None, None),
                 Feasibility::InCollision { pair, .. } => ("in_collision", None, Some(pair)),
                 Feasibility::GripperBlocked { pair } => ("gripper_blocked", None, Some(pair)),
-                Feasibility::Pending => ("pending", None, None),
+                Feasibility::Pending | Feasibility::Idle => ("pending", None, None),
             };
             let name = |b| setup.world.body_name(b).to_string();
             let pair = pair.map(|h| (name(h.a), name(h.b)));

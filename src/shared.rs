@@ -88,7 +88,7 @@ pub struct SharedSearch {
 /// One pass of `schedule`, then the world's trackers cleared as bevy's `App` clears them after
 /// each update: every despawned entity leaves a removed-component message per component, and
 /// without this they pile up for the life of the session (80 kB per method-A query, and the
-/// time to write them).
+/// time to write them, before its queries were pooled; now each query's poses and task).
 fn step(schedule: &mut Schedule, world: &mut World) {
     schedule.run(world);
     world.clear_trackers();
@@ -592,6 +592,11 @@ mod tests {
         let mut s = crate::Setup::build(&l, &Default::default())
             .and_then(|s| s.shared_search())
             .expect("the scenario builds");
+        // without the pool of idle queries, as a host may run the systems, every query is
+        // despawned once answered
+        s.world
+            .remove_resource::<crate::resources::QueryPool>()
+            .expect("the plugin inserts the pool");
         // upright bottles over the paper's workspace
         let poses: Vec<Iso> = (0..8)
             .map(|k| {

@@ -8,7 +8,7 @@ use crate::components::{
     ClearGrasp, Feasibility, GraspCandidate, GraspClearance, IkSolutions, InFlight, Labels,
     ObjectAt, ObjectPose, QueryOf, RobotState, ScoreOnly, WorldGrasp,
 };
-use crate::resources::{CollisionScene, StageTimes};
+use crate::resources::{CollisionScene, QueryPool, StageTimes};
 
 /// Object poses the labelling may start on: not in flight, not score-only.
 type ToLabel = (Without<InFlight>, Without<ScoreOnly>);
@@ -25,13 +25,26 @@ pub fn clear_grasps(
     }
 }
 
-/// Spawns a query for every grasp at every object pose that has no labels yet (or whose pose
-/// moved since it was labelled), except poses marked `ScoreOnly`. A grasp whose gripper meets the
-/// object in the object's frame is answered at once: blocked at every pose.
+/// What `spawn_queries` rewrites of an idle query to give it its next (pose, grasp).
+type Slot = (
+    &'static mut QueryOf,
+    &'static mut WorldGrasp,
+    &'static mut ObjectAt,
+    &'static mut IkSolutions,
+    &'static mut RobotState,
+    &'static mut Feasibility,
+);
+
+/// Queries a pose for every grasp at every object pose that has no labels yet (or whose pose
+/// moved since it was labelled), except poses marked `ScoreOnly`: idle ones of the
+/// [`QueryPool`] given their next pair in place, new ones spawned for the rest. A grasp whose
+/// gripper meets the object in the object's frame is answered at once: blocked at every pose.
 pub fn spawn_queries(
     mut commands: Commands,
     grasps: Query<(&GraspCandidate, &GraspClearance)>,
     poses: Query<(Entity, Ref<ObjectPose>, Has<Labels>), ToLabel>,
+    mut slots: Query<Slot>,
+    mut pool: Option<ResMut<QueryPool>>,
     times: Option<ResMut<StageTimes>>,
 ) {
     let _clock = StageClock::start("spawn", times);
@@ -39,51 +52,81 @@ pub fn spawn_queries(
         if labelled && !pose.is_changed() {
             continue;
         }
-        let query = |g: &GraspCandidate, verdict| {
-            (
-                QueryOf {
-                    pose: e,
-                    grasp: g.id,
-                },
-                WorldGrasp {
-                    tcp: pose.0 * g.pose,
-                    jaw: g.jaw,
-                },
+        let (mut clear, mut blocked) = (Vec::new(), Vec::new());
+        for (g, c) in &grasps {
+            let of = QueryOf {
+                pose: e,
+                grasp: g.id,
+            };
+            let at = WorldGrasp {
+                tcp: pose.0 * g.pose,
+                jaw: g.jaw,
+            };
+            let verdict =
+                c.0.map_or(Feasibility::Pending, |pair| Feasibility::GripperBlocked {
+                    pair,
+                });
+            let idle = pool.as_mut().map(|p| {
+                if c.is_clear() {
+                    &mut p.clear
+                } else {
+                    &mut p.blocked
+                }
+            });
+            // a pooled entity the host has despawned since is passed over
+            let slot = idle
+                .and_then(|idle| std::iter::from_fn(|| idle.pop()).find(|&q| slots.contains(q)));
+            if let Some((mut q, mut w, mut o, mut sols, mut state, mut f)) =
+                slot.and_then(|q| slots.get_mut(q).ok())
+            {
+                (*q, *w, o.0, *f) = (of, at, Some(pose.0), verdict);
+                // emptied, the allocation kept (IK sets the joint count when it fills it)
+                sols.0.clear(0);
+                state.q.clear();
+                continue;
+            }
+            let fresh = (
+                of,
+                at,
                 ObjectAt(Some(pose.0)),
                 IkSolutions::default(),
                 RobotState::default(),
                 verdict,
-            )
-        };
-        let clear: Vec<_> = grasps
-            .iter()
-            .filter(|(_, c)| c.is_clear())
-            .map(|(g, _)| (query(g, Feasibility::Pending), ClearGrasp))
-            .collect();
-        let blocked: Vec<_> = grasps
-            .iter()
-            .filter_map(|(g, c)| Some(query(g, Feasibility::GripperBlocked { pair: c.0? })))
-            .collect();
+            );
+            if c.is_clear() {
+                clear.push((fresh, ClearGrasp));
+            } else {
+                blocked.push(fresh);
+            }
+        }
         commands.spawn_batch(clear);
         commands.spawn_batch(blocked);
         commands.entity(e).insert(InFlight).remove::<Labels>();
     }
 }
 
-/// Moves each answered query's verdict onto its pose's `Labels`, and despawns the query.
+/// Moves each answered query's verdict onto its pose's `Labels`; the query then goes idle into
+/// the [`QueryPool`], or is despawned where the pool is full or absent.
 pub fn gather_labels(
     mut commands: Commands,
     grasps: Query<&GraspCandidate>,
-    mut queries: Query<(Entity, &QueryOf, &Feasibility, &mut RobotState)>,
+    mut queries: Query<(
+        Entity,
+        &QueryOf,
+        &mut Feasibility,
+        &mut RobotState,
+        Has<ClearGrasp>,
+    )>,
     mut poses: Query<(Entity, &mut ObjectPose), With<InFlight>>,
+    mut pool: Option<ResMut<QueryPool>>,
     times: Option<ResMut<StageTimes>>,
 ) {
     let _clock = StageClock::start("label", times);
     let n = grasps.iter().map(|g| g.id as usize + 1).max().unwrap_or(0);
     let mut labels: std::collections::HashMap<Entity, Labels> = Default::default();
-    let mut answered = Vec::new();
-    for (qe, qo, f, mut state) in &mut queries {
-        if matches!(f, Feasibility::Pending) {
+    let mut surplus = Vec::new();
+    for (qe, qo, mut f, mut state, clear) in &mut queries {
+        if matches!(*f, Feasibility::Pending | Feasibility::Idle) {
             continue;
         }
         let l = labels.entry(qo.pose).or_insert_with(|| Labels {
@@ -92,14 +135,19 @@ pub fn gather_labels(
         });
         if f.is_feasible() {
             l.feasible[qo.grasp as usize] = true;
-            // the query is despawned below: its configuration moves onto the labels
+            // the query is done with: its configuration moves onto the labels
             l.q[qo.grasp as usize] = Some(std::mem::take(&mut state.q));
         }
-        answered.push(qe);
+        *f = Feasibility::Idle;
+        match pool.as_mut().filter(|p| p.len() < QueryPool::CAP) {
+            Some(p) if clear => p.clear.push(qe),
+            Some(p) => p.blocked.push(qe),
+            None => surplus.push(qe),
+        }
     }
     // last row first: each removal then takes its table's last row and moves no other entity
     // into the hole (the queries of a batch fill the ends of their tables)
-    for qe in answered.into_iter().rev() {
+    for qe in surplus.into_iter().rev() {
         commands.entity(qe).despawn();
     }
     for (pe, mut pose) in &mut poses {

@@ -59,9 +59,11 @@ impl SharedGraspPlugin {
     /// [`SharedGraspSystems`] sets, into `schedule`: all an embedding program needs before it
     /// spawns `GraspCandidate`, `ObjectPose` and `PickPlaceTask` entities (or bare `WorldGrasp`
     /// queries) and runs the schedule. A host that runs the schedule over and over outside a
-    /// bevy `App` calls `world.clear_trackers()` after each run, as the `App` does: each pose's
-    /// labelling despawns a query per grasp, and bevy keeps a removed-component message for
-    /// every component of each until the trackers are cleared.
+    /// bevy `App` calls `world.clear_trackers()` after each run, as the `App` does: bevy keeps
+    /// a removed-component message for every component of each despawned entity (answered
+    /// tasks, labelled poses, the queries the [`crate::QueryPool`] has no room for) until the
+    /// trackers are cleared. Labelling's query entities stay between runs as the pool's idle
+    /// slots (at most [`crate::QueryPool::CAP`]), marked [`crate::Feasibility::Idle`].
     ///
     /// ```
     /// use bevy_ecs::prelude::*;
@@ -98,6 +100,7 @@ impl SharedGraspPlugin {
         world.insert_resource(self.kinematics);
         world.insert_resource(self.scene);
         world.insert_resource(StageTimes::default());
+        world.insert_resource(crate::resources::QueryPool::default());
         schedule.configure_sets(
             (
                 S::Sample,

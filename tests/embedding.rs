@@ -207,9 +207,54 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
     assert_eq!(world.get::<SelectedGrasp>(task).unwrap().id, want.selected);
     // the answers changed as the object moved, so they were recomputed
     assert!(seen.windows(2).any(|w| w[0] != w[1]), "{seen:?}");
-    // no query entities are left behind
+    // no query is left unanswered, and the first tick's queries (both poses) served every
+    // later tick's (the moved goal alone): idle in the pool, none spawned beyond them
+    let left: Vec<_> = (world.query::<(&sharedgrasp::QueryOf, &sharedgrasp::Feasibility)>())
+        .iter(&world)
+        .map(|(_, f)| *f)
+        .collect();
+    assert_eq!(left.len(), 2 * grasps.grasps.len());
+    assert!(left.iter().all(|f| *f == sharedgrasp::Feasibility::Idle));
+    assert_eq!(world.resource::<sharedgrasp::QueryPool>().len(), left.len());
+}
+
+#[test]
+fn without_the_pool_every_query_is_despawned() {
+    use sharedgrasp::{Method, ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps};
+    let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
+    let setup = Setup::build(&loaded, &Default::default()).unwrap();
+    let grasps = setup.grasps().unwrap().clone();
+    let (kinematics, scene) = setup.ecs_resources();
+    let (mut world, mut schedule) = (World::new(), Schedule::default());
+    SharedGraspPlugin { kinematics, scene }.install(&mut world, &mut schedule);
+    world.remove_resource::<sharedgrasp::QueryPool>();
+    spawn_grasps(&mut world, &grasps);
+    let (a, b) = (
+        iso_from_xyz_rpy([0.25, 0.3, 0.0], [0.0, 0.0, 0.4]),
+        iso_from_xyz_rpy([-0.2, 0.15, 0.0], [0.0, 0.0, 2.0]),
+    );
+    let (init, goal) = (
+        world.spawn(ObjectPose(a)).id(),
+        world.spawn(ObjectPose(b)).id(),
+    );
+    let method = Method::A;
+    let task = (
+        PickPlaceTask {
+            init,
+            goal,
+            method,
+            seed: 3,
+        },
+        SharedGrasps::default(),
+    );
+    let task = world.spawn((task, SelectedGrasp::default())).id();
+    schedule.run(&mut world);
     let left = world.query::<&sharedgrasp::QueryOf>().iter(&world).count();
     assert_eq!(left, 0);
+    // the same answer as a session's, which pools its queries
+    let mut search = setup.shared_search().unwrap();
+    let want = search.query(&a, &b, method, 3).unwrap();
+    assert_eq!(world.get::<SharedGrasps>(task).unwrap().0, want.shared);
 }
 
 #[test]
