@@ -2,7 +2,8 @@
 //! candidates, and labelling throughput with the share of time in each stage.
 //!
 //! Run: `cargo bench --bench shared`. Besides criterion's timings, this prints (outside the timed
-//! loops) labelling throughput in (pose, grasp) pairs per second and the stage shares.
+//! loops) labelling throughput in (pose, grasp) pairs per second, of the first pass and of the
+//! passes after it, and the stage shares.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -54,24 +55,40 @@ fn bench_shared(c: &mut Criterion) {
     }
     g.finish();
 
-    // labelling throughput: 200 poses x 352 grasps
+    // labelling throughput: 200 poses x 352 grasps, the first pass (every query entity spawned)
+    // and the median of the next seven (the pool's idle queries reused, as in a dataset's
+    // chunks after the first)
     let mut s = search(352);
     let p = poses(200, 8);
     s.label(&p[..8]);
-    s.reset_stage_times();
-    let t = Instant::now();
-    let labels = s.label(&p);
-    let dt = t.elapsed().as_secs_f64();
     let pairs = p.len() * 352;
+    let mut times = Vec::new();
+    let mut labels = Vec::new();
+    for pass in 0..8 {
+        if pass == 1 {
+            s.reset_stage_times();
+        }
+        let t = Instant::now();
+        labels = s.label(&p);
+        times.push(t.elapsed().as_secs_f64());
+    }
+    let first = times[0];
+    let mut rest = times[1..].to_vec();
+    rest.sort_by(f64::total_cmp);
+    let dt = rest[rest.len() / 2];
     let feasible: usize = labels
         .iter()
         .map(|l| l.feasible.iter().filter(|&&f| f).count())
         .sum();
     eprintln!(
-        "labelling: {pairs} (pose, grasp) pairs in {:.1} ms = {:.0} pairs/s on {} threads; {:.1} % feasible; stage shares {:?}",
+        "labelling: {pairs} (pose, grasp) pairs in {:.1} ms = {:.0} pairs/s on {} threads (the \
+         first pass, queries spawned: {:.1} ms = {:.0} pairs/s); {:.1} % feasible; stage shares \
+         {:?}",
         dt * 1e3,
         pairs as f64 / dt,
         rayon::current_num_threads(),
+        first * 1e3,
+        pairs as f64 / first,
         100.0 * feasible as f64 / pairs as f64,
         s.stage_times()
             .shares()

@@ -54,8 +54,11 @@ pub struct QueryPool {
 }
 
 impl QueryPool {
-    /// Idle queries kept at most: the queries of 90 poses of 352 grasps, a few megabytes.
-    pub const CAP: usize = 1 << 15;
+    /// Idle queries kept at most: those of 372 poses of 352 grasps, about half a kilobyte each
+    /// with their IK buffers. Kept rather than freed, they lower the peak: labelling 200 poses
+    /// of 352 grasps at once peaked at 93 MB with every query spawned and despawned, and at 68
+    /// MB with them pooled (83 MB with a cap of 32,768).
+    pub const CAP: usize = 1 << 17;
 
     /// Idle queries kept now.
     pub fn len(&self) -> usize {
