@@ -258,6 +258,55 @@ fn without_the_pool_every_query_is_despawned() {
 }
 
 #[test]
+fn pooled_queries_the_host_despawned_are_passed_over() {
+    use sharedgrasp::{Method, ObjectPose, PickPlaceTask, QueryOf, SelectedGrasp, SharedGrasps};
+    let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
+    let setup = Setup::build(&loaded, &Default::default()).unwrap();
+    let grasps = setup.grasps().unwrap().clone();
+    let (kinematics, scene) = setup.ecs_resources();
+    let (mut world, mut schedule) = (World::new(), Schedule::default());
+    SharedGraspPlugin { kinematics, scene }.install(&mut world, &mut schedule);
+    spawn_grasps(&mut world, &grasps);
+    let a = iso_from_xyz_rpy([0.25, 0.3, 0.0], [0.0, 0.0, 0.4]);
+    let (b0, b1) = (
+        iso_from_xyz_rpy([-0.2, 0.15, 0.0], [0.0, 0.0, 2.0]),
+        iso_from_xyz_rpy([-0.1, 0.35, 0.0], [0.0, 0.0, 1.1]),
+    );
+    let (init, goal) = (
+        world.spawn(ObjectPose(a)).id(),
+        world.spawn(ObjectPose(b0)).id(),
+    );
+    let method = Method::A;
+    let task = (
+        PickPlaceTask {
+            init,
+            goal,
+            method,
+            seed: 3,
+        },
+        SharedGrasps::default(),
+    );
+    let task = world.spawn((task, SelectedGrasp::default())).id();
+    schedule.run(&mut world);
+    // the host clears out every query entity, idle ones included, and moves the goal
+    let queries: Vec<Entity> = (world.query_filtered::<Entity, With<QueryOf>>())
+        .iter(&world)
+        .collect();
+    assert_eq!(queries.len(), 2 * grasps.grasps.len());
+    for q in queries {
+        world.despawn(q);
+    }
+    world.get_mut::<ObjectPose>(goal).unwrap().0 = b1;
+    schedule.run(&mut world);
+    // the goal's queries were spawned afresh, and answer as a fresh session does
+    let mut search = setup.shared_search().unwrap();
+    let want = search.query(&a, &b1, method, 3).unwrap();
+    assert_eq!(world.get::<SharedGrasps>(task).unwrap().0, want.shared);
+    let pool = world.resource::<sharedgrasp::QueryPool>().len();
+    assert_eq!(pool, grasps.grasps.len());
+}
+
+#[test]
 fn pose_requests_become_labelled_object_poses() {
     use sharedgrasp::{
         Labels, ObjectPose, OnTable, PlacementOptions, PoseRequest, SampleMethod, TablePlacements,
