@@ -16,6 +16,7 @@ use crate::robot::{Chain, UrdfRobot};
 
 mod aabox;
 mod apart;
+mod hull;
 mod mesh;
 mod motion;
 mod separation;
@@ -58,6 +59,9 @@ pub struct Element {
     pub local: Iso,
     /// The parry3d shape, in its own frame.
     pub shape: SharedShape,
+    /// The same shape as the exact tests read it ([`hull::for_tests`]: a large hull finds its
+    /// support points in lanes, the same points).
+    tested: SharedShape,
     /// Bounding sphere in the body frame (centre, radius), for the early out.
     center: Vector3<f64>,
     radius: f64,
@@ -77,6 +81,7 @@ impl Element {
             body,
             center: (local * nalgebra::Point3::from(c)).coords,
             local,
+            tested: hull::for_tests(&placed.shape),
             shape: placed.shape,
             radius: bs.radius as f64,
             segment,
@@ -831,7 +836,7 @@ impl CollisionWorld {
                     f.capsule_gap(s.segment(i, e), e.capsule_radius)
                 });
                 let poses = || (s.pose(i, e), f.parry_pose);
-                if visitor.pair(bound, Movers::One(i), (&e.shape, &f.shape), poses) {
+                if visitor.pair(bound, Movers::One(i), (&e.tested, &f.shape), poses) {
                     return Some(Hit {
                         a: e.body,
                         b: f.body,
@@ -858,7 +863,7 @@ impl CollisionWorld {
                     segment_distance2(a0, a1, b0, b1).sqrt() - e.capsule_radius - o.capsule_radius
                 });
                 let poses = || (s.pose(i, e), op.pose);
-                if visitor.pair(bound, movers, (&e.shape, &o.shape), poses) {
+                if visitor.pair(bound, movers, (&e.tested, &o.tested), poses) {
                     return Some(Hit {
                         a: e.body,
                         b: o.body,
@@ -877,7 +882,7 @@ impl CollisionWorld {
                     f.capsule_gap(&hp.segment, h.capsule_radius)
                 });
                 let poses = || (hp.pose, f.parry_pose);
-                if visitor.pair(bound, movers, (&h.shape, &f.shape), poses) {
+                if visitor.pair(bound, movers, (&h.tested, &f.shape), poses) {
                     return Some(Hit {
                         a: h.body,
                         b: f.body,
@@ -898,7 +903,7 @@ impl CollisionWorld {
                 segment_distance2(a0, a1, b0, b1).sqrt() - ea.capsule_radius - eb.capsule_radius
             });
             let poses = || (s.pose(i, ea), s.pose(j, eb));
-            if visitor.pair(bound, Movers::Two(i, j), (&ea.shape, &eb.shape), poses) {
+            if visitor.pair(bound, Movers::Two(i, j), (&ea.tested, &eb.tested), poses) {
                 return Some(Hit {
                     a: ea.body,
                     b: eb.body,
@@ -919,7 +924,7 @@ impl CollisionWorld {
             .filter(|f| matches!(self.bodies[f.body].kind, BodyKind::Obstacle(_)))
             .find(|f| {
                 f.sphere_may_touch(&c, o.radius)
-                    && touches(&op, &o.shape, &f.parry_pose, &f.shape, 0.0)
+                    && touches(&op, &o.tested, &f.parry_pose, &f.shape, 0.0)
             })
             .map(|f| f.body)
     }
@@ -984,7 +989,7 @@ impl CollisionWorld {
             let c = (body_pose * nalgebra::Point3::from(e.center)).coords;
             for f in self.fixed.iter().filter(|_| scene) {
                 if f.sphere_may_touch(&c, e.radius + margin)
-                    && touches(&pose, &e.shape, &f.parry_pose, &f.shape, margin)
+                    && touches(&pose, &e.tested, &f.parry_pose, &f.shape, margin)
                 {
                     return Some(Hit {
                         a: e.body,
@@ -1017,7 +1022,7 @@ impl CollisionWorld {
             return None;
         }
         let op = to_parry(&(body_pose * o.local));
-        touches(pose, &e.shape, &op, &o.shape, m).then_some(Hit {
+        touches(pose, &e.tested, &op, &o.tested, m).then_some(Hit {
             a: e.body,
             b: o.body,
         })
