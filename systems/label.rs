@@ -123,16 +123,31 @@ pub fn gather_labels(
 ) {
     let _clock = StageClock::start("label", times);
     let n = grasps.iter().map(|g| g.id as usize + 1).max().unwrap_or(0);
-    let mut labels: std::collections::HashMap<Entity, Labels> = Default::default();
+    // each pose's labels, and where they lie by pose; a pose's queries mostly follow one
+    // another (spawned or handed out pose by pose), so the last pose's place is tried first
+    let mut labels: Vec<Option<Labels>> = Vec::new();
+    let mut place: bevy_ecs::entity::EntityHashMap<usize> = Default::default();
+    let mut last: Option<(Entity, usize)> = None;
     let mut surplus = Vec::new();
     for (qe, qo, mut f, mut state, clear) in &mut queries {
         if matches!(*f, Feasibility::Pending | Feasibility::Idle) {
             continue;
         }
-        let l = labels.entry(qo.pose).or_insert_with(|| Labels {
-            feasible: vec![false; n],
-            q: vec![None; n],
-        });
+        let i = match last {
+            Some((pose, i)) if pose == qo.pose => i,
+            _ => {
+                let i = *place.entry(qo.pose).or_insert_with(|| {
+                    labels.push(Some(Labels {
+                        feasible: vec![false; n],
+                        q: vec![None; n],
+                    }));
+                    labels.len() - 1
+                });
+                last = Some((qo.pose, i));
+                i
+            }
+        };
+        let l = labels[i].as_mut().expect("taken only below");
         if f.is_feasible() {
             l.feasible[qo.grasp as usize] = true;
             // the query is done with: its configuration moves onto the labels
@@ -151,7 +166,7 @@ pub fn gather_labels(
         commands.entity(qe).despawn();
     }
     for (pe, mut pose) in &mut poses {
-        if let Some(l) = labels.remove(&pe) {
+        if let Some(l) = place.get(&pe).and_then(|&i| labels[i].take()) {
             commands.entity(pe).insert(l).remove::<InFlight>();
             // labelling is not a move: keep the pose from looking changed next tick
             pose.bypass_change_detection();
