@@ -35,10 +35,11 @@ type Slot = (
     &'static mut Feasibility,
 );
 
-/// Queries a pose for every grasp at every object pose that has no labels yet (or whose pose
-/// moved since it was labelled), except poses marked `ScoreOnly`: idle ones of the
-/// [`QueryPool`] given their next pair in place, new ones spawned for the rest. A grasp whose
-/// gripper meets the object in the object's frame is answered at once: blocked at every pose.
+/// Makes a query for every grasp at every object pose that has no labels yet (or whose pose
+/// moved since it was labelled), except poses marked `ScoreOnly`: idle queries of the
+/// [`QueryPool`] are given their next pair in place, and new ones spawned for the rest. A grasp
+/// whose gripper meets the object in the object's frame is answered at once: blocked at every
+/// pose.
 pub fn spawn_queries(
     mut commands: Commands,
     grasps: Query<(&GraspCandidate, &GraspClearance)>,

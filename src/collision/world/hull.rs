@@ -11,7 +11,7 @@
 
 use parry3d::bounding_volume::{Aabb, BoundingSphere};
 use parry3d::mass_properties::MassProperties;
-use parry3d::math::{Real, Vector};
+use parry3d::math::{Pose, Real, Vector};
 use parry3d::query::{PointProjection, PointQuery, Ray, RayCast, RayIntersection};
 use parry3d::shape::{
     ConvexPolyhedron, FeatureId, Shape, ShapeType, SharedShape, SupportMap, TypedShape,
@@ -128,6 +128,15 @@ impl Shape for LaneHull {
         self.hull.compute_local_bounding_sphere()
     }
 
+    // the hull's own, tight box of its placed vertices (the default would box the local box)
+    fn compute_aabb(&self, position: &Pose) -> Aabb {
+        self.hull.compute_aabb(position)
+    }
+
+    fn compute_bounding_sphere(&self, position: &Pose) -> BoundingSphere {
+        self.hull.compute_bounding_sphere(position)
+    }
+
     fn clone_dyn(&self) -> Box<dyn Shape> {
         Box::new(self.clone())
     }
@@ -206,6 +215,12 @@ mod tests {
                     got.to_array().map(f32::to_bits)
                 );
             }
+            // and the boxes the mesh test culls triangles by are the hull's own
+            let turned = crate::math::to_parry(&crate::math::iso_from_xyz_rpy(
+                [0.1, -0.2, 0.3],
+                [0.4, 0.5, 0.6],
+            ));
+            assert_eq!(lanes.compute_aabb(&turned), hull.compute_aabb(&turned));
         }
     }
 
