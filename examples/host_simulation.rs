@@ -96,8 +96,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ))
             .id();
         schedule.run(&mut world);
-        // as a bevy App does after each update: the removed-component messages of the
-        // despawned queries are dropped rather than kept for the life of the world
+        // as a bevy App does after each update: the removed-component messages of what was
+        // despawned (tasks, poses, queries the pool has no room for) are dropped rather than
+        // kept for the life of the world
         world.clear_trackers();
         let shared = world.get::<SharedGrasps>(task).map_or(0, |s| s.0.len());
         let plan = world.get::<MotionPlan>(task).cloned();
