@@ -218,8 +218,24 @@ fn host_moves_an_object_each_tick_and_gets_fresh_shared_grasps() {
     assert_eq!(world.resource::<sharedgrasp::QueryPool>().len(), left.len());
 }
 
-#[test]
-fn without_the_pool_every_query_is_despawned() {
+/// A host's world with our plugin and `scenarios/bottle_57.ron`'s grasps, the object at an
+/// initial and a goal pose, and a method-A task (seed 3) between them: the world, its schedule,
+/// the setup, the grasp count, and the task and goal entities.
+struct HostTask {
+    world: World,
+    schedule: Schedule,
+    setup: Setup,
+    grasps: usize,
+    task: Entity,
+    goal: Entity,
+}
+
+/// The initial pose of [`host_task`]'s object.
+fn host_init() -> sharedgrasp::Iso {
+    iso_from_xyz_rpy([0.25, 0.3, 0.0], [0.0, 0.0, 0.4])
+}
+
+fn host_task(goal: sharedgrasp::Iso) -> HostTask {
     use sharedgrasp::{Method, ObjectPose, PickPlaceTask, SelectedGrasp, SharedGrasps};
     let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
     let setup = Setup::build(&loaded, &Default::default()).unwrap();
@@ -227,83 +243,83 @@ fn without_the_pool_every_query_is_despawned() {
     let (kinematics, scene) = setup.ecs_resources();
     let (mut world, mut schedule) = (World::new(), Schedule::default());
     SharedGraspPlugin { kinematics, scene }.install(&mut world, &mut schedule);
-    world.remove_resource::<sharedgrasp::QueryPool>();
     spawn_grasps(&mut world, &grasps);
-    let (a, b) = (
-        iso_from_xyz_rpy([0.25, 0.3, 0.0], [0.0, 0.0, 0.4]),
-        iso_from_xyz_rpy([-0.2, 0.15, 0.0], [0.0, 0.0, 2.0]),
-    );
-    let (init, goal) = (
-        world.spawn(ObjectPose(a)).id(),
-        world.spawn(ObjectPose(b)).id(),
-    );
-    let method = Method::A;
-    let task = (
-        PickPlaceTask {
-            init,
-            goal,
-            method,
-            seed: 3,
-        },
-        SharedGrasps::default(),
-    );
-    let task = world.spawn((task, SelectedGrasp::default())).id();
-    schedule.run(&mut world);
-    let left = world.query::<&sharedgrasp::QueryOf>().iter(&world).count();
+    let init = world.spawn(ObjectPose(host_init())).id();
+    let goal = world.spawn(ObjectPose(goal)).id();
+    let (method, seed) = (Method::A, 3);
+    let task = PickPlaceTask {
+        init,
+        goal,
+        method,
+        seed,
+    };
+    let task = (world.spawn((task, SharedGrasps::default(), SelectedGrasp::default()))).id();
+    HostTask {
+        world,
+        schedule,
+        setup,
+        grasps: grasps.grasps.len(),
+        task,
+        goal,
+    }
+}
+
+impl HostTask {
+    /// The shared grasps a fresh session finds between the initial pose and `goal`.
+    fn fresh_answer(&self, goal: &sharedgrasp::Iso) -> Vec<u32> {
+        let mut search = self.setup.shared_search().unwrap();
+        let want = search.query(&host_init(), goal, sharedgrasp::Method::A, 3);
+        want.unwrap().shared
+    }
+
+    /// The task's shared grasps.
+    fn answer(&self) -> &[u32] {
+        &self
+            .world
+            .get::<sharedgrasp::SharedGrasps>(self.task)
+            .unwrap()
+            .0
+    }
+}
+
+#[test]
+fn without_the_pool_every_query_is_despawned() {
+    let goal = iso_from_xyz_rpy([-0.2, 0.15, 0.0], [0.0, 0.0, 2.0]);
+    let mut host = host_task(goal);
+    host.world.remove_resource::<sharedgrasp::QueryPool>();
+    host.schedule.run(&mut host.world);
+    let left = (host.world.query::<&sharedgrasp::QueryOf>())
+        .iter(&host.world)
+        .count();
     assert_eq!(left, 0);
     // the same answer as a session's, which pools its queries
-    let mut search = setup.shared_search().unwrap();
-    let want = search.query(&a, &b, method, 3).unwrap();
-    assert_eq!(world.get::<SharedGrasps>(task).unwrap().0, want.shared);
+    assert_eq!(host.answer(), host.fresh_answer(&goal));
 }
 
 #[test]
 fn pooled_queries_the_host_despawned_are_passed_over() {
-    use sharedgrasp::{Method, ObjectPose, PickPlaceTask, QueryOf, SelectedGrasp, SharedGrasps};
-    let loaded = LoadedScenario::load(&common::repo().join("scenarios/bottle_57.ron")).unwrap();
-    let setup = Setup::build(&loaded, &Default::default()).unwrap();
-    let grasps = setup.grasps().unwrap().clone();
-    let (kinematics, scene) = setup.ecs_resources();
-    let (mut world, mut schedule) = (World::new(), Schedule::default());
-    SharedGraspPlugin { kinematics, scene }.install(&mut world, &mut schedule);
-    spawn_grasps(&mut world, &grasps);
-    let a = iso_from_xyz_rpy([0.25, 0.3, 0.0], [0.0, 0.0, 0.4]);
+    use sharedgrasp::{ObjectPose, QueryOf};
     let (b0, b1) = (
         iso_from_xyz_rpy([-0.2, 0.15, 0.0], [0.0, 0.0, 2.0]),
         iso_from_xyz_rpy([-0.1, 0.35, 0.0], [0.0, 0.0, 1.1]),
     );
-    let (init, goal) = (
-        world.spawn(ObjectPose(a)).id(),
-        world.spawn(ObjectPose(b0)).id(),
-    );
-    let method = Method::A;
-    let task = (
-        PickPlaceTask {
-            init,
-            goal,
-            method,
-            seed: 3,
-        },
-        SharedGrasps::default(),
-    );
-    let task = world.spawn((task, SelectedGrasp::default())).id();
-    schedule.run(&mut world);
+    let mut host = host_task(b0);
+    host.schedule.run(&mut host.world);
     // the host clears out every query entity, idle ones included, and moves the goal
+    let world = &mut host.world;
     let queries: Vec<Entity> = (world.query_filtered::<Entity, With<QueryOf>>())
-        .iter(&world)
+        .iter(world)
         .collect();
-    assert_eq!(queries.len(), 2 * grasps.grasps.len());
+    assert_eq!(queries.len(), 2 * host.grasps);
     for q in queries {
         world.despawn(q);
     }
-    world.get_mut::<ObjectPose>(goal).unwrap().0 = b1;
-    schedule.run(&mut world);
+    world.get_mut::<ObjectPose>(host.goal).unwrap().0 = b1;
+    host.schedule.run(&mut host.world);
     // the goal's queries were spawned afresh, and answer as a fresh session does
-    let mut search = setup.shared_search().unwrap();
-    let want = search.query(&a, &b1, method, 3).unwrap();
-    assert_eq!(world.get::<SharedGrasps>(task).unwrap().0, want.shared);
-    let pool = world.resource::<sharedgrasp::QueryPool>().len();
-    assert_eq!(pool, grasps.grasps.len());
+    assert_eq!(host.answer(), host.fresh_answer(&b1));
+    let pool = host.world.resource::<sharedgrasp::QueryPool>().len();
+    assert_eq!(pool, host.grasps);
 }
 
 #[test]
