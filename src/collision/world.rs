@@ -178,6 +178,16 @@ fn segment_distance2(
     (p0 + d1 * s - (q0 + d2 * t)).norm_squared()
 }
 
+/// Lower bound of the distance between two elements from their bounding capsules: each
+/// capsule's world segment and its element.
+#[inline]
+fn capsule_gap(
+    (a, ea): (&(Vector3<f64>, Vector3<f64>), &Element),
+    (b, eb): (&(Vector3<f64>, Vector3<f64>), &Element),
+) -> f64 {
+    segment_distance2(&a.0, &a.1, &b.0, &b.1).sqrt() - ea.capsule_radius - eb.capsule_radius
+}
+
 /// An element placed in the world for one query: what the pair bounds read.
 struct Placed {
     pose: parry3d::math::Pose,
@@ -859,8 +869,7 @@ impl CollisionWorld {
                     continue;
                 }
                 let bound = tighten(visitor, d2.sqrt() - e.radius - o.radius, movers, &|| {
-                    let ((a0, a1), (b0, b1)) = (s.segment(i, e), &op.segment);
-                    segment_distance2(a0, a1, b0, b1).sqrt() - e.capsule_radius - o.capsule_radius
+                    capsule_gap((s.segment(i, e), e), (&op.segment, o))
                 });
                 let poses = || (s.pose(i, e), op.pose);
                 if visitor.pair(bound, movers, (&e.tested, &o.tested), poses) {
@@ -899,8 +908,7 @@ impl CollisionWorld {
             }
             let sphere = d2.sqrt() - ea.radius - eb.radius;
             let bound = tighten(visitor, sphere, Movers::Two(i, j), &|| {
-                let ((a0, a1), (b0, b1)) = (s.segment(i, ea), s.segment(j, eb));
-                segment_distance2(a0, a1, b0, b1).sqrt() - ea.capsule_radius - eb.capsule_radius
+                capsule_gap((s.segment(i, ea), ea), (s.segment(j, eb), eb))
             });
             let poses = || (s.pose(i, ea), s.pose(j, eb));
             if visitor.pair(bound, Movers::Two(i, j), (&ea.tested, &eb.tested), poses) {
